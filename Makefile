@@ -1,0 +1,130 @@
+# harmonic-compliance: firmware (fixed-point C), ODE simulator, LCM tools.
+# `make sim` runs the default scenario, `make test` runs every test.
+# Variants by override: `make test SAN=1` (ASan+UBSan, objects in build/san).
+
+CC      ?= cc
+CSTD    ?= -std=c11 -D_POSIX_C_SOURCE=200809L
+WARN    ?= -Wall -Wextra -Werror -Wsign-compare -Wdouble-promotion -Wshadow -Wstrict-prototypes -Wvla
+OPT     ?= -O2 -g
+SAN     ?=
+SCENARIO ?= free_space
+SET     ?=
+PY      := .venv/bin/python
+LCM     := .venv/lcm
+LCM_GEN := .venv/bin/lcm-gen
+
+ifeq ($(SAN),1)
+B        := build/san
+SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+OPT      := -O1 -g
+else
+B        := build
+SANFLAGS :=
+endif
+
+CFLAGS  ?= $(CSTD) $(WARN) $(OPT)
+CFLAGS  += $(SANFLAGS) -MMD -MP -Ifirmware -Ibuild/gen/c -I$(LCM)/include
+LDFLAGS += $(SANFLAGS) -Wl,--as-needed
+LCM_LIBS := -L$(abspath $(LCM))/lib -Wl,-rpath,$(abspath $(LCM))/lib -llcm
+ODE_LIBS := $(shell pkg-config --libs ode 2>/dev/null || echo -lode)
+ODE_CFLAGS := $(shell pkg-config --cflags ode 2>/dev/null)
+
+# --- sources ---------------------------------------------------------------
+LCM_SRC   := $(wildcard lcmtypes/*.lcm)
+GEN_C     := $(patsubst lcmtypes/%.lcm,build/gen/c/hc_%.c,$(LCM_SRC))
+CORE_SRC  := $(filter-out firmware/hal/%,$(wildcard firmware/*/*.c))
+HAL_SRC   := $(wildcard firmware/hal/*.c)
+SIM_SRC   := $(filter-out sim/sim_main.c,$(wildcard sim/*.c))
+CLI_SRC   := $(wildcard tools/cli/*.c)
+UNIT_SRC  := $(wildcard tests/unit/test_*.c)
+
+obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
+CORE_LIB  := $(B)/lib/libhccore.a
+GEN_LIB   := $(B)/lib/libhcgen.a
+SIM_LIB   := $(B)/lib/libhcsim.a
+FIRMWARE  := $(B)/bin/firmware
+SIMBIN    := $(B)/bin/sim
+CLIS      := $(patsubst tools/cli/%.c,$(B)/bin/%,$(CLI_SRC))
+UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
+JAR       := build/hc_types.jar
+
+.PHONY: all deps sim test unit integration spy bench firmware-size clean gen
+all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
+
+deps:
+	@tools/deps
+
+# --- generated LCM code (never in the source tree) -------------------------
+build/gen/c/hc_%.c build/gen/c/hc_%.h: lcmtypes/%.lcm | deps
+	@mkdir -p build/gen/c
+	$(LCM_GEN) --c --c-cpath build/gen/c --c-hpath build/gen/c --cinclude "" $<
+gen-py: build/gen/python/hc/__init__.py
+build/gen/python/hc/__init__.py: $(LCM_SRC) | deps
+	@rm -rf build/gen/python && mkdir -p build/gen/python
+	$(LCM_GEN) --python --ppath build/gen/python $(LCM_SRC)
+$(JAR): $(LCM_SRC) | deps
+	@rm -rf build/gen/java && mkdir -p build/gen/java/classes
+	$(LCM_GEN) --java --jpath build/gen/java $(LCM_SRC)
+	javac -nowarn -d build/gen/java/classes -cp $(LCM)/share/java/lcm.jar $$(find build/gen/java -name '*.java')
+	jar cf $@ -C build/gen/java/classes .
+
+# Generated C is compiled without the project's strict warnings (not our code).
+$(B)/obj/build/gen/c/%.o: build/gen/c/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CSTD) $(OPT) $(SANFLAGS) -w -I$(LCM)/include -Ibuild/gen/c -c $< -o $@
+
+$(B)/obj/%.o: %.c | $(GEN_C)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) $(if $(filter sim/% tests/%,$<),$(ODE_CFLAGS)) -c $< -o $@
+
+$(CORE_LIB): $(call obj,$(CORE_SRC))
+	@mkdir -p $(dir $@); rm -f $@; ar rcs $@ $^
+$(GEN_LIB): $(call obj,$(GEN_C))
+	@mkdir -p $(dir $@); rm -f $@; ar rcs $@ $^
+$(SIM_LIB): $(call obj,$(SIM_SRC)) $(GEN_LIB)
+	@mkdir -p $(dir $@); rm -f $@; ar rcs $@ $(call obj,$(SIM_SRC))
+
+$(FIRMWARE): $(call obj,$(HAL_SRC)) $(CORE_LIB) $(GEN_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
+$(SIMBIN): $(call obj,sim/sim_main.c) $(SIM_LIB) $(GEN_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+$(B)/bin/%: $(B)/obj/tools/cli/%.o $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -lm -o $@
+
+# Unit tests: one cmocka binary per tests/unit/test_*.c, linked with the core
+# (and the sim library for tests of sim modules).
+$(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+
+# --- the user's commands ---------------------------------------------------
+sim: all
+	$(PY) tools/run $(SCENARIO) $(SET)
+
+unit: deps $(UNITS)
+	@fail=0; for t in $(UNITS); do echo "== $$t"; $$t || fail=1; done; exit $$fail
+
+integration: all
+	$(PY) -m unittest discover -s tests/integration -p 'test_*.py' -v
+
+test: deps
+	@$(MAKE) --no-print-directory unit
+	@$(MAKE) --no-print-directory integration
+	@$(MAKE) --no-print-directory firmware-size
+
+spy: all
+	tools/spy
+
+bench: all
+	$(PY) tools/bench
+
+firmware-size: deps
+	@tools/firmware-size
+
+clean:
+	rm -rf build
+
+-include $(shell find build -name '*.d' 2>/dev/null)

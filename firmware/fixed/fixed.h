@@ -1,0 +1,113 @@
+/*
+ * fixed.h - Q-format fixed-point arithmetic for the firmware core.
+ *
+ * One type, one prefix: q16_t is a signed Q15.16 number in an int32_t
+ * (resolution 2^-16 = 1.53e-5, range [-32768, 32768 - 2^-16]). It carries
+ * metres, radians, seconds, newtons, newton-metres and their rates; the unit is
+ * stated where each value is declared.
+ *
+ * Saturation is in the name: q16_sadd/ssub/smul saturate to [Q16_MIN, Q16_MAX]
+ * and count the event in a caller-owned fix_sat_t (no globals in the core).
+ * Operations that can fail for a reason other than range (division by zero,
+ * sqrt of a negative, NaN on the wire, singular matrix) return a fix_err_t and
+ * write their result through a pointer; on error the output is left unaltered
+ * unless the function says otherwise. There is no sentinel value.
+ *
+ * Scaling and overflow (all q16 binary ops): products and quotients are formed
+ * in int64_t, rounded to nearest with ties away from zero, then narrowed through
+ * q16_sat_from_q32_16() which saturates and counts.
+ *
+ * No floating point, no malloc, no libc I/O: this file is part of the core that
+ * cross-compiles for a Cortex-M3 without FPU.
+ */
+#ifndef HC_FIXED_H
+#define HC_FIXED_H
+
+#include <stdint.h>
+#include <stddef.h>
+
+typedef int32_t q16_t;                 /* Q15.16 */
+#define Q16_FRAC_BITS 16
+#define Q16_ONE   ((q16_t)0x00010000)  /* 1.0 */
+#define Q16_HALF  ((q16_t)0x00008000)  /* 0.5 */
+#define Q16_MAX   ((q16_t)INT32_MAX)   /* 32767.99998 */
+#define Q16_MIN   ((q16_t)INT32_MIN)   /* -32768.0 */
+#define Q16_PI    ((q16_t)205887)      /* pi rounded: 3.14159 (error 1.5e-6) */
+#define Q16_TWO_PI ((q16_t)411775)     /* 2*pi rounded */
+#define Q16_HALF_PI ((q16_t)102944)    /* pi/2 rounded */
+
+/* Compile-time constant from an integer numerator/denominator, rounded. */
+#define Q16_RATIO(num, den) ((q16_t)((((int64_t)(num) << 17) / (den) + 1) >> 1))
+#define Q16_INT(i) ((q16_t)((int32_t)(i) * 65536))
+
+typedef enum {
+    FIX_OK = 0,
+    FIX_ESAT,        /* result saturated (also counted in fix_sat_t) */
+    FIX_EDIVZERO,    /* division by zero */
+    FIX_EDOMAIN,     /* argument outside the function's domain (sqrt(<0)) */
+    FIX_ENAN,        /* wire value is NaN or infinite */
+    FIX_ERANGE,      /* wire value finite but outside the q16 range */
+    FIX_ESINGULAR    /* matrix singular or too ill-conditioned for q16 */
+} fix_err_t;
+
+/* Saturation event counter, owned by the caller (one per module state). */
+typedef struct {
+    uint32_t count;  /* saturating operations that clipped; wraps at 2^32 */
+} fix_sat_t;
+
+/* Narrowing helper: int64 value in Q47.16 -> q16, saturating; counts into *sat
+ * (sat may be NULL: then the event is not counted). */
+q16_t q16_sat_from_q32_16(int64_t x, fix_sat_t *sat);
+/* Rounding arithmetic right shift of a signed 64-bit value, ties away from
+ * zero; shift in [1, 62]. */
+int64_t fix_rshift_round_s64(int64_t x, unsigned shift);
+
+q16_t q16_sadd(q16_t a, q16_t b, fix_sat_t *sat);
+q16_t q16_ssub(q16_t a, q16_t b, fix_sat_t *sat);
+q16_t q16_sneg(q16_t a, fix_sat_t *sat);      /* -Q16_MIN saturates to Q16_MAX */
+q16_t q16_sabs(q16_t a, fix_sat_t *sat);
+q16_t q16_smul(q16_t a, q16_t b, fix_sat_t *sat);
+/* a*b + c*d with one rounding (int64 accumulation) - the dot-product kernel. */
+q16_t q16_smac2(q16_t a, q16_t b, q16_t c, q16_t d, fix_sat_t *sat);
+/* sum_i a[i]*b[i], int64 accumulation, one rounding, n <= 64. */
+q16_t q16_sdot(const q16_t *a, const q16_t *b, size_t n, fix_sat_t *sat);
+/* a/b; FIX_EDIVZERO if b == 0 (out unaltered); FIX_ESAT if clipped (out = limit). */
+fix_err_t q16_div(q16_t a, q16_t b, q16_t *out, fix_sat_t *sat);
+/* sqrt(x), exact rounding to nearest; FIX_EDOMAIN if x < 0. */
+fix_err_t q16_sqrt(q16_t x, q16_t *out);
+q16_t q16_clamp(q16_t x, q16_t lo, q16_t hi);
+/* Integer square root of a 64-bit value: floor(sqrt(x)). */
+uint32_t fix_isqrt_u64(uint64_t x);
+
+/* Trigonometry (fixed/fixed_trig.c). Angles in radians, any q16 value.
+ * Max error is documented there and tested (LSB = 2^-16). */
+q16_t q16_sin(q16_t rad);
+q16_t q16_cos(q16_t rad);
+void  q16_sincos(q16_t rad, q16_t *s, q16_t *c);
+q16_t q16_atan2(q16_t y, q16_t x);   /* in (-pi, pi]; atan2(0,0) = 0 */
+q16_t q16_wrap_pi(q16_t rad);        /* wrap to [-pi, pi) */
+
+/* Wire conversion without floating point: an IEEE-754 binary64 given as its
+ * bit pattern (memcpy a double into a uint64_t in the HAL) -> q16, rounded to
+ * nearest. NaN/Inf -> FIX_ENAN, |x| beyond the q16 range -> FIX_ERANGE; out
+ * unaltered on error. q16 -> binary64 bits is exact. */
+fix_err_t q16_from_f64_bits(uint64_t bits, q16_t *out);
+uint64_t  q16_to_f64_bits(q16_t x);
+
+/* Small dense matrices (fixed/fixed_mat.c), row-major, dimensions 1..6.
+ * All products accumulate in int64 and round once per element. */
+#define FIX_MAT_MAX 6
+void q16_mat_mul(const q16_t *a, const q16_t *b, q16_t *c,
+                 int rows_a, int cols_a, int cols_b, fix_sat_t *sat);   /* c = a*b, c must not alias */
+void q16_mat_transpose(const q16_t *a, q16_t *at, int rows, int cols); /* must not alias */
+/* Solve a*x = b (n x n, b and x n x m) by Gaussian elimination with partial
+ * pivoting in a wider internal format; FIX_ESINGULAR if a pivot vanishes. */
+fix_err_t q16_mat_solve(const q16_t *a, const q16_t *b, q16_t *x, int n, int m, fix_sat_t *sat);
+fix_err_t q16_mat_inv(const q16_t *a, q16_t *ainv, int n, fix_sat_t *sat);
+/* Eigenvalues of a symmetric 2x2 [[a, b], [b, c]]: lo <= hi (closed form). */
+void q16_sym2_eig(q16_t a, q16_t b, q16_t c, q16_t *lo, q16_t *hi, fix_sat_t *sat);
+/* Eigenvalues of a symmetric n x n matrix (n <= 6) by cyclic Jacobi rotations,
+ * ascending in eig[0..n-1]. */
+fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat);
+
+#endif
