@@ -48,6 +48,7 @@ CLIS      := $(patsubst tools/cli/%.c,$(B)/bin/%,$(CLI_SRC))
 UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
+.SECONDARY:
 .PHONY: all deps sim test unit integration spy bench firmware-size clean gen
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
 
