@@ -1,0 +1,70 @@
+/*
+ * arm.h - the Minnesota direct-drive arm, joints 1 and 3 (joint 2 locked),
+ * moving in the horizontal plane (Kazerooni, Waibel & Kim 1990, sections 5-7).
+ *
+ * Model: planar serial two-link arm. theta[0] = theta1, the absolute angle of
+ * link 1 from the world x axis; theta[1] = theta3, the angle of link 2 relative
+ * to link 1 (rad). End point p = (l1 c1 + l2 c13, l1 s1 + l2 s13) in metres.
+ * The arm is statically balanced and moves in a horizontal plane: no gravity term.
+ *
+ * Numbers (defaults, documented with rationale in docs/arm.md) live in
+ * arm_params_default(); the simulator uses the same physical values.
+ * All quantities q16_t (Q15.16) unless stated.
+ */
+#ifndef HC_ARM_H
+#define HC_ARM_H
+
+#include "fixed/fixed.h"
+
+#define ARM_DOF 2
+
+typedef struct {
+    q16_t l1, l2;        /* m: link lengths (joint 1 -> joint 3, joint 3 -> end point) */
+    q16_t m1, m2;        /* kg: link masses (m2 includes sensor + wrist) */
+    q16_t lc1, lc2;      /* m: centre-of-mass distance from the proximal joint */
+    q16_t i1, i2;        /* kg*m^2: link inertia about its COM, vertical axis (rotor inertias included, see docs/arm.md) */
+} arm_params_t;
+
+typedef struct {
+    q16_t kp[ARM_DOF];      /* N*m/rad: position gains, diagonal Kp of eq. (29) */
+    q16_t kv[ARM_DOF];      /* N*m*s/rad: velocity gains, diagonal Kv */
+    q16_t tau_max[ARM_DOF]; /* N*m: torque limit, |tau| <= tau_max always */
+} arm_gains_t;
+
+void arm_params_default(arm_params_t *p);
+void arm_gains_default(arm_gains_t *g);
+
+/* Forward kinematics: end point (m). */
+void arm_fk(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t xy[2], fix_sat_t *sat);
+/* Jacobian dp/dtheta, row-major 2x2 (m/rad). */
+void arm_jacobian(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], fix_sat_t *sat);
+/* det J (m^2/rad^2) = l1 l2 sin(theta3). */
+q16_t arm_jacobian_det(const arm_params_t *p, const q16_t theta[ARM_DOF], fix_sat_t *sat);
+/* Inverse kinematics: elbow_up selects sign of theta3 (+1 or -1). FIX_EDOMAIN if
+ * xy is out of reach; theta unaltered then. */
+fix_err_t arm_ik(const arm_params_t *p, const q16_t xy[2], int elbow_sign, q16_t theta[ARM_DOF], fix_sat_t *sat);
+
+/* Model inertia matrix M(theta), row-major 2x2, kg*m^2. */
+void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], fix_sat_t *sat);
+/* Coriolis/centrifugal vector C(theta, theta_dot), N*m. */
+void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                  q16_t c[ARM_DOF], fix_sat_t *sat);
+
+/* Reference for one tick. */
+typedef struct {
+    q16_t theta[ARM_DOF];     /* rad */
+    q16_t theta_dot[ARM_DOF]; /* rad/s */
+    q16_t theta_ddot[ARM_DOF];/* rad/s^2 */
+} arm_ref_t;
+
+/* Feedforward torque controller, eq. (29):
+ *   tau = Kp(theta_d - theta) + Kv(theta_dot_d - theta_dot) + M^(theta_d) theta_ddot_d + C^(theta_d, theta_dot_d)
+ * clamped to +-tau_max (each clamp counted in *clamps if not NULL). */
+void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_t *ref,
+                     const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                     q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat);
+
+/* Stability bound of eq. (39) at one configuration: sigma_min(J Kp^-1 J^T), m/N. */
+q16_t arm_sigma_min_jkj(const arm_params_t *p, const arm_gains_t *g, const q16_t theta[ARM_DOF], fix_sat_t *sat);
+
+#endif

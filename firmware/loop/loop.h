@@ -1,0 +1,85 @@
+/*
+ * loop.h - one controller tick, as a pure function of its inputs: mode machine,
+ * state watchdog, input validation, the control law, output cleaning.
+ * The HAL (firmware/hal/) owns the clock and the bus and calls loop_step() once
+ * per tick; nothing here touches the OS. Modes and stop reasons use the same
+ * numbers as controller_status_t on the wire.
+ */
+#ifndef HC_LOOP_H
+#define HC_LOOP_H
+
+#include "arm/arm.h"
+#include "arm/traj.h"
+
+typedef enum {
+    LOOP_MODE_IDLE = 0, LOOP_MODE_TRACKING = 1, LOOP_MODE_CONTACT = 2,
+    LOOP_MODE_AT_GOAL = 3, LOOP_MODE_NO_PATH = 4, LOOP_MODE_SAFE_STOP = 5
+} loop_mode_t;
+
+typedef enum {
+    LOOP_STOP_NONE = 0, LOOP_STOP_STATE_TIMEOUT = 1, LOOP_STOP_STATE_INVALID = 2,
+    LOOP_STOP_TRACKING_ERROR = 3, LOOP_STOP_SATURATION = 4, LOOP_STOP_OPERATOR = 5
+} loop_stop_t;
+
+typedef struct {
+    int32_t period_us;              /* control period, microseconds (default 1000) */
+    int32_t state_timeout_us;       /* no valid state for longer -> SAFE_STOP */
+    q16_t   theta_min[ARM_DOF];     /* rad: accepted state range (joint limits + margin) */
+    q16_t   theta_max[ARM_DOF];
+    q16_t   theta_dot_max;          /* rad/s: |theta_dot| above this is invalid */
+    q16_t   track_err_max;          /* rad: |theta_d - theta| above this -> SAFE_STOP */
+    arm_params_t arm;
+    arm_gains_t  gains;
+} loop_config_t;
+
+/* The plant state as the HAL hands it over, already converted from the wire.
+ * conv_err != FIX_OK means the HAL's q16_from_f64_bits() refused a field
+ * (NaN, Inf, out of range): the loop rejects the state with that reason. */
+typedef struct {
+    int      present;               /* 1 if a new state message arrived for this tick */
+    int64_t  seq;                   /* its sequence number */
+    int64_t  utime;                 /* its time stamp, microseconds */
+    fix_err_t conv_err;             /* wire conversion result */
+    q16_t    theta[ARM_DOF];        /* rad */
+    q16_t    theta_dot[ARM_DOF];    /* rad/s */
+    q16_t    wrench[6];             /* N, N*m */
+} loop_input_t;
+
+typedef struct {
+    q16_t   tau[ARM_DOF];           /* N*m: always finite, |tau| <= tau_max; 0 when not controlling */
+    arm_ref_t ref;                  /* reference of this tick */
+    loop_mode_t mode;
+    loop_stop_t stop_reason;
+    const char *stop_detail;        /* static string, "" when running */
+} loop_output_t;
+
+typedef struct {
+    loop_config_t cfg;
+    traj_t        traj;
+    loop_mode_t   mode;
+    loop_stop_t   stop_reason;
+    const char   *stop_detail;
+    int64_t  tick;                  /* ticks executed */
+    int64_t  t_us;                  /* controller time, microseconds (tick * period) */
+    int64_t  last_state_t_us;       /* controller time of the last valid state */
+    int64_t  last_seq;              /* last accepted state seq, -1 before the first */
+    int      have_state;
+    q16_t    theta[ARM_DOF], theta_dot[ARM_DOF];  /* last valid state */
+    q16_t    track_err[ARM_DOF];    /* rad: theta_d - theta at the last tick */
+    int32_t  safe_stops;
+    int64_t  states_received, states_rejected;
+    uint32_t torque_clamps;
+    fix_sat_t sat;
+} loop_t;
+
+/* Validates cfg and traj (FIX_EDOMAIN on nonsense: period <= 0, min >= max, ...),
+ * stores them and clears state; mode IDLE until the first valid state. */
+fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj);
+void loop_config_default(loop_config_t *cfg);
+/* One tick at controller time l->t_us; advances t_us by period_us. */
+void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out);
+/* Latching operator stop. */
+void loop_request_stop(loop_t *l);
+const char *loop_mode_name(loop_mode_t m);
+
+#endif
