@@ -28,6 +28,9 @@ typedef struct {
     q16_t   theta_max[ARM_DOF];
     q16_t   theta_dot_max;          /* rad/s: |theta_dot| above this is invalid */
     q16_t   track_err_max;          /* rad: |theta_d - theta| above this -> SAFE_STOP */
+    q16_t   goal_tol;               /* rad: |theta_d - theta| at most this (both joints), trajectory
+                                       finished ... */
+    q16_t   goal_rate_tol;          /* rad/s: ... and |theta_dot| at most this -> AT_GOAL */
     arm_params_t arm;
     arm_gains_t  gains;
 } loop_config_t;
@@ -40,6 +43,12 @@ typedef struct {
     int64_t  seq;                   /* its sequence number */
     int64_t  utime;                 /* its time stamp, microseconds */
     fix_err_t conv_err;             /* wire conversion result */
+    int      conv_field;            /* with conv_err: which field failed, 1..10 =
+                                       theta[0..1], theta_dot[0..1], wrench[0..5]; 0 = not said */
+    int      wait_tick;             /* lockstep only: 1 = watchdog tick while the HAL waits for the
+                                       plant (present must be 0): the watchdog runs and controller
+                                       time advances, the trajectory clock does not, the previous
+                                       torque is repeated unless the loop stops */
     q16_t    theta[ARM_DOF];        /* rad */
     q16_t    theta_dot[ARM_DOF];    /* rad/s */
     q16_t    wrench[6];             /* N, N*m */
@@ -50,8 +59,11 @@ typedef struct {
     arm_ref_t ref;                  /* reference of this tick */
     loop_mode_t mode;
     loop_stop_t stop_reason;
-    const char *stop_detail;        /* static string, "" when running */
+    const char *stop_detail;        /* "" when running; points into the loop_t (valid while it
+                                       lives, fixed after the stop since SAFE_STOP latches) */
 } loop_output_t;
+
+#define LOOP_DETAIL_LEN 80
 
 typedef struct {
     loop_config_t cfg;
@@ -70,6 +82,14 @@ typedef struct {
     int64_t  states_received, states_rejected;
     uint32_t torque_clamps;
     fix_sat_t sat;
+    /* added by loop.c */
+    int64_t  traj_t_us;             /* us: trajectory clock, time since TRACKING began (not
+                                       advanced by wait ticks) */
+    int64_t  wait_ticks;            /* wait ticks executed (included in tick) */
+    int      last_input_bad;        /* 1 if the newest state message was rejected as invalid */
+    arm_ref_t ref;                  /* reference of the last tick */
+    q16_t    tau[ARM_DOF];          /* N*m: torque of the last tick */
+    char     detail[LOOP_DETAIL_LEN]; /* stop detail text, NUL-terminated */
 } loop_t;
 
 /* Validates cfg and traj (FIX_EDOMAIN on nonsense: period <= 0, min >= max, ...),
@@ -81,5 +101,6 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out);
 /* Latching operator stop. */
 void loop_request_stop(loop_t *l);
 const char *loop_mode_name(loop_mode_t m);
+const char *loop_stop_name(loop_stop_t r);
 
 #endif

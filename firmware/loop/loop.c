@@ -1,0 +1,445 @@
+/*
+ * loop.c - one controller tick: input validation, state watchdog, mode machine
+ * (IDLE -> TRACKING -> AT_GOAL, SAFE_STOP latching), eq. (29) along the
+ * trajectory, output cleaning. Pure function of (loop_t, loop_input_t); no OS,
+ * no floating point, no libc I/O. Stop details are formatted by the small
+ * integer formatter below into loop_t.detail.
+ *
+ * Tick rules (controller time now = l->t_us, advanced by period_us per tick):
+ * - A present state with seq <= last accepted seq is stale or a duplicate:
+ *   rejected, counted, and treated as absent (the watchdog keeps counting).
+ * - A present state that failed the wire conversion, lies outside
+ *   [theta_min, theta_max] or has |theta_dot| > theta_dot_max is rejected and
+ *   stops the loop in the same tick (STATE_INVALID, tau = 0).
+ * - Watchdog: after the first valid state, a tick without a valid state at
+ *   now - last_state_t_us > state_timeout_us stops the loop (STATE_TIMEOUT).
+ *   With period P and timeout N*P, a state accepted at tick k and none after
+ *   it: ticks k+1..k+N run, tick k+N+1 stops.
+ * - IDLE until the first valid state (tau = 0); that tick enters TRACKING with
+ *   the trajectory clock at 0 and already computes eq. (29).
+ * - TRACKING / AT_GOAL: reference = traj_eval(trajectory clock); if any
+ *   |theta_d - theta| > track_err_max -> SAFE_STOP (TRACKING_ERROR), else
+ *   tau = eq. (29) with the newest valid state. Trajectory finished, every
+ *   |theta_d - theta| <= goal_tol and every |theta_dot| <= goal_rate_tol ->
+ *   AT_GOAL, which keeps holding the final point with eq. (29).
+ * - SAFE_STOP latches (only loop_init leaves it); the first reason and detail
+ *   are kept. tau = -Kv theta_dot (damping brake) if the newest state message
+ *   was valid and is at most one period old, else tau = 0.
+ * - Every tau is clamped to +-tau_max (counted in torque_clamps).
+ */
+#include "loop/loop.h"
+
+/* ---- tiny formatter into a fixed buffer (always NUL-terminated) -------- */
+
+typedef struct {
+    char  *buf;
+    size_t len, cap;   /* cap includes the terminating NUL */
+} fmt_t;
+
+static void fmt_begin(fmt_t *f, char *buf, size_t cap)
+{
+    f->buf = buf;
+    f->cap = cap;
+    f->len = 0;
+    buf[0] = '\0';
+}
+
+static void fmt_str(fmt_t *f, const char *s)
+{
+    while (*s != '\0' && f->len + 1 < f->cap) {
+        f->buf[f->len++] = *s++;
+    }
+    f->buf[f->len] = '\0';
+}
+
+static void fmt_u64(fmt_t *f, uint64_t v)
+{
+    char tmp[21];
+    int n = 0;
+    do {
+        tmp[n++] = (char)('0' + (int)(v % 10u));
+        v /= 10u;
+    } while (v != 0u);
+    char out[22];
+    int k = 0;
+    while (n > 0) {
+        out[k++] = tmp[--n];
+    }
+    out[k] = '\0';
+    fmt_str(f, out);
+}
+
+static void fmt_i64(fmt_t *f, int64_t v)
+{
+    if (v < 0) {
+        fmt_str(f, "-");
+        fmt_u64(f, (uint64_t)0 - (uint64_t)v);
+    } else {
+        fmt_u64(f, (uint64_t)v);
+    }
+}
+
+/* q16 as a decimal with 3 digits after the point, rounded to nearest. */
+static void fmt_q16(fmt_t *f, q16_t x)
+{
+    int64_t a = x;
+    if (a < 0) {
+        fmt_str(f, "-");
+        a = -a;
+    }
+    int64_t ip = a >> Q16_FRAC_BITS;
+    int64_t fp = ((a & 0xFFFF) * 1000 + 32768) >> Q16_FRAC_BITS;
+    if (fp >= 1000) {
+        ip += 1;
+        fp -= 1000;
+    }
+    fmt_i64(f, ip);
+    fmt_str(f, ".");
+    char d[4] = { (char)('0' + (int)(fp / 100)), (char)('0' + (int)(fp / 10 % 10)),
+                  (char)('0' + (int)(fp % 10)), '\0' };
+    fmt_str(f, d);
+}
+
+/* microseconds as milliseconds, "21 ms" or "20.5 ms" (trailing zeros dropped). */
+static void fmt_ms(fmt_t *f, int64_t us)
+{
+    if (us < 0) {
+        fmt_str(f, "-");
+        us = -us;
+    }
+    fmt_i64(f, us / 1000);
+    int64_t r = us % 1000;
+    if (r != 0) {
+        char d[5] = { '.', (char)('0' + (int)(r / 100)), (char)('0' + (int)(r / 10 % 10)),
+                      (char)('0' + (int)(r % 10)), '\0' };
+        int end = 3;
+        while (d[end] == '0') {
+            d[end--] = '\0';
+        }
+        fmt_str(f, d);
+    }
+    fmt_str(f, " ms");
+}
+
+/* ---- names --------------------------------------------------------------- */
+
+const char *loop_mode_name(loop_mode_t m)
+{
+    switch (m) {
+    case LOOP_MODE_IDLE:      return "IDLE";
+    case LOOP_MODE_TRACKING:  return "TRACKING";
+    case LOOP_MODE_CONTACT:   return "CONTACT";
+    case LOOP_MODE_AT_GOAL:   return "AT_GOAL";
+    case LOOP_MODE_NO_PATH:   return "NO_PATH";
+    case LOOP_MODE_SAFE_STOP: return "SAFE_STOP";
+    }
+    return "UNKNOWN";
+}
+
+const char *loop_stop_name(loop_stop_t r)
+{
+    switch (r) {
+    case LOOP_STOP_NONE:           return "NONE";
+    case LOOP_STOP_STATE_TIMEOUT:  return "STATE_TIMEOUT";
+    case LOOP_STOP_STATE_INVALID:  return "STATE_INVALID";
+    case LOOP_STOP_TRACKING_ERROR: return "TRACKING_ERROR";
+    case LOOP_STOP_SATURATION:     return "SATURATION";
+    case LOOP_STOP_OPERATOR:       return "OPERATOR";
+    }
+    return "UNKNOWN";
+}
+
+/* Names of the loop_input_t fields by conv_field number (1-based). */
+static const char *const field_name[11] = {
+    "a field", "theta[0]", "theta[1]", "theta_dot[0]", "theta_dot[1]",
+    "wrench[0]", "wrench[1]", "wrench[2]", "wrench[3]", "wrench[4]", "wrench[5]"
+};
+
+/* ---- configuration --------------------------------------------------------- */
+
+void loop_config_default(loop_config_t *cfg)
+{
+    const q16_t margin = Q16_RATIO(1, 10);          /* 0.1 rad beyond the joint limits */
+    cfg->period_us = 1000;
+    cfg->state_timeout_us = 20000;
+    cfg->theta_min[0] = -Q16_PI - margin;           /* theta1 limits [-pi, pi] */
+    cfg->theta_max[0] = Q16_PI + margin;
+    cfg->theta_min[1] = -Q16_RATIO(28, 10) - margin; /* theta3 limits [-2.8, 2.8] */
+    cfg->theta_max[1] = Q16_RATIO(28, 10) + margin;
+    cfg->theta_dot_max = Q16_INT(20);
+    cfg->track_err_max = Q16_RATIO(35, 100);
+    cfg->goal_tol = Q16_RATIO(1, 100);
+    cfg->goal_rate_tol = Q16_RATIO(5, 100);
+    arm_params_default(&cfg->arm);
+    arm_gains_default(&cfg->gains);
+}
+
+static int config_ok(const loop_config_t *c)
+{
+    if (c->period_us <= 0 || c->state_timeout_us < c->period_us) {
+        return 0;
+    }
+    for (int i = 0; i < ARM_DOF; i++) {
+        if (c->theta_min[i] >= c->theta_max[i]) {
+            return 0;
+        }
+        if (c->gains.kp[i] < 0 || c->gains.kv[i] < 0 || c->gains.tau_max[i] <= 0) {
+            return 0;
+        }
+    }
+    if (c->theta_dot_max <= 0 || c->track_err_max <= 0 || c->goal_tol <= 0 || c->goal_rate_tol <= 0) {
+        return 0;
+    }
+    const arm_params_t *p = &c->arm;
+    if (p->l1 <= 0 || p->l2 <= 0 || p->m1 <= 0 || p->m2 <= 0 || p->i1 <= 0 || p->i2 <= 0 ||
+        p->lc1 < 0 || p->lc2 < 0) {
+        return 0;
+    }
+    return 1;
+}
+
+static int traj_ok(const loop_config_t *c, const traj_t *t)
+{
+    if (t->n < 1 || t->n > TRAJ_MAX_WAYPOINTS || t->total < 0) {
+        return 0;
+    }
+    for (int k = 0; k < t->n; k++) {
+        if (k > 0 && t->wp[k].duration <= 0) {
+            return 0;
+        }
+        for (int i = 0; i < ARM_DOF; i++) {
+            if (t->wp[k].theta[i] < c->theta_min[i] || t->wp[k].theta[i] > c->theta_max[i]) {
+                return 0;
+            }
+        }
+    }
+    return 1;
+}
+
+fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
+{
+    if (l == NULL || cfg == NULL || traj == NULL || !config_ok(cfg) || !traj_ok(cfg, traj)) {
+        return FIX_EDOMAIN;
+    }
+    /* Field-by-field clear: no libc, no compound literal of a large struct. */
+    unsigned char *b = (unsigned char *)l;
+    for (size_t k = 0; k < sizeof *l; k++) {
+        b[k] = 0;
+    }
+    l->cfg = *cfg;
+    l->traj = *traj;
+    l->mode = LOOP_MODE_IDLE;
+    l->stop_reason = LOOP_STOP_NONE;
+    l->stop_detail = l->detail;
+    l->last_seq = -1;
+    l->ref.theta[0] = traj->wp[0].theta[0];
+    l->ref.theta[1] = traj->wp[0].theta[1];
+    return FIX_OK;
+}
+
+/* ---- the tick ---------------------------------------------------------------- */
+
+/* Enters SAFE_STOP; returns 1 if this call made the transition (the caller
+ * then writes the detail), 0 if the loop was already stopped. */
+static int stop_begin(loop_t *l, loop_stop_t reason, fmt_t *f)
+{
+    if (l->mode == LOOP_MODE_SAFE_STOP) {
+        return 0;
+    }
+    l->mode = LOOP_MODE_SAFE_STOP;
+    l->stop_reason = reason;
+    l->safe_stops = l->safe_stops < INT32_MAX ? l->safe_stops + 1 : INT32_MAX;
+    fmt_begin(f, l->detail, sizeof l->detail);
+    return 1;
+}
+
+void loop_request_stop(loop_t *l)
+{
+    fmt_t f;
+    if (stop_begin(l, LOOP_STOP_OPERATOR, &f)) {
+        fmt_str(&f, "stop requested by the operator");
+    }
+}
+
+/* Checks a present, non-stale state; on failure stops the loop with a detail. */
+static int state_accept(loop_t *l, const loop_input_t *in)
+{
+    fmt_t f;
+    const loop_config_t *c = &l->cfg;
+    if (in->conv_err != FIX_OK) {
+        if (stop_begin(l, LOOP_STOP_STATE_INVALID, &f)) {
+            int k = (in->conv_field >= 1 && in->conv_field <= 10) ? in->conv_field : 0;
+            fmt_str(&f, "ARM_STATE ");
+            fmt_str(&f, field_name[k]);
+            if (in->conv_err == FIX_ENAN) {
+                fmt_str(&f, " is NaN/Inf");
+            } else if (in->conv_err == FIX_ERANGE) {
+                fmt_str(&f, " is beyond the Q15.16 range");
+            } else {
+                fmt_str(&f, " not convertible");
+            }
+            fmt_str(&f, " (seq ");
+            fmt_i64(&f, in->seq);
+            fmt_str(&f, ")");
+        }
+        return 0;
+    }
+    for (int i = 0; i < ARM_DOF; i++) {
+        if (in->theta[i] < c->theta_min[i] || in->theta[i] > c->theta_max[i]) {
+            if (stop_begin(l, LOOP_STOP_STATE_INVALID, &f)) {
+                fmt_str(&f, "ARM_STATE ");
+                fmt_str(&f, field_name[1 + i]);
+                fmt_str(&f, " = ");
+                fmt_q16(&f, in->theta[i]);
+                fmt_str(&f, " rad out of range [");
+                fmt_q16(&f, c->theta_min[i]);
+                fmt_str(&f, ", ");
+                fmt_q16(&f, c->theta_max[i]);
+                fmt_str(&f, "]");
+            }
+            return 0;
+        }
+    }
+    for (int i = 0; i < ARM_DOF; i++) {
+        q16_t a = q16_sabs(in->theta_dot[i], &l->sat);
+        if (a > c->theta_dot_max) {
+            if (stop_begin(l, LOOP_STOP_STATE_INVALID, &f)) {
+                fmt_str(&f, "ARM_STATE ");
+                fmt_str(&f, field_name[3 + i]);
+                fmt_str(&f, " = ");
+                fmt_q16(&f, in->theta_dot[i]);
+                fmt_str(&f, " rad/s beyond +-");
+                fmt_q16(&f, c->theta_dot_max);
+            }
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static q16_t clamp_count(q16_t x, q16_t lim, uint32_t *clamps)
+{
+    if (x > lim || x < -lim) {
+        (*clamps)++;
+        return x > lim ? lim : -lim;
+    }
+    return x;
+}
+
+/* Reference, tracking check and eq. (29) for TRACKING / AT_GOAL. */
+static void track(loop_t *l, q16_t tau[ARM_DOF])
+{
+    const loop_config_t *c = &l->cfg;
+    arm_ref_t ref;
+    int moving = traj_eval(&l->traj, l->traj_t_us, &ref, &l->sat);
+    l->traj_t_us += c->period_us;
+    l->ref = ref;
+    int near = 1;
+    for (int i = 0; i < ARM_DOF; i++) {
+        l->track_err[i] = q16_ssub(ref.theta[i], l->theta[i], &l->sat);
+        q16_t a = q16_sabs(l->track_err[i], &l->sat);
+        if (a > c->track_err_max) {
+            fmt_t f;
+            if (stop_begin(l, LOOP_STOP_TRACKING_ERROR, &f)) {
+                fmt_str(&f, "tracking error theta[");
+                fmt_i64(&f, i);
+                fmt_str(&f, "] = ");
+                fmt_q16(&f, l->track_err[i]);
+                fmt_str(&f, " rad beyond +-");
+                fmt_q16(&f, c->track_err_max);
+            }
+            return;
+        }
+        if (a > c->goal_tol || q16_sabs(l->theta_dot[i], &l->sat) > c->goal_rate_tol) {
+            near = 0;
+        }
+    }
+    arm_torque_eq29(&c->arm, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
+    if (!moving && near && l->mode == LOOP_MODE_TRACKING) {
+        l->mode = LOOP_MODE_AT_GOAL;
+    }
+}
+
+void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
+{
+    const loop_config_t *c = &l->cfg;
+    const int64_t now = l->t_us;
+    const int wait = !in->present && in->wait_tick;
+    int fresh = 0;
+    fmt_t f;
+
+    if (in->present) {
+        if (in->seq <= l->last_seq) {
+            l->states_rejected++;                 /* stale or duplicate: as if absent */
+        } else if (!state_accept(l, in)) {
+            l->states_rejected++;
+            l->last_input_bad = 1;
+        } else {
+            for (int i = 0; i < ARM_DOF; i++) {
+                l->theta[i] = in->theta[i];
+                l->theta_dot[i] = in->theta_dot[i];
+            }
+            l->last_seq = in->seq;
+            l->last_state_t_us = now;
+            l->have_state = 1;
+            l->last_input_bad = 0;
+            l->states_received++;
+            fresh = 1;
+        }
+    }
+
+    if (l->have_state && !fresh && now - l->last_state_t_us > c->state_timeout_us) {
+        if (stop_begin(l, LOOP_STOP_STATE_TIMEOUT, &f)) {
+            fmt_str(&f, "no valid ARM_STATE for ");
+            fmt_ms(&f, now - l->last_state_t_us);
+            fmt_str(&f, " (timeout ");
+            fmt_ms(&f, c->state_timeout_us);
+            fmt_str(&f, ")");
+        }
+    }
+
+    if (l->mode == LOOP_MODE_IDLE && fresh) {
+        l->mode = LOOP_MODE_TRACKING;
+        l->traj_t_us = 0;
+    }
+
+    q16_t tau[ARM_DOF] = { 0, 0 };
+    switch (l->mode) {
+    case LOOP_MODE_TRACKING:
+    case LOOP_MODE_AT_GOAL:
+    case LOOP_MODE_CONTACT:
+        if (wait) {
+            tau[0] = l->tau[0];
+            tau[1] = l->tau[1];
+        } else {
+            track(l, tau);
+        }
+        break;
+    case LOOP_MODE_IDLE:
+    case LOOP_MODE_NO_PATH:
+    case LOOP_MODE_SAFE_STOP:
+        break;
+    }
+
+    if (l->mode == LOOP_MODE_SAFE_STOP) {
+        int brake = l->have_state && !l->last_input_bad && now - l->last_state_t_us <= c->period_us;
+        for (int i = 0; i < ARM_DOF; i++) {
+            tau[i] = brake ? q16_sneg(q16_smul(c->gains.kv[i], l->theta_dot[i], &l->sat), &l->sat) : 0;
+        }
+    }
+    for (int i = 0; i < ARM_DOF; i++) {
+        tau[i] = clamp_count(tau[i], c->gains.tau_max[i], &l->torque_clamps);
+        l->tau[i] = tau[i];
+        out->tau[i] = tau[i];
+    }
+    out->ref = l->ref;
+    out->mode = l->mode;
+    out->stop_reason = l->stop_reason;
+    out->stop_detail = l->mode == LOOP_MODE_SAFE_STOP ? l->detail : "";
+
+    l->tick++;
+    if (wait) {
+        l->wait_ticks++;
+    }
+    l->t_us += c->period_us;
+}
