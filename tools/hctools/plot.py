@@ -1,0 +1,213 @@
+"""Plots of one run from its LCM log: PNGs next to summary.json.
+
+joints.png          commanded (theta_d) vs actual joint angles, both joints
+tracking_error.png  theta_d - theta of each command against the state it answered
+torques.png         commanded torque vs torque the sim applied
+timing.png          tick_us histogram and over time, cumulative deadline misses
+workspace.png       end-point path (actual and commanded) with the arm drawn at a few instants
+"""
+import os
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import logread  # noqa: E402
+
+L1, L2 = 0.50, 0.45   # m, docs/interfaces.md
+JOINTS = ('joint 1 ($\\theta_1$)', 'joint 3 ($\\theta_3$)')
+MODE_COLORS = {5: '#d62728', 0: '#7f7f7f'}
+
+
+def fk(theta):
+    t1, t3 = theta[:, 0], theta[:, 1]
+    elbow = np.stack([L1 * np.cos(t1), L1 * np.sin(t1)], axis=1)
+    tip = elbow + np.stack([L2 * np.cos(t1 + t3), L2 * np.sin(t1 + t3)], axis=1)
+    return elbow, tip
+
+
+def _shade_modes(ax, t, mode):
+    """Background bands where the firmware was in SAFE_STOP (red) or IDLE (grey)."""
+    if len(t) == 0:
+        return
+    edges = np.flatnonzero(np.diff(mode)) + 1
+    starts = np.concatenate([[0], edges])
+    ends = np.concatenate([edges, [len(t) - 1]])
+    labelled = set()
+    for a, b in zip(starts, ends):
+        m = int(mode[a])
+        if m in MODE_COLORS:
+            lab = logread.MODE_NAMES[m] if m not in labelled else None
+            labelled.add(m)
+            ax.axvspan(t[a], t[b], color=MODE_COLORS[m], alpha=0.12, lw=0, label=lab)
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_run(outdir, rl=None, title=None):
+    """Writes the PNGs into outdir (reads outdir/run.lcmlog unless rl is given); returns paths."""
+    if rl is None:
+        rl = logread.read_log(os.path.join(outdir, 'run.lcmlog'))
+    title = title or os.path.basename(os.path.normpath(outdir))
+    st, cm = rl.state, rl.command
+    files = []
+    tr = logread.tracking(rl)
+    ts = st['utime'] / 1e6
+    if tr is not None:
+        tc = tr['t']
+        ci = tr['ci']
+        mode_c = cm['mode'][ci]
+    else:
+        tc, ci, mode_c = np.zeros(0), np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+
+    # joints
+    fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for j, ax in enumerate(axs):
+        ax.plot(ts, st['theta'][:, j], label='actual $\\theta$ (ARM_STATE)', lw=1.4)
+        if len(ci):
+            ax.plot(tc, cm['theta_d'][ci, j], '--', label='commanded $\\theta_d$ (ARM_COMMAND)',
+                    lw=1.2)
+        _shade_modes(ax, tc, mode_c)
+        ax.set_ylabel(f'{JOINTS[j]} [rad]')
+        ax.grid(alpha=0.3)
+        ax.legend(loc='best', fontsize=8)
+    axs[-1].set_xlabel('simulated time [s]')
+    axs[0].set_title(f'{title}: joint angles, commanded vs actual')
+    files.append(_save(fig, os.path.join(outdir, 'joints.png')))
+
+    # tracking error
+    fig, ax = plt.subplots(figsize=(9, 4))
+    if tr is not None:
+        for j in range(2):
+            ax.plot(tc, 1e3 * tr['err'][:, j], label=f'{JOINTS[j]}', lw=1.0)
+        _shade_modes(ax, tc, mode_c)
+    ax.set_xlabel('simulated time [s]')
+    ax.set_ylabel('$\\theta_d - \\theta$ [mrad]')
+    ax.set_title(f'{title}: tracking error (command vs the state it answered)')
+    ax.grid(alpha=0.3)
+    ax.legend(loc='best', fontsize=8)
+    files.append(_save(fig, os.path.join(outdir, 'tracking_error.png')))
+
+    # torques
+    fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for j, ax in enumerate(axs):
+        if len(ci):
+            ax.plot(tc, cm['tau'][ci, j], label='commanded $\\tau$ (ARM_COMMAND)', lw=1.2)
+        ax.plot(ts, st['tau_applied'][:, j], '--', label='applied (ARM_STATE.tau_applied)',
+                lw=1.0)
+        _shade_modes(ax, tc, mode_c)
+        ax.set_ylabel(f'{JOINTS[j]} [N m]')
+        ax.grid(alpha=0.3)
+        ax.legend(loc='best', fontsize=8)
+    axs[-1].set_xlabel('simulated time [s]')
+    axs[0].set_title(f'{title}: joint torques, commanded vs applied')
+    files.append(_save(fig, os.path.join(outdir, 'torques.png')))
+
+    # timing
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+    tick = cm['tick_us']
+    t0 = min([x[0] for x in (cm['t_log'], st['t_log']) if len(x)] or [0])
+    tw = (cm['t_log'] - t0) / 1e6
+    if len(tick):
+        axs[0].hist(tick, bins=min(60, max(5, len(np.unique(tick)))), color='#1f77b4')
+        axs[0].set_yscale('log')
+        axs[1].plot(tw, tick, '.', ms=1.5)
+    period = None
+    if rl.ctrl_status:
+        period = rl.ctrl_status[-1].tick_period_us
+        for ax in axs[:2]:
+            (ax.axvline if ax is axs[0] else ax.axhline)(period, color='r', ls='--', lw=1,
+                                                          label=f'period {period} us')
+            ax.legend(fontsize=8)
+        tsw = (np.array(rl.ctrl_status_t_log) - t0) / 1e6
+        axs[2].step(tsw, [s.deadline_misses for s in rl.ctrl_status], where='post')
+    axs[0].set_xlabel('tick duration [us]')
+    axs[0].set_ylabel('ticks')
+    axs[0].set_title('tick_us histogram')
+    axs[1].set_xlabel('wall time since start [s]')
+    axs[1].set_ylabel('tick duration [us]')
+    axs[1].set_title('tick_us over time')
+    axs[2].set_xlabel('wall time since start [s]')
+    axs[2].set_ylabel('deadline misses (cumulative)')
+    axs[2].set_title('deadline misses (CONTROLLER_STATUS)')
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f'{title}: firmware tick timing')
+    files.append(_save(fig, os.path.join(outdir, 'timing.png')))
+
+    # workspace
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ok = np.isfinite(st['theta']).all(axis=1)
+    th = st['theta'][ok]
+    if len(th):
+        elbow, tip = fk(th)
+        ep = st['endpoint'][ok]
+        off = np.zeros(2)
+        if np.isfinite(ep).all() and np.abs(ep).sum() > 0:
+            d = ep - tip
+            if np.std(d, axis=0).max() < 1e-3:      # same kinematics, maybe another base
+                off = d.mean(axis=0)
+            ax.plot(ep[:, 0], ep[:, 1], lw=1.6, label='end point (ARM_STATE.endpoint)')
+        else:
+            ax.plot(tip[:, 0] + off[0], tip[:, 1] + off[1], lw=1.6,
+                    label='end point (forward kinematics of $\\theta$)')
+        if len(ci):
+            okd = np.isfinite(cm['theta_d'][ci]).all(axis=1)
+            _, tipd = fk(cm['theta_d'][ci][okd])
+            ax.plot(tipd[:, 0] + off[0], tipd[:, 1] + off[1], '--', lw=1.0,
+                    label='commanded (forward kinematics of $\\theta_d$)')
+        idx = np.linspace(0, len(th) - 1, 6).astype(int)
+        cmap = plt.get_cmap('viridis')
+        tsok = ts[ok]
+        for n, i in enumerate(idx):
+            c = cmap(n / max(1, len(idx) - 1))
+            xs = [off[0], elbow[i, 0] + off[0], tip[i, 0] + off[0]]
+            ys = [off[1], elbow[i, 1] + off[1], tip[i, 1] + off[1]]
+            ax.plot(xs, ys, '-o', color=c, lw=3, ms=5, alpha=0.8, label=f'arm at t = {tsok[i]:.1f} s')
+        ax.plot([off[0]], [off[1]], 'ks', ms=8)
+    reach = L1 + L2
+    circ = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(reach * np.cos(circ), reach * np.sin(circ), ':', color='grey', lw=0.8,
+            label=f'reach {reach:.2f} m')
+    ax.set_aspect('equal')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_title(f'{title}: end-point path in the workspace')
+    ax.grid(alpha=0.3)
+    ax.legend(loc='lower left', fontsize=7)
+    files.append(_save(fig, os.path.join(outdir, 'workspace.png')))
+    return files
+
+
+def main(argv=None):
+    import argparse
+    import sys
+    ap = argparse.ArgumentParser(prog='tools/plot', description='PNG plots of a run from its '
+                                 'LCM log, written next to summary.json')
+    ap.add_argument('path', help='a run folder (with run.lcmlog) or an LCM log file')
+    ap.add_argument('--out', help='folder for the PNGs (default: the run folder / the log\'s folder)')
+    a = ap.parse_args(argv)
+    if os.path.isdir(a.path):
+        log = os.path.join(a.path, 'run.lcmlog')
+        outdir = a.out or a.path
+    else:
+        log = a.path
+        outdir = a.out or os.path.dirname(os.path.abspath(a.path))
+    if not os.path.isfile(log):
+        print(f'plot: error: no LCM log at {log}', file=sys.stderr)
+        return 2
+    os.makedirs(outdir, exist_ok=True)
+    rl = logread.read_log(log)
+    if not rl.counts:
+        print(f'plot: error: {log} holds no messages', file=sys.stderr)
+        return 1
+    for f in plot_run(outdir, rl, title=os.path.basename(os.path.normpath(
+            a.path if os.path.isdir(a.path) else os.path.dirname(os.path.abspath(a.path))))):
+        print(f)
+    return 0

@@ -1,0 +1,550 @@
+"""tools/run: one scenario end to end (lcm-logger, firmware, sim), summary.json, plots.
+
+Process handling: every child runs in its own session (process group), so a Ctrl-C at the
+terminal reaches only tools/run, which then stops the children in order; each child also
+gets PR_SET_PDEATHSIG=SIGTERM, so even a SIGKILL of tools/run leaves no orphans. A child
+that exits early stops the run (failed, with its exit code and the last lines of its log).
+
+Order: logger (until it demonstrably writes), firmware, sim; when the sim publishes its
+final SIM_STATUS (or exits) the firmware gets SIGINT and publishes its final
+CONTROLLER_STATUS; then the logger gets SIGINT and closes the log.
+"""
+import argparse
+import ctypes
+import datetime
+import fcntl
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+from . import ROOT, use_generated_types
+from . import scenario as scn
+
+SIM_BIN = os.path.join(ROOT, 'build', 'bin', 'sim')
+FW_BIN = os.path.join(ROOT, 'build', 'bin', 'firmware')
+LOGGER_BIN = os.path.join(ROOT, '.venv', 'lcm', 'bin', 'lcm-logger')
+PORT_RANGE = (17000, 19999)
+LOCK_DIR = '/tmp/hc-lcm-ports'
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _udp_ports_in_use():
+    used = set()
+    for f in ('/proc/net/udp', '/proc/net/udp6'):
+        try:
+            with open(f) as fh:
+                next(fh)
+                for line in fh:
+                    local = line.split()[1]
+                    used.add(int(local.rsplit(':', 1)[1], 16))
+        except (OSError, StopIteration, ValueError, IndexError):
+            pass
+    return used
+
+
+def _lock_port(port):
+    """An open file holding an exclusive lock for the port, or None if another run has it."""
+    os.makedirs(LOCK_DIR, exist_ok=True)
+    fd = os.open(os.path.join(LOCK_DIR, f'{port}.lock'), os.O_CREAT | os.O_RDWR, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def pick_port(rng=None):
+    """(port, lock fd): a UDP port in PORT_RANGE no socket on this host has bound and no
+    other tools/run holds."""
+    rng = rng or random.Random()
+    used = _udp_ports_in_use()
+    cands = [p for p in range(PORT_RANGE[0], PORT_RANGE[1] + 1) if p not in used]
+    rng.shuffle(cands)
+    for p in cands[:200]:
+        fd = _lock_port(p)
+        if fd is not None:
+            if p in _udp_ports_in_use():
+                os.close(fd)
+                continue
+            return p, fd
+    raise RuntimeError('no free LCM port in %d-%d' % PORT_RANGE)
+
+
+_libc = None
+
+
+def _child_setup(parent_pid):
+    def fn():
+        os.setsid()
+        try:
+            global _libc
+            if _libc is None:
+                _libc = ctypes.CDLL(None, use_errno=True)
+            _libc.prctl(1, signal.SIGTERM, 0, 0, 0)   # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+        if os.getppid() != parent_pid:               # parent already gone
+            os._exit(1)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    return fn
+
+
+class Child:
+    def __init__(self, name, argv, logdir, env=None):
+        self.name, self.argv = name, argv
+        self.log_path = os.path.join(logdir, f'{name}.log')
+        self.logf = open(self.log_path, 'wb')
+        self.logf.write(('$ ' + ' '.join(argv) + '\n').encode())
+        self.logf.flush()
+        self.proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=self.logf,
+                                     stderr=subprocess.STDOUT, cwd=ROOT, env=env,
+                                     preexec_fn=_child_setup(os.getpid()))
+        self.pgid = self.proc.pid
+        self.t_start = time.monotonic()
+        self.t_exit = None
+        self.signals = []
+
+    def poll(self):
+        rc = self.proc.poll()
+        if rc is not None and self.t_exit is None:
+            self.t_exit = time.monotonic()
+        return rc
+
+    @property
+    def running(self):
+        return self.poll() is None
+
+    def signal(self, sig):
+        if self.running:
+            self.signals.append(signal.Signals(sig).name)
+            try:
+                os.killpg(self.pgid, sig)
+            except ProcessLookupError:
+                pass
+
+    def kill_group(self):
+        """SIGKILL whatever is left of the child's process group (also after it exited)."""
+        try:
+            os.killpg(self.pgid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        if self.proc.poll() is None:
+            try:
+                self.proc.wait(2)
+            except subprocess.TimeoutExpired:
+                pass
+        self.poll()
+
+    def tail(self, n=12):
+        try:
+            with open(self.log_path, 'rb') as fh:
+                lines = fh.read().decode(errors='replace').splitlines()
+        except OSError:
+            return []
+        return lines[1:][-n:]
+
+    def exit_desc(self):
+        rc = self.proc.returncode
+        if rc is None:
+            return 'still running'
+        if rc < 0:
+            return f'killed by {signal.Signals(-rc).name}'
+        return f'exit code {rc}'
+
+
+class Runner:
+    def __init__(self, sc, outdir, quiet=False):
+        self.sc, self.outdir, self.quiet = sc, outdir, quiet
+        self.children = {}
+        self.interrupts = 0
+        self.failures = []
+        self.last_sim = None
+        self.last_ctrl = None
+        self.final_sim = None
+        self.final_ctrl = None
+        self.fw_ready = False
+        self.port_fd = None
+        self.hc = use_generated_types()
+
+    # -- signals ------------------------------------------------------------------------
+    def _on_signal(self, signum, frame):
+        self.interrupts += 1
+        if self.interrupts == 1:
+            self.say(f'run: {signal.Signals(signum).name}: stopping the run')
+        else:
+            self.say('run: second interrupt: killing every child')
+            for c in self.children.values():
+                c.kill_group()
+
+    def say(self, msg):
+        if not self.quiet:
+            print(msg, flush=True)
+
+    # -- bus -------------------------------------------------------------------------------
+    def _on_ctrl(self, ch, data):
+        try:
+            m = self.hc.controller_status_t.decode(data)
+        except ValueError:
+            return
+        self.fw_ready = True
+        self.last_ctrl = m
+        if m.is_final:
+            self.final_ctrl = m
+
+    def _on_sim(self, ch, data):
+        try:
+            m = self.hc.sim_status_t.decode(data)
+        except ValueError:
+            return
+        self.last_sim = m
+        if m.is_final:
+            self.final_sim = m
+
+    def pump(self, seconds):
+        end = time.monotonic() + seconds
+        while True:
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            self.lc.handle_timeout(max(1, int(min(left, 0.1) * 1000)))
+
+    def _wait(self, child, seconds):
+        """Waits up to `seconds` for the child to exit, handling bus traffic meanwhile."""
+        end = time.monotonic() + seconds
+        while child.running and time.monotonic() < end:
+            self.lc.handle_timeout(20)
+        return not child.running
+
+    def _stop(self, child, first_sig, grace):
+        if child is None:
+            return
+        if child.running:
+            child.signal(first_sig)
+            if not self._wait(child, grace):
+                child.signal(signal.SIGTERM)
+                if not self._wait(child, 2.0):
+                    child.signal(signal.SIGKILL)
+                    self._wait(child, 2.0)
+        child.kill_group()
+
+    def _early_exit(self, who):
+        c = self.children[who]
+        self.failures.append(f'{who} exited early ({c.exit_desc()})')
+        return False
+
+    # -- the run ---------------------------------------------------------------------------
+    def run(self):
+        import lcm
+        sc = self.sc
+        if sc['lcm_port']:
+            self.port = sc['lcm_port']
+            if self.port in _udp_ports_in_use():
+                self.say(f'run: warning: UDP port {self.port} is already bound on this host; '
+                         f'another LCM process may share the bus')
+        else:
+            self.port, self.port_fd = pick_port()
+        self.url = sc.lcm_url(self.port)
+        self.log_file = os.path.join(self.outdir, 'run.lcmlog')
+        self.lc = lcm.LCM(self.url)
+        self.lc.subscribe('CONTROLLER_STATUS', self._on_ctrl)
+        self.lc.subscribe('SIM_STATUS', self._on_sim)
+        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM,
+                                                              signal.SIGHUP)}
+        self.t_sim_start = self.t_sim_end = None
+        try:
+            self._sequence()
+        finally:
+            self._shutdown()
+            for s, h in old.items():
+                signal.signal(s, h)
+            if self.port_fd is not None:
+                os.close(self.port_fd)
+
+    def _alive(self, names):
+        for n in names:
+            if not self.children[n].running:
+                return self._early_exit(n)
+        if self.interrupts:
+            self.failures.append('interrupted')
+            return False
+        return True
+
+    def _sequence(self):
+        sc = self.sc
+        self.say(f"run: scenario {sc.name} ({sc.path}), clock {sc['clock']}, "
+                 f"{scn.KEYS['duration'].format(sc['duration'])} s, bus {self.url}")
+        self.say(f'run: output {self.outdir}')
+        self.children['logger'] = Child('logger', [LOGGER_BIN, f'--lcm-url={self.url}', '-f',
+                                                   '--flush-interval=50', self.log_file],
+                                        self.outdir)
+        # The logger listens once a probe message shows up in its file.
+        from .logread import PROBE_CHANNEL
+        t_end = time.monotonic() + 10.0
+        while True:
+            self.lc.publish(PROBE_CHANNEL, b'tools/run')
+            self.pump(0.05)
+            if os.path.exists(self.log_file) and os.path.getsize(self.log_file) > 0:
+                break
+            if not self._alive(['logger']):
+                return
+            if time.monotonic() > t_end:
+                self.failures.append('lcm-logger wrote nothing within 10 s')
+                return
+        self.children['firmware'] = Child('firmware', sc.firmware_argv(FW_BIN, self.url),
+                                          self.outdir)
+        t_end = time.monotonic() + 0.5    # until its first status, at most this long
+        while not self.fw_ready and time.monotonic() < t_end:
+            self.lc.handle_timeout(20)
+            if not self._alive(['logger', 'firmware']):
+                return
+        if not self._alive(['logger', 'firmware']):
+            return
+        self.children['sim'] = Child('sim', sc.sim_argv(SIM_BIN, self.url), self.outdir)
+        self.t_sim_start = time.monotonic()
+        timeout = sc.wall_timeout()
+        next_progress = self.t_sim_start + 1.0
+        sim = self.children['sim']
+        while True:
+            self.lc.handle_timeout(50)
+            now = time.monotonic()
+            if self.final_sim is not None and self.children['firmware'].running \
+                    and not self.children['firmware'].signals:
+                # The plant is done: stop the firmware before its watchdog sees the silence.
+                self.children['firmware'].signal(signal.SIGINT)
+            if not sim.running:
+                self.t_sim_end = sim.t_exit
+                break
+            if not self._alive(['logger']):
+                return
+            fw = self.children['firmware']
+            if not fw.running and not fw.signals:
+                self._early_exit('firmware')
+                return
+            if self.interrupts:
+                self.failures.append('interrupted')
+                return
+            if now - self.t_sim_start > timeout:
+                self.failures.append(f'wall timeout: the sim was still running after '
+                                     f'{timeout:.0f} s')
+                return
+            if now >= next_progress:
+                next_progress += 1.0
+                self._progress(now)
+        self._progress(time.monotonic(), final=True)
+
+    def _progress(self, now, final=False):
+        s, c = self.last_sim, self.last_ctrl
+        t = f'{s.utime / 1e6:6.2f}' if s else '  -   '
+        mode = c.mode_name if c else '-'
+        err = ''
+        if c:
+            err = f'  err {c.tracking_err[0]:+.4f} {c.tracking_err[1]:+.4f} rad'
+            if c.stop_reason:
+                err += f'  stop {c.stop_detail or c.stop_reason}'
+        rtf = f'  x{s.realtime_factor:.2f} real time' if s else ''
+        wall = now - self.t_sim_start
+        self.say(f"run: wall {wall:5.1f} s  sim {t} / "
+                 f"{scn.KEYS['duration'].format(self.sc['duration'])} s  {mode}{rtf}{err}"
+                 + ('  (sim finished)' if final else ''))
+
+    def _shutdown(self):
+        ch = self.children
+        if 'sim' in ch:
+            self._stop(ch['sim'], signal.SIGINT, 3.0)
+            if self.t_sim_end is None:
+                self.t_sim_end = ch['sim'].t_exit or time.monotonic()
+        if 'firmware' in ch:
+            self._stop(ch['firmware'], signal.SIGINT, 5.0)
+        if 'logger' in ch:
+            if ch['logger'].running:
+                self.pump(0.3)   # let the logger take the last status messages
+            self._stop(ch['logger'], signal.SIGINT, 5.0)
+        for c in ch.values():
+            c.kill_group()
+            c.logf.close()
+
+
+def _outdir(name, given):
+    if given:
+        d = given
+    else:
+        stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+        d = os.path.join(ROOT, 'out', f'{name}-{stamp}')
+        n = 1
+        while os.path.exists(d):
+            n += 1
+            d = os.path.join(ROOT, 'out', f'{name}-{stamp}-{n}')
+    os.makedirs(d, exist_ok=True)
+    for f in os.listdir(d):
+        if f in ('run.lcmlog', 'summary.json', 'scenario.txt') or f.endswith(('.png', '.log')):
+            os.remove(os.path.join(d, f))
+    return os.path.abspath(d)
+
+
+def build_summary(r, sc):
+    from . import logread
+    s = {'scenario': sc.name, 'scenario_file': os.path.relpath(sc.path, ROOT)
+         if os.path.abspath(sc.path).startswith(ROOT) else sc.path,
+         'description': sc['description'], 'clock': sc['clock'], 'lcm_url': r.url,
+         'log_file': r.log_file}
+    wall = (r.t_sim_end - r.t_sim_start) if (r.t_sim_start and r.t_sim_end) else None
+    fs, fc = r.final_sim, r.final_ctrl
+    s['ok'] = False
+    s['failures'] = list(r.failures)
+    s['exit_codes'] = {n: c.proc.returncode for n, c in r.children.items()}
+    s['signals_sent'] = {n: c.signals for n, c in r.children.items()}
+    rl = None
+    if os.path.exists(r.log_file) and os.path.getsize(r.log_file) > 0:
+        try:
+            rl = logread.read_log(r.log_file)
+        except (OSError, ValueError) as e:
+            s['failures'].append(f'cannot read the log: {e}')
+    # final status messages: from the log (authoritative), else what tools/run saw live
+    if rl is not None:
+        fs = rl.final_sim_status() or fs
+        fc = rl.final_ctrl_status() or fc
+    last_c = fc or r.last_ctrl
+    last_s = fs or r.last_sim
+    s['sim_seconds'] = (last_s.utime / 1e6) if last_s else None
+    s['wall_seconds'] = wall
+    s['realtime_factor'] = (s['sim_seconds'] / wall) if (wall and s['sim_seconds']) else None
+    s['final_controller_status'] = fc is not None
+    s['final_sim_status'] = fs is not None
+    if last_c:
+        s.update({'ticks': last_c.tick, 'deadline_misses': last_c.deadline_misses,
+                  'max_tick_us': last_c.max_tick_us, 'tick_period_us': last_c.tick_period_us,
+                  'mode_final': last_c.mode_name or logread.MODE_NAMES.get(last_c.mode),
+                  'safe_stops': last_c.safe_stops,
+                  'stop_reason': logread.STOP_NAMES.get(last_c.stop_reason, str(last_c.stop_reason)),
+                  'stop_detail': last_c.stop_detail,
+                  'states_received': last_c.states_received,
+                  'states_rejected': last_c.states_rejected,
+                  'saturations': last_c.saturations})
+    if last_s:
+        s['sim_status'] = logread.SIM_STATUS_NAMES.get(last_s.status, str(last_s.status))
+        s['sim_detail'] = last_s.detail
+        s['sim'] = {'physics_steps': last_s.physics_steps, 'physics_hz': last_s.physics_hz,
+                    'control_hz': last_s.control_hz, 'lockstep': last_s.lockstep,
+                    'realtime_factor': last_s.realtime_factor,
+                    'kinetic_energy': last_s.kinetic_energy,
+                    'commands_received': last_s.commands_received,
+                    'commands_rejected': last_s.commands_rejected,
+                    'command_timeouts': last_s.command_timeouts}
+    pub = {}
+    for m in (fc, fs):
+        if m is not None:
+            for chn, n in zip(m.published_channel, m.published_count):
+                pub[chn] = pub.get(chn, 0) + int(n)
+    s['messages_published'] = pub
+    if rl is not None:
+        s.update(logread.figures(rl))
+    logged = s.get('messages_logged', {})
+    s['messages_match'] = bool(pub) and all(logged.get(k, 0) == v for k, v in pub.items())
+    s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
+    # verdict
+    ec = s['exit_codes']
+    for n in ('sim', 'firmware', 'logger'):
+        if n in ec and ec[n] not in (0, None) and not any(n in f for f in s['failures']):
+            s['failures'].append(f'{n} {r.children[n].exit_desc()}')
+    if last_s and s.get('sim_status') != 'DONE':
+        s['failures'].append(f"sim status {s['sim_status']}: {s['sim_detail']}")
+    if 'sim' in ec and fs is None:
+        s['failures'].append('no final SIM_STATUS')
+    if 'firmware' in ec and fc is None:
+        s['failures'].append('no final CONTROLLER_STATUS')
+    s['ok'] = not s['failures']
+    return s, rl
+
+
+def _fmt_pair(v, fmt='{:.4f}'):
+    return 'n/a' if v is None else ', '.join(fmt.format(x) if x is not None else 'nan' for x in v)
+
+
+def print_summary(s):
+    print('---- summary ' + '-' * 50)
+    print(f"scenario        {s['scenario']} ({s['clock']})   {'OK' if s['ok'] else 'FAILED'}")
+    if s.get('sim_seconds') is not None and s.get('wall_seconds'):
+        print(f"time            {s['sim_seconds']:.3f} s simulated in {s['wall_seconds']:.3f} s "
+              f"wall (x{s['realtime_factor']:.2f} real time)")
+    if 'ticks' in s:
+        print(f"firmware        {s['ticks']} ticks, {s['deadline_misses']} deadline misses, "
+              f"max tick {s['max_tick_us']} us, final mode {s['mode_final']}, "
+              f"{s['safe_stops']} safe stop(s), stop reason {s['stop_reason']}"
+              + (f" ({s['stop_detail']})" if s.get('stop_detail') else ''))
+    if 'sim_status' in s:
+        print(f"sim             {s['sim_status']}" + (f" ({s['sim_detail']})" if s['sim_detail'] else '')
+              + f", {s['sim']['commands_received']} commands received, "
+              f"{s['sim']['command_timeouts']} timeouts")
+    print(f"tracking        rms {_fmt_pair(s.get('tracking_rms_rad'))} rad, "
+          f"max {_fmt_pair(s.get('max_tracking_err_rad'))} rad (joints 1, 3; "
+          f"{s.get('tracking_samples', 0)} samples)")
+    pub, logd = s['messages_published'], s.get('messages_logged', {})
+    chans = sorted(set(pub) | set(logd))
+    print('messages        ' + '; '.join(f"{c} {pub.get(c, '-')}/{logd.get(c, 0)}" for c in chans)
+          + '  (published/logged)' + ('' if s['messages_match'] else '  MISMATCH'))
+    print(f"log             {s['log_file']}")
+    for f in s['failures']:
+        print(f'FAILED: {f}')
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog='tools/run', description='Run a scenario: lcm-logger, '
+                                 'firmware and sim on a private LCM port; writes DIR/run.lcmlog, '
+                                 'DIR/summary.json and plots.')
+    ap.add_argument('scenario', help='a name in scenarios/ or a path to a .scn file')
+    ap.add_argument('overrides', nargs='*', metavar='key=value', help='override a scenario key')
+    ap.add_argument('--out', metavar='DIR', help='output folder (default out/<scenario>-<time>/)')
+    ap.add_argument('--no-plot', action='store_true', help='do not draw the plots')
+    ap.add_argument('-q', '--quiet', action='store_true', help='no progress lines')
+    a = ap.parse_intermixed_args(argv)
+    try:
+        sc = scn.load(a.scenario, a.overrides)
+    except scn.ScenarioError as e:
+        print(f'run: error: {e}'.replace('\n', '\nrun: error: '), file=sys.stderr)
+        print('run: nothing started (keys and values: docs/scenarios.md)', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for w in sc.warnings:
+        print(f'run: warning: {w}', file=sys.stderr)
+    missing = [p for p in (SIM_BIN, FW_BIN, LOGGER_BIN) if not os.access(p, os.X_OK)]
+    if missing:
+        print(f"run: error: missing {', '.join(os.path.relpath(p, ROOT) for p in missing)}; "
+              f"build with `make` (or `make deps` for lcm-logger); nothing started",
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+    outdir = _outdir(sc.name, a.out)
+    with open(os.path.join(outdir, 'scenario.txt'), 'w') as fh:
+        fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right\n')
+        for k in scn.KEYS:
+            fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}\n')
+    r = Runner(sc, outdir, quiet=a.quiet)
+    try:
+        r.run()
+    except Exception as e:   # a bug here must not leave children behind (run() cleaned up)
+        r.failures.append(f'tools/run: {type(e).__name__}: {e}')
+    s, rl = build_summary(r, sc)
+    with open(os.path.join(outdir, 'summary.json'), 'w') as fh:
+        json.dump(s, fh, indent=2, sort_keys=False)
+        fh.write('\n')
+    print_summary(s)
+    for n, c in r.children.items():
+        if c.proc.returncode not in (0, None) or (n == 'sim' and not s['ok']):
+            tail = c.tail()
+            if tail:
+                print(f'---- last lines of {os.path.relpath(c.log_path)} ({c.exit_desc()})')
+                print('\n'.join('  ' + x for x in tail))
+    if not a.no_plot and rl is not None:
+        try:
+            from . import plot
+            files = plot.plot_run(outdir, rl)
+            print(f"plots           {', '.join(os.path.basename(f) for f in files)}")
+        except Exception as e:  # plots are a convenience; the run's verdict stands
+            print(f'run: warning: plotting failed: {type(e).__name__}: {e}', file=sys.stderr)
+    print(f'summary         {os.path.join(outdir, "summary.json")}')
+    return EXIT_OK if s['ok'] else EXIT_FAILED
