@@ -1,0 +1,141 @@
+/*
+ * sim_arm.h - the Minnesota direct-drive arm as an ODE rigid-body model (double precision).
+ *
+ * Bodies (each placed at its own centre of mass, as ODE requires):
+ *   link1  - joint 1 -> joint 3, mass m1, COM at lc1 along the link.
+ *   link2  - joint 3 -> end point, link 2 minus the tool body below, so that link2 + tool
+ *            together have exactly m2, lc2 and I2 of docs/interfaces.md.
+ *   tool   - a small body (SIM_ARM_TOOL_MASS) at the end point, fixed to link2 by a
+ *            dJointFixed with dJointFeedback: the 6-axis force/torque sensor.
+ * Joints:
+ *   hinge1 - world <-> link1 at the origin, axis +z. theta1 = absolute link-1 angle.
+ *   hinge2 - link1 <-> link2 at (l1 c1, l1 s1), axis +z. theta3 = link-2 angle relative to link 1.
+ *   Joint 2 of the real robot (between joints 1 and 3, Kazerooni et al. 1990 sec. 5) is locked
+ *   in all experiments; it is modelled as rigid: link1 is one rigid body through it.
+ * Gravity is -9.81 m/s^2 along z and is carried by the hinge constraints: the arm moves in the
+ * horizontal plane and is statically balanced, so gravity does no work and produces no torque
+ * about the joint axes. The Izz of link1 is I1; Izz(link2) + Izz(tool) + parallel-axis terms = I2.
+ *
+ * Solver: dWorldStep (direct factorisation of the constraint system) rather than
+ * dWorldQuickStep (SOR, fixed iteration count): 3 bodies and 16 constraint rows make the direct
+ * solve cheap, it satisfies the joints exactly each step (no iteration error that would leak
+ * into the joint accelerations, the energy balance and the sensor reading) and it copes with the
+ * 1:70 mass ratio between tool and link2, where SOR converges slowly.
+ * ERP = 0.2 and CFM = 1e-12 (world defaults for all joints). CFM regularises the constraint
+ * solve; its compliance leaks into the free joint motion in proportion to CFM: measured
+ * relative error of the one-step joint accelerations 5e-4 at 1e-9, 5e-6 at 1e-11, 5e-8 at 1e-12
+ * (test_sim_arm). As a spring, kp = ERP/(h CFM) = 2e15 N/m: rigid. ERP 0.2 removes 20 % of
+ * the (round-off sized) joint drift per step; energy drift over 1 s of free motion is < 1e-6.
+ * Future contacts carry their own per-contact ERP/CFM (stiffness and damping).
+ * Cost: about 1.8 us per dWorldStep on this machine (10 kHz -> 1.8 % of one core).
+ * No contacts yet.
+ *
+ * Force/torque sensor (arm_state_t.wrench): the force and torque the tool exerts on link 2 at
+ * the end point, world frame, tared for the tool weight (as a real sensor is zeroed at rest),
+ * sign "by the environment on the arm". In free space it reads -m_tool a_tool (the tool's own
+ * inertial force), below 0.05 N at 1 m/s^2; plus optional Gaussian noise.
+ *
+ * Motor torques: |tau_i| <= tau_max_i (amplifier current limit, clamped, counted); joint
+ * viscous friction -b_i theta_dot_i added explicitly each physics step (default 0: direct
+ * drive, no gearbox). Explicit damping is stable for b_i h / M_ii < 2; sim_arm_init refuses
+ * b_i h > SIM_ARM_DAMPING_HMAX * M_min so it stays far inside that.
+ * Storage: sim_arm_t is caller-owned; sim_arm_init allocates the ODE world inside it and
+ * sim_arm_destroy frees it.
+ */
+#ifndef HC_SIM_ARM_H
+#define HC_SIM_ARM_H
+
+#include <stdint.h>
+
+#include <ode/ode.h>
+
+#define SIM_ARM_DOF 2
+#define SIM_ARM_GRAVITY 9.81          /* m/s^2, along -z */
+#define SIM_ARM_TOOL_MASS 0.05        /* kg: sensor flange + tool body beyond the sensor */
+#define SIM_ARM_TOOL_IZZ 1.8e-5       /* kg m^2: about its COM (solid sphere r = 0.03 m) */
+#define SIM_ARM_ERP 0.2
+#define SIM_ARM_CFM 1e-12
+#define SIM_ARM_TAU_ABSURD 1.0e4      /* N m: |tau| above this (or non-finite) is rejected */
+#define SIM_ARM_DAMPING_HMAX 0.1      /* max b h / M_min accepted by sim_arm_init */
+
+typedef struct {
+    double l1, l2;    /* m: link lengths (joint 1 -> joint 3, joint 3 -> end point) */
+    double m1, m2;    /* kg: link masses; m2 includes sensor + tool */
+    double lc1, lc2;  /* m: COM distance from the proximal joint */
+    double i1, i2;    /* kg m^2: inertia about the COM, vertical axis (rotors included) */
+} sim_arm_params_t;
+
+typedef struct {
+    sim_arm_params_t p;
+    double physics_hz;                  /* Hz: ODE step rate, h = 1/physics_hz */
+    double theta0[SIM_ARM_DOF];         /* rad: initial theta1, theta3 */
+    double theta_dot0[SIM_ARM_DOF];     /* rad/s: initial rates */
+    double tau_max[SIM_ARM_DOF];        /* N m: motor torque limits (> 0) */
+    double damping[SIM_ARM_DOF];        /* N m s/rad: joint viscous friction (>= 0) */
+} sim_arm_config_t;
+
+typedef struct {
+    double theta[SIM_ARM_DOF];       /* rad: theta1 (absolute), theta3 (relative), unwrapped */
+    double theta_dot[SIM_ARM_DOF];   /* rad/s */
+    double wrench[6];                /* N, N m: [fx fy fz tx ty tz], world frame, env on arm */
+    double tau_applied[SIM_ARM_DOF]; /* N m: motor torque after the limits */
+    double endpoint[2];              /* m: end point x, y (tool body position) */
+} sim_arm_reading_t;
+
+typedef struct {
+    sim_arm_config_t cfg;
+    dWorldID world;
+    dBodyID link1, link2, tool;
+    dJointID hinge1, hinge2, sensor;
+    dJointFeedback sensor_fb;        /* filled by ODE on every step */
+    double lcb2;                     /* m: COM distance of the link2 body alone */
+    double h;                        /* s: physics step */
+    double tau_cmd[SIM_ARM_DOF];     /* N m: motor torque being applied (already limited) */
+    double tau_noise[SIM_ARM_DOF];   /* N m: additive torque disturbance (noise), not limited */
+    double theta[SIM_ARM_DOF];       /* rad: unwrapped joint angles, updated every step */
+    uint64_t steps;                  /* physics steps since init (reset keeps counting) */
+    uint64_t clamps;                 /* torque components clamped to tau_max */
+} sim_arm_t;
+
+/* Defaults of docs/interfaces.md: l1 0.50, l2 0.45, m1 7.0, lc1 0.20, I1 0.37,
+ * m2 3.5, lc2 0.30, I2 0.12. */
+void sim_arm_params_default(sim_arm_params_t *p);
+/* Defaults: params above, 10 kHz, theta0 (0, 1.2), rest, tau_max (150, 50), no damping. */
+void sim_arm_config_default(sim_arm_config_t *c);
+
+/* Build the world. Returns 0, or -1 if the config is invalid (non-positive masses/lengths,
+ * lc outside the link, physics_hz outside [100, 1e6], damping negative or too stiff for the
+ * explicit step, tau_max <= 0); nothing is allocated then. */
+int sim_arm_init(sim_arm_t *a, const sim_arm_config_t *cfg);
+void sim_arm_destroy(sim_arm_t *a);
+/* Back to cfg.theta0 / cfg.theta_dot0 with zero motor torque. */
+void sim_arm_reset(sim_arm_t *a);
+
+/* 1 if tau is finite and |tau_i| <= SIM_ARM_TAU_ABSURD, else 0. */
+int sim_arm_torque_valid(const double tau[SIM_ARM_DOF]);
+/* Set the motor torque held for the following steps, clamped to +-tau_max. Returns the number
+ * of clamped components. A torque that fails sim_arm_torque_valid is not applied: the motor
+ * torque becomes zero and -1 is returned. */
+int sim_arm_set_torque(sim_arm_t *a, const double tau[SIM_ARM_DOF]);
+/* Additive joint torque disturbance (e.g. noise), applied on top of the limited motor torque. */
+void sim_arm_set_disturbance(sim_arm_t *a, const double tau[SIM_ARM_DOF]);
+
+/* One ODE step of h = 1/physics_hz. */
+void sim_arm_step(sim_arm_t *a);
+
+void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r);
+/* Kinetic energy of all bodies, J (from the ODE body velocities). */
+double sim_arm_kinetic_energy(const sim_arm_t *a);
+/* 1 if every body position, orientation and velocity is finite. */
+int sim_arm_state_finite(const sim_arm_t *a);
+
+/* Analytic model of docs/interfaces.md (double), for tests and reference. */
+void sim_arm_model_inertia(const sim_arm_params_t *p, const double theta[SIM_ARM_DOF], double m[4]);
+void sim_arm_model_coriolis(const sim_arm_params_t *p, const double theta[SIM_ARM_DOF],
+                            const double theta_dot[SIM_ARM_DOF], double c[SIM_ARM_DOF]);
+/* theta_ddot = M^-1 (tau - C). */
+void sim_arm_model_accel(const sim_arm_params_t *p, const double theta[SIM_ARM_DOF],
+                         const double theta_dot[SIM_ARM_DOF], const double tau[SIM_ARM_DOF],
+                         double theta_ddot[SIM_ARM_DOF]);
+
+#endif
