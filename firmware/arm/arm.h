@@ -40,8 +40,13 @@ void arm_fk(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t xy[2], fix_
 void arm_jacobian(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], fix_sat_t *sat);
 /* det J (m^2/rad^2) = l1 l2 sin(theta3). */
 q16_t arm_jacobian_det(const arm_params_t *p, const q16_t theta[ARM_DOF], fix_sat_t *sat);
-/* Inverse kinematics: elbow_up selects sign of theta3 (+1 or -1). FIX_EDOMAIN if
- * xy is out of reach; theta unaltered then. */
+/* Inverse kinematics: elbow_sign selects the sign of theta3 (+1: theta3 in
+ * [0, pi], -1: theta3 in [-pi, 0]). theta1 in (-pi, pi]. FIX_EDOMAIN if xy is out
+ * of reach (|p| > l1 + l2 or |p| < |l1 - l2|, tested exactly on the q16 values),
+ * if elbow_sign is not +-1, or if the links are not 0 < l1, l2 with
+ * l1 + l2 <= ARM_IK_MAX_REACH; theta unaltered then. On the reach boundary
+ * theta3 = 0 (or pi). */
+#define ARM_IK_MAX_REACH Q16_INT(8)   /* m */
 fix_err_t arm_ik(const arm_params_t *p, const q16_t xy[2], int elbow_sign, q16_t theta[ARM_DOF], fix_sat_t *sat);
 
 /* Model inertia matrix M(theta), row-major 2x2, kg*m^2. */
@@ -64,7 +69,23 @@ void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_
                      const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                      q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat);
 
-/* Stability bound of eq. (39) at one configuration: sigma_min(J Kp^-1 J^T), m/N. */
+/* Stability bound of eq. (39) at one configuration: sigma_min(J Kp^-1 J^T), m/N.
+ * Coarse: the bound is ~1e-4..5e-4 m/N = 7..33 LSB, so this q16 value has up to
+ * 0.5 LSB (~2..7 %) rounding error. Same computation as
+ * arm_eq39_sigma_min_um_per_n(), rounded once to q16 m/N (cannot saturate: the
+ * internal value is < 1 m/N); 0 on FIX_EDOMAIN. Prefer the micro-m/N variant. */
 q16_t arm_sigma_min_jkj(const arm_params_t *p, const arm_gains_t *g, const q16_t theta[ARM_DOF], fix_sat_t *sat);
+
+/* Eq. (39) bound at one configuration, sigma_min(J Kp^-1 J^T), in MICRO-metres
+ * per newton as q16 (Q15.16 um/N: 4e-4 m/N = 400.0; resolution 1.5e-11 m/N,
+ * range up to 0.0327 m/N). J Kp^-1 J^T is formed in int64 Q30 m/N from the q16
+ * Jacobian, its smallest eigenvalue (it is symmetric positive semi-definite, so
+ * eigenvalue = singular value) as det / lambda_max with an integer sqrt; the
+ * relative error is < 1e-4 wherever the bound is >= 1e-6 m/N (tested).
+ * FIX_EDOMAIN if a Kp entry is <= 0, a Jacobian entry is >= 256 m/rad or an
+ * entry of J Kp^-1 J^T is >= 1 m/N (Kp far too small); FIX_ESAT (counted, out = Q16_MAX) if the bound exceeds
+ * the range. *out unaltered on FIX_EDOMAIN. */
+fix_err_t arm_eq39_sigma_min_um_per_n(const arm_params_t *p, const arm_gains_t *g, const q16_t theta[ARM_DOF],
+                                      q16_t *out, fix_sat_t *sat);
 
 #endif
