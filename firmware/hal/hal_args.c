@@ -1,0 +1,320 @@
+/*
+ * hal_args.c - strict flag parsing: every flag once, every value checked
+ * against its range, nothing else accepted ("--flag value" or "--flag=value").
+ */
+#include "hal/hal_args.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI_D 3.14159265358979323846
+
+/* Joint limits of the arm (docs/interfaces.md): waypoints must lie inside. */
+#define Q1_LIM PI_D
+#define Q3_LIM 2.8
+#define WP_T_MAX 600.0
+
+static const char *const k_flags =
+    "--lcm-url --clock --rate-hz --waypoints --kp --kv --tau-max --state-timeout-ms "
+    "--track-err-max --status-hz --help";
+
+void hal_args_usage(FILE *f)
+{
+    fprintf(f,
+        "usage: firmware --waypoints 'q1,q3,T;q1,q3,T;...' [options]\n"
+        "  --lcm-url URL            LCM URL (default " HAL_DEFAULT_URL ")\n"
+        "  --clock realtime|lockstep  tick on own deadlines, or once per ARM_STATE (default realtime)\n"
+        "  --rate-hz N              control rate, integer in [1, 10000] dividing 1000000 (default 1000)\n"
+        "  --waypoints W            1..%d waypoints q1,q3,T (rad, rad, s); q1 in [-pi, pi], q3 in\n"
+        "                           [-2.8, 2.8], T in (0, %g] s to reach it (ignored for the first)\n"
+        "  --kp a,b                 position gains, N*m/rad, in [0, 10000] (default 800,400)\n"
+        "  --kv a,b                 velocity gains, N*m*s/rad, in [0, 1000] (default 40,15)\n"
+        "  --tau-max a,b            torque limits, N*m, in (0, 1000] (default 150,50)\n"
+        "  --state-timeout-ms N     watchdog, integer ms in [1, 10000], >= one period (default 20)\n"
+        "  --track-err-max RAD      tracking error limit, rad, in (0, 3.14] (default 0.35)\n"
+        "  --status-hz N            CONTROLLER_STATUS rate, integer in [1, 1000] (default 50)\n"
+        "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
+        "Exit status 2 on a bad command line (nothing is published).\n",
+        TRAJ_MAX_WAYPOINTS, WP_T_MAX);
+}
+
+static void seterr(char *err, size_t n, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, n, fmt, ap);
+    va_end(ap);
+}
+
+/* Whole-string double, finite. */
+static int parse_double(const char *s, double *out)
+{
+    if (*s == '\0') {
+        return 0;
+    }
+    char *end = NULL;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v)) {
+        return 0;
+    }
+    *out = v;
+    return 1;
+}
+
+/* Whole-string decimal integer. */
+static int parse_int(const char *s, long lo, long hi, int32_t *out)
+{
+    if (*s == '\0') {
+        return 0;
+    }
+    char *end = NULL;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
+        return 0;
+    }
+    *out = (int32_t)v;
+    return 1;
+}
+
+/* "a,b" with both in [lo, hi] (lo exclusive if lo_open). */
+static int parse_pair(const char *s, double lo, int lo_open, double hi, double out[2])
+{
+    char buf[128];
+    if (strlen(s) >= sizeof buf) {
+        return 0;
+    }
+    strcpy(buf, s);
+    char *comma = strchr(buf, ',');
+    if (comma == NULL || strchr(comma + 1, ',') != NULL) {
+        return 0;
+    }
+    *comma = '\0';
+    double v[2];
+    if (!parse_double(buf, &v[0]) || !parse_double(comma + 1, &v[1])) {
+        return 0;
+    }
+    for (int i = 0; i < 2; i++) {
+        if ((lo_open ? v[i] <= lo : v[i] < lo) || v[i] > hi) {
+            return 0;
+        }
+        out[i] = v[i];
+    }
+    return 1;
+}
+
+static int parse_waypoints(const char *s, hal_args_t *a, char *why, size_t n)
+{
+    char buf[2048];
+    if (strlen(s) >= sizeof buf) {
+        seterr(why, n, "too long");
+        return 0;
+    }
+    strcpy(buf, s);
+    int k = 0;
+    char *item = buf;
+    for (;;) {
+        char *semi = strchr(item, ';');
+        if (semi != NULL) {
+            *semi = '\0';
+        }
+        if (k == TRAJ_MAX_WAYPOINTS) {
+            seterr(why, n, "more than %d waypoints", TRAJ_MAX_WAYPOINTS);
+            return 0;
+        }
+        char *f[3];
+        int nf = 0;
+        char *p = item;
+        for (;;) {
+            if (nf == 3) {
+                nf = 4;
+                break;
+            }
+            f[nf++] = p;
+            char *c = strchr(p, ',');
+            if (c == NULL) {
+                break;
+            }
+            *c = '\0';
+            p = c + 1;
+        }
+        double v[3];
+        if (nf != 3 || !parse_double(f[0], &v[0]) || !parse_double(f[1], &v[1]) ||
+            !parse_double(f[2], &v[2])) {
+            seterr(why, n, "waypoint %d is not three numbers q1,q3,T", k + 1);
+            return 0;
+        }
+        if (v[0] < -Q1_LIM || v[0] > Q1_LIM) {
+            seterr(why, n, "waypoint %d: q1 = %g outside [-pi, pi]", k + 1, v[0]);
+            return 0;
+        }
+        if (v[1] < -Q3_LIM || v[1] > Q3_LIM) {
+            seterr(why, n, "waypoint %d: q3 = %g outside [-2.8, 2.8]", k + 1, v[1]);
+            return 0;
+        }
+        if (k > 0 && (v[2] <= 0.0 || v[2] > WP_T_MAX)) {
+            seterr(why, n, "waypoint %d: T = %g s outside (0, %g]", k + 1, v[2], WP_T_MAX);
+            return 0;
+        }
+        a->wp[k][0] = v[0];
+        a->wp[k][1] = v[1];
+        a->wp[k][2] = k > 0 ? v[2] : 0.0;
+        k++;
+        if (semi == NULL) {
+            break;
+        }
+        item = semi + 1;
+    }
+    a->n_wp = k;
+    return 1;
+}
+
+static void defaults(hal_args_t *a)
+{
+    memset(a, 0, sizeof *a);
+    strcpy(a->lcm_url, HAL_DEFAULT_URL);
+    a->lockstep = 0;
+    a->rate_hz = 1000;
+    a->status_hz = 50;
+    a->state_timeout_ms = 20;
+}
+
+enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS, F_N };
+static const char *const k_names[F_N] = {
+    "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
+    "--state-timeout-ms", "--track-err-max", "--status-hz"
+};
+static const char *const k_allowed[F_N] = {
+    "an LCM URL provider://address, shorter than 256 characters",
+    "realtime or lockstep",
+    "an integer in [1, 10000] that divides 1000000 (whole-microsecond period)",
+    "1..16 waypoints q1,q3,T separated by ';' (rad, rad, s)",
+    "two numbers a,b in [0, 10000] N*m/rad",
+    "two numbers a,b in [0, 1000] N*m*s/rad",
+    "two numbers a,b in (0, 1000] N*m",
+    "an integer number of milliseconds in [1, 10000]",
+    "a number of radians in (0, 3.14]",
+    "an integer in [1, 1000] Hz"
+};
+
+hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
+{
+    defaults(a);
+    int seen[F_N] = { 0 };
+    for (int i = 1; i < argc; i++) {
+        const char *arg = argv[i];
+        if (strcmp(arg, "-h") == 0 || strcmp(arg, "--help") == 0) {
+            return HAL_ARGS_HELP;
+        }
+        const char *eq = strchr(arg, '=');
+        size_t nlen = eq != NULL ? (size_t)(eq - arg) : strlen(arg);
+        int fl = -1;
+        for (int k = 0; k < F_N; k++) {
+            if (strlen(k_names[k]) == nlen && strncmp(arg, k_names[k], nlen) == 0) {
+                fl = k;
+            }
+        }
+        if (fl < 0) {
+            if (arg[0] == '-') {
+                seterr(err, errlen, "unknown flag '%.*s' (allowed: %s)", (int)nlen, arg, k_flags);
+            } else {
+                seterr(err, errlen, "unexpected argument '%s' (allowed flags: %s)", arg, k_flags);
+            }
+            return HAL_ARGS_BAD;
+        }
+        const char *val;
+        if (eq != NULL) {
+            val = eq + 1;
+        } else if (i + 1 < argc) {
+            val = argv[++i];
+        } else {
+            seterr(err, errlen, "%s needs a value: %s", k_names[fl], k_allowed[fl]);
+            return HAL_ARGS_BAD;
+        }
+        if (seen[fl]) {
+            seterr(err, errlen, "%s given twice (second value '%s'); give it once", k_names[fl], val);
+            return HAL_ARGS_BAD;
+        }
+        seen[fl] = 1;
+        int ok = 1;
+        char why[160] = "";
+        switch (fl) {
+        case F_URL:
+            ok = strlen(val) < HAL_URL_MAX && strstr(val, "://") != NULL && val[0] != ':';
+            if (ok) {
+                strcpy(a->lcm_url, val);
+            }
+            break;
+        case F_CLOCK:
+            if (strcmp(val, "realtime") == 0) {
+                a->lockstep = 0;
+            } else if (strcmp(val, "lockstep") == 0) {
+                a->lockstep = 1;
+            } else {
+                ok = 0;
+            }
+            break;
+        case F_RATE:
+            ok = parse_int(val, 1, 10000, &a->rate_hz) && 1000000 % a->rate_hz == 0;
+            break;
+        case F_WP:
+            ok = parse_waypoints(val, a, why, sizeof why);
+            break;
+        case F_KP:
+            ok = parse_pair(val, 0.0, 0, 10000.0, a->kp);
+            a->have_kp = 1;
+            break;
+        case F_KV:
+            ok = parse_pair(val, 0.0, 0, 1000.0, a->kv);
+            a->have_kv = 1;
+            break;
+        case F_TAU:
+            ok = parse_pair(val, 0.0, 1, 1000.0, a->tau_max);
+            a->have_tau_max = 1;
+            break;
+        case F_TIMEOUT:
+            ok = parse_int(val, 1, 10000, &a->state_timeout_ms);
+            break;
+        case F_TRACK:
+            ok = parse_double(val, &a->track_err_max) && a->track_err_max > 0.0 &&
+                 a->track_err_max <= 3.14;
+            a->have_track_err_max = 1;
+            break;
+        case F_STATUS:
+            ok = parse_int(val, 1, 1000, &a->status_hz);
+            break;
+        default:
+            ok = 0;
+            break;
+        }
+        if (!ok) {
+            if (why[0] != '\0') {
+                seterr(err, errlen, "%s: bad value '%s' (%s); expected %s", k_names[fl], val, why,
+                       k_allowed[fl]);
+            } else {
+                seterr(err, errlen, "%s: bad value '%s'; expected %s", k_names[fl], val, k_allowed[fl]);
+            }
+            return HAL_ARGS_BAD;
+        }
+    }
+    if (!seen[F_WP]) {
+        seterr(err, errlen, "--waypoints is required: %s", k_allowed[F_WP]);
+        return HAL_ARGS_BAD;
+    }
+    if ((int64_t)a->state_timeout_ms * 1000 < 1000000 / a->rate_hz) {
+        seterr(err, errlen, "--state-timeout-ms: bad value '%d'; expected at least one control period "
+               "(%d us at --rate-hz %d)", (int)a->state_timeout_ms, (int)(1000000 / a->rate_hz),
+               (int)a->rate_hz);
+        return HAL_ARGS_BAD;
+    }
+    if (a->status_hz > a->rate_hz) {
+        seterr(err, errlen, "--status-hz: bad value '%d'; expected at most --rate-hz (%d)",
+               (int)a->status_hz, (int)a->rate_hz);
+        return HAL_ARGS_BAD;
+    }
+    return HAL_ARGS_OK;
+}

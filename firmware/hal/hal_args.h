@@ -1,0 +1,40 @@
+/*
+ * hal_args.h - strict command-line parsing for build/bin/firmware
+ * (docs/interfaces.md, "Process command lines"). Values stay in double here;
+ * hal_main converts them to the core's q16 through q16_from_f64_bits().
+ */
+#ifndef HC_HAL_ARGS_H
+#define HC_HAL_ARGS_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "arm/traj.h"
+
+#define HAL_URL_MAX 256
+#define HAL_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
+
+typedef struct {
+    char    lcm_url[HAL_URL_MAX];
+    int     lockstep;                 /* 0 realtime, 1 lockstep */
+    int32_t rate_hz;                  /* Hz, divides 1000000 */
+    int32_t status_hz;                /* Hz */
+    int32_t state_timeout_ms;         /* ms */
+    int     have_kp, have_kv, have_tau_max, have_track_err_max;
+    double  kp[2];                    /* N*m/rad */
+    double  kv[2];                    /* N*m*s/rad */
+    double  tau_max[2];               /* N*m */
+    double  track_err_max;            /* rad */
+    int     n_wp;                     /* 1..TRAJ_MAX_WAYPOINTS */
+    double  wp[TRAJ_MAX_WAYPOINTS][3];/* q1 (rad), q3 (rad), T (s) */
+} hal_args_t;
+
+typedef enum { HAL_ARGS_OK = 0, HAL_ARGS_HELP = 1, HAL_ARGS_BAD = 2 } hal_args_rc_t;
+
+/* Parses argv into *a (defaults first). On HAL_ARGS_BAD err holds one line
+ * naming the flag, the value and what is allowed. */
+hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen);
+void hal_args_usage(FILE *f);
+
+#endif

@@ -1,0 +1,403 @@
+/*
+ * hal_main.c - build/bin/firmware: the host shell around loop_step().
+ *
+ * realtime: ticks on absolute deadlines (CLOCK_MONOTONIC, TIMER_ABSTIME) and
+ *   uses the newest ARM_STATE that arrived since the previous tick; LCM is
+ *   serviced with select() on lcm_get_fileno() until shortly before each
+ *   deadline. A tick misses its deadline if it finishes after the next
+ *   release time; after an overrun of more than one period the missed
+ *   releases are skipped (counted) instead of run back to back.
+ * lockstep: one tick per new ARM_STATE; a re-sent seq is answered by
+ *   re-publishing the previous answer without ticking; an older seq is
+ *   dropped (counted as rejected). After the first state, every period of
+ *   wall time without one runs a wait tick (loop_input_t.wait_tick) so the
+ *   watchdog fires; a wait tick publishes nothing unless it stops the loop.
+ *   For bit-identical logs ARM_COMMAND.tick_us is 0 in lockstep (the timing
+ *   probe is in CONTROLLER_STATUS).
+ * Both: CONTROLLER_STATUS at --status-hz of wall time, and a final one with
+ *   is_final = 1 on SIGINT/SIGTERM (exit 0).
+ */
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hal/hal_args.h"
+#include "hal/hal_clock.h"
+#include "hal/hal_lcm.h"
+
+/* Margin before a deadline where select() hands over to clock_nanosleep(). */
+#define WAKE_MARGIN_NS 200000
+
+static volatile sig_atomic_t g_quit;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_quit = 1;
+}
+
+typedef struct {
+    hal_args_t args;
+    loop_t loop;
+    hal_lcm_t io;
+    int64_t period_ns;
+    int64_t start_ns;
+    int64_t cmd_seq, status_seq;
+    hc_arm_command_t answer;      /* lockstep: last command that answered a state */
+    int have_answer;
+    int64_t answered_seq;         /* lockstep: seq of that state */
+    int64_t hal_rejected;         /* lockstep: states older than the last answered one */
+    int64_t resends_answered;     /* lockstep: duplicate seqs answered by re-publishing */
+    int64_t deadline_misses;
+    int64_t releases_skipped;
+    int32_t last_tick_us, max_tick_us;
+    int64_t next_status_ns, status_period_ns;
+    loop_mode_t prev_mode;
+} fw_t;
+
+static fw_t g_fw;   /* one instance, static storage */
+
+static int32_t ns_to_us32(int64_t ns)
+{
+    int64_t us = (ns + 500) / 1000;
+    return us > INT32_MAX ? INT32_MAX : (int32_t)us;
+}
+
+/* ---- configuration from the command line ---------------------------------- */
+
+static int to_q16(double x, q16_t *out, const char *what)
+{
+    fix_err_t e = hal_q16_from_double(x, out);
+    if (e != FIX_OK) {
+        fprintf(stderr, "firmware: %s = %g not representable in Q15.16\n", what, x);
+        return 0;
+    }
+    return 1;
+}
+
+static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
+{
+    loop_config_default(cfg);
+    cfg->period_us = 1000000 / a->rate_hz;
+    cfg->state_timeout_us = a->state_timeout_ms * 1000;
+    for (int i = 0; i < ARM_DOF; i++) {
+        if ((a->have_kp && !to_q16(a->kp[i], &cfg->gains.kp[i], "--kp")) ||
+            (a->have_kv && !to_q16(a->kv[i], &cfg->gains.kv[i], "--kv")) ||
+            (a->have_tau_max && !to_q16(a->tau_max[i], &cfg->gains.tau_max[i], "--tau-max"))) {
+            return 0;
+        }
+    }
+    if (a->have_track_err_max && !to_q16(a->track_err_max, &cfg->track_err_max, "--track-err-max")) {
+        return 0;
+    }
+    traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS];
+    memset(wp, 0, sizeof wp);
+    for (int k = 0; k < a->n_wp; k++) {
+        if (!to_q16(a->wp[k][0], &wp[k].theta[0], "waypoint q1") ||
+            !to_q16(a->wp[k][1], &wp[k].theta[1], "waypoint q3") ||
+            !to_q16(k > 0 ? a->wp[k][2] : 1.0, &wp[k].duration, "waypoint T")) {
+            return 0;
+        }
+        if (k > 0 && wp[k].duration <= 0) {
+            fprintf(stderr, "firmware: --waypoints: waypoint %d: T = %g s rounds to 0 in Q15.16\n",
+                    k + 1, a->wp[k][2]);
+            return 0;
+        }
+    }
+    if (traj_init(traj, wp, a->n_wp) != FIX_OK) {
+        fprintf(stderr, "firmware: --waypoints: the trajectory was refused (traj_init)\n");
+        return 0;
+    }
+    return 1;
+}
+
+/* ---- one tick ------------------------------------------------------------- */
+
+static void print_mode_change(fw_t *fw, const loop_output_t *out)
+{
+    if (out->mode == fw->prev_mode) {
+        return;
+    }
+    double t = (double)(fw->loop.t_us - fw->loop.cfg.period_us) / 1e6;
+    if (out->mode == LOOP_MODE_SAFE_STOP) {
+        fprintf(stderr, "firmware: t=%.3f s tick %lld: %s -> %s (%s: %s)\n", t,
+                (long long)(fw->loop.tick - 1), loop_mode_name(fw->prev_mode),
+                loop_mode_name(out->mode), loop_stop_name(out->stop_reason), out->stop_detail);
+    } else {
+        fprintf(stderr, "firmware: t=%.3f s tick %lld: %s -> %s\n", t, (long long)(fw->loop.tick - 1),
+                loop_mode_name(fw->prev_mode), loop_mode_name(out->mode));
+    }
+    fw->prev_mode = out->mode;
+}
+
+static void fill_command(fw_t *fw, const loop_output_t *out, int64_t utime, int64_t state_seq,
+                         int32_t tick_us, hc_arm_command_t *c)
+{
+    memset(c, 0, sizeof *c);
+    c->utime = utime;
+    c->seq = fw->cmd_seq++;
+    c->state_seq = state_seq;
+    for (int i = 0; i < ARM_DOF; i++) {
+        c->tau[i] = hal_q16_to_double(out->tau[i]);
+        c->theta_d[i] = hal_q16_to_double(out->ref.theta[i]);
+        c->theta_dot_d[i] = hal_q16_to_double(out->ref.theta_dot[i]);
+    }
+    c->mode = (int8_t)out->mode;
+    c->tick_us = tick_us;
+}
+
+static void note_tick_time(fw_t *fw, int64_t dt_ns)
+{
+    fw->last_tick_us = ns_to_us32(dt_ns);
+    if (fw->last_tick_us > fw->max_tick_us) {
+        fw->max_tick_us = fw->last_tick_us;
+    }
+}
+
+/* ---- status ------------------------------------------------------------------ */
+
+static void publish_status(fw_t *fw, int is_final)
+{
+    const loop_t *l = &fw->loop;
+    hc_controller_status_t st;
+    memset(&st, 0, sizeof st);
+    st.utime = l->t_us;
+    st.seq = fw->status_seq++;
+    st.tick = l->tick;
+    st.mode = (int8_t)l->mode;
+    st.mode_name = (char *)loop_mode_name(l->mode);
+    st.stop_reason = (int8_t)l->stop_reason;
+    st.stop_detail = (char *)(l->mode == LOOP_MODE_SAFE_STOP ? l->detail : "");
+    st.safe_stops = l->safe_stops;
+    st.deadline_misses = fw->deadline_misses;
+    st.last_tick_us = fw->last_tick_us;
+    st.max_tick_us = fw->max_tick_us;
+    st.tick_period_us = l->cfg.period_us;
+    st.states_received = l->states_received;
+    st.states_rejected = l->states_rejected + fw->hal_rejected;
+    st.saturations = (int64_t)l->sat.count;
+    for (int i = 0; i < ARM_DOF; i++) {
+        st.tracking_err[i] = hal_q16_to_double(l->track_err[i]);
+    }
+    st.is_final = (int8_t)is_final;
+    hal_lcm_publish_status(&fw->io, &st);
+}
+
+static void status_if_due(fw_t *fw, int64_t now)
+{
+    if (now < fw->next_status_ns) {
+        return;
+    }
+    publish_status(fw, 0);
+    fw->next_status_ns += fw->status_period_ns;
+    if (fw->next_status_ns <= now) {
+        fw->next_status_ns = now + fw->status_period_ns;
+    }
+}
+
+/* ---- realtime ---------------------------------------------------------------- */
+
+static void run_realtime(fw_t *fw)
+{
+    int64_t release = hal_now_ns();
+    while (!g_quit) {
+        hal_lcm_drain(&fw->io);
+        loop_input_t in;
+        hc_arm_state_t s;
+        int64_t state_seq = -1;
+        if (hal_lcm_take_state(&fw->io, &s)) {
+            hal_state_to_input(&s, &in);
+            state_seq = s.seq;
+        } else {
+            memset(&in, 0, sizeof in);
+        }
+        const int64_t utime = fw->loop.t_us;
+        loop_output_t out;
+        hc_arm_command_t c;
+        const int64_t t0 = hal_now_ns();
+        loop_step(&fw->loop, &in, &out);
+        fill_command(fw, &out, utime, state_seq, fw->last_tick_us, &c);
+        hal_lcm_publish_command(&fw->io, &c);
+        const int64_t t1 = hal_now_ns();
+        note_tick_time(fw, t1 - t0);
+
+        release += fw->period_ns;                 /* = this tick's deadline */
+        if (t1 > release) {
+            fw->deadline_misses++;
+        }
+        if (t1 > release + fw->period_ns) {       /* more than a period behind: skip */
+            int64_t k = (t1 - release) / fw->period_ns;
+            release += k * fw->period_ns;
+            fw->releases_skipped += k;
+        }
+        print_mode_change(fw, &out);
+        status_if_due(fw, t1);
+
+        for (;;) {
+            int64_t rem = release - WAKE_MARGIN_NS - hal_now_ns();
+            if (g_quit || rem <= 0) {
+                break;
+            }
+            if (hal_lcm_wait(&fw->io, rem) < 0 && errno == EINTR) {
+                continue;
+            }
+        }
+        if (!g_quit) {
+            hal_sleep_until_ns(release);
+        }
+    }
+}
+
+/* ---- lockstep ---------------------------------------------------------------- */
+
+static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick_ns)
+{
+    if (fw->have_answer && s->seq == fw->answered_seq) {
+        hal_lcm_publish_command(&fw->io, &fw->answer);
+        fw->resends_answered++;
+        return;
+    }
+    if (fw->have_answer && s->seq < fw->answered_seq) {
+        fw->hal_rejected++;
+        return;
+    }
+    loop_input_t in;
+    hal_state_to_input(s, &in);
+    loop_output_t out;
+    const int64_t t0 = hal_now_ns();
+    loop_step(&fw->loop, &in, &out);
+    fill_command(fw, &out, s->utime, s->seq, 0, &fw->answer);
+    hal_lcm_publish_command(&fw->io, &fw->answer);
+    const int64_t t1 = hal_now_ns();
+    note_tick_time(fw, t1 - t0);
+    fw->have_answer = 1;
+    fw->answered_seq = s->seq;
+    *last_tick_ns = t1;
+    print_mode_change(fw, &out);
+}
+
+static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
+{
+    loop_input_t in;
+    memset(&in, 0, sizeof in);
+    in.wait_tick = 1;
+    loop_output_t out;
+    const int64_t t0 = hal_now_ns();
+    loop_step(&fw->loop, &in, &out);
+    if (out.mode != fw->prev_mode) {
+        hc_arm_command_t c;
+        fill_command(fw, &out, fw->answer.utime, -1, 0, &c);
+        hal_lcm_publish_command(&fw->io, &c);
+    }
+    const int64_t t1 = hal_now_ns();
+    note_tick_time(fw, t1 - t0);
+    *last_tick_ns += fw->period_ns;
+    if (*last_tick_ns + fw->period_ns <= t1) {
+        *last_tick_ns = t1;                       /* descheduled: no burst of wait ticks */
+    }
+    print_mode_change(fw, &out);
+}
+
+static void run_lockstep(fw_t *fw)
+{
+    int64_t last_tick_ns = 0;
+    while (!g_quit) {
+        int64_t now = hal_now_ns();
+        int64_t wait = fw->next_status_ns - now;
+        if (fw->have_answer) {
+            int64_t w = last_tick_ns + fw->period_ns - now;
+            if (w < wait) {
+                wait = w;
+            }
+        }
+        int rc = hal_lcm_wait(&fw->io, wait);
+        hc_arm_state_t s;
+        if (rc == 1 && hal_lcm_take_state(&fw->io, &s)) {
+            lockstep_state(fw, &s, &last_tick_ns);
+        }
+        now = hal_now_ns();
+        if (fw->have_answer && now >= last_tick_ns + fw->period_ns) {
+            lockstep_wait_tick(fw, &last_tick_ns);
+        }
+        status_if_due(fw, hal_now_ns());
+    }
+}
+
+/* ---- main -------------------------------------------------------------------- */
+
+int main(int argc, char **argv)
+{
+    fw_t *fw = &g_fw;
+    char err[512];
+    hal_args_rc_t rc = hal_args_parse(argc, argv, &fw->args, err, sizeof err);
+    if (rc == HAL_ARGS_HELP) {
+        hal_args_usage(stdout);
+        return 0;
+    }
+    if (rc != HAL_ARGS_OK) {
+        fprintf(stderr, "firmware: %s\n", err);
+        fprintf(stderr, "firmware: see 'firmware --help'\n");
+        return 2;
+    }
+    loop_config_t cfg;
+    traj_t traj;
+    if (!build_config(&fw->args, &cfg, &traj)) {
+        return 2;
+    }
+    if (loop_init(&fw->loop, &cfg, &traj) != FIX_OK) {
+        fprintf(stderr, "firmware: the configuration was refused by loop_init (check waypoints "
+                "against the joint ranges, gains and timeout)\n");
+        return 2;
+    }
+
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;                              /* no SA_RESTART: waits return EINTR */
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    hal_clock_setup();
+    if (hal_lcm_open(&fw->io, fw->args.lcm_url) != 0) {
+        return 1;
+    }
+    fw->period_ns = (int64_t)cfg.period_us * HAL_NS_PER_US;
+    fw->status_period_ns = HAL_NS_PER_S / fw->args.status_hz;
+    fw->start_ns = hal_now_ns();
+    fw->next_status_ns = fw->start_ns + fw->status_period_ns;
+    fw->prev_mode = LOOP_MODE_IDLE;
+    fw->answered_seq = -1;
+
+    fprintf(stderr, "firmware: clock=%s rate=%d Hz (period %d us) url=%s waypoints=%d (%.3f s) "
+            "kp=%g,%g kv=%g,%g tau_max=%g,%g state_timeout=%d ms track_err_max=%g rad status=%d Hz\n",
+            fw->args.lockstep ? "lockstep" : "realtime", (int)fw->args.rate_hz, (int)cfg.period_us,
+            fw->args.lcm_url, traj.n, hal_q16_to_double(traj.total),
+            hal_q16_to_double(cfg.gains.kp[0]), hal_q16_to_double(cfg.gains.kp[1]),
+            hal_q16_to_double(cfg.gains.kv[0]), hal_q16_to_double(cfg.gains.kv[1]),
+            hal_q16_to_double(cfg.gains.tau_max[0]), hal_q16_to_double(cfg.gains.tau_max[1]),
+            (int)fw->args.state_timeout_ms, hal_q16_to_double(cfg.track_err_max),
+            (int)fw->args.status_hz);
+
+    if (fw->args.lockstep) {
+        run_lockstep(fw);
+    } else {
+        run_realtime(fw);
+    }
+
+    hal_lcm_drain(&fw->io);
+    publish_status(fw, 1);
+    const loop_t *l = &fw->loop;
+    fprintf(stderr, "firmware: exit: mode %s, %lld ticks (%lld wait), states %lld accepted %lld "
+            "rejected, deadline misses %lld (skipped %lld), tick %d us last %d us max, "
+            "resends answered %lld, saturations %lu, torque clamps %lu\n",
+            loop_mode_name(l->mode), (long long)l->tick, (long long)l->wait_ticks,
+            (long long)l->states_received, (long long)(l->states_rejected + fw->hal_rejected),
+            (long long)fw->deadline_misses, (long long)fw->releases_skipped, (int)fw->last_tick_us,
+            (int)fw->max_tick_us, (long long)fw->resends_answered, (unsigned long)l->sat.count,
+            (unsigned long)l->torque_clamps);
+    hal_lcm_close(&fw->io);
+    return 0;
+}
