@@ -114,13 +114,13 @@ def plot_run(outdir, rl=None, title=None):
     tick = cm['tick_us']
     t0 = min([x[0] for x in (cm['t_log'], st['t_log']) if len(x)] or [0])
     tw = (cm['t_log'] - t0) / 1e6
+    period = rl.ctrl_status[-1].tick_period_us if rl.ctrl_status else 0
     if len(tick):
-        axs[0].hist(tick, bins=min(60, max(5, len(np.unique(tick)))), color='#1f77b4')
+        top = max(int(tick.max()), period, 1) * 1.05
+        axs[0].hist(tick, bins=np.linspace(0, top, 100), color='#1f77b4')
         axs[0].set_yscale('log')
         axs[1].plot(tw, tick, '.', ms=1.5)
-    period = None
     if rl.ctrl_status:
-        period = rl.ctrl_status[-1].tick_period_us
         for ax in axs[:2]:
             (ax.axvline if ax is axs[0] else ax.axhline)(period, color='r', ls='--', lw=1,
                                                           label=f'period {period} us')

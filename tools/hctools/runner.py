@@ -16,6 +16,7 @@ import fcntl
 import json
 import os
 import random
+import shlex
 import signal
 import subprocess
 import sys
@@ -24,8 +25,10 @@ import time
 from . import ROOT, use_generated_types
 from . import scenario as scn
 
-SIM_BIN = os.path.join(ROOT, 'build', 'bin', 'sim')
-FW_BIN = os.path.join(ROOT, 'build', 'bin', 'firmware')
+# HC_SIM_BIN / HC_FIRMWARE_BIN substitute another program with the same command line
+# (tools/bench uses this for its reference run with a trivial responder).
+SIM_BIN = os.environ.get('HC_SIM_BIN') or os.path.join(ROOT, 'build', 'bin', 'sim')
+FW_BIN = os.environ.get('HC_FIRMWARE_BIN') or os.path.join(ROOT, 'build', 'bin', 'firmware')
 LOGGER_BIN = os.path.join(ROOT, '.venv', 'lcm', 'bin', 'lcm-logger')
 PORT_RANGE = (17000, 19999)
 LOCK_DIR = '/tmp/hc-lcm-ports'
@@ -101,7 +104,7 @@ class Child:
         self.name, self.argv = name, argv
         self.log_path = os.path.join(logdir, f'{name}.log')
         self.logf = open(self.log_path, 'wb')
-        self.logf.write(('$ ' + ' '.join(argv) + '\n').encode())
+        self.logf.write(('$ ' + shlex.join(argv) + '\n').encode())
         self.logf.flush()
         self.proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=self.logf,
                                      stderr=subprocess.STDOUT, cwd=ROOT, env=env,
@@ -258,10 +261,25 @@ class Runner:
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM,
                                                               signal.SIGHUP)}
         self.t_sim_start = self.t_sim_end = None
+        live = os.path.join(ROOT, 'out', '.live-run')   # tools/spy finds the bus here
+        try:
+            os.makedirs(os.path.dirname(live), exist_ok=True)
+            with open(live, 'w') as fh:
+                fh.write(f'{os.getpid()} {self.url}\n')
+        except OSError:
+            live = None
         try:
             self._sequence()
         finally:
             self._shutdown()
+            try:
+                if live:
+                    with open(live) as fh:
+                        mine = fh.read().split()[:1] == [str(os.getpid())]
+                    if mine:
+                        os.remove(live)
+            except OSError:
+                pass
             for s, h in old.items():
                 signal.signal(s, h)
             if self.port_fd is not None:
@@ -281,7 +299,10 @@ class Runner:
         self.say(f"run: scenario {sc.name} ({sc.path}), clock {sc['clock']}, "
                  f"{scn.KEYS['duration'].format(sc['duration'])} s, bus {self.url}")
         self.say(f'run: output {self.outdir}')
-        self.children['logger'] = Child('logger', [LOGGER_BIN, f'--lcm-url={self.url}', '-f',
+        # A big receive buffer: in lockstep the bus runs at several kHz and a logger that is
+        # descheduled for a moment must not drop datagrams (capped by net.core.rmem_max).
+        logger_url = self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=8388608'
+        self.children['logger'] = Child('logger', [LOGGER_BIN, f'--lcm-url={logger_url}', '-f',
                                                    '--flush-interval=50', self.log_file],
                                         self.outdir)
         # The logger listens once a probe message shows up in its file.
@@ -537,7 +558,7 @@ def main(argv=None):
         if c.proc.returncode not in (0, None) or (n == 'sim' and not s['ok']):
             tail = c.tail()
             if tail:
-                print(f'---- last lines of {os.path.relpath(c.log_path)} ({c.exit_desc()})')
+                print(f'---- last lines of {c.log_path} ({c.exit_desc()})')
                 print('\n'.join('  ' + x for x in tail))
     if not a.no_plot and rl is not None:
         try:

@@ -41,8 +41,14 @@ def _fmt_num(v):
     return r[:-2] if r.endswith('.0') else r
 
 
+def _fmt_bound(v):
+    if isinstance(v, float) and abs(abs(v) - math.pi) < 1e-12:
+        return '-pi' if v < 0 else 'pi'
+    return _fmt_num(v)
+
+
 def _interval(lo, hi, lo_open=False, hi_open=False):
-    return f"{'(' if lo_open else '['}{_fmt_num(lo)}, {_fmt_num(hi)}{')' if hi_open else ']'}"
+    return f"{'(' if lo_open else '['}{_fmt_bound(lo)}, {_fmt_bound(hi)}{')' if hi_open else ']'}"
 
 
 def _in_range(v, lo, hi, lo_open, hi_open):
@@ -57,8 +63,9 @@ class Key:
     """One scenario key: name, kind, default, allowed range, meaning, where it goes."""
 
     def __init__(self, name, kind, default, meaning, maps_to, unit='', lo=None, hi=None,
-                 lo_open=False, hi_open=False, choices=None):
+                 lo_open=False, hi_open=False, choices=None, lo3=None, hi3=None):
         self.name, self.kind, self.default = name, kind, default
+        self.lo3, self.hi3 = lo3, hi3   # waypoints: range of q3 when it differs from q1's
         self.meaning, self.maps_to, self.unit = meaning, maps_to, unit
         self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
         self.choices = choices
@@ -80,9 +87,9 @@ class Key:
         if self.kind == 'text':
             return "any text on one line"
         if self.kind == 'waypoints':
-            return (f"1 to {MAX_WAYPOINTS} waypoints 'q1,q3,T; q1,q3,T; ...' with q1, q3 in "
-                    f"{rng} rad and T in (0, 600] s (time from the previous waypoint; "
-                    f"T of the first is ignored)")
+            return (f"1 to {MAX_WAYPOINTS} waypoints 'q1,q3,T; q1,q3,T; ...' with q1 in "
+                    f"{rng} rad, q3 in {_interval(self.lo3, self.hi3)} rad and T in (0, 600] s "
+                    f"(time from the previous waypoint; T of the first is ignored)")
         raise AssertionError(self.kind)
 
     def _check(self, v):
@@ -136,7 +143,8 @@ class Key:
                     raise ValueError
                 q1, q3, dur = (_num(p) for p in parts)
                 self._check(q1)
-                self._check(q3)
+                if not _in_range(q3, self.lo3, self.hi3, False, False):
+                    raise ValueError
                 if i == 0:
                     dur = 0.0
                 elif not 0.0 < dur <= 600.0:
@@ -158,7 +166,7 @@ class Key:
         return str(v)
 
 
-PI = 3.14159265358979
+PI = math.pi
 
 # The schema. Defaults follow docs/interfaces.md (arm parameters, rates, watchdog).
 SCHEMA = [
@@ -172,26 +180,29 @@ SCHEMA = [
         'SIM_STATUS and exits', 'sim --duration', unit='s', lo=0.0, hi=3600.0, lo_open=True),
     Key('physics_hz', 'int', 10000, 'ODE step rate; a multiple of control_hz', 'sim --physics-hz',
         unit='Hz', lo=100, hi=100000),
-    Key('control_hz', 'int', 1000, 'state publication rate = firmware tick rate',
+    Key('control_hz', 'int', 1000, 'state publication rate = firmware tick rate; divides '
+        '1000000 (whole-microsecond period)',
         'sim --control-hz, firmware --rate-hz', unit='Hz', lo=10, hi=10000),
     Key('theta0', 'pair', [0.0, 1.2], 'initial joint angles of the simulated arm (theta1 '
         'absolute, theta3 relative to link 1); normally equal to the first waypoint',
         'sim --theta0', unit='rad', lo=-PI, hi=PI),
     Key('waypoints', 'waypoints', [[0.0, 1.2, 0.0]],
         'joint-space waypoints joined by minimum-jerk segments, each reached at rest; the '
-        'reference holds the last one', 'firmware --waypoints', lo=-PI, hi=PI),
-    Key('kp', 'pair', [800.0, 400.0], 'position gains of eq. (29)', 'firmware --kp',
-        unit='N m/rad', lo=0.0, hi=100000.0),
+        'reference holds the last one', 'firmware --waypoints', lo=-PI, hi=PI,
+        lo3=-2.8, hi3=2.8),
+    # kp, kv: the firmware's defaults (firmware/arm/arm.c arm_gains_default, docs/arm.md).
+    Key('kp', 'pair', [400.0, 200.0], 'position gains of eq. (29)', 'firmware --kp',
+        unit='N m/rad', lo=0.0, hi=10000.0),
     Key('kv', 'pair', [40.0, 15.0], 'velocity gains of eq. (29)', 'firmware --kv',
-        unit='N m s/rad', lo=0.0, hi=10000.0),
+        unit='N m s/rad', lo=0.0, hi=1000.0),
     Key('tau_max', 'pair', [150.0, 50.0], 'torque limits of the firmware output',
         'firmware --tau-max', unit='N m', lo=0.0, hi=1000.0, lo_open=True),
     Key('state_timeout_ms', 'int', 20, 'watchdog: no valid state for this long (wall time, '
         'after the first) -> SAFE_STOP with STATE_TIMEOUT', 'firmware --state-timeout-ms',
         unit='ms', lo=1, hi=10000),
-    Key('track_err_max', 'float', 0.5, '|theta_d - theta| above this on either joint -> '
+    Key('track_err_max', 'float', 0.35, '|theta_d - theta| above this on either joint -> '
         'SAFE_STOP with TRACKING_ERROR', 'firmware --track-err-max', unit='rad', lo=0.0,
-        hi=PI, lo_open=True),
+        hi=3.14, lo_open=True),
     Key('status_hz', 'int', 50, 'CONTROLLER_STATUS rate', 'firmware --status-hz', unit='Hz',
         lo=1, hi=1000),
     Key('fault_silence_at', 'optfloat', None, 'fault injection: from this sim time on the sim '
@@ -363,6 +374,9 @@ def _cross_check(sc):
         errors.append(f"{o['physics_hz']}: key 'physics_hz': value '{v['physics_hz']}' is not "
                       f"allowed with control_hz = {v['control_hz']} ({o['control_hz']}); "
                       f"expected a multiple of control_hz")
+    if 1000000 % v['control_hz'] != 0:
+        errors.append(f"{o['control_hz']}: key 'control_hz': value '{v['control_hz']}' is not "
+                      f"allowed; expected a divisor of 1000000 (whole-microsecond period)")
     if v['status_hz'] > v['control_hz']:
         errors.append(f"{o['status_hz']}: key 'status_hz': value '{v['status_hz']}' is not "
                       f"allowed; expected at most control_hz = {v['control_hz']}")

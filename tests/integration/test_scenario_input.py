@@ -1,0 +1,119 @@
+"""Bad scenario input: exit status 2, the message names file:line (or "command line"),
+the value and what is allowed, and nothing is started. Also: every shipped scenario
+parses, and docs/scenarios.md carries the schema's current key table."""
+import os
+import shutil
+import stat
+import subprocess
+import tempfile
+import unittest
+
+import itutil
+from hctools import scenario as scn
+
+
+class BadInputStartsNothing(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix='hc-it-input-')
+        # Stand-ins for the two binaries: if tools/run started either, the marker appears.
+        cls.marker = os.path.join(cls.tmp, 'started')
+        cls.fake = os.path.join(cls.tmp, 'fake-bin')
+        with open(cls.fake, 'w') as fh:
+            fh.write(f'#!/bin/sh\necho "$0 $*" >> {cls.marker}\n')
+        os.chmod(cls.fake, stat.S_IRWXU)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def run_tool(self, *args):
+        out = os.path.join(self.tmp, 'out')
+        env = dict(os.environ, HC_SIM_BIN=self.fake, HC_FIRMWARE_BIN=self.fake)
+        p = subprocess.run([itutil.PY, itutil.RUN, *args, '--out', out], cwd=itutil.ROOT,
+                           env=env, capture_output=True, text=True, timeout=60)
+        self.assertFalse(os.path.exists(out), 'an output folder was created')
+        self.assertFalse(os.path.exists(self.marker), 'a process was started')
+        return p
+
+    def write(self, name, text):
+        path = os.path.join(self.tmp, name)
+        with open(path, 'w') as fh:
+            fh.write(text)
+        return path
+
+    def test_bad_value_exits_2_naming_file_line_value_and_allowed(self):
+        path = self.write('bad_value.scn', '# comment\nclock = lockstep\n\nkp = 800\n')
+        p = self.run_tool(path)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn('bad_value.scn:4', p.stderr)
+        self.assertIn("'800'", p.stderr)
+        self.assertIn("two numbers 'a,b'", p.stderr)
+
+    def test_unknown_key_exits_2_with_line_and_suggestion(self):
+        path = self.write('unknown.scn', 'clock = lockstep\nkpp = 1,2\n')
+        p = self.run_tool(path)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("unknown.scn:2: unknown key 'kpp'", p.stderr)
+        self.assertIn("did you mean 'kp'", p.stderr)
+
+    def test_duplicate_key_exits_2_naming_both_lines(self):
+        path = self.write('dup.scn', 'duration = 2\nclock = lockstep\nduration = 3\n')
+        p = self.run_tool(path)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("dup.scn:3: duplicate key 'duration' (first set on line 1)", p.stderr)
+
+    def test_every_error_of_a_file_is_listed(self):
+        path = self.write('many.scn', 'clock = sometimes\nduration = -1\nnonsense\n')
+        p = self.run_tool(path)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        for frag in ("many.scn:1: key 'clock': value 'sometimes'", 'realtime or lockstep',
+                     "many.scn:2: key 'duration': value '-1'", '(0, 3600]',
+                     "many.scn:3: expected 'key = value'"):
+            self.assertIn(frag, p.stderr)
+
+    def test_bad_override_on_the_command_line_exits_2(self):
+        p = self.run_tool('free_space', 'fault_nan_at=soon')
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("command line: key 'fault_nan_at': value 'soon'", p.stderr)
+
+    def test_cross_key_error_fault_after_the_end(self):
+        p = self.run_tool('free_space', 'duration=2', 'fault_silence_at=5')
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("key 'fault_silence_at': value '5'", p.stderr)
+
+    def test_missing_scenario_name_exits_2_listing_what_exists(self):
+        p = self.run_tool('no_such_scenario')
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn('free_space', p.stderr)
+
+
+class ShippedScenariosAndDocs(unittest.TestCase):
+    def test_every_shipped_scenario_parses_without_warnings(self):
+        names = sorted(f[:-4] for f in os.listdir(scn.SCENARIO_DIR) if f.endswith('.scn'))
+        self.assertIn('free_space', names)
+        for n in names:
+            s = scn.load(n)
+            self.assertEqual(s.warnings, [], n)
+
+    def test_values_reach_the_process_command_lines_and_parse_back(self):
+        s = scn.load('free_space', ['kp=410.5,205', 'fault_nan_at=1.25', 'clock=lockstep'])
+        fw = s.firmware_argv('fw', 'URL')
+        sim = s.sim_argv('sim', 'URL')
+        self.assertEqual(fw[fw.index('--kp') + 1], '410.5,205')
+        self.assertEqual(sim[sim.index('--fault-nan-at') + 1], '1.25')
+        self.assertEqual(fw[fw.index('--clock') + 1], 'lockstep')
+        wp = scn.KEYS['waypoints']
+        self.assertEqual(wp.parse(fw[fw.index('--waypoints') + 1]), s['waypoints'])
+        self.assertNotIn('--fault-silence-at', sim)
+
+    def test_docs_scenarios_md_has_the_current_key_table(self):
+        with open(os.path.join(itutil.ROOT, 'docs', 'scenarios.md')) as fh:
+            doc = fh.read()
+        self.assertIn(scn.doc_table(), doc,
+                      'docs/scenarios.md is stale: regenerate the table with '
+                      '`.venv/bin/python tools/hctools/scenario.py --doc`')
+
+
+if __name__ == '__main__':
+    unittest.main()
