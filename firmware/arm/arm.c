@@ -13,7 +13,8 @@
  * Accuracy (LSB = 2^-16, sin/cos/atan2 each <= 0.53 LSB, see fixed_trig.c):
  *   arm_fk, arm_jacobian    : <= 2 LSB for links <= 1 m (tested)
  *   arm_inertia             : <= 4 LSB for the default parameters (tested)
- *   arm_coriolis            : <= 2 LSB + 4e-5 relative (tested)
+ *   arm_coriolis            : <= 1 + 1.2 |v| LSB, v the velocity product
+ *                             (w3 (2 w1 + w3) or w1^2, rad^2/s^2) (tested)
  *   arm_ik                  : FK(IK(p)) within 3 LSB of p away from the
  *                             reach boundary (tested)
  */

@@ -77,11 +77,13 @@ void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_
 q16_t arm_sigma_min_jkj(const arm_params_t *p, const arm_gains_t *g, const q16_t theta[ARM_DOF], fix_sat_t *sat);
 
 /* Eq. (39) bound at one configuration, sigma_min(J Kp^-1 J^T), in MICRO-metres
- * per newton as q16 (Q15.16 um/N: 4e-4 m/N = 400.0; resolution 1.5e-11 m/N,
- * range up to 0.0327 m/N). J Kp^-1 J^T is formed in int64 Q30 m/N from the q16
+ * per newton as q16 (Q15.16 um/N: 4e-4 m/N = 400.0; range up to 0.0327 m/N).
+ * J Kp^-1 J^T is formed in int64 Q30 m/N (resolution 9.3e-10 m/N) from the q16
  * Jacobian, its smallest eigenvalue (it is symmetric positive semi-definite, so
- * eigenvalue = singular value) as det / lambda_max with an integer sqrt; the
- * relative error is < 1e-4 wherever the bound is >= 1e-6 m/N (tested).
+ * eigenvalue = singular value) as det / lambda_max with an integer sqrt. The
+ * error comes from the q16 Jacobian (<= 1 LSB per entry) and grows near the
+ * singularity: relative error <= 1e-3 for |sin theta3| >= 0.2 and <= 1e-2 for
+ * |sin theta3| >= 0.05 with the default arm (tested; 3.3e-4 and 2.7e-3 seen).
  * FIX_EDOMAIN if a Kp entry is <= 0, a Jacobian entry is >= 256 m/rad or an
  * entry of J Kp^-1 J^T is >= 1 m/N (Kp far too small); FIX_ESAT (counted, out = Q16_MAX) if the bound exceeds
  * the range. *out unaltered on FIX_EDOMAIN. */
