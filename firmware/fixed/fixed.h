@@ -36,8 +36,12 @@ typedef int32_t q16_t;                 /* Q15.16 */
 #define Q16_TWO_PI ((q16_t)411775)     /* 2*pi rounded */
 #define Q16_HALF_PI ((q16_t)102944)    /* pi/2 rounded */
 
-/* Compile-time constant from an integer numerator/denominator, rounded. */
-#define Q16_RATIO(num, den) ((q16_t)((((int64_t)(num) << 17) / (den) + 1) >> 1))
+/* Compile-time constant from an integer numerator/denominator, rounded to
+ * nearest, ties away from zero (also for negative ratios; no shift of a
+ * negative value). |num/den| < 32768. */
+#define Q16_RATIO_X2_(num, den) ((int64_t)(num) * 131072 / (den))   /* trunc(2^17 num/den) */
+#define Q16_RATIO(num, den) \
+    ((q16_t)((Q16_RATIO_X2_(num, den) + (Q16_RATIO_X2_(num, den) < 0 ? -1 : 1)) / 2))
 #define Q16_INT(i) ((q16_t)((int32_t)(i) * 65536))
 
 typedef enum {
