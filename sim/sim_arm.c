@@ -65,6 +65,13 @@ static int finite_pos(double x)
     return isfinite(x) && x > 0.0;
 }
 
+double sim_arm_max_damping(const sim_arm_config_t *cfg)
+{
+    /* M_22 = I2 + m2 lc2^2 is the smallest diagonal entry of M for every configuration */
+    const sim_arm_params_t *p = &cfg->p;
+    return SIM_ARM_DAMPING_HMAX * (p->i2 + p->m2 * p->lc2 * p->lc2) * cfg->physics_hz;
+}
+
 static int config_valid(const sim_arm_config_t *c)
 {
     const sim_arm_params_t *p = &c->p;
@@ -79,16 +86,13 @@ static int config_valid(const sim_arm_config_t *c)
         return 0;
     if (!isfinite(c->physics_hz) || c->physics_hz < 100.0 || c->physics_hz > 1e6)
         return 0;
-    /* smallest diagonal entry of M over all configurations bounds the explicit-damping gain */
-    const double m22 = p->i2 + p->m2 * p->lc2 * p->lc2;
-    const double h = 1.0 / c->physics_hz;
+    const double bmax = sim_arm_max_damping(c);
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         if (!isfinite(c->theta0[i]) || !isfinite(c->theta_dot0[i]))
             return 0;
         if (!finite_pos(c->tau_max[i]) || c->tau_max[i] > SIM_ARM_TAU_ABSURD)
             return 0;
-        if (!isfinite(c->damping[i]) || c->damping[i] < 0.0 ||
-            c->damping[i] * h > SIM_ARM_DAMPING_HMAX * m22)
+        if (!isfinite(c->damping[i]) || c->damping[i] < 0.0 || c->damping[i] > bmax)
             return 0;
     }
     return 1;

@@ -103,6 +103,10 @@ void sim_arm_params_default(sim_arm_params_t *p);
 /* Defaults: params above, 10 kHz, theta0 (0, 1.2), rest, tau_max (150, 50), no damping. */
 void sim_arm_config_default(sim_arm_config_t *c);
 
+/* Largest joint damping (N m s/rad) sim_arm_init accepts for cfg's physics_hz and params:
+ * SIM_ARM_DAMPING_HMAX * min_theta M_22 * physics_hz. */
+double sim_arm_max_damping(const sim_arm_config_t *cfg);
+
 /* Build the world. Returns 0, or -1 if the config is invalid (non-positive masses/lengths,
  * lc outside the link, physics_hz outside [100, 1e6], damping negative or too stiff for the
  * explicit step, tau_max <= 0); nothing is allocated then. */

@@ -1,0 +1,533 @@
+/*
+ * sim_run.c - the simulator process loop. Contract: sim_run.h.
+ */
+#include "sim_run.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/select.h>
+#include <time.h>
+
+#include <lcm/lcm.h>
+
+#include "hc_arm_command_t.h"
+#include "hc_arm_state_t.h"
+#include "hc_sim_control_t.h"
+#include "hc_sim_status_t.h"
+#include "sim_arm.h"
+#include "sim_rng.h"
+
+#define CH_STATE "ARM_STATE"
+#define CH_COMMAND "ARM_COMMAND"
+#define CH_STATUS "SIM_STATUS"
+#define CH_CONTROL "SIM_CONTROL"
+
+typedef struct {
+    const sim_args_t *a;
+    volatile sig_atomic_t *stop;
+    lcm_t *lcm;
+    sim_arm_t arm;
+    sim_rng_t rng;
+    int steps_per_period;       /* physics_hz / control_hz */
+    int64_t periods_total;      /* control periods in --duration */
+    int64_t seq;                /* seq of the next ARM_STATE = control periods completed */
+    int64_t last_pub_seq;       /* highest ARM_STATE seq published, -1 none */
+    hc_arm_state_t state_msg;   /* state of the current period (re-sent unchanged) */
+    /* lockstep inbox */
+    int64_t expect_seq;         /* state seq whose answer is awaited, -1 none */
+    int answered;               /* the answer for expect_seq arrived */
+    double answer_tau[2];       /* N m: its torque (zero if it was rejected) */
+    /* realtime held command */
+    int held;
+    double held_tau[2];         /* N m */
+    double held_wall;           /* s, monotonic: when it arrived */
+    /* counters */
+    int64_t commands_received, commands_rejected, command_timeouts;
+    int64_t n_state, n_status, overruns;
+    /* SIM_CONTROL */
+    int paused, quit, reset;
+    int64_t step_requests;
+    /* health */
+    double wall_start, next_status;  /* s, monotonic */
+    double ke;                       /* J, after the last period */
+    int silenced;
+    double silence_wall;             /* s, monotonic: when ARM_STATE stopped */
+    int8_t status;
+    char detail[200];
+} run_t;
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int64_t now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000LL + (int64_t)ts.tv_nsec;
+}
+
+static int64_t sim_utime(const run_t *r)
+{
+    return (int64_t)(r->arm.steps * 1000000ULL / (uint64_t)r->a->physics_hz);
+}
+
+static double sim_time(const run_t *r)
+{
+    return (double)r->arm.steps / (double)r->a->physics_hz;
+}
+
+/* --- bus ---------------------------------------------------------------------------------- */
+
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel,
+                       const hc_arm_command_t *msg, void *user)
+{
+    (void)rbuf;
+    (void)channel;
+    run_t *r = user;
+    const int valid = sim_arm_torque_valid(msg->tau);
+    if (r->a->clock == SIM_CLOCK_LOCKSTEP) {
+        if (r->expect_seq < 0 || msg->state_seq != r->expect_seq || r->answered) {
+            r->commands_rejected++; /* stale: answers a state that is not awaited */
+            return;
+        }
+        r->answered = 1;
+        if (!valid) {
+            r->commands_rejected++;
+            r->answer_tau[0] = r->answer_tau[1] = 0.0;
+            return;
+        }
+        r->commands_received++;
+        r->answer_tau[0] = msg->tau[0];
+        r->answer_tau[1] = msg->tau[1];
+        return;
+    }
+    if (!valid || msg->state_seq > r->last_pub_seq) {
+        r->commands_rejected++;
+        if (!valid) { /* never applied: the held torque becomes zero */
+            r->held = 1;
+            r->held_tau[0] = r->held_tau[1] = 0.0;
+            r->held_wall = now_s();
+        }
+        return;
+    }
+    r->commands_received++;
+    r->held = 1;
+    r->held_tau[0] = msg->tau[0];
+    r->held_tau[1] = msg->tau[1];
+    r->held_wall = now_s();
+}
+
+static void on_control(const lcm_recv_buf_t *rbuf, const char *channel,
+                       const hc_sim_control_t *msg, void *user)
+{
+    (void)rbuf;
+    (void)channel;
+    run_t *r = user;
+    switch (msg->command) {
+    case HC_SIM_CONTROL_T_CMD_PAUSE:
+        r->paused = 1;
+        break;
+    case HC_SIM_CONTROL_T_CMD_RESUME:
+        r->paused = 0;
+        r->step_requests = 0;
+        break;
+    case HC_SIM_CONTROL_T_CMD_STEP:
+        if (r->paused)
+            r->step_requests++;
+        break;
+    case HC_SIM_CONTROL_T_CMD_QUIT:
+        r->quit = 1;
+        break;
+    case HC_SIM_CONTROL_T_CMD_RESET:
+        r->reset = 1;
+        break;
+    default:
+        break;
+    }
+}
+
+static void publish_status(run_t *r, int is_final)
+{
+    static char ch_state[] = CH_STATE, ch_status[] = CH_STATUS;
+    char *names[2] = {ch_state, ch_status};
+    int64_t counts[2] = {r->n_state, r->n_status + 1};
+    const double wall = now_s() - r->wall_start;
+    hc_sim_status_t s;
+    memset(&s, 0, sizeof(s));
+    s.utime = sim_utime(r);
+    s.seq = r->n_status;
+    s.physics_steps = (int64_t)r->arm.steps;
+    s.physics_hz = r->a->physics_hz;
+    s.control_hz = r->a->control_hz;
+    s.lockstep = r->a->clock == SIM_CLOCK_LOCKSTEP;
+    s.realtime_factor = wall > 0.0 ? sim_time(r) / wall : 0.0;
+    s.kinetic_energy = r->ke;
+    s.commands_received = r->commands_received;
+    s.commands_rejected = r->commands_rejected;
+    s.command_timeouts = r->command_timeouts;
+    s.status = r->status;
+    s.detail = r->detail;
+    if (!is_final && r->status == HC_SIM_STATUS_T_STATUS_RUNNING)
+        s.detail = r->paused ? "paused" : (r->silenced ? "fault: ARM_STATE silenced" : "");
+    s.num_published = 2;
+    s.published_channel = names;
+    s.published_count = counts;
+    s.is_final = (int8_t)(is_final != 0);
+    hc_sim_status_t_publish(r->lcm, CH_STATUS, &s);
+    r->n_status++;
+}
+
+static void status_if_due(run_t *r)
+{
+    const double t = now_s();
+    if (t >= r->next_status) {
+        publish_status(r, 0);
+        r->next_status += SIM_RUN_STATUS_PERIOD;
+        if (r->next_status <= t)
+            r->next_status = t + SIM_RUN_STATUS_PERIOD;
+    }
+}
+
+/* Fill state_msg for the current period (noise drawn once, so a re-send is identical). */
+static void prepare_state(run_t *r)
+{
+    sim_arm_reading_t rd;
+    sim_arm_read(&r->arm, &rd);
+    hc_arm_state_t *m = &r->state_msg;
+    m->utime = sim_utime(r);
+    m->seq = r->seq;
+    for (int i = 0; i < 2; i++) {
+        m->theta[i] = rd.theta[i];
+        m->theta_dot[i] = rd.theta_dot[i];
+        m->tau_applied[i] = rd.tau_applied[i];
+        m->endpoint[i] = rd.endpoint[i];
+    }
+    for (int i = 0; i < 6; i++)
+        m->wrench[i] = rd.wrench[i] + (r->a->wrench_noise > 0.0
+                                           ? r->a->wrench_noise * sim_rng_gauss(&r->rng)
+                                           : 0.0);
+    if (r->a->fault_nan_at >= 0.0 && sim_time(r) >= r->a->fault_nan_at)
+        m->theta[0] = NAN;
+}
+
+static void publish_state(run_t *r)
+{
+    hc_arm_state_t_publish(r->lcm, CH_STATE, &r->state_msg);
+    r->n_state++;
+    r->last_pub_seq = r->state_msg.seq;
+}
+
+/* --- physics ------------------------------------------------------------------------------ */
+
+static void set_end(run_t *r, int8_t status, const char *detail)
+{
+    r->status = status;
+    snprintf(r->detail, sizeof(r->detail), "%s", detail);
+}
+
+/* One control period with motor torque tau. Returns -1 on blow-up (status set). */
+static int period(run_t *r, const double tau[2])
+{
+    sim_arm_set_torque(&r->arm, tau);
+    if (r->a->torque_noise > 0.0) {
+        const double d[2] = {r->a->torque_noise * sim_rng_gauss(&r->rng),
+                             r->a->torque_noise * sim_rng_gauss(&r->rng)};
+        sim_arm_set_disturbance(&r->arm, d);
+    }
+    for (int k = 0; k < r->steps_per_period; k++)
+        sim_arm_step(&r->arm);
+    r->seq++;
+    r->ke = sim_arm_kinetic_energy(&r->arm);
+    char msg[200];
+    if (!sim_arm_state_finite(&r->arm) || !isfinite(r->ke)) {
+        snprintf(msg, sizeof(msg), "NaN/Inf in the ODE state at t=%.4f s", sim_time(r));
+    } else if (r->ke > r->a->max_energy) {
+        snprintf(msg, sizeof(msg), "kinetic energy %.6g J above --max-energy %.6g J at t=%.4f s",
+                 r->ke, r->a->max_energy, sim_time(r));
+    } else {
+        return 0;
+    }
+    set_end(r, HC_SIM_STATUS_T_STATUS_BLOWUP, msg);
+    fprintf(stderr, "sim: BLOWUP: %s; simulation stopped\n", msg);
+    return -1;
+}
+
+static void do_reset(run_t *r)
+{
+    r->reset = 0;
+    sim_arm_reset(&r->arm);
+    r->held = 0;
+    r->held_tau[0] = r->held_tau[1] = 0.0;
+    r->ke = sim_arm_kinetic_energy(&r->arm);
+}
+
+/* Ends of a run that are not errors. Returns 1 (with status DONE) when the run is over. */
+static int finished(run_t *r)
+{
+    if (*r->stop) {
+        set_end(r, HC_SIM_STATUS_T_STATUS_DONE, "stopped by signal");
+        return 1;
+    }
+    if (r->quit) {
+        set_end(r, HC_SIM_STATUS_T_STATUS_DONE, "quit requested on SIM_CONTROL");
+        return 1;
+    }
+    if (r->seq >= r->periods_total) {
+        set_end(r, HC_SIM_STATUS_T_STATUS_DONE, "duration reached");
+        return 1;
+    }
+    if (r->silenced && now_s() - r->silence_wall >= SIM_RUN_SILENCE_TAIL) {
+        char msg[200];
+        snprintf(msg, sizeof(msg), "fault: ARM_STATE silenced at t=%.4f s (--fault-silence-at)",
+                 r->a->fault_silence_at);
+        set_end(r, HC_SIM_STATUS_T_STATUS_DONE, msg);
+        return 1;
+    }
+    return 0;
+}
+
+static void silence_if_due(run_t *r)
+{
+    if (!r->silenced && r->a->fault_silence_at >= 0.0 && sim_time(r) >= r->a->fault_silence_at) {
+        r->silenced = 1;
+        r->silence_wall = now_s();
+    }
+}
+
+/* Handle bus traffic for up to timeout_ms (lcm_handle_timeout), keeping the status going. */
+static void idle(run_t *r, int timeout_ms)
+{
+    lcm_handle_timeout(r->lcm, timeout_ms);
+    status_if_due(r);
+}
+
+static int ms_until(double t_wall)
+{
+    const double ms = (t_wall - now_s()) * 1e3;
+    if (ms <= 0.0)
+        return 0;
+    return ms > 1e6 ? 1000000 : (int)ceil(ms);
+}
+
+/* --- lockstep ----------------------------------------------------------------------------- */
+
+static int run_lockstep(run_t *r)
+{
+    while (!finished(r)) {
+        status_if_due(r);
+        if (r->reset)
+            do_reset(r);
+        if (r->paused && r->step_requests == 0) {
+            idle(r, ms_until(r->next_status));
+            continue;
+        }
+        silence_if_due(r);
+        if (r->silenced) { /* nothing to step against: wait out the tail */
+            idle(r, ms_until(r->next_status));
+            continue;
+        }
+        if (r->paused)
+            r->step_requests--;
+
+        prepare_state(r);
+        r->expect_seq = r->seq;
+        r->answered = 0;
+        publish_state(r);
+        const double t_first = now_s();
+        double t_sent = t_first;
+        while (!r->answered) {
+            if (*r->stop || r->quit)
+                break;
+            const double t = now_s();
+            if (t - t_first >= r->a->give_up_s) {
+                char msg[200];
+                snprintf(msg, sizeof(msg),
+                         "lockstep: no ARM_COMMAND answering state seq %lld within %.3g s",
+                         (long long)r->seq, r->a->give_up_s);
+                set_end(r, HC_SIM_STATUS_T_STATUS_ERROR, msg);
+                fprintf(stderr, "sim: ERROR: %s; giving up\n", msg);
+                r->expect_seq = -1;
+                return SIM_EXIT_GIVE_UP;
+            }
+            if (t - t_sent >= 1e-3 * r->a->resend_ms) {
+                r->command_timeouts++;
+                publish_state(r);
+                t_sent = t;
+            }
+            double wake = t_sent + 1e-3 * r->a->resend_ms;
+            if (r->next_status < wake)
+                wake = r->next_status;
+            idle(r, ms_until(wake));
+        }
+        r->expect_seq = -1;
+        if (!r->answered)
+            continue; /* stop or quit while waiting: finished() ends the run */
+        if (period(r, r->answer_tau) != 0)
+            return SIM_EXIT_BLOWUP;
+    }
+    return SIM_EXIT_OK;
+}
+
+/* --- realtime ----------------------------------------------------------------------------- */
+
+/* Service the bus until the absolute deadline (ns, CLOCK_MONOTONIC). */
+static void service_until(run_t *r, int64_t deadline)
+{
+    const int fd = lcm_get_fileno(r->lcm);
+    for (;;) {
+        status_if_due(r);
+        const int64_t t = now_ns();
+        if (t >= deadline || *r->stop)
+            return;
+        int64_t wake = deadline;
+        const int64_t st = (int64_t)(r->next_status * 1e9);
+        if (st < wake)
+            wake = st > t ? st : t;
+        const int64_t dt = wake - t;
+        struct timespec ts = {(time_t)(dt / 1000000000LL), (long)(dt % 1000000000LL)};
+        fd_set rfds;
+        FD_ZERO(&rfds);
+        FD_SET(fd, &rfds);
+        const int n = pselect(fd + 1, &rfds, NULL, NULL, &ts, NULL);
+        if (n > 0 && FD_ISSET(fd, &rfds))
+            lcm_handle(r->lcm);
+        else if (n < 0 && errno != EINTR)
+            return;
+    }
+}
+
+static int run_realtime(run_t *r)
+{
+    const int64_t period_ns_num = 1000000000LL; /* deadline k = t0 + k * 1e9 / control_hz */
+    int64_t t0 = now_ns();
+    int64_t k = 0;
+    int rebase = 0;
+    while (!finished(r)) {
+        if (r->reset)
+            do_reset(r);
+        if (r->paused && r->step_requests == 0) {
+            service_until(r, now_ns() + 100000000LL);
+            rebase = 1;
+            continue;
+        }
+        int stepping = 0;
+        if (r->paused) {
+            r->step_requests--;
+            stepping = 1;
+        }
+        if (rebase) {
+            t0 = now_ns();
+            k = 0;
+            rebase = 0;
+        }
+        silence_if_due(r);
+        if (!r->silenced) {
+            prepare_state(r);
+            publish_state(r);
+        }
+        double tau[2] = {0.0, 0.0};
+        if (r->held && (now_s() - r->held_wall) * 1e3 <= SIM_RUN_STALE_MS) {
+            tau[0] = r->held_tau[0];
+            tau[1] = r->held_tau[1];
+        }
+        if (period(r, tau) != 0)
+            return SIM_EXIT_BLOWUP;
+        if (stepping) {
+            rebase = 1;
+            continue;
+        }
+        if (++k == r->a->control_hz) { /* keep k * 1e9 far from overflow */
+            t0 += period_ns_num;
+            k = 0;
+        }
+        const int64_t deadline = t0 + k * period_ns_num / r->a->control_hz;
+        const int64_t t = now_ns();
+        if (t > deadline) {
+            r->overruns++;
+            if (t - deadline > (int64_t)(SIM_RUN_MAX_LAG * 1e9)) {
+                t0 = t;
+                k = 0;
+            }
+        }
+        service_until(r, deadline);
+    }
+    return SIM_EXIT_OK;
+}
+
+/* --- entry -------------------------------------------------------------------------------- */
+
+int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
+{
+    static run_t r; /* large (ODE handles, message); one run per process */
+    memset(&r, 0, sizeof(r));
+    r.a = args;
+    r.stop = stop;
+    r.last_pub_seq = -1;
+    r.expect_seq = -1;
+    r.steps_per_period = args->physics_hz / args->control_hz;
+    r.periods_total = (int64_t)ceil(args->duration * args->control_hz - 1e-9);
+    if (r.periods_total < 1)
+        r.periods_total = 1;
+    sim_rng_seed(&r.rng, args->seed);
+
+    sim_arm_config_t cfg;
+    sim_arm_config_default(&cfg);
+    cfg.physics_hz = args->physics_hz;
+    for (int i = 0; i < 2; i++) {
+        cfg.theta0[i] = args->theta0[i];
+        cfg.tau_max[i] = args->tau_max[i];
+        cfg.damping[i] = args->joint_damping[i];
+    }
+    const double bmax = sim_arm_max_damping(&cfg);
+    if (args->joint_damping[0] > bmax || args->joint_damping[1] > bmax) {
+        fprintf(stderr,
+                "sim: bad value '%g,%g' for --joint-damping with --physics-hz %d: allowed each in "
+                "[0, %.4g] (explicit damping step)\n",
+                args->joint_damping[0], args->joint_damping[1], (int)args->physics_hz, bmax);
+        return SIM_EXIT_USAGE;
+    }
+    if (sim_arm_init(&r.arm, &cfg) != 0) {
+        fprintf(stderr, "sim: cannot build the ODE arm with this configuration\n");
+        return SIM_EXIT_STARTUP;
+    }
+    r.lcm = lcm_create(args->lcm_url);
+    if (!r.lcm) {
+        fprintf(stderr, "sim: cannot open LCM URL '%s'\n", args->lcm_url);
+        sim_arm_destroy(&r.arm);
+        return SIM_EXIT_STARTUP;
+    }
+    hc_arm_command_t_subscribe(r.lcm, CH_COMMAND, on_command, &r);
+    hc_sim_control_t_subscribe(r.lcm, CH_CONTROL, on_control, &r);
+
+    printf("sim: %s clock, physics %d Hz, control %d Hz, duration %g s, theta0 (%g, %g) rad, "
+           "tau_max (%g, %g) N m, lcm %s\n",
+           args->clock == SIM_CLOCK_LOCKSTEP ? "lockstep" : "realtime", (int)args->physics_hz,
+           (int)args->control_hz, args->duration, args->theta0[0], args->theta0[1],
+           args->tau_max[0], args->tau_max[1], args->lcm_url);
+    fflush(stdout);
+
+    r.wall_start = now_s();
+    r.next_status = r.wall_start;
+    r.status = HC_SIM_STATUS_T_STATUS_RUNNING;
+    const int rc = args->clock == SIM_CLOCK_LOCKSTEP ? run_lockstep(&r) : run_realtime(&r);
+    publish_status(&r, 1);
+
+    static const char *const k_names[] = {"RUNNING", "DONE", "BLOWUP", "ERROR"};
+    const double wall = now_s() - r.wall_start;
+    printf("sim: %s (%s): t %.3f s, %llu physics steps, real-time factor %.3g, states %lld, "
+           "commands %lld ok / %lld rejected, %lld timeouts, %lld overruns\n",
+           k_names[r.status & 3], r.detail, sim_time(&r), (unsigned long long)r.arm.steps,
+           wall > 0.0 ? sim_time(&r) / wall : 0.0, (long long)r.n_state,
+           (long long)r.commands_received, (long long)r.commands_rejected,
+           (long long)r.command_timeouts, (long long)r.overruns);
+    fflush(stdout);
+    lcm_destroy(r.lcm);
+    sim_arm_destroy(&r.arm);
+    return rc;
+}

@@ -1,0 +1,55 @@
+/*
+ * sim_run.h - the simulator process: LCM bus, the two clocks, faults, status (docs/interfaces.md).
+ *
+ * Per control period n (both clocks): publish ARM_STATE seq n (the state at utime n * period),
+ * then integrate physics_hz/control_hz ODE steps with the motor torque chosen for the period,
+ * then check for blow-up (NaN state, kinetic energy above --max-energy).
+ *  - lockstep: the torque is the ARM_COMMAND with state_seq == n. No answer within --resend-ms
+ *    (500 ms) of wall time: state n is re-published (command_timeouts + 1); no answer within
+ *    --give-up-s (10 s): final status ERROR, exit 4. An answer that fails validation counts as
+ *    the answer (so the loop cannot hang on it) but is rejected and zero torque is applied.
+ *    Answers for any other seq (late replies to a re-sent state) are stale: rejected, ignored.
+ *  - realtime: periods start on absolute CLOCK_MONOTONIC deadlines; the torque is the newest
+ *    valid ARM_COMMAND (zero-order hold), zero if none or if it arrived more than 50 ms of wall
+ *    time ago (amplifier watchdog). An invalid command is rejected and replaces the held torque
+ *    by zero. A command that answers a state not yet published is rejected. If the sim falls more
+ *    than 100 ms behind it drops the backlog instead of racing (counted in overruns).
+ * Validation: every torque finite and |tau| <= SIM_ARM_TAU_ABSURD (1e4 N m); valid torques
+ * beyond --tau-max are clamped (sim_arm), the result is reported in tau_applied.
+ * SIM_CONTROL: PAUSE stops physics and ARM_STATE (SIM_STATUS continues, detail "paused");
+ * RESUME continues (realtime re-bases its deadlines: no catch-up); STEP while paused runs one
+ * control period; RESET returns the arm to --theta0 at rest with zero held torque (seq and utime
+ * keep counting, so consumers' staleness checks still hold); QUIT ends like --duration (DONE).
+ * SIGINT/SIGTERM end the same way (detail "signal").
+ * SIM_STATUS: every 100 ms of wall time, and once more with is_final = 1 before exit;
+ * published_count includes the message that carries it.
+ * Faults: --fault-silence-at S: from sim time S no ARM_STATE; realtime keeps the physics
+ * running, lockstep stops stepping (nothing to step against); after 1 s of wall time the run
+ * ends normally (DONE, exit 0). --fault-nan-at S: theta[0] published as NaN from S on.
+ * Output: one banner line on stdout at start, one summary line at the end; errors on stderr;
+ * nothing per tick.
+ */
+#ifndef HC_SIM_RUN_H
+#define HC_SIM_RUN_H
+
+#include <signal.h>
+
+#include "sim_args.h"
+
+/* Exit status of sim_run (and of the process). */
+#define SIM_EXIT_OK 0
+#define SIM_EXIT_STARTUP 1
+#define SIM_EXIT_USAGE 2
+#define SIM_EXIT_BLOWUP 3
+#define SIM_EXIT_GIVE_UP 4
+
+#define SIM_RUN_STALE_MS 50.0      /* realtime: held command older than this -> zero torque */
+#define SIM_RUN_STATUS_PERIOD 0.1  /* s of wall time between SIM_STATUS messages */
+#define SIM_RUN_SILENCE_TAIL 1.0   /* s of wall time after --fault-silence-at before exit */
+#define SIM_RUN_MAX_LAG 0.1        /* s: realtime backlog beyond this is dropped */
+
+/* Run one scenario. *stop is polled (set it from a signal handler to end the run cleanly).
+ * Returns a SIM_EXIT_* code. */
+int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop);
+
+#endif

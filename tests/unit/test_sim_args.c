@@ -1,0 +1,197 @@
+/*
+ * test_sim_args.c - command line of build/bin/sim: values, both syntaxes, and the messages
+ * that name the flag, the value and what is allowed.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "../../sim/sim_args.h"
+#include "../../sim/sim_rng.h"
+
+typedef struct {
+    sim_args_t a;
+    char err[1024];
+} fixture_t;
+
+static int setup(void **state)
+{
+    static fixture_t f;
+    memset(&f, 0, sizeof(f));
+    sim_args_default(&f.a);
+    *state = &f;
+    return 0;
+}
+
+/* argv is NULL-terminated; argv[0] is the program name. */
+static int parse_argv(fixture_t *f, char *const argv[])
+{
+    int argc = 0;
+    while (argv[argc])
+        argc++;
+    return sim_args_parse(argc, argv, &f->a, f->err, sizeof(f->err));
+}
+#define PARSE(f, ...) parse_argv((f), (char *const[]){"sim", __VA_ARGS__, NULL})
+
+static void test_defaults_match_interfaces_doc(void **state)
+{
+    fixture_t *f = *state;
+    char *const argv[] = {"sim"};
+    assert_int_equal(sim_args_parse(1, argv, &f->a, f->err, sizeof(f->err)), 0);
+    assert_string_equal(f->a.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
+    assert_int_equal(f->a.clock, SIM_CLOCK_REALTIME);
+    assert_int_equal(f->a.physics_hz, 10000);
+    assert_int_equal(f->a.control_hz, 1000);
+    assert_true(f->a.theta0[0] == 0.0 && f->a.theta0[1] == 1.2);
+    assert_true(f->a.tau_max[0] == 150.0 && f->a.tau_max[1] == 50.0);
+    assert_true(f->a.max_energy == 1000.0);
+    assert_true(f->a.fault_silence_at < 0.0 && f->a.fault_nan_at < 0.0);
+    assert_true(f->a.resend_ms == 500.0 && f->a.give_up_s == 10.0);
+}
+
+static void test_all_flags_both_syntaxes(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--lcm-url", "udpm://239.255.76.67:17999?ttl=0", "--clock=lockstep",
+                           "--duration", "2.5", "--physics-hz=20000", "--control-hz", "500",
+                           "--theta0", "-0.5,2", "--tau-max=100,40", "--joint-damping", "0.3",
+                           "--torque-noise", "0.1", "--wrench-noise=0.5", "--fault-silence-at",
+                           "1.5", "--fault-nan-at=0", "--seed", "42", "--max-energy", "50",
+                           "--resend-ms", "20", "--give-up-s", "0.5"),
+                     0);
+    assert_string_equal(f->a.lcm_url, "udpm://239.255.76.67:17999?ttl=0");
+    assert_int_equal(f->a.clock, SIM_CLOCK_LOCKSTEP);
+    assert_true(f->a.duration == 2.5);
+    assert_int_equal(f->a.physics_hz, 20000);
+    assert_int_equal(f->a.control_hz, 500);
+    assert_true(f->a.theta0[0] == -0.5 && f->a.theta0[1] == 2.0);
+    assert_true(f->a.tau_max[0] == 100.0 && f->a.tau_max[1] == 40.0);
+    assert_true(f->a.joint_damping[0] == 0.3 && f->a.joint_damping[1] == 0.3); /* one value: both */
+    assert_true(f->a.torque_noise == 0.1 && f->a.wrench_noise == 0.5);
+    assert_true(f->a.fault_silence_at == 1.5 && f->a.fault_nan_at == 0.0);
+    assert_true(f->a.seed == 42u);
+    assert_true(f->a.max_energy == 50.0);
+    assert_true(f->a.resend_ms == 20.0 && f->a.give_up_s == 0.5);
+}
+
+static void test_unknown_flag_named_in_message(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--clock", "lockstep", "--frobnicate", "3"), -1);
+    assert_non_null(strstr(f->err, "unknown flag '--frobnicate'"));
+    assert_non_null(strstr(f->err, "--theta0")); /* lists what is allowed */
+    assert_int_equal(PARSE(f, "--frobnicate"), -1); /* last argument, no value */
+    assert_non_null(strstr(f->err, "unknown flag '--frobnicate'"));
+}
+
+static void test_bad_values_name_flag_value_and_allowed(void **state)
+{
+    fixture_t *f = *state;
+    static const struct {
+        const char *flag, *val, *allowed;
+    } cases[] = {
+        {"--clock", "fast", "realtime or lockstep"},
+        {"--duration", "0", "[1e-6, 1e7]"},
+        {"--duration", "nan", "[1e-6, 1e7]"},
+        {"--duration", "1s", "[1e-6, 1e7]"},
+        {"--physics-hz", "10000.5", "integer"},
+        {"--control-hz", "0", "[1, 100000]"},
+        {"--theta0", "1", "a,b"},
+        {"--theta0", "1,2,3", "a,b"},
+        {"--theta0", ",2", "a,b"},
+        {"--theta0", "1e300,0", "[-100, 100]"},
+        {"--tau-max", "0,10", "[0.001, 1000]"},
+        {"--joint-damping", "-1", "[0, 100]"},
+        {"--torque-noise", "-0.1", "[0, 100]"},
+        {"--fault-silence-at", "-1", "[0, 1e7]"},
+        {"--seed", "-3", "2^63-1"},
+        {"--max-energy", "inf", "[1e-9, 1e9]"},
+        {"--lcm-url", "http://example.com", "udpm://"},
+    };
+    for (size_t k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
+        sim_args_default(&f->a);
+        char *const argv[] = {"sim", (char *)cases[k].flag, (char *)cases[k].val};
+        assert_int_equal(sim_args_parse(3, argv, &f->a, f->err, sizeof(f->err)), -1);
+        char want[128];
+        snprintf(want, sizeof(want), "bad value '%s' for %s", cases[k].val, cases[k].flag);
+        if (!strstr(f->err, want) || !strstr(f->err, cases[k].allowed))
+            fail_msg("case %zu: message '%s' lacks '%s' or '%s'", k, f->err, want,
+                     cases[k].allowed);
+    }
+}
+
+static void test_missing_value_and_positional_refused(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--duration"), -1);
+    assert_string_equal(f->err, "sim: missing value for --duration");
+    assert_int_equal(PARSE(f, "lockstep"), -1);
+    assert_non_null(strstr(f->err, "unexpected argument 'lockstep'"));
+}
+
+static void test_physics_rate_must_be_multiple_of_control_rate(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--physics-hz", "10001"), -1);
+    assert_non_null(strstr(f->err, "--physics-hz"));
+    assert_non_null(strstr(f->err, "multiple"));
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--physics-hz", "500"), -1); /* below control 1000 */
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--physics-hz", "1000"), 0); /* one step per period is allowed */
+}
+
+static void test_help_returns_usage(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--help"), 1);
+    assert_non_null(strstr(f->err, "usage: sim"));
+    assert_non_null(strstr(f->err, "exit: 0 done"));
+}
+
+/* The noise source: deterministic for a seed, different seeds differ, moments near N(0,1). */
+static void test_rng_deterministic_and_normal(void **state)
+{
+    (void)state;
+    sim_rng_t a, b, c;
+    sim_rng_seed(&a, 7);
+    sim_rng_seed(&b, 7);
+    sim_rng_seed(&c, 8);
+    int differ = 0;
+    double sum = 0.0, sum2 = 0.0;
+    const int n = 100000;
+    for (int i = 0; i < n; i++) {
+        const double x = sim_rng_gauss(&a);
+        assert_true(x == sim_rng_gauss(&b));
+        differ += x != sim_rng_gauss(&c);
+        assert_true(isfinite(x));
+        sum += x;
+        sum2 += x * x;
+    }
+    assert_true(differ > n - 10);
+    const double mean = sum / n, var = sum2 / n - mean * mean;
+    /* standard errors: mean 1/sqrt(n) = 0.003, variance sqrt(2/n) = 0.0045; 5 sigma */
+    assert_true(fabs(mean) < 0.016);
+    assert_true(fabs(var - 1.0) < 0.023);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(test_defaults_match_interfaces_doc, setup),
+        cmocka_unit_test_setup(test_all_flags_both_syntaxes, setup),
+        cmocka_unit_test_setup(test_unknown_flag_named_in_message, setup),
+        cmocka_unit_test_setup(test_bad_values_name_flag_value_and_allowed, setup),
+        cmocka_unit_test_setup(test_missing_value_and_positional_refused, setup),
+        cmocka_unit_test_setup(test_physics_rate_must_be_multiple_of_control_rate, setup),
+        cmocka_unit_test_setup(test_help_returns_usage, setup),
+        cmocka_unit_test(test_rng_deterministic_and_normal),
+    };
+    return cmocka_run_group_tests_name("sim_args", tests, NULL, NULL);
+}
