@@ -52,7 +52,7 @@ def guaranteed_accel(J, M, tau_max):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--kp", default="800,400")
+    ap.add_argument("--kp", default="400,200")
     ap.add_argument("--kv", default="40,15")
     ap.add_argument("--tau-max", default="150,50")
     a = ap.parse_args()
@@ -118,6 +118,47 @@ def main():
             K = np.array([[kp[i], kv[i]]])
             rho = max(abs(np.linalg.eigvals(Ad - Bd @ K)))
             print(f"th3 {th3d:3d} joint {i + 1}: discrete PD closed-loop spectral radius {rho:.5f}")
+    # the wall-normal 1-DOF model of DESIGN.md 2.3 at the stiff direction of theta3 = 105 deg
+    th3 = np.radians(105)
+    J, M = jac(0, th3), mass(th3)
+    Ji = np.linalg.inv(J)
+    Kx, Bx = Ji.T @ Kp @ Ji, Ji.T @ Kv @ Ji
+    w, V = np.linalg.eigh(Kx)
+    n = V[:, 1]
+    k_n, b_n = n @ Kx @ n, n @ Bx @ n
+    m_n = 1.0 / (n @ J @ np.linalg.inv(M) @ J.T @ n)
+    T = 0.05
+    print()
+    print(f"wall-normal 1-DOF model at theta3 = 105 deg: k = {k_n:.0f} N/m, m = {m_n:.2f} kg, "
+          f"b = {b_n:.0f} N s/m, H = H0/({T} s + 1), 1 kHz ZOH, wall ke, r = 4 mm beyond the wall")
+    print(f"  eq. (39) bound 1/k = {1 / k_n:.2e} m/N; contact-resonance estimate of the real "
+          f"threshold b T / (k m) = {b_n * T / (k_n * m_n):.2e} m/N")
+    for ke in [5e4, 2e5, 1e6]:
+        row = []
+        for H0 in [3e-4, 5e-4, 9e-4, 1.5e-3]:
+            mean, pp = wall_1dof(H0, k_n, b_n, m_n, ke, T)
+            row.append(f"H0 {H0:.4f}: {mean:5.2f} N p-p {pp:7.3f}")
+        print(f"  ke {ke:.0e} N/m | " + " | ".join(row))
+
+
+def wall_1dof(H0, k, b, m, ke, T, P=1e-3, r=0.004, dur=3.0, sub=50):
+    """Mean normal force and its peak-to-peak over the last 0.5 s. The arm is a
+    mass m on the servo spring k / damper b (PD at the sample rate, ZOH), the
+    command is r - H(f) with H discretised by ZOH, the wall a unilateral spring."""
+    a = np.exp(-P / T)
+    x, v, y, dt = -0.002, 0.0, 0.0, P / sub
+    fs = []
+    for _ in range(int(dur / P)):
+        u = k * (r - y - x) - b * v
+        for _ in range(sub):
+            fw = ke * x if x > 0 else 0.0
+            v += (u - fw) / m * dt
+            x += v * dt
+        f = ke * x if x > 0 else 0.0
+        y = a * y + (1 - a) * H0 * f
+        fs.append(f)
+    tail = np.array(fs[-500:])
+    return tail.mean(), tail.max() - tail.min()
 
 
 if __name__ == "__main__":
