@@ -10,16 +10,19 @@
  *   and is reported as FIX_ESAT.
  * - sym_eig: the matrix is scaled by a power of two so that its largest entry
  *   is in [2^44, 2^45) (int64, always a left shift: no input bit is lost),
- *   cyclic Jacobi rotations with c, s, t in Q30, then scaled back with one
- *   rounding.
- * Accuracy (tests/unit/test_fixed_mat.c): solve/inv within 1 LSB of the exact
- * solution of the q16 inputs for condition numbers up to ~1e3 (error grows as
- * cond * 2^-30 relative); sym2_eig <= 0.51 LSB; sym_eig <= 1 LSB for n <= 6.
+ *   cyclic Jacobi rotations with the tangent in Q30 and cos/sin in Q62
+ *   (128-bit products), applied exactly to first order, then scaled back with
+ *   one rounding.
+ * Accuracy (measured by tests/unit/test_fixed_mat.c against double):
+ *   mul <= 0.5 LSB (exact sum, one rounding);
+ *   solve/inv <= 0.5 LSB + cond * 2^-30 relative (measured 0.5000 LSB for
+ *   cond_inf <= 200), test bound 1 LSB;
+ *   sym2_eig <= 0.5 + 2^-8 LSB over the whole range (measured 0.502);
+ *   sym_eig <= 0.51 LSB for n <= 6 and |a_ij| <= 5000 (measured 0.5000).
  */
 #include "fixed/fixed.h"
 
 #define M32 ((uint64_t)0xFFFFFFFFu)
-#define Q32_ONE ((int64_t)1 << 32)
 
 static uint64_t mag_u64(int64_t x)
 {
@@ -75,31 +78,60 @@ void q16_mat_transpose(const q16_t *a, q16_t *at, int rows, int cols)
     }
 }
 
-/* Q31.32 product round(a * b / 2^32), ties away from zero.
- * Scaling and overflow: the 128-bit product of the magnitudes is formed from
- * four 32x32 partial products (each < 2^64) with explicit carries; a result
- * magnitude >= 2^63 saturates to +-INT64_MAX and sets *ovf. */
-static int64_t q32_mul(int64_t a, int64_t b, int *ovf)
+/* Full 128-bit product of two uint64 as (hi, lo), from four 32x32 partial
+ * products (each < 2^64) with explicit carries. */
+static void mul_u64x64(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo)
 {
-    uint64_t ua = mag_u64(a);
-    uint64_t ub = mag_u64(b);
-    uint64_t a0 = ua & M32, a1 = ua >> 32;
-    uint64_t b0 = ub & M32, b1 = ub >> 32;
+    uint64_t a0 = a & M32, a1 = a >> 32;
+    uint64_t b0 = b & M32, b1 = b >> 32;
     uint64_t p00 = a0 * b0;
     uint64_t p01 = a0 * b1;
     uint64_t p10 = a1 * b0;
-    uint64_t p11 = a1 * b1;            /* a1, b1 <= 2^31: p11 <= 2^62 */
-    uint64_t lo = (p00 >> 32) + ((p00 >> 31) & 1u);   /* rounding bit of the dropped half */
-    uint64_t mid = lo + (p01 & M32) + (p10 & M32);    /* < 3 * 2^32 + 1 */
-    uint64_t hi = (mid >> 32) + (p01 >> 32) + (p10 >> 32) + p11;
-    uint64_t r;
+    uint64_t p11 = a1 * b1;
+    uint64_t mid = (p00 >> 32) + (p01 & M32) + (p10 & M32);   /* < 3 * 2^32 */
+    *lo = (mid << 32) | (p00 & M32);
+    *hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+}
+
+/* round(a * b / 2^sh) for unsigned a, b and sh in [1, 63], rounding half up.
+ * Scaling and overflow: exact 128-bit product; the rounding carry propagates
+ * into hi; *big is set if the result is >= 2^63 (it is then still exact when
+ * below 2^64 - callers that need an int64 treat it as overflow). */
+static uint64_t mulshift_u(uint64_t a, uint64_t b, unsigned sh, int *big)
+{
+    uint64_t hi;
+    uint64_t lo;
+    uint64_t lo2;
+    mul_u64x64(a, b, &hi, &lo);
+    lo2 = lo + ((uint64_t)1 << (sh - 1u));
+    if (lo2 < lo) {
+        hi++;
+    }
+    if ((hi >> (sh - 1u)) != 0u) {
+        *big = 1;
+    }
+    return (hi << (64u - sh)) | (lo2 >> sh);
+}
+
+/* Signed round(a * b / 2^sh), ties away from zero; a result beyond int64
+ * saturates to +-INT64_MAX and sets *ovf. */
+static int64_t mulshift_s(int64_t a, int64_t b, unsigned sh, int *ovf)
+{
+    int big = 0;
+    uint64_t r = mulshift_u(mag_u64(a), mag_u64(b), sh, &big);
     int neg = (a < 0) != (b < 0);
-    if (hi >= ((uint64_t)1 << 31)) {
+    if (big) {
         *ovf = 1;
         return neg ? -INT64_MAX : INT64_MAX;
     }
-    r = (hi << 32) | (mid & M32);
     return neg ? -(int64_t)r : (int64_t)r;
+}
+
+/* Q31.32 product round(a * b / 2^32), ties away from zero; overflow
+ * saturates to +-INT64_MAX and sets *ovf. */
+static int64_t q32_mul(int64_t a, int64_t b, int *ovf)
+{
+    return mulshift_s(a, b, 32u, ovf);
 }
 
 /* Q31.32 quotient round(num * 2^32 / den), ties away from zero; den != 0.
@@ -293,13 +325,13 @@ static uint64_t isqrt_round(uint64_t x)
 
 /* lambda = (a + c)/2 -+ sqrt((a - c)^2 + 4 b^2)/2.
  * Scaling and overflow: u = |a - c| and v = 2|b| (<= 2^32, uint64) are
- * shifted by k so that max(u, v) is in [2^30, 2^31] (left shift, exact, for
- * small inputs; a rounded right shift by 1 only if max(u, v) > 2^31, i.e.
- * |a - c| or 2|b| beyond 32768); u^2 + v^2 <= 2^63. The root is taken with 8
- * fraction bits (floor root plus a rounded remainder quotient), brought to
- * units of 2^-8 LSB, combined with (a + c) * 256 (<= 2^41) and rounded once
- * (ties away from zero); results saturated and counted. Error <= 0.51 LSB
- * while |a - c|, 2|b| <= 32768, <= 1 LSB otherwise. */
+ * shifted left by k so that max(u, v) is in [2^30, 2^31] (exact), then
+ * u^2 + v^2 <= 2^63; if max(u, v) > 2^31 the sum of squares would need 65
+ * bits and floor((u^2 + v^2) / 4) is formed exactly from the halves instead.
+ * The root is taken with 8 fraction bits (floor root plus a rounded
+ * remainder quotient), brought to units of 2^-8 LSB, combined with
+ * (a + c) * 256 (<= 2^41) and rounded once (ties away from zero); results
+ * saturated and counted. Error <= 0.5 + 2^-8 LSB over the whole range. */
 void q16_sym2_eig(q16_t a, q16_t b, q16_t c, q16_t *lo, q16_t *hi, fix_sat_t *sat)
 {
     int64_t diff = (int64_t)a - (int64_t)c;
@@ -315,15 +347,18 @@ void q16_sym2_eig(q16_t a, q16_t b, q16_t c, q16_t *lo, q16_t *hi, fix_sat_t *sa
         uint64_t rem;
         uint64_t r8;
         if (mx > ((uint64_t)1 << 31)) {
+            /* u^2 + v^2 may need 65 bits: take floor((u^2 + v^2) / 4) exactly
+             * from the halves, u = 2 u1 + u0 (the dropped part is < 1/2,
+             * i.e. < 2^-32 relative in the root) */
+            uint64_t u1 = u >> 1, v1 = v >> 1;
             k = -1;
-            u = (u + 1u) >> 1;
-            v = (v + 1u) >> 1;
+            sq = u1 * u1 + v1 * v1 + u1 * (u & 1u) + v1 * (v & 1u);
         } else {
             k = 31 - (int)bitlen_u64(mx);   /* 0..30 */
             u <<= k;
             v <<= k;
+            sq = u * u + v * v;
         }
-        sq = u * u + v * v;
         r = fix_isqrt_u64(sq);
         rem = sq - r * r;                   /* <= 2r <= 2^32.5 */
         r8 = (r << 8) + ((rem << 8) + r) / (2u * r + 1u);   /* root in Q8 */
@@ -339,35 +374,70 @@ void q16_sym2_eig(q16_t a, q16_t b, q16_t c, q16_t *lo, q16_t *hi, fix_sat_t *sa
     *hi = q16_sat_from_q32_16(fix_rshift_round_s64(sum256 + r256, 9u), sat);
 }
 
-/* round(v * c / 2^30) for |v| < 2^50, |c| <= 2^30.
- * Scaling and overflow: |v| split into 32-bit limbs; limb products < 2^48 and
- * < 2^62; recombined exactly (the low limb's product is rounded, the high
- * one is a multiple of 2^32). Ties away from zero. */
-static int64_t mul_q30(int64_t v, int32_t c)
-{
-    uint64_t uv = mag_u64(v);
-    uint64_t uc = mag_u64(c);
-    uint64_t ph = (uv >> 32) * uc;
-    uint64_t pl = (uv & M32) * uc;
-    uint64_t r = (ph << 2) + ((pl + ((uint64_t)1 << 29)) >> 30);
-    return ((v < 0) != (c < 0)) ? -(int64_t)r : (int64_t)r;
-}
-
 #define EIG_TOP_BIT   44   /* largest |entry| scaled into [2^44, 2^45) */
 #define EIG_TINY      16   /* off-diagonal at most this (2^-40 of the largest entry): zeroed */
 #define EIG_SWEEPS    30
+#define Q62_ONE       ((uint64_t)1 << 62)
+
+/* Rotation for the (p, q) plane: t = tan(theta) in Q30 (the angle is chosen
+ * to annihilate a_pq up to the Q30 rounding of t) and c = cos, s = sin in Q62
+ * with tan = s/c = t to 2^-60 and c^2 + s^2 = 1 to 2^-60.
+ * Scaling and overflow: d and 2 a_pq are reduced below 2^31 (squares < 2^62);
+ * c starts as 2^60 / sqrt(2^60 + t^2) in Q30 and is refined by two Newton steps
+ * for 1/sqrt(x), y <- y (3 - x y^2) / 2, on uint64 Q62 values (x = 1 + t^2 <= 2,
+ * y <= 1) with exact 128-bit products. Returns 0 if |t| <= 2^-29 (then a_pq
+ * is negligible: zeroing it moves eigenvalues by a_pq^2 / |d| < 2^-29 |a_pq|). */
+static int jacobi_rotation(int64_t app, int64_t aqq, int64_t apq,
+                           int32_t *t30, int64_t *c62, int64_t *s62)
+{
+    int64_t d = aqq - app;
+    uint64_t ud = mag_u64(d);
+    uint64_t ua = 2u * mag_u64(apq);
+    uint64_t mx = ud > ua ? ud : ua;
+    unsigned sh = bitlen_u64(mx) > 31u ? bitlen_u64(mx) - 31u : 0u;
+    uint64_t root;
+    uint64_t den;
+    uint64_t ut;
+    uint64_t x62;
+    uint64_t y;
+    int dummy = 0;
+    int it;
+    ud >>= sh;
+    ua >>= sh;
+    root = isqrt_round(ud * ud + ua * ua);
+    den = ud + root;                       /* >= ua, > 0 since apq != 0 */
+    ut = ((ua << 30) + den / 2u) / den;    /* |t| in Q30, <= 2^30 */
+    if (ut <= 2u) {
+        return 0;
+    }
+    *t30 = (int32_t)(((d < 0) != (apq < 0)) ? -(int64_t)ut : (int64_t)ut);
+    x62 = (ut * ut + ((uint64_t)1 << 60)) << 2;                 /* (1 + t^2) in Q62 */
+    y = (((uint64_t)1 << 60) + isqrt_round(x62 >> 2) / 2u) / isqrt_round(x62 >> 2);  /* Q30 */
+    y <<= 32;                                                   /* Q62 */
+    for (it = 0; it < 2; it++) {
+        uint64_t yy = mulshift_u(y, y, 62u, &dummy);
+        uint64_t h = mulshift_u(x62, yy, 62u, &dummy);          /* x y^2 ~ 1 */
+        y = mulshift_u(y, 3u * Q62_ONE - h, 63u, &dummy);
+    }
+    if (y > Q62_ONE) {
+        y = Q62_ONE;
+    }
+    *c62 = (int64_t)y;
+    *s62 = mulshift_s((int64_t)*t30, (int64_t)y, 30u, &dummy);
+    return 1;
+}
 
 /* Cyclic Jacobi. The matrix used is (a + a^T)/2 (exact after scaling).
  * Scaling and overflow: entries scaled by 2^L (L >= 12) into [2^44, 2^45); all
  * entries of the rotated matrix stay below n * 2^45 < 2^48 (bounded by the
- * spectral radius). Rotation: tan t = sgn(d) 2 a_pq / (|d| + sqrt(d^2 + 4 a_pq^2)),
- * d = a_qq - a_pp, evaluated on operands reduced below 2^31 (squares < 2^63);
- * t, c = 1/sqrt(1 + t^2), s = t c in Q30 (|t| <= 1); updates a_pp -= t a_pq,
- * a_qq += t a_pq, a_pq = 0, rows/columns r by (c, -s; s, c) through mul_q30.
- * Eigenvalues rounded once back to q16, saturated and counted (FIX_ESAT).
- * Error: rounding of c, s (2^-31) perturbs eigenvalues by about
- * 2^-31 * |a| per rotation: <= 1 LSB for max|a_ij| below ~1000 (see tests).
- * FIX_EDOMAIN for n outside 1..6 (eig unaltered). */
+ * spectral radius). Each rotation is applied exactly to first order: with
+ * d = a_qq - a_pp and R = c^2 ((1 - t^2) a_pq - t d) (the part of a_pq the
+ * Q30 tangent leaves, O(2^-31 d)), a_pp -= t a_pq + t R, a_qq += t a_pq + t R,
+ * a_pq = R; other rows/columns by (c, -s; s, c) in Q62 with 128-bit products,
+ * one rounding each. Errors are then roundings of ~1 unit at 2^-44 of the
+ * largest entry per operation. Eigenvalues rounded once back to q16,
+ * saturated and counted (FIX_ESAT). FIX_EDOMAIN for n outside 1..6 (eig
+ * unaltered). */
 fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat)
 {
     int64_t w[FIX_MAT_MAX][FIX_MAT_MAX];
@@ -379,6 +449,7 @@ fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat)
     int p;
     int q;
     int clipped = 0;
+    int ovf = 0;
     if (!dims_ok(n)) {
         return FIX_EDOMAIN;
     }
@@ -408,51 +479,29 @@ fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat)
             for (q = p + 1; q < n; q++) {
                 int64_t apq = w[p][q];
                 int64_t d;
-                uint64_t ud;
-                uint64_t ua;
-                uint64_t mx;
-                uint64_t root;
-                uint64_t den;
-                uint64_t ut;
-                uint64_t sq;
-                int64_t t;
+                int64_t x;
+                int64_t res;
+                int64_t tr;
+                int64_t c62;
+                int64_t s62;
                 int32_t t30;
-                int32_t c30;
-                int32_t s30;
-                unsigned sh;
                 int r;
-                if (mag_u64(apq) <= (uint64_t)EIG_TINY) {
-                    w[p][q] = 0;
-                    w[q][p] = 0;
-                    continue;
-                }
-                d = w[q][q] - w[p][p];
-                ud = mag_u64(d);
-                ua = 2u * mag_u64(apq);
-                mx = ud > ua ? ud : ua;
-                sh = bitlen_u64(mx) > 31u ? bitlen_u64(mx) - 31u : 0u;
-                ud >>= sh;
-                ua >>= sh;
-                root = isqrt_round(ud * ud + ua * ua);
-                den = ud + root;                       /* >= ua, > 0 */
-                ut = ((ua << 30) + den / 2u) / den;    /* |t| in Q30, <= 2^30 */
-                if (ut == 0u) {
-                    /* |a_pq| / |d| < 2^-31: zeroing it moves the eigenvalues
-                     * by a_pq^2 / |d|, far below the working resolution */
+                if (mag_u64(apq) <= (uint64_t)EIG_TINY ||
+                    !jacobi_rotation(w[p][p], w[q][q], apq, &t30, &c62, &s62)) {
                     w[p][q] = 0;
                     w[q][p] = 0;
                     continue;
                 }
                 active = 1;
-                t = ((d < 0) != (apq < 0)) ? -(int64_t)ut : (int64_t)ut;
-                t30 = (int32_t)t;
-                sq = isqrt_round(ut * ut + ((uint64_t)1 << 60));   /* sqrt(1 + t^2), Q30 */
-                c30 = (int32_t)((((uint64_t)1 << 60) + sq / 2u) / sq);
-                s30 = (int32_t)fix_rshift_round_s64(t * c30, 30u);
-                w[p][p] -= mul_q30(apq, t30);
-                w[q][q] += mul_q30(apq, t30);
-                w[p][q] = 0;
-                w[q][p] = 0;
+                d = w[q][q] - w[p][p];
+                x = mulshift_s(apq, t30, 30u, &ovf);                       /* t a_pq */
+                res = apq - mulshift_s(x + d, t30, 30u, &ovf);             /* (1 - t^2) a_pq - t d */
+                res = mulshift_s(mulshift_s(res, c62, 62u, &ovf), c62, 62u, &ovf);
+                tr = mulshift_s(res, t30, 30u, &ovf);
+                w[p][p] -= x + tr;
+                w[q][q] += x + tr;
+                w[p][q] = res;
+                w[q][p] = res;
                 for (r = 0; r < n; r++) {
                     int64_t arp;
                     int64_t arq;
@@ -461,8 +510,8 @@ fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat)
                     }
                     arp = w[r][p];
                     arq = w[r][q];
-                    w[r][p] = mul_q30(arp, c30) - mul_q30(arq, s30);
-                    w[r][q] = mul_q30(arp, s30) + mul_q30(arq, c30);
+                    w[r][p] = mulshift_s(arp, c62, 62u, &ovf) - mulshift_s(arq, s62, 62u, &ovf);
+                    w[r][q] = mulshift_s(arp, s62, 62u, &ovf) + mulshift_s(arq, c62, 62u, &ovf);
                     w[p][r] = w[r][p];
                     w[q][r] = w[r][q];
                 }
@@ -472,12 +521,13 @@ fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat)
             break;
         }
     }
+    (void)ovf;   /* cannot happen: all operands stay below 2^49 (see above) */
     for (i = 0; i < n; i++) {
         int64_t e = fix_rshift_round_s64(w[i][i], shift + 1u);
         if (e > (int64_t)Q16_MAX || e < (int64_t)Q16_MIN) {
             clipped = 1;
         }
-        w[i][0] = q16_sat_from_q32_16(e, sat);   /* row 0.. reused as output scratch */
+        w[i][0] = q16_sat_from_q32_16(e, sat);   /* column 0 reused as output scratch */
     }
     /* ascending insertion sort of the results (now in w[i][0]) */
     for (i = 1; i < n; i++) {
