@@ -30,7 +30,15 @@ from . import scenario as scn
 SIM_BIN = os.environ.get('HC_SIM_BIN') or os.path.join(ROOT, 'build', 'bin', 'sim')
 FW_BIN = os.environ.get('HC_FIRMWARE_BIN') or os.path.join(ROOT, 'build', 'bin', 'firmware')
 LOGGER_BIN = os.path.join(ROOT, '.venv', 'lcm', 'bin', 'lcm-logger')
+BUSLOG = os.path.join(ROOT, 'tools', 'hctools', 'buslog.py')
 PORT_RANGE = (17000, 19999)
+# --logger lcm-logger: liblcm queues at most 30 received messages per subscription and
+# drops silently beyond (see tools/hctools/buslog.py, the default logger); a higher priority
+# (nice -10, root only) makes that rarer, not impossible.
+LOGGER_NICE = -10
+# On SIGINT lcm-logger discards what its write thread has not written yet: wait until the
+# file has stopped growing (flush interval 50 ms) before stopping it.
+LOGGER_QUIET_S = 0.25
 LOCK_DIR = '/tmp/hc-lcm-ports'
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -82,9 +90,14 @@ def pick_port(rng=None):
 _libc = None
 
 
-def _child_setup(parent_pid):
+def _child_setup(parent_pid, nice=0):
     def fn():
         os.setsid()
+        if nice:
+            try:
+                os.nice(nice)
+            except OSError:
+                pass
         try:
             global _libc
             if _libc is None:
@@ -100,7 +113,7 @@ def _child_setup(parent_pid):
 
 
 class Child:
-    def __init__(self, name, argv, logdir, env=None):
+    def __init__(self, name, argv, logdir, env=None, nice=0):
         self.name, self.argv = name, argv
         self.log_path = os.path.join(logdir, f'{name}.log')
         self.logf = open(self.log_path, 'wb')
@@ -108,7 +121,7 @@ class Child:
         self.logf.flush()
         self.proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=self.logf,
                                      stderr=subprocess.STDOUT, cwd=ROOT, env=env,
-                                     preexec_fn=_child_setup(os.getpid()))
+                                     preexec_fn=_child_setup(os.getpid(), nice))
         self.pgid = self.proc.pid
         self.t_start = time.monotonic()
         self.t_exit = None
@@ -163,8 +176,9 @@ class Child:
 
 
 class Runner:
-    def __init__(self, sc, outdir, quiet=False):
+    def __init__(self, sc, outdir, quiet=False, logger_kind='buslog'):
         self.sc, self.outdir, self.quiet = sc, outdir, quiet
+        self.logger_kind = logger_kind
         self.children = {}
         self.interrupts = 0
         self.failures = []
@@ -299,19 +313,28 @@ class Runner:
         self.say(f"run: scenario {sc.name} ({sc.path}), clock {sc['clock']}, "
                  f"{scn.KEYS['duration'].format(sc['duration'])} s, bus {self.url}")
         self.say(f'run: output {self.outdir}')
-        # A big receive buffer: in lockstep the bus runs at several kHz and a logger that is
+        # A big receive buffer: in lockstep the bus runs at ~20 kHz and a logger that is
         # descheduled for a moment must not drop datagrams (capped by net.core.rmem_max).
         logger_url = self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=8388608'
-        self.children['logger'] = Child('logger', [LOGGER_BIN, f'--lcm-url={logger_url}', '-f',
-                                                   '--flush-interval=50', self.log_file],
-                                        self.outdir)
-        # The logger listens once a probe message shows up in its file.
+        if self.logger_kind == 'lcm-logger':
+            argv = [LOGGER_BIN, f'--lcm-url={logger_url}', '-f', '--flush-interval=50',
+                    self.log_file]
+            nice = LOGGER_NICE
+        else:
+            argv = [sys.executable, BUSLOG, '--lcm-url', logger_url, self.log_file]
+            nice = 0
+        logger = self.children['logger'] = Child('logger', argv, self.outdir, nice=nice)
+        # The logger listens once it has seen a probe message (in its file or its output).
         from .logread import PROBE_CHANNEL
+        from .buslog import READY_LINE
         t_end = time.monotonic() + 10.0
         while True:
             self.lc.publish(PROBE_CHANNEL, b'tools/run')
             self.pump(0.05)
-            if os.path.exists(self.log_file) and os.path.getsize(self.log_file) > 0:
+            if self.logger_kind == 'lcm-logger':
+                if os.path.exists(self.log_file) and os.path.getsize(self.log_file) > 0:
+                    break
+            elif any(READY_LINE in line for line in logger.tail(5)):
                 break
             if not self._alive(['logger']):
                 return
@@ -375,6 +398,21 @@ class Runner:
                  f"{scn.KEYS['duration'].format(self.sc['duration'])} s  {mode}{rtf}{err}"
                  + ('  (sim finished)' if final else ''))
 
+    def _logger_drain(self, logger, limit=10.0):
+        """Returns once the log file has not grown for LOGGER_QUIET_S (or after limit s)."""
+        end = time.monotonic() + limit
+        size, since = -1, time.monotonic()
+        while time.monotonic() < end and logger.running and self.interrupts < 2:
+            try:
+                now_size = os.path.getsize(self.log_file)
+            except OSError:
+                now_size = -1
+            if now_size != size:
+                size, since = now_size, time.monotonic()
+            elif time.monotonic() - since >= LOGGER_QUIET_S:
+                return
+            self.pump(0.05)
+
     def _shutdown(self):
         ch = self.children
         if 'sim' in ch:
@@ -384,8 +422,8 @@ class Runner:
         if 'firmware' in ch:
             self._stop(ch['firmware'], signal.SIGINT, 5.0)
         if 'logger' in ch:
-            if ch['logger'].running:
-                self.pump(0.3)   # let the logger take the last status messages
+            if ch['logger'].running and self.logger_kind == 'lcm-logger':
+                self._logger_drain(ch['logger'])
             self._stop(ch['logger'], signal.SIGINT, 5.0)
         for c in ch.values():
             c.kill_group()
@@ -524,6 +562,10 @@ def main(argv=None):
     ap.add_argument('--out', metavar='DIR', help='output folder (default out/<scenario>-<time>/)')
     ap.add_argument('--no-plot', action='store_true', help='do not draw the plots')
     ap.add_argument('-q', '--quiet', action='store_true', help='no progress lines')
+    ap.add_argument('--logger', choices=['buslog', 'lcm-logger'], default='buslog',
+                    help='what records the bus: buslog (default, tools/hctools/buslog.py: '
+                    'loses nothing at lockstep rates) or lcm-logger (liblcm drops messages '
+                    'beyond a 30-message queue when it falls behind)')
     a = ap.parse_intermixed_args(argv)
     try:
         sc = scn.load(a.scenario, a.overrides)
@@ -533,7 +575,8 @@ def main(argv=None):
         return EXIT_BAD_INPUT
     for w in sc.warnings:
         print(f'run: warning: {w}', file=sys.stderr)
-    missing = [p for p in (SIM_BIN, FW_BIN, LOGGER_BIN) if not os.access(p, os.X_OK)]
+    need = [SIM_BIN, FW_BIN] + ([LOGGER_BIN] if a.logger == 'lcm-logger' else [])
+    missing = [p for p in need if not os.access(p, os.X_OK)]
     if missing:
         print(f"run: error: missing {', '.join(os.path.relpath(p, ROOT) for p in missing)}; "
               f"build with `make` (or `make deps` for lcm-logger); nothing started",
@@ -544,7 +587,7 @@ def main(argv=None):
         fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right\n')
         for k in scn.KEYS:
             fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}\n')
-    r = Runner(sc, outdir, quiet=a.quiet)
+    r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger)
     try:
         r.run()
     except Exception as e:   # a bug here must not leave children behind (run() cleaned up)

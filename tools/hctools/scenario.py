@@ -211,6 +211,19 @@ SCHEMA = [
     Key('fault_nan_at', 'optfloat', None, 'fault injection: from this sim time on the sim '
         'publishes NaN in theta[0] (input validation test)', 'sim --fault-nan-at', unit='s',
         lo=0.0, hi=3600.0),
+    Key('sim_tau_max', 'pair', [150.0, 50.0], 'actuator limits of the simulated motors '
+        '(the sim clips what it applies to these)', 'sim --tau-max', unit='N m', lo=0.001,
+        hi=1000.0),
+    Key('joint_damping', 'pair', [0.0, 0.0], 'viscous friction of the simulated joints',
+        'sim --joint-damping', unit='N m s/rad', lo=0.0, hi=100.0),
+    Key('torque_noise', 'float', 0.0, 'standard deviation of Gaussian noise the sim adds to '
+        'the applied torques', 'sim --torque-noise', unit='N m', lo=0.0, hi=100.0),
+    Key('wrench_noise', 'float', 0.0, 'standard deviation of Gaussian noise on the sensed '
+        'wrench', 'sim --wrench-noise', unit='N, N m', lo=0.0, hi=1000.0),
+    Key('resend_ms', 'float', 500.0, 'lockstep: the sim re-publishes a state not answered '
+        'within this wall time', 'sim --resend-ms', unit='ms', lo=1.0, hi=60000.0),
+    Key('give_up_s', 'float', 10.0, 'lockstep: the sim gives up (status ERROR, exit 4) after '
+        'this long without an answer', 'sim --give-up-s', unit='s', lo=0.01, hi=3600.0),
     Key('max_energy', 'float', 1000.0, 'blow-up detection: kinetic energy above this stops '
         'the sim with BLOWUP (exit 3)', 'sim --max-energy', unit='J', lo=0.0, hi=1e9,
         lo_open=True),
@@ -246,7 +259,11 @@ class Scenario:
         v, f = self.values, lambda key: KEYS[key].format(self.values[key])
         argv = [binary, '--lcm-url', url, '--clock', v['clock'], '--duration', f('duration'),
                 '--physics-hz', f('physics_hz'), '--control-hz', f('control_hz'),
-                '--theta0', f('theta0'), '--max-energy', f('max_energy'), '--seed', f('seed')]
+                '--theta0', f('theta0'), '--tau-max', f('sim_tau_max'),
+                '--joint-damping', f('joint_damping'), '--torque-noise', f('torque_noise'),
+                '--wrench-noise', f('wrench_noise'), '--resend-ms', f('resend_ms'),
+                '--give-up-s', f('give_up_s'), '--max-energy', f('max_energy'),
+                '--seed', f('seed')]
         if v['fault_silence_at'] is not None:
             argv += ['--fault-silence-at', f('fault_silence_at')]
         if v['fault_nan_at'] is not None:
