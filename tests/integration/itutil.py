@@ -32,7 +32,10 @@ class Run:
     def __init__(self, rc, stdout, stderr, outdir, wall):
         self.rc, self.stdout, self.stderr, self.outdir, self.wall = rc, stdout, stderr, outdir, wall
         path = os.path.join(outdir, 'summary.json')
-        self.summary = json.load(open(path)) if os.path.exists(path) else None
+        self.summary = None
+        if os.path.exists(path):
+            with open(path) as fh:
+                self.summary = json.load(fh)
         self._log = None
 
     def log(self):
@@ -46,10 +49,11 @@ class Run:
 
 
 def run(name, scenario, *overrides, plot=False, timeout=150):
-    """tools/run SCENARIO clock=lockstep OVERRIDES --out build/it/NAME -q [--no-plot]."""
+    """tools/run SCENARIO [clock=lockstep] OVERRIDES --out build/it/NAME -q [--no-plot]."""
     lo_route()
     outdir = os.path.join(IT_DIR, name)
-    argv = [PY, RUN, scenario, 'clock=lockstep', *overrides, '--out', outdir, '-q']
+    clock = [] if any(o.startswith('clock=') for o in overrides) else ['clock=lockstep']
+    argv = [PY, RUN, scenario, *clock, *overrides, '--out', outdir, '-q']
     if not plot:
         argv.append('--no-plot')
     t0 = time.monotonic()

@@ -115,27 +115,35 @@ def plot_run(outdir, rl=None, title=None):
     t0 = min([x[0] for x in (cm['t_log'], st['t_log']) if len(x)] or [0])
     tw = (cm['t_log'] - t0) / 1e6
     period = rl.ctrl_status[-1].tick_period_us if rl.ctrl_status else 0
+    tsw = (np.array(rl.ctrl_status_t_log, dtype=float) - t0) / 1e6
+    src = 'ARM_COMMAND.tick_us, every tick'
+    if not (tick > 0).any() and rl.ctrl_status:
+        # lockstep: tick_us is 0 on the wire (bit-identical logs); the probe is in the status
+        tick = np.array([s.last_tick_us for s in rl.ctrl_status])
+        tw = tsw
+        src = 'CONTROLLER_STATUS.last_tick_us, at the status rate'
     if len(tick):
         top = max(int(tick.max()), period, 1) * 1.05
         axs[0].hist(tick, bins=np.linspace(0, top, 100), color='#1f77b4')
         axs[0].set_yscale('log')
-        axs[1].plot(tw, tick, '.', ms=1.5)
+        axs[1].plot(tw, tick, '.', ms=2, label='tick duration')
     if rl.ctrl_status:
+        axs[1].plot(tsw, [s.max_tick_us for s in rl.ctrl_status], '-', color='#ff7f0e', lw=1,
+                    label='max so far')
+        axs[0].axvline(period, color='r', ls='--', lw=1, label=f'period {period} us')
+        axs[1].axhline(period, color='r', ls='--', lw=1, label=f'period {period} us')
         for ax in axs[:2]:
-            (ax.axvline if ax is axs[0] else ax.axhline)(period, color='r', ls='--', lw=1,
-                                                          label=f'period {period} us')
             ax.legend(fontsize=8)
-        tsw = (np.array(rl.ctrl_status_t_log) - t0) / 1e6
         axs[2].step(tsw, [s.deadline_misses for s in rl.ctrl_status], where='post')
     axs[0].set_xlabel('tick duration [us]')
     axs[0].set_ylabel('ticks')
-    axs[0].set_title('tick_us histogram')
+    axs[0].set_title('tick duration histogram', fontsize=10)
     axs[1].set_xlabel('wall time since start [s]')
     axs[1].set_ylabel('tick duration [us]')
-    axs[1].set_title('tick_us over time')
+    axs[1].set_title(f'tick duration over time\n({src})', fontsize=9)
     axs[2].set_xlabel('wall time since start [s]')
     axs[2].set_ylabel('deadline misses (cumulative)')
-    axs[2].set_title('deadline misses (CONTROLLER_STATUS)')
+    axs[2].set_title('deadline misses (CONTROLLER_STATUS)', fontsize=10)
     for ax in axs:
         ax.grid(alpha=0.3)
     fig.suptitle(f'{title}: firmware tick timing')

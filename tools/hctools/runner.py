@@ -541,8 +541,8 @@ def print_summary(s):
         print(f"sim             {s['sim_status']}" + (f" ({s['sim_detail']})" if s['sim_detail'] else '')
               + f", {s['sim']['commands_received']} commands received, "
               f"{s['sim']['command_timeouts']} timeouts")
-    print(f"tracking        rms {_fmt_pair(s.get('tracking_rms_rad'))} rad, "
-          f"max {_fmt_pair(s.get('max_tracking_err_rad'))} rad (joints 1, 3; "
+    print(f"tracking        rms {_fmt_pair(s.get('tracking_rms_rad'), '{:.3g}')} rad, "
+          f"max {_fmt_pair(s.get('max_tracking_err_rad'), '{:.3g}')} rad (joints 1, 3; "
           f"{s.get('tracking_samples', 0)} samples)")
     pub, logd = s['messages_published'], s.get('messages_logged', {})
     chans = sorted(set(pub) | set(logd))

@@ -372,8 +372,9 @@ def _set(sc, k, val, where, seen, lineno, errors):
         errors.append(_unknown(where, k))
         return
     if k in seen:
-        first = f"line {seen[k]}" if seen[k] is not None else 'earlier on the command line'
-        errors.append(f"{where}: duplicate key '{k}' (first set on {first})")
+        first = f"first set on line {seen[k]}" if seen[k] is not None else \
+            'already set earlier on the command line'
+        errors.append(f"{where}: duplicate key '{k}' ({first})")
         return
     seen[k] = lineno
     key = KEYS[k]
