@@ -123,10 +123,11 @@ q16_t q16_smac2(q16_t a, q16_t b, q16_t c, q16_t d, fix_sat_t *sat)
 
 /* Scaling and overflow: each Q30.32 product p (|p| <= 2^62) is split exactly
  * into p = hi*2^16 + lo with 0 <= lo < 2^16; hi (|hi| <= 2^46) and lo are
- * summed in separate int64 accumulators (64 terms: |sum hi| <= 2^52,
- * sum lo < 2^22), so the exact sum is kept without a 128-bit type and any
- * intermediate cancellation is harmless. One rounding of the exact sum (ties
- * away from zero), saturated. n > 64 is treated as 64. */
+ * summed in separate int64 accumulators (|sum hi| <= n 2^46, sum lo < n 2^16:
+ * exact for n <= 2^17, far beyond the n <= 64 contract), so the exact sum is
+ * kept without a 128-bit type and any intermediate cancellation is harmless.
+ * One rounding of the exact sum (ties away from zero), saturated. Terms
+ * beyond 2^17 are ignored (outside the contract). */
 q16_t q16_sdot(const q16_t *a, const q16_t *b, size_t n, fix_sat_t *sat)
 {
     int64_t hi = 0;
@@ -134,8 +135,8 @@ q16_t q16_sdot(const q16_t *a, const q16_t *b, size_t n, fix_sat_t *sat)
     int64_t q;
     int64_t rem;
     size_t i;
-    if (n > 64u) {
-        n = 64u;
+    if (n > ((size_t)1 << 17)) {
+        n = (size_t)1 << 17;
     }
     for (i = 0; i < n; i++) {
         int64_t p = (int64_t)a[i] * (int64_t)b[i];

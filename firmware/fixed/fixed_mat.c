@@ -163,6 +163,10 @@ static int64_t q32_div(int64_t num, int64_t den, int *ovf)
     if (rem >= ud - rem) {             /* 2 rem >= ud, without overflow */
         q++;
     }
+    if (q > (uint64_t)INT64_MAX) {     /* only 2^63 after rounding up */
+        *ovf = 1;
+        return neg ? -INT64_MAX : INT64_MAX;
+    }
     return neg ? -(int64_t)q : (int64_t)q;
 }
 
@@ -411,9 +415,10 @@ static int jacobi_rotation(int64_t app, int64_t aqq, int64_t apq,
         return 0;
     }
     *t30 = (int32_t)(((d < 0) != (apq < 0)) ? -(int64_t)ut : (int64_t)ut);
-    x62 = (ut * ut + ((uint64_t)1 << 60)) << 2;                 /* (1 + t^2) in Q62 */
-    y = (((uint64_t)1 << 60) + isqrt_round(x62 >> 2) / 2u) / isqrt_round(x62 >> 2);  /* Q30 */
-    y <<= 32;                                                   /* Q62 */
+    x62 = ut * ut + ((uint64_t)1 << 60);                         /* (1 + t^2) in Q60 */
+    root = isqrt_round(x62);                                     /* sqrt(1 + t^2) in Q30 */
+    x62 <<= 2;                                                   /* Q62, <= 2^63 */
+    y = ((((uint64_t)1 << 60) + root / 2u) / root) << 32;        /* 1/sqrt: Q30 -> Q62 */
     for (it = 0; it < 2; it++) {
         uint64_t yy = mulshift_u(y, y, 62u, &dummy);
         uint64_t h = mulshift_u(x62, yy, 62u, &dummy);          /* x y^2 ~ 1 */

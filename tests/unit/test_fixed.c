@@ -240,9 +240,8 @@ static void sdot_exact_accumulation_survives_int64_overflow_of_partials(void **s
     int i;
     (void)state;
     assert_int_equal(q16_sdot(a, b, 0, &sat), 0);
-    /* +MAX^2, -MAX^2 alternating: partial sums of a naive int64 loop stay in
-     * range here, so also interleave 32 positive first then 32 negative: the
-     * running sum reaches 32 * 2^62 = 2^67 */
+    /* 32 terms of +MAX^2 then 32 of -MAX^2: the running sum of a naive int64
+     * loop would reach 32 * 2^62 = 2^67 and wrap; the exact answer is 0 */
     for (i = 0; i < 64; i++) {
         a[i] = Q16_MAX;
         b[i] = (i < 32) ? Q16_MAX : -Q16_MAX;
