@@ -25,10 +25,12 @@ import time
 from . import ROOT, use_generated_types
 from . import scenario as scn
 
-# HC_SIM_BIN / HC_FIRMWARE_BIN substitute another program with the same command line
-# (tools/bench uses this for its reference run with a trivial responder).
-SIM_BIN = os.environ.get('HC_SIM_BIN') or os.path.join(ROOT, 'build', 'bin', 'sim')
-FW_BIN = os.environ.get('HC_FIRMWARE_BIN') or os.path.join(ROOT, 'build', 'bin', 'firmware')
+# HC_SIM_BIN / HC_FIRMWARE_BIN substitute another program (a command, split like a shell
+# would) taking the same flags; tools/bench uses this for its reference run.
+SIM_CMD = shlex.split(os.environ.get('HC_SIM_BIN') or os.path.join(ROOT, 'build', 'bin', 'sim'))
+FW_CMD = shlex.split(os.environ.get('HC_FIRMWARE_BIN') or
+                     os.path.join(ROOT, 'build', 'bin', 'firmware'))
+SIM_BIN, FW_BIN = SIM_CMD[0], FW_CMD[0]
 LOGGER_BIN = os.path.join(ROOT, '.venv', 'lcm', 'bin', 'lcm-logger')
 BUSLOG = os.path.join(ROOT, 'tools', 'hctools', 'buslog.py')
 PORT_RANGE = (17000, 19999)
@@ -224,19 +226,25 @@ class Runner:
         if m.is_final:
             self.final_sim = m
 
+    def _handle(self, ms):
+        try:
+            return self.lc.handle_timeout(ms)
+        except OSError:      # EINTR: a signal arrived; the handler has noted it
+            return 0
+
     def pump(self, seconds):
         end = time.monotonic() + seconds
         while True:
             left = end - time.monotonic()
             if left <= 0:
                 return
-            self.lc.handle_timeout(max(1, int(min(left, 0.1) * 1000)))
+            self._handle(max(1, int(min(left, 0.1) * 1000)))
 
     def _wait(self, child, seconds):
         """Waits up to `seconds` for the child to exit, handling bus traffic meanwhile."""
         end = time.monotonic() + seconds
         while child.running and time.monotonic() < end:
-            self.lc.handle_timeout(20)
+            self._handle(20)
         return not child.running
 
     def _stop(self, child, first_sig, grace):
@@ -341,22 +349,24 @@ class Runner:
             if time.monotonic() > t_end:
                 self.failures.append('lcm-logger wrote nothing within 10 s')
                 return
-        self.children['firmware'] = Child('firmware', sc.firmware_argv(FW_BIN, self.url),
+        self.children['firmware'] = Child('firmware', FW_CMD[:-1] + sc.firmware_argv(FW_CMD[-1],
+                                                                                    self.url),
                                           self.outdir)
         t_end = time.monotonic() + 0.5    # until its first status, at most this long
         while not self.fw_ready and time.monotonic() < t_end:
-            self.lc.handle_timeout(20)
+            self._handle(20)
             if not self._alive(['logger', 'firmware']):
                 return
         if not self._alive(['logger', 'firmware']):
             return
-        self.children['sim'] = Child('sim', sc.sim_argv(SIM_BIN, self.url), self.outdir)
+        self.children['sim'] = Child('sim', SIM_CMD[:-1] + sc.sim_argv(SIM_CMD[-1], self.url),
+                                     self.outdir)
         self.t_sim_start = time.monotonic()
         timeout = sc.wall_timeout()
         next_progress = self.t_sim_start + 1.0
         sim = self.children['sim']
         while True:
-            self.lc.handle_timeout(50)
+            self._handle(50)
             now = time.monotonic()
             if self.final_sim is not None and self.children['firmware'].running \
                     and not self.children['firmware'].signals:
