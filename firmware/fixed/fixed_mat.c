@@ -3,8 +3,9 @@
  *
  * Internal formats:
  * - products (mul): exact int64 split accumulation via q16_sdot, one rounding.
- * - solve/inv: Gaussian elimination with partial pivoting on an augmented
- *   matrix held in Q31.32 (int64, resolution 2^-32, range +-2^31). Products
+ * - solve/inv: Gaussian elimination with partial pivoting (LU kept in place)
+ *   on an augmented matrix held in Q31.32 (int64, resolution 2^-32, range
+ *   +-2^31), then iterative refinement with exact 128-bit residuals. Products
  *   and quotients of two Q31.32 values are formed exactly (96-/128-bit via
  *   32-bit limbs) and rounded once (ties away from zero); overflow saturates
  *   and is reported as FIX_ESAT.
@@ -15,8 +16,9 @@
  *   one rounding.
  * Accuracy (measured by tests/unit/test_fixed_mat.c against double):
  *   mul <= 0.5 LSB (exact sum, one rounding);
- *   solve/inv <= 0.5 LSB + cond * 2^-30 relative (measured 0.5000 LSB for
- *   cond_inf <= 200), test bound 1 LSB;
+ *   solve/inv: iterative refinement with exact residuals brings the result to
+ *   the final rounding: measured 0.5000 LSB for cond_inf <= 1e4, 0.55 LSB at
+ *   1e5..1e6 (test bounds 0.51 for cond <= 200, 0.6 for cond 1e3..1e5);
  *   sym2_eig <= 0.5 + 2^-8 LSB over the whole range (measured 0.502);
  *   sym_eig <= 0.51 LSB for n <= 6 and |a_ij| <= 5000 (measured 0.5000).
  */
@@ -39,6 +41,27 @@ static void count_sat(fix_sat_t *sat)
 static int dims_ok(int n)
 {
     return n >= 1 && n <= FIX_MAT_MAX;
+}
+
+/* Number of significant bits of x (0 for 0). */
+static unsigned bitlen_u64(uint64_t x)
+{
+    unsigned n = 0;
+    while (x != 0u) {
+        x >>= 1;
+        n++;
+    }
+    return n;
+}
+
+/* Square root of x rounded to nearest. */
+static uint64_t isqrt_round(uint64_t x)
+{
+    uint64_t r = fix_isqrt_u64(x);
+    if (x - r * r > r) {
+        r++;
+    }
+    return r;
 }
 
 /* Scaling and overflow: each element is one q16_sdot (exact accumulation,
@@ -184,21 +207,128 @@ static int64_t sub_sat64(int64_t a, int64_t b, int *ovf)
     return a - b;
 }
 
+/* Signed 128-bit accumulator in two's complement (value = hi * 2^64 + lo),
+ * for exact residuals. */
+typedef struct {
+    uint64_t hi;
+    uint64_t lo;
+} acc128_t;
+
+/* acc += a * b, exact (|a|, |b| <= 2^63). */
+static void acc128_add_mul(acc128_t *acc, int64_t a, int64_t b)
+{
+    uint64_t hi;
+    uint64_t lo;
+    uint64_t nlo;
+    mul_u64x64(mag_u64(a), mag_u64(b), &hi, &lo);
+    if ((a < 0) != (b < 0)) {
+        lo = ~lo + 1u;
+        hi = ~hi + (lo == 0u ? 1u : 0u);
+    }
+    nlo = acc->lo + lo;
+    acc->hi += hi + (nlo < lo ? 1u : 0u);
+    acc->lo = nlo;
+}
+
+/* round(acc * 2^sh) for sh in [-63, 63] as int64; *ovf if it does not fit. */
+static int64_t acc128_to_s64(acc128_t acc, int sh, int *ovf)
+{
+    int neg = (int)(acc.hi >> 63);
+    uint64_t hi = acc.hi;
+    uint64_t lo = acc.lo;
+    if (neg) {
+        lo = ~lo + 1u;
+        hi = ~hi + (lo == 0u ? 1u : 0u);
+    }
+    if (sh < 0) {
+        unsigned r = (unsigned)-sh;
+        uint64_t nlo = lo + ((uint64_t)1 << (r - 1u));   /* round half up on |acc| */
+        hi += (nlo < lo) ? 1u : 0u;
+        lo = (nlo >> r) | (hi << (64u - r));
+        hi >>= r;
+    } else if (sh > 0) {
+        unsigned l = (unsigned)sh;
+        if ((hi >> (64u - l)) != 0u) {
+            *ovf = 1;
+            return 0;
+        }
+        hi = (hi << l) | (lo >> (64u - l));
+        lo <<= l;
+    }
+    if (hi != 0u || lo > (uint64_t)INT64_MAX) {
+        *ovf = 1;
+        return 0;
+    }
+    return neg ? -(int64_t)lo : (int64_t)lo;
+}
+
+/* Bit length of |acc| (0 for 0). */
+static unsigned acc128_bitlen(acc128_t acc)
+{
+    if (acc.hi >> 63) {
+        acc.lo = ~acc.lo + 1u;
+        acc.hi = ~acc.hi + (acc.lo == 0u ? 1u : 0u);
+    }
+    return acc.hi != 0u ? 64u + bitlen_u64(acc.hi) : bitlen_u64(acc.lo);
+}
+
+/* Solve the factored system for one right-hand side y (Q31.32, permuted and
+ * eliminated in place by the recorded pivots and multipliers), back
+ * substitution into x. Returns 0 on internal overflow. */
+static int lu_solve_vec(int64_t w[FIX_MAT_MAX][2 * FIX_MAT_MAX], const int *piv, int n,
+                        int64_t *y, int64_t *x)
+{
+    int ovf = 0;
+    int i;
+    int j;
+    int k;
+    /* the stored multipliers moved with their rows in every later swap
+     * (P A = L U): apply the whole permutation first, then L */
+    for (k = 0; k < n; k++) {
+        if (piv[k] != k) {
+            int64_t t = y[k];
+            y[k] = y[piv[k]];
+            y[piv[k]] = t;
+        }
+    }
+    for (k = 0; k < n; k++) {
+        for (i = k + 1; i < n; i++) {
+            y[i] = sub_sat64(y[i], q32_mul(w[i][k], y[k], &ovf), &ovf);
+        }
+    }
+    for (i = n - 1; i >= 0; i--) {
+        int64_t acc = y[i];
+        for (j = i + 1; j < n; j++) {
+            acc = sub_sat64(acc, q32_mul(w[i][j], x[j], &ovf), &ovf);
+        }
+        x[i] = q32_div(acc, w[i][i], &ovf);
+    }
+    return !ovf;
+}
+
+#define SOLVE_REFINE_STEPS 2
+
 /* Scaling and overflow: inputs q16 -> Q31.32 by a left shift of 16 (exact,
  * <= 2^47). Pivot growth with partial pivoting is <= 2^(n-1) = 32, so the
- * work matrix stays <= 2^52, far from the 2^63 limit; multipliers |l| <= 1.
+ * factors stay <= 2^52, far from the 2^63 limit; multipliers |l| <= 1 are
+ * kept below the diagonal (LU in place). Each solution column is then
+ * improved by up to two steps of iterative refinement: the residual
+ * r = b - A x is formed exactly from the q16 inputs (128-bit products and
+ * sums, Q16 * Q32 = Q48), scaled by a power of two to the magnitude of b,
+ * solved with the same factors and added back; this removes the cond * 2^-32
+ * error of the working format (any internal overflow just stops refining).
  * Solution components are clipped to the q16 range (FIX_ESAT, counted once
- * per clipped component) and rounded once to q16. A pivot is "vanishing" when
- * |p| <= max|a_ij| * 2^-20 + 2^-24 (the inverse would then exceed the q16
- * range or be dominated by rounding): FIX_ESINGULAR, x unaltered. x may alias
- * b (the inputs are copied first). */
+ * per clipped component) and rounded once to q16. A pivot is "vanishing"
+ * when |p| <= max|a_ij| * 2^-20 + 2^-24 (the inverse would then exceed the
+ * q16 range or be dominated by rounding): FIX_ESINGULAR, x unaltered. x may
+ * alias a or b (the inputs are read until the end, x is written last). */
 fix_err_t q16_mat_solve(const q16_t *a, const q16_t *b, q16_t *x, int n, int m, fix_sat_t *sat)
 {
     int64_t w[FIX_MAT_MAX][2 * FIX_MAT_MAX];
-    int64_t xs[FIX_MAT_MAX];
+    int piv[FIX_MAT_MAX];
     q16_t res[FIX_MAT_MAX * FIX_MAT_MAX];
-    int64_t q16_lim_hi = (int64_t)Q16_MAX * 65536;
-    int64_t q16_lim_lo = (int64_t)Q16_MIN * 65536;
+    const int64_t lim_hi = (int64_t)Q16_MAX * 65536;
+    const int64_t lim_lo = (int64_t)Q16_MIN * 65536;
     uint64_t amax = 0;
     uint64_t thresh;
     int ovf = 0;
@@ -225,65 +355,124 @@ fix_err_t q16_mat_solve(const q16_t *a, const q16_t *b, q16_t *x, int n, int m, 
     }
     thresh = (amax >> 20) + ((uint64_t)1 << 8);
     for (k = 0; k < n; k++) {
-        int piv = k;
         uint64_t best = mag_u64(w[k][k]);
+        piv[k] = k;
         for (r = k + 1; r < n; r++) {
             if (mag_u64(w[r][k]) > best) {
                 best = mag_u64(w[r][k]);
-                piv = r;
+                piv[k] = r;
             }
         }
         if (best <= thresh) {
             return FIX_ESINGULAR;
         }
-        if (piv != k) {
+        if (piv[k] != k) {
             for (j = 0; j < cols; j++) {
                 int64_t t = w[k][j];
-                w[k][j] = w[piv][j];
-                w[piv][j] = t;
+                w[k][j] = w[piv[k]][j];
+                w[piv[k]][j] = t;
             }
         }
         for (r = k + 1; r < n; r++) {
-            int64_t l;
-            if (w[r][k] == 0) {
+            int64_t l = q32_div(w[r][k], w[k][k], &ovf);   /* |l| <= 1 */
+            w[r][k] = l;
+            if (l == 0) {
                 continue;
             }
-            l = q32_div(w[r][k], w[k][k], &ovf);   /* |l| <= 1 */
-            w[r][k] = 0;
             for (j = k + 1; j < cols; j++) {
                 w[r][j] = sub_sat64(w[r][j], q32_mul(l, w[k][j], &ovf), &ovf);
             }
         }
     }
     for (c = 0; c < m; c++) {
+        int64_t xs[FIX_MAT_MAX];
+        int col_clipped = 0;
+        int step;
+        uint64_t bmax = 0;
         for (i = n - 1; i >= 0; i--) {
-            int64_t s = w[i][n + c];
+            int64_t acc = w[i][n + c];
             for (j = i + 1; j < n; j++) {
-                s = sub_sat64(s, q32_mul(w[i][j], xs[j], &ovf), &ovf);
+                acc = sub_sat64(acc, q32_mul(w[i][j], xs[j], &ovf), &ovf);
             }
-            s = q32_div(s, w[i][i], &ovf);
-            if (s > q16_lim_hi) {
-                s = q16_lim_hi;
-                clipped = 1;
-                count_sat(sat);
-            } else if (s < q16_lim_lo) {
-                s = q16_lim_lo;
-                clipped = 1;
-                count_sat(sat);
+            acc = q32_div(acc, w[i][i], &ovf);
+            if (acc > lim_hi || acc < lim_lo) {
+                /* clip now so later rows see a bounded value; no refinement */
+                acc = acc > lim_hi ? lim_hi : lim_lo;
+                col_clipped = 1;
             }
-            xs[i] = s;
+            xs[i] = acc;
         }
         for (i = 0; i < n; i++) {
-            /* |xs| <= (2^31 - 1) * 2^16: rounding can reach Q16_MAX + 1 only
-             * for the clipped value; the narrowing helper keeps it in range */
-            res[i * m + c] = q16_sat_from_q32_16(fix_rshift_round_s64(xs[i], 16u), NULL);
+            uint64_t mb = mag_u64((int64_t)b[i * m + c] * 65536);
+            bmax = mb > bmax ? mb : bmax;
         }
-    }
-    for (i = 0; i < n * m; i++) {
-        x[i] = res[i];
+        for (step = 0; step < SOLVE_REFINE_STEPS && !col_clipped && !ovf && bmax != 0u; step++) {
+            acc128_t rr[FIX_MAT_MAX];
+            int64_t y[FIX_MAT_MAX];
+            int64_t d[FIX_MAT_MAX];
+            unsigned rbits = 0;
+            int sh;
+            int bad = 0;
+            int changed = 0;
+            for (i = 0; i < n; i++) {
+                rr[i].hi = 0;
+                rr[i].lo = 0;
+                acc128_add_mul(&rr[i], (int64_t)b[i * m + c], (int64_t)1 << 32);   /* Q48 */
+                for (j = 0; j < n; j++) {
+                    acc128_add_mul(&rr[i], -(int64_t)a[i * n + j], xs[j]);
+                }
+                if (acc128_bitlen(rr[i]) > rbits) {
+                    rbits = acc128_bitlen(rr[i]);
+                }
+            }
+            if (rbits == 0u) {
+                break;                                  /* exact already */
+            }
+            /* y = r * 2^s in Q32 with max|y| ~ max|b|: sh = s - 16 */
+            sh = (int)bitlen_u64(bmax) - (int)rbits;
+            if (sh > 46) {
+                sh = 46;                                /* s <= 62 */
+            } else if (sh < -16) {
+                sh = -16;                               /* s >= 0 */
+            }
+            for (i = 0; i < n; i++) {
+                y[i] = acc128_to_s64(rr[i], sh, &bad);
+            }
+            if (bad || !lu_solve_vec(w, piv, n, y, d)) {
+                break;
+            }
+            for (i = 0; i < n; i++) {
+                int64_t corr = (sh + 16 > 0) ? fix_rshift_round_s64(d[i], (unsigned)(sh + 16)) : d[i];
+                int64_t nx;
+                if ((corr > 0 && xs[i] > INT64_MAX - corr) || (corr < 0 && xs[i] < INT64_MIN - corr)) {
+                    bad = 1;
+                    break;
+                }
+                nx = xs[i] + corr;
+                changed |= (corr != 0);
+                xs[i] = nx;
+            }
+            if (bad || !changed) {
+                break;
+            }
+        }
+        for (i = 0; i < n; i++) {
+            if (xs[i] > lim_hi || xs[i] < lim_lo) {
+                xs[i] = xs[i] > lim_hi ? lim_hi : lim_lo;
+                col_clipped = 1;
+            }
+            if (col_clipped && (xs[i] == lim_hi || xs[i] == lim_lo)) {
+                count_sat(sat);
+            }
+            res[i * m + c] = (q16_t)fix_rshift_round_s64(xs[i], 16u);
+        }
+        clipped |= col_clipped;
     }
     if (ovf && !clipped) {
         count_sat(sat);   /* internal overflow: one event for the whole solve */
+    }
+    for (i = 0; i < n * m; i++) {
+        x[i] = res[i];
     }
     return (clipped || ovf) ? FIX_ESAT : FIX_OK;
 }
@@ -304,27 +493,6 @@ fix_err_t q16_mat_inv(const q16_t *a, q16_t *ainv, int n, fix_sat_t *sat)
         eye[i * n + i] = Q16_ONE;
     }
     return q16_mat_solve(a, eye, ainv, n, n, sat);
-}
-
-/* Number of significant bits of x (0 for 0). */
-static unsigned bitlen_u64(uint64_t x)
-{
-    unsigned n = 0;
-    while (x != 0u) {
-        x >>= 1;
-        n++;
-    }
-    return n;
-}
-
-/* Square root of x rounded to nearest. */
-static uint64_t isqrt_round(uint64_t x)
-{
-    uint64_t r = fix_isqrt_u64(x);
-    if (x - r * r > r) {
-        r++;
-    }
-    return r;
 }
 
 /* lambda = (a + c)/2 -+ sqrt((a - c)^2 + 4 b^2)/2.

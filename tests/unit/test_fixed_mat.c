@@ -21,7 +21,9 @@
 
 /* Tolerances (LSB = 2^-16), stated once. */
 #define TOL_MUL_LSB    (0.5 + 1e-6)  /* one rounding of the exact sum */
-#define TOL_SOLVE_LSB  1.0           /* 0.5 rounding + cond * 2^-28 (cond_inf <= 200 here) */
+#define TOL_SOLVE_LSB  0.51          /* 0.5 rounding (iterative refinement), cond_inf <= 200 */
+#define TOL_SOLVE_ILL_LSB 0.6        /* cond_inf 1e3..1e5; the double reference itself is off
+                                        by up to cond * 2^-52 * |x| ~ 0.05 LSB here */
 #define TOL_SYM2_LSB   0.51          /* |a - c|, 2|b| <= 32768 */
 #define TOL_SYM2_BIG_LSB 0.51        /* anywhere in the q16 range, unsaturated */
 #define TOL_EIG_LSB    0.51          /* n <= 6, max |a_ij| <= 5000 */
@@ -298,7 +300,7 @@ static void mat_transpose_2x3_exact(void **state)
 
 /* ---------- solve, inverse ---------- */
 
-static void mat_solve_random_well_conditioned_within_1_lsb(void **state)
+static void mat_solve_random_well_conditioned_within_half_lsb(void **state)
 {
     fixture_t *f = *state;
     static const int sizes[] = { 1, 2, 3, 4, 6 };
@@ -331,7 +333,7 @@ static void mat_solve_random_well_conditioned_within_1_lsb(void **state)
     assert_true(worst <= TOL_SOLVE_LSB);
 }
 
-static void mat_inv_random_well_conditioned_within_1_lsb_and_may_alias(void **state)
+static void mat_inv_random_well_conditioned_within_half_lsb_and_may_alias(void **state)
 {
     fixture_t *f = *state;
     static const int sizes[] = { 2, 3, 6 };
@@ -362,6 +364,53 @@ static void mat_inv_random_well_conditioned_within_1_lsb_and_may_alias(void **st
     }
     print_message("mat_inv: max error %.4f LSB\n", worst);
     assert_true(worst <= TOL_SOLVE_LSB);
+}
+
+/* Two nearly dependent columns: cond_inf between 1e3 and 1e5. Without the
+ * refinement the Q31.32 working format alone gives errors of ~cond * 2^-31 |x|
+ * (tens to thousands of LSB here). */
+static void mat_solve_ill_conditioned_refined_to_rounding(void **state)
+{
+    fixture_t *f = *state;
+    double worst = 0.0;
+    int done = 0;
+    while (done < 3000) {
+        q16_t a[36], b[6], x[6];
+        double ad[36], bd[6], xd[6], inv[36], eye[36];
+        double cond, scale = 1e-2 / (double)(1 + rng_next(&f->rng) % 100);
+        fix_sat_t sat = { 0 };
+        int i, ok = 1;
+        for (i = 0; i < 36; i++) {
+            a[i] = rng_q16_in(&f->rng, Q16_INT(4));
+            eye[i] = (i % 7 == 0) ? 1.0 : 0.0;
+        }
+        for (i = 0; i < 6; i++) {
+            double jitter = scale * ((double)(rng_next(&f->rng) % 2001) / 1000.0 - 1.0);
+            a[i * 6 + 5] = (q16_t)lround((double)a[i * 6 + 4] * (1.0 + jitter));
+            b[i] = rng_q16_in(&f->rng, Q16_INT(4));
+            bd[i] = qd(b[i]);
+        }
+        for (i = 0; i < 36; i++) {
+            ad[i] = qd(a[i]);
+        }
+        if (!ref_solve(ad, eye, inv, 6, 6) || !ref_solve(ad, bd, xd, 6, 1)) {
+            continue;
+        }
+        cond = norm_inf(ad, 6) * norm_inf(inv, 6);
+        for (i = 0; i < 6; i++) {
+            ok &= fabs(xd[i]) < 30000.0;
+        }
+        if (!ok || cond < 1e3 || cond > 1e5) {
+            continue;
+        }
+        assert_int_equal(q16_mat_solve(a, b, x, 6, 1, &sat), FIX_OK);
+        for (i = 0; i < 6; i++) {
+            worst = fmax(worst, fabs(qd(x[i]) - xd[i]) / LSB);
+        }
+        done++;
+    }
+    print_message("mat_solve: max error %.4f LSB (cond_inf 1e3..1e5, 6x6)\n", worst);
+    assert_true(worst <= TOL_SOLVE_ILL_LSB);
 }
 
 static void mat_solve_singular_is_esingular_and_x_unaltered(void **state)
@@ -599,8 +648,9 @@ int main(void)
         cmocka_unit_test_setup(mat_mul_random_6x6_and_2x3x2_within_half_lsb, setup),
         cmocka_unit_test(mat_mul_identity_exact_and_saturation_counted_per_element),
         cmocka_unit_test(mat_transpose_2x3_exact),
-        cmocka_unit_test_setup(mat_solve_random_well_conditioned_within_1_lsb, setup),
-        cmocka_unit_test_setup(mat_inv_random_well_conditioned_within_1_lsb_and_may_alias, setup),
+        cmocka_unit_test_setup(mat_solve_random_well_conditioned_within_half_lsb, setup),
+        cmocka_unit_test_setup(mat_inv_random_well_conditioned_within_half_lsb_and_may_alias, setup),
+        cmocka_unit_test_setup(mat_solve_ill_conditioned_refined_to_rounding, setup),
         cmocka_unit_test_setup(mat_solve_singular_is_esingular_and_x_unaltered, setup),
         cmocka_unit_test(mat_solve_out_of_range_solution_saturates_and_counts),
         cmocka_unit_test(sym2_eig_closed_form_table),
