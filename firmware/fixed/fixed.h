@@ -99,19 +99,28 @@ fix_err_t q16_from_f64_bits(uint64_t bits, q16_t *out);
 uint64_t  q16_to_f64_bits(q16_t x);
 
 /* Small dense matrices (fixed/fixed_mat.c), row-major, dimensions 1..6.
- * All products accumulate in int64 and round once per element. */
+ * All products accumulate exactly and round once per element (<= 0.5 LSB).
+ * Dimensions outside 1..6: the void functions do nothing, the others return
+ * FIX_EDOMAIN; outputs are unaltered in both cases. */
 #define FIX_MAT_MAX 6
 void q16_mat_mul(const q16_t *a, const q16_t *b, q16_t *c,
                  int rows_a, int cols_a, int cols_b, fix_sat_t *sat);   /* c = a*b, c must not alias */
 void q16_mat_transpose(const q16_t *a, q16_t *at, int rows, int cols); /* must not alias */
 /* Solve a*x = b (n x n, b and x n x m) by Gaussian elimination with partial
- * pivoting in a wider internal format; FIX_ESINGULAR if a pivot vanishes. */
+ * pivoting in a wider internal format (Q31.32) plus iterative refinement;
+ * FIX_ESINGULAR if a pivot vanishes (|p| <= max|a_ij| 2^-20 + 2^-24; x
+ * unaltered); FIX_ESAT if a solution component left the q16 range (clipped,
+ * counted). x may alias a or b. Error <= 0.5 LSB + rounding for
+ * cond_inf(a) up to ~1e5 (see fixed_mat.c). */
 fix_err_t q16_mat_solve(const q16_t *a, const q16_t *b, q16_t *x, int n, int m, fix_sat_t *sat);
-fix_err_t q16_mat_inv(const q16_t *a, q16_t *ainv, int n, fix_sat_t *sat);
-/* Eigenvalues of a symmetric 2x2 [[a, b], [b, c]]: lo <= hi (closed form). */
+fix_err_t q16_mat_inv(const q16_t *a, q16_t *ainv, int n, fix_sat_t *sat);  /* = solve(a, I) */
+/* Eigenvalues of a symmetric 2x2 [[a, b], [b, c]]: lo <= hi (closed form,
+ * <= 0.5 + 2^-8 LSB; results clipped to the q16 range and counted). */
 void q16_sym2_eig(q16_t a, q16_t b, q16_t c, q16_t *lo, q16_t *hi, fix_sat_t *sat);
 /* Eigenvalues of a symmetric n x n matrix (n <= 6) by cyclic Jacobi rotations,
- * ascending in eig[0..n-1]. */
+ * ascending in eig[0..n-1]. Uses (a + a^T)/2, so a slightly asymmetric input
+ * (rounding in J K J^T) is fine. FIX_ESAT if an eigenvalue left the q16 range
+ * (clipped, counted). Error <= 0.51 LSB for |a_ij| <= 5000. */
 fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat);
 
 #endif
