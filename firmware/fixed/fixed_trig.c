@@ -217,6 +217,7 @@ void q16_sincos(q16_t rad, q16_t *s, q16_t *c)
     *c = (q16_t)fix_rshift_round_s64(c30, 14u);
 }
 
+/* Scaling and overflow: as q16_sincos. */
 q16_t q16_sin(q16_t rad)
 {
     q16_t s;
@@ -225,7 +226,8 @@ q16_t q16_sin(q16_t rad)
     return s;
 }
 
-/* cos x = sin(x + quarter turn): the quarter turn is added exactly to the phase. */
+/* cos x = sin(x + quarter turn): the quarter turn is added exactly to the
+ * phase (mod 2^64). Scaling and overflow: as q16_sincos. */
 q16_t q16_cos(q16_t rad)
 {
     int64_t s30;
