@@ -58,6 +58,9 @@ static int parse_double(const char *s, double *out)
     char *end = NULL;
     errno = 0;
     double v = strtod(s, &end);
+    while (end != s && (*end == ' ' || *end == '\t')) {
+        end++;
+    }
     if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v)) {
         return 0;
     }
@@ -121,6 +124,9 @@ static int parse_waypoints(const char *s, hal_args_t *a, char *why, size_t n)
         char *semi = strchr(item, ';');
         if (semi != NULL) {
             *semi = '\0';
+        }
+        if (semi == NULL && k > 0 && strspn(item, " \t") == strlen(item)) {
+            break;                                /* a trailing ';' is fine */
         }
         if (k == TRAJ_MAX_WAYPOINTS) {
             seterr(why, n, "more than %d waypoints", TRAJ_MAX_WAYPOINTS);
@@ -192,7 +198,7 @@ static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
     "realtime or lockstep",
     "an integer in [1, 10000] that divides 1000000 (whole-microsecond period)",
-    "1..16 waypoints q1,q3,T separated by ';' (rad, rad, s)",
+    "1..16 waypoints q1,q3,T separated by ';' (rad, rad, s; q1 in [-pi, pi], q3 in [-2.8, 2.8], T in (0, 600])",
     "two numbers a,b in [0, 10000] N*m/rad",
     "two numbers a,b in [0, 1000] N*m*s/rad",
     "two numbers a,b in (0, 1000] N*m",

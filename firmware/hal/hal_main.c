@@ -107,7 +107,8 @@ static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
         }
     }
     if (traj_init(traj, wp, a->n_wp) != FIX_OK) {
-        fprintf(stderr, "firmware: --waypoints: the trajectory was refused (traj_init)\n");
+        fprintf(stderr, "firmware: --waypoints: refused by traj_init (a segment too short for its "
+                "distance: peak speed or acceleration beyond the Q15.16 range)\n");
         return 0;
     }
     return 1;

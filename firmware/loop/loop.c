@@ -230,7 +230,7 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
     l->traj = *traj;
     l->mode = LOOP_MODE_IDLE;
     l->stop_reason = LOOP_STOP_NONE;
-    l->stop_detail = l->detail;
+    l->stop_detail = "";
     l->last_seq = -1;
     l->ref.theta[0] = traj->wp[0].theta[0];
     l->ref.theta[1] = traj->wp[0].theta[1];
@@ -435,7 +435,8 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
     out->ref = l->ref;
     out->mode = l->mode;
     out->stop_reason = l->stop_reason;
-    out->stop_detail = l->mode == LOOP_MODE_SAFE_STOP ? l->detail : "";
+    l->stop_detail = l->mode == LOOP_MODE_SAFE_STOP ? l->detail : "";
+    out->stop_detail = l->stop_detail;
 
     l->tick++;
     if (wait) {
