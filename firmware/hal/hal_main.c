@@ -29,6 +29,8 @@
 
 /* Margin before a deadline where select() hands over to clock_nanosleep(). */
 #define WAKE_MARGIN_NS 200000
+/* Tick-duration histogram: 1 us bins, the last one collects everything longer. */
+#define HIST_BINS 2001
 
 static volatile sig_atomic_t g_quit;
 
@@ -53,6 +55,9 @@ typedef struct {
     int64_t deadline_misses;
     int64_t releases_skipped;
     int32_t last_tick_us, max_tick_us;
+    uint32_t hist[HIST_BINS];     /* timed ticks per duration in us */
+    int64_t timed_ticks;
+    int64_t sum_tick_ns;
     int64_t next_status_ns, status_period_ns;
     loop_mode_t prev_mode;
 } fw_t;
@@ -116,12 +121,13 @@ static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
 
 /* ---- one tick ------------------------------------------------------------- */
 
-static void print_mode_change(fw_t *fw, const loop_output_t *out)
+/* t_us: controller time (realtime) or plant time of the last answered state (lockstep). */
+static void print_mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
 {
     if (out->mode == fw->prev_mode) {
         return;
     }
-    double t = (double)(fw->loop.t_us - fw->loop.cfg.period_us) / 1e6;
+    double t = (double)t_us / 1e6;
     if (out->mode == LOOP_MODE_SAFE_STOP) {
         fprintf(stderr, "firmware: t=%.3f s tick %lld: %s -> %s (%s: %s)\n", t,
                 (long long)(fw->loop.tick - 1), loop_mode_name(fw->prev_mode),
@@ -155,6 +161,22 @@ static void note_tick_time(fw_t *fw, int64_t dt_ns)
     if (fw->last_tick_us > fw->max_tick_us) {
         fw->max_tick_us = fw->last_tick_us;
     }
+    fw->hist[fw->last_tick_us < HIST_BINS - 1 ? fw->last_tick_us : HIST_BINS - 1]++;
+    fw->timed_ticks++;
+    fw->sum_tick_ns += dt_ns;
+}
+
+/* Smallest duration (us) that at least frac_permille/1000 of the timed ticks do not exceed. */
+static int tick_percentile(const fw_t *fw, int frac_permille)
+{
+    int64_t need = (fw->timed_ticks * frac_permille + 999) / 1000, acc = 0;
+    for (int k = 0; k < HIST_BINS; k++) {
+        acc += fw->hist[k];
+        if (acc >= need && acc > 0) {
+            return k;
+        }
+    }
+    return 0;
 }
 
 /* ---- status ------------------------------------------------------------------ */
@@ -233,7 +255,7 @@ static void run_realtime(fw_t *fw)
             release += k * fw->period_ns;
             fw->releases_skipped += k;
         }
-        print_mode_change(fw, &out);
+        print_mode_change(fw, &out, utime);
         status_if_due(fw, t1);
 
         for (;;) {
@@ -276,7 +298,7 @@ static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick
     fw->have_answer = 1;
     fw->answered_seq = s->seq;
     *last_tick_ns = t1;
-    print_mode_change(fw, &out);
+    print_mode_change(fw, &out, s->utime);
 }
 
 static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
@@ -285,20 +307,18 @@ static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
     memset(&in, 0, sizeof in);
     in.wait_tick = 1;
     loop_output_t out;
-    const int64_t t0 = hal_now_ns();
-    loop_step(&fw->loop, &in, &out);
+    loop_step(&fw->loop, &in, &out);              /* not timed: no state, nothing published */
     if (out.mode != fw->prev_mode) {
         hc_arm_command_t c;
         fill_command(fw, &out, fw->answer.utime, -1, 0, &c);
         hal_lcm_publish_command(&fw->io, &c);
     }
     const int64_t t1 = hal_now_ns();
-    note_tick_time(fw, t1 - t0);
     *last_tick_ns += fw->period_ns;
     if (*last_tick_ns + fw->period_ns <= t1) {
         *last_tick_ns = t1;                       /* descheduled: no burst of wait ticks */
     }
-    print_mode_change(fw, &out);
+    print_mode_change(fw, &out, fw->answer.utime);
 }
 
 static void run_lockstep(fw_t *fw)
@@ -373,7 +393,8 @@ int main(int argc, char **argv)
     fw->answered_seq = -1;
 
     fprintf(stderr, "firmware: clock=%s rate=%d Hz (period %d us) url=%s waypoints=%d (%.3f s) "
-            "kp=%g,%g kv=%g,%g tau_max=%g,%g state_timeout=%d ms track_err_max=%g rad status=%d Hz\n",
+            "kp=%.4g,%.4g kv=%.4g,%.4g tau_max=%.4g,%.4g state_timeout=%d ms track_err_max=%.4g rad "
+            "status=%d Hz\n",
             fw->args.lockstep ? "lockstep" : "realtime", (int)fw->args.rate_hz, (int)cfg.period_us,
             fw->args.lcm_url, traj.n, hal_q16_to_double(traj.total),
             hal_q16_to_double(cfg.gains.kp[0]), hal_q16_to_double(cfg.gains.kp[1]),
@@ -392,12 +413,14 @@ int main(int argc, char **argv)
     publish_status(fw, 1);
     const loop_t *l = &fw->loop;
     fprintf(stderr, "firmware: exit: mode %s, %lld ticks (%lld wait), states %lld accepted %lld "
-            "rejected, deadline misses %lld (skipped %lld), tick %d us last %d us max, "
-            "resends answered %lld, saturations %lu, torque clamps %lu\n",
+            "rejected, deadline misses %lld (releases skipped %lld), tick us: mean %.1f p50 %d p99 %d "
+            "max %d (%lld timed), resends answered %lld, saturations %lu, torque clamps %lu\n",
             loop_mode_name(l->mode), (long long)l->tick, (long long)l->wait_ticks,
             (long long)l->states_received, (long long)(l->states_rejected + fw->hal_rejected),
-            (long long)fw->deadline_misses, (long long)fw->releases_skipped, (int)fw->last_tick_us,
-            (int)fw->max_tick_us, (long long)fw->resends_answered, (unsigned long)l->sat.count,
+            (long long)fw->deadline_misses, (long long)fw->releases_skipped,
+            fw->timed_ticks > 0 ? (double)fw->sum_tick_ns / 1e3 / (double)fw->timed_ticks : 0.0,
+            tick_percentile(fw, 500), tick_percentile(fw, 990), (int)fw->max_tick_us,
+            (long long)fw->timed_ticks, (long long)fw->resends_answered, (unsigned long)l->sat.count,
             (unsigned long)l->torque_clamps);
     hal_lcm_close(&fw->io);
     return 0;
