@@ -166,4 +166,7 @@ def figures(rl):
         last = int(np.argmax(c['state_seq'])) if (c['state_seq'] >= 0).any() else len(c['seq']) - 1
         fig['mode_at_sim_end'] = MODE_NAMES.get(int(c['mode'][last]), str(int(c['mode'][last])))
         fig['max_abs_tau_cmd'] = [_f(v) for v in np.max(np.abs(c['tau']), axis=0)]
+        stopped = np.flatnonzero(c['mode'] == 5)
+        # ARM_COMMAND.utime: the answered state's sim time in lockstep, firmware time else
+        fig['first_safe_stop_s'] = float(c['utime'][stopped[0]]) / 1e6 if len(stopped) else None
     return fig

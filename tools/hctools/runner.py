@@ -546,7 +546,9 @@ def print_summary(s):
         print(f"firmware        {s['ticks']} ticks, {s['deadline_misses']} deadline misses, "
               f"max tick {s['max_tick_us']} us, final mode {s['mode_final']}, "
               f"{s['safe_stops']} safe stop(s), stop reason {s['stop_reason']}"
-              + (f" ({s['stop_detail']})" if s.get('stop_detail') else ''))
+              + (f" ({s['stop_detail']})" if s.get('stop_detail') else '')
+              + (f", first SAFE_STOP command at t = {s['first_safe_stop_s']:.3f} s"
+                 if s.get('first_safe_stop_s') is not None else ''))
     if 'sim_status' in s:
         print(f"sim             {s['sim_status']}" + (f" ({s['sim_detail']})" if s['sim_detail'] else '')
               + f", {s['sim']['commands_received']} commands received, "
