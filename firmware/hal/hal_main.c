@@ -382,7 +382,7 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
 
     hal_clock_setup();
-    if (hal_lcm_open(&fw->io, fw->args.lcm_url) != 0) {
+    if (hal_lcm_open(&fw->io, fw->args.lcm_url) != 0) {   /* its receive thread blocks signals */
         return 1;
     }
     fw->period_ns = (int64_t)cfg.period_us * HAL_NS_PER_US;

@@ -96,7 +96,10 @@ typedef struct {
  * stores them and clears state; mode IDLE until the first valid state. */
 fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj);
 void loop_config_default(loop_config_t *cfg);
-/* One tick at controller time l->t_us; advances t_us by period_us. */
+/* One tick at controller time l->t_us; advances t_us by period_us. The tick
+ * rules (stale/duplicate seq, validation, watchdog in ticks, modes, brake) are
+ * listed at the top of loop.c. Cannot fail: out is always filled, tau finite
+ * and within +-tau_max. */
 void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out);
 /* Latching operator stop. */
 void loop_request_stop(loop_t *l);
