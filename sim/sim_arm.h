@@ -23,8 +23,8 @@
  * 1:70 mass ratio between tool and link2, where SOR converges slowly.
  * ERP = 0.2 and CFM = 1e-12 (world defaults for all joints). CFM regularises the constraint
  * solve; its compliance leaks into the free joint motion in proportion to CFM: measured
- * relative error of the one-step joint accelerations 5e-4 at 1e-9, 5e-6 at 1e-11, 5e-8 at 1e-12
- * (test_sim_arm). As a spring, kp = ERP/(h CFM) = 2e15 N/m: rigid. ERP 0.2 removes 20 % of
+ * relative error of the one-step joint accelerations roughly 1e-4 at 1e-9, 5e-7 at 1e-11 and
+ * 5e-8 at 1e-12 (test_sim_arm). As a spring, kp = ERP/(h CFM) = 2e15 N/m: rigid. ERP 0.2 removes 20 % of
  * the (round-off sized) joint drift per step; energy drift over 1 s of free motion is < 1e-6.
  * Future contacts carry their own per-contact ERP/CFM (stiffness and damping).
  * Cost: about 1.8 us per dWorldStep on this machine (10 kHz -> 1.8 % of one core).

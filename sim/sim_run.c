@@ -502,8 +502,10 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         sim_arm_destroy(&r.arm);
         return SIM_EXIT_STARTUP;
     }
-    hc_arm_command_t_subscribe(r.lcm, CH_COMMAND, on_command, &r);
-    hc_sim_control_t_subscribe(r.lcm, CH_CONTROL, on_control, &r);
+    hc_arm_command_t_subscription_t *sub_cmd =
+        hc_arm_command_t_subscribe(r.lcm, CH_COMMAND, on_command, &r);
+    hc_sim_control_t_subscription_t *sub_ctl =
+        hc_sim_control_t_subscribe(r.lcm, CH_CONTROL, on_control, &r);
 
     printf("sim: %s clock, physics %d Hz, control %d Hz, duration %g s, theta0 (%g, %g) rad, "
            "tau_max (%g, %g) N m, lcm %s\n",
@@ -527,6 +529,8 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
            (long long)r.commands_received, (long long)r.commands_rejected,
            (long long)r.command_timeouts, (long long)r.overruns);
     fflush(stdout);
+    hc_arm_command_t_unsubscribe(r.lcm, sub_cmd);
+    hc_sim_control_t_unsubscribe(r.lcm, sub_ctl);
     lcm_destroy(r.lcm);
     sim_arm_destroy(&r.arm);
     return rc;
