@@ -49,6 +49,17 @@ static void seterr(char *err, size_t n, const char *fmt, ...)
     va_end(ap);
 }
 
+/* A value as shown in a message: at most 60 characters. */
+static const char *shown(const char *v)
+{
+    static char buf[72];
+    if (strlen(v) <= 60) {
+        return v;
+    }
+    snprintf(buf, sizeof buf, "%.57s...", v);
+    return buf;
+}
+
 /* Whole-string double, finite. */
 static int parse_double(const char *s, double *out)
 {
@@ -226,9 +237,10 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         }
         if (fl < 0) {
             if (arg[0] == '-') {
-                seterr(err, errlen, "unknown flag '%.*s' (allowed: %s)", (int)nlen, arg, k_flags);
+                seterr(err, errlen, "unknown flag '%.*s' (allowed: %s)", (int)(nlen > 60 ? 60 : nlen), arg,
+                       k_flags);
             } else {
-                seterr(err, errlen, "unexpected argument '%s' (allowed flags: %s)", arg, k_flags);
+                seterr(err, errlen, "unexpected argument '%s' (allowed flags: %s)", shown(arg), k_flags);
             }
             return HAL_ARGS_BAD;
         }
@@ -242,7 +254,8 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             return HAL_ARGS_BAD;
         }
         if (seen[fl]) {
-            seterr(err, errlen, "%s given twice (second value '%s'); give it once", k_names[fl], val);
+            seterr(err, errlen, "%s given twice (second value '%s'); give it once", k_names[fl],
+                   shown(val));
             return HAL_ARGS_BAD;
         }
         seen[fl] = 1;
@@ -299,10 +312,11 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         }
         if (!ok) {
             if (why[0] != '\0') {
-                seterr(err, errlen, "%s: bad value '%s' (%s); expected %s", k_names[fl], val, why,
-                       k_allowed[fl]);
+                seterr(err, errlen, "%s: bad value '%s' (%s); expected %s", k_names[fl], shown(val),
+                       why, k_allowed[fl]);
             } else {
-                seterr(err, errlen, "%s: bad value '%s'; expected %s", k_names[fl], val, k_allowed[fl]);
+                seterr(err, errlen, "%s: bad value '%s'; expected %s", k_names[fl], shown(val),
+                       k_allowed[fl]);
             }
             return HAL_ARGS_BAD;
         }

@@ -3,6 +3,7 @@
  * wire conversion.
  */
 #include "hal/hal_lcm.h"
+#include "hal/hal_args.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -67,7 +68,8 @@ int hal_lcm_open(hal_lcm_t *h, const char *url)
     memset(h, 0, sizeof *h);
     h->lcm = lcm_create(url);
     if (h->lcm == NULL) {
-        fprintf(stderr, "firmware: cannot open LCM URL '%s'\n", url);
+        fprintf(stderr, "firmware: --lcm-url: bad value '%s': LCM cannot open it; expected "
+                "provider://address, e.g. " HAL_DEFAULT_URL "\n", url);
         return -1;
     }
     h->sub = hc_arm_state_t_subscribe(h->lcm, HAL_CH_STATE, on_state, h);

@@ -383,7 +383,7 @@ int main(int argc, char **argv)
 
     hal_clock_setup();
     if (hal_lcm_open(&fw->io, fw->args.lcm_url) != 0) {   /* its receive thread blocks signals */
-        return 1;
+        return 2;
     }
     fw->period_ns = (int64_t)cfg.period_us * HAL_NS_PER_US;
     fw->status_period_ns = HAL_NS_PER_S / fw->args.status_hz;
