@@ -95,7 +95,12 @@ _libc = None
 def _child_setup(parent_pid, nice=0):
     def fn():
         os.setsid()
-        if nice:
+        if isinstance(nice, tuple):            # ('fifo', priority): real-time scheduling
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(nice[1]))
+            except (OSError, AttributeError):
+                pass
+        elif nice:
             try:
                 os.nice(nice)
             except OSError:
@@ -125,6 +130,15 @@ class Child:
                                      stderr=subprocess.STDOUT, cwd=ROOT, env=env,
                                      preexec_fn=_child_setup(os.getpid(), nice))
         self.pgid = self.proc.pid
+        try:
+            pol = os.sched_getscheduler(self.proc.pid)
+            self.sched = {os.SCHED_FIFO: 'fifo', os.SCHED_OTHER: 'other'}.get(pol, str(pol))
+            if pol == os.SCHED_FIFO:
+                self.sched += f' {os.sched_getparam(self.proc.pid).sched_priority}'
+            else:
+                self.sched += f' nice {os.getpriority(os.PRIO_PROCESS, self.proc.pid)}'
+        except (OSError, AttributeError):
+            self.sched = 'unknown'
         self.t_start = time.monotonic()
         self.t_exit = None
         self.signals = []
@@ -307,6 +321,10 @@ class Runner:
             if self.port_fd is not None:
                 os.close(self.port_fd)
 
+    def _prio(self):
+        p = self.sc['rt_priority']
+        return ('fifo', p) if p > 0 and self.sc['clock'] == 'realtime' else 0
+
     def _alive(self, names):
         for n in names:
             if not self.children[n].running:
@@ -351,7 +369,7 @@ class Runner:
                 return
         self.children['firmware'] = Child('firmware', FW_CMD[:-1] + sc.firmware_argv(FW_CMD[-1],
                                                                                     self.url),
-                                          self.outdir)
+                                          self.outdir, nice=self._prio())
         t_end = time.monotonic() + 0.5    # until its first status, at most this long
         while not self.fw_ready and time.monotonic() < t_end:
             self._handle(20)
@@ -360,7 +378,7 @@ class Runner:
         if not self._alive(['logger', 'firmware']):
             return
         self.children['sim'] = Child('sim', SIM_CMD[:-1] + sc.sim_argv(SIM_CMD[-1], self.url),
-                                     self.outdir)
+                                     self.outdir, nice=self._prio())
         self.t_sim_start = time.monotonic()
         timeout = sc.wall_timeout()
         next_progress = self.t_sim_start + 1.0
@@ -469,6 +487,7 @@ def build_summary(r, sc):
     s['failures'] = list(r.failures)
     s['exit_codes'] = {n: c.proc.returncode for n, c in r.children.items()}
     s['signals_sent'] = {n: c.signals for n, c in r.children.items()}
+    s['scheduling'] = {n: c.sched for n, c in r.children.items()}
     rl = None
     if os.path.exists(r.log_file) and os.path.getsize(r.log_file) > 0:
         try:

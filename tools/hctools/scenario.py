@@ -229,6 +229,10 @@ SCHEMA = [
         lo_open=True),
     Key('seed', 'int', 1, 'seed of the sim\'s random numbers (sensor / torque noise)',
         'sim --seed', lo=0, hi=2**31 - 1),
+    Key('rt_priority', 'int', 20, 'realtime clock only: run sim and firmware with SCHED_FIFO at '
+        'this priority (needs root, else ignored; 0 = ordinary scheduling). Keeps a loaded '
+        'machine from delaying ARM_STATE past the watchdog (both sleep between ticks)',
+        'tools/run (sched_setscheduler of both processes)', lo=0, hi=50),
     Key('lcm_port', 'int', 0, 'UDP port of the LCM URL udpm://239.255.76.67:PORT?ttl=0; 0 picks '
         'a free port in 17000-19999 for each run', 'every process --lcm-url', lo=0, hi=65535),
     Key('wall_timeout', 'float', 0.0, 'stop the run as failed after this much wall time; 0 = '
