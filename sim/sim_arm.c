@@ -213,6 +213,7 @@ void sim_arm_reset(sim_arm_t *a)
         a->tau_cmd[i] = 0.0;
         a->tau_noise[i] = 0.0;
     }
+    a->f_ext[0] = a->f_ext[1] = a->f_ext[2] = 0.0;
 }
 
 int sim_arm_torque_valid(const double tau[SIM_ARM_DOF])
@@ -252,6 +253,12 @@ void sim_arm_set_disturbance(sim_arm_t *a, const double tau[SIM_ARM_DOF])
         a->tau_noise[i] = isfinite(tau[i]) ? tau[i] : 0.0;
 }
 
+void sim_arm_set_external_force(sim_arm_t *a, const double f[3])
+{
+    for (int i = 0; i < 3; i++)
+        a->f_ext[i] = isfinite(f[i]) ? f[i] : 0.0;
+}
+
 void sim_arm_step(sim_arm_t *a)
 {
     const dJointID j[SIM_ARM_DOF] = {a->hinge1, a->hinge2};
@@ -259,6 +266,8 @@ void sim_arm_step(sim_arm_t *a)
         const double rate = dJointGetHingeAngleRate(j[i]);
         dJointAddHingeTorque(j[i], a->tau_cmd[i] + a->tau_noise[i] - a->cfg.damping[i] * rate);
     }
+    if (a->f_ext[0] != 0.0 || a->f_ext[1] != 0.0 || a->f_ext[2] != 0.0)
+        dBodyAddForce(a->tool, a->f_ext[0], a->f_ext[1], a->f_ext[2]);
     dWorldStep(a->world, a->h);
     a->steps++;
     for (int i = 0; i < SIM_ARM_DOF; i++) {

@@ -92,6 +92,7 @@ typedef struct {
     double h;                        /* s: physics step */
     double tau_cmd[SIM_ARM_DOF];     /* N m: motor torque being applied (already limited) */
     double tau_noise[SIM_ARM_DOF];   /* N m: additive torque disturbance (noise), not limited */
+    double f_ext[3];                 /* N: external force on the tool at the end point, world */
     double theta[SIM_ARM_DOF];       /* rad: unwrapped joint angles, updated every step */
     uint64_t steps;                  /* physics steps since init (reset keeps counting) */
     uint64_t clamps;                 /* torque components clamped to tau_max */
@@ -123,6 +124,10 @@ int sim_arm_torque_valid(const double tau[SIM_ARM_DOF]);
 int sim_arm_set_torque(sim_arm_t *a, const double tau[SIM_ARM_DOF]);
 /* Additive joint torque disturbance (e.g. noise), applied on top of the limited motor torque. */
 void sim_arm_set_disturbance(sim_arm_t *a, const double tau[SIM_ARM_DOF]);
+
+/* External force (N, world frame) applied to the tool at the end point on every following step,
+ * as an environment would push (tests, future push scenarios); non-finite components -> 0. */
+void sim_arm_set_external_force(sim_arm_t *a, const double f[3]);
 
 /* One ODE step of h = 1/physics_hz. */
 void sim_arm_step(sim_arm_t *a);

@@ -214,6 +214,38 @@ static void test_wrench_is_tool_inertia_while_accelerating(void **state)
     assert_true(hypot(r.wrench[0], r.wrench[1]) < 0.06 * an);
 }
 
+/* An environment force F on the end point, held by the motors with tau = -J^T F: the arm stays
+ * at rest and the sensor reads F (sign: by the environment on the arm) with no moment. */
+static void test_wrench_reads_external_force_in_static_balance(void **state)
+{
+    fixture_t *f = *state;
+    const double cfgs[][2] = {{0.3, 1.2}, {-1.0, -0.7}, {2.2, 2.0}};
+    const double forces[][3] = {{20.0, 0.0, 0.0}, {-5.0, 12.0, 0.0}, {0.0, -30.0, 8.0}};
+    const sim_arm_params_t *p = &f->cfg.p;
+    for (size_t k = 0; k < sizeof(cfgs) / sizeof(cfgs[0]); k++) {
+        f->cfg.theta0[0] = cfgs[k][0];
+        f->cfg.theta0[1] = cfgs[k][1];
+        start(f);
+        const double *F = forces[k];
+        const double s1 = sin(cfgs[k][0]), c1 = cos(cfgs[k][0]);
+        const double s13 = sin(cfgs[k][0] + cfgs[k][1]), c13 = cos(cfgs[k][0] + cfgs[k][1]);
+        const double j[4] = {-p->l1 * s1 - p->l2 * s13, -p->l2 * s13, p->l1 * c1 + p->l2 * c13,
+                             p->l2 * c13};
+        const double tau[2] = {-(j[0] * F[0] + j[2] * F[1]), -(j[1] * F[0] + j[3] * F[1])};
+        assert_int_equal(sim_arm_set_torque(&f->arm, tau), 0);
+        sim_arm_set_external_force(&f->arm, F);
+        steps(&f->arm, 1000);
+        sim_arm_reading_t r;
+        sim_arm_read(&f->arm, &r);
+        assert_near(r.theta[0], cfgs[k][0], 1e-9);
+        assert_near(r.theta[1], cfgs[k][1], 1e-9);
+        for (int i = 0; i < 3; i++) {
+            assert_near(r.wrench[i], F[i], 1e-6);
+            assert_near(r.wrench[3 + i], 0.0, 1e-6);
+        }
+    }
+}
+
 /* Analytic model integrated with RK4 at the same step. */
 static void rk4(const sim_arm_params_t *p, double th[2], double w[2], const double tau[2],
                 double h, int n)
@@ -408,6 +440,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_energy_decays_with_joint_damping, setup, teardown),
         cmocka_unit_test_setup_teardown(test_wrench_zero_at_rest_free_space, setup, teardown),
         cmocka_unit_test_setup_teardown(test_wrench_is_tool_inertia_while_accelerating, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_wrench_reads_external_force_in_static_balance, setup, teardown),
         cmocka_unit_test_setup_teardown(test_constant_torque_trajectory_matches_model, setup, teardown),
         cmocka_unit_test_setup_teardown(test_theta_unwraps_past_pi, setup, teardown),
         cmocka_unit_test_setup_teardown(test_invalid_torques_rejected_not_applied, setup, teardown),
