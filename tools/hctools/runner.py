@@ -365,7 +365,7 @@ class Runner:
             if not self._alive(['logger']):
                 return
             if time.monotonic() > t_end:
-                self.failures.append('lcm-logger wrote nothing within 10 s')
+                self.failures.append('the bus recorder saw no probe message within 10 s')
                 return
         self.children['firmware'] = Child('firmware', FW_CMD[:-1] + sc.firmware_argv(FW_CMD[-1],
                                                                                     self.url),
@@ -384,7 +384,7 @@ class Runner:
         next_progress = self.t_sim_start + 1.0
         sim = self.children['sim']
         while True:
-            self._handle(50)
+            self._handle(10)
             now = time.monotonic()
             if self.final_sim is not None and self.children['firmware'].running \
                     and not self.children['firmware'].signals:
@@ -587,7 +587,10 @@ def print_summary(s):
 def main(argv=None):
     ap = argparse.ArgumentParser(prog='tools/run', description='Run a scenario: lcm-logger, '
                                  'firmware and sim on a private LCM port; writes DIR/run.lcmlog, '
-                                 'DIR/summary.json and plots.')
+                                 'DIR/summary.json and plots.',
+                                 epilog='Exit status: 0 the run went through, 1 it failed (a '
+                                 'process crashed or exited early, blow-up, timeout, Ctrl-C), '
+                                 '2 bad input (nothing started). Scenario keys: docs/scenarios.md.')
     ap.add_argument('scenario', help='a name in scenarios/ or a path to a .scn file')
     ap.add_argument('overrides', nargs='*', metavar='key=value', help='override a scenario key')
     ap.add_argument('--out', metavar='DIR', help='output folder (default out/<scenario>-<time>/)')
