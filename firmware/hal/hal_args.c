@@ -30,7 +30,7 @@ void hal_args_usage(FILE *f)
         "  --rate-hz N              control rate, integer in [1, 10000] dividing 1000000 (default 1000)\n"
         "  --waypoints W            1..%d waypoints q1,q3,T (rad, rad, s); q1 in [-pi, pi], q3 in\n"
         "                           [-2.8, 2.8], T in (0, %g] s to reach it (ignored for the first)\n"
-        "  --kp a,b                 position gains, N*m/rad, in [0, 10000] (default 800,400)\n"
+        "  --kp a,b                 position gains, N*m/rad, in [0, 10000] (default 400,200)\n"
         "  --kv a,b                 velocity gains, N*m*s/rad, in [0, 1000] (default 40,15)\n"
         "  --tau-max a,b            torque limits, N*m, in (0, 1000] (default 150,50)\n"
         "  --state-timeout-ms N     watchdog, integer ms in [1, 10000], >= one period (default 20)\n"

@@ -480,7 +480,7 @@ def build_summary(r, sc):
     s = {'scenario': sc.name, 'scenario_file': os.path.relpath(sc.path, ROOT)
          if os.path.abspath(sc.path).startswith(ROOT) else sc.path,
          'description': sc['description'], 'clock': sc['clock'], 'lcm_url': r.url,
-         'log_file': r.log_file}
+         'log_file': r.log_file, 'logger': r.logger_kind}
     wall = (r.t_sim_end - r.t_sim_start) if (r.t_sim_start and r.t_sim_end) else None
     fs, fc = r.final_sim, r.final_ctrl
     s['ok'] = False
@@ -535,6 +535,10 @@ def build_summary(r, sc):
         s.update(logread.figures(rl))
     logged = s.get('messages_logged', {})
     s['messages_match'] = bool(pub) and all(logged.get(k, 0) == v for k, v in pub.items())
+    if pub and not s['messages_match']:
+        lost = {k: v - logged.get(k, 0) for k, v in pub.items() if logged.get(k, 0) != v}
+        s['failures'].append(f'the log is incomplete (published - logged per channel: {lost}; '
+                             f'recorder {r.logger_kind})')
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
     # verdict
     ec = s['exit_codes']
@@ -596,10 +600,12 @@ def main(argv=None):
     ap.add_argument('--out', metavar='DIR', help='output folder (default out/<scenario>-<time>/)')
     ap.add_argument('--no-plot', action='store_true', help='do not draw the plots')
     ap.add_argument('-q', '--quiet', action='store_true', help='no progress lines')
-    ap.add_argument('--logger', choices=['buslog', 'lcm-logger'], default='buslog',
-                    help='what records the bus: buslog (default, tools/hctools/buslog.py: '
-                    'loses nothing at lockstep rates) or lcm-logger (liblcm drops messages '
-                    'beyond a 30-message queue when it falls behind)')
+    ap.add_argument('--logger', choices=['auto', 'buslog', 'lcm-logger'], default='auto',
+                    help='what records the bus: auto (default) = lcm-logger on the realtime '
+                    'clock (~2 k messages/s, complete in every run measured) and buslog '
+                    '(tools/hctools/buslog.py) in lockstep, where the bus runs at ~20 k '
+                    'messages/s and lcm-logger drops messages beyond liblcm\'s 30-message '
+                    'subscription queue; published vs logged counts are checked either way')
     a = ap.parse_intermixed_args(argv)
     try:
         sc = scn.load(a.scenario, a.overrides)
@@ -609,6 +615,8 @@ def main(argv=None):
         return EXIT_BAD_INPUT
     for w in sc.warnings:
         print(f'run: warning: {w}', file=sys.stderr)
+    if a.logger == 'auto':
+        a.logger = 'lcm-logger' if sc['clock'] == 'realtime' else 'buslog'
     need = [SIM_BIN, FW_BIN] + ([LOGGER_BIN] if a.logger == 'lcm-logger' else [])
     missing = [p for p in need if not os.access(p, os.X_OK)]
     if missing:

@@ -167,6 +167,8 @@ class Key:
 
 
 PI = math.pi
+# Watchdog of lockstep runs unless state_timeout_ms is given (below resend_ms = 500 ms).
+LOCKSTEP_STATE_TIMEOUT_MS = 250
 
 # The schema. Defaults follow docs/interfaces.md (arm parameters, rates, watchdog).
 SCHEMA = [
@@ -198,7 +200,10 @@ SCHEMA = [
     Key('tau_max', 'pair', [150.0, 50.0], 'torque limits of the firmware output',
         'firmware --tau-max', unit='N m', lo=0.0, hi=1000.0, lo_open=True),
     Key('state_timeout_ms', 'int', 20, 'watchdog: no valid state for this long (wall time, '
-        'after the first) -> SAFE_STOP with STATE_TIMEOUT', 'firmware --state-timeout-ms',
+        'after the first) -> SAFE_STOP with STATE_TIMEOUT. When not set, lockstep runs use '
+        f'{LOCKSTEP_STATE_TIMEOUT_MS} ms instead: there a late state means a descheduled '
+        'process on a busy machine, not a late plant, and the sim re-sends after resend_ms',
+        'firmware --state-timeout-ms',
         unit='ms', lo=1, hi=10000),
     Key('track_err_max', 'float', 0.35, '|theta_d - theta| above this on either joint -> '
         'SAFE_STOP with TRACKING_ERROR', 'firmware --track-err-max', unit='rad', lo=0.0,
@@ -278,8 +283,13 @@ class Scenario:
         v, f = self.values, lambda key: KEYS[key].format(self.values[key])
         return [binary, '--lcm-url', url, '--clock', v['clock'], '--rate-hz', f('control_hz'),
                 '--waypoints', f('waypoints'), '--kp', f('kp'), '--kv', f('kv'),
-                '--tau-max', f('tau_max'), '--state-timeout-ms', f('state_timeout_ms'),
+                '--tau-max', f('tau_max'), '--state-timeout-ms', self.state_timeout_arg(),
                 '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz')]
+
+    def state_timeout_arg(self):
+        if self.values['clock'] == 'lockstep' and self.origin['state_timeout_ms'] == 'default':
+            return str(LOCKSTEP_STATE_TIMEOUT_MS)
+        return KEYS['state_timeout_ms'].format(self.values['state_timeout_ms'])
 
     def wall_timeout(self):
         w = self.values['wall_timeout']
