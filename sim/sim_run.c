@@ -6,6 +6,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/select.h>
 #include <time.h>
@@ -45,6 +46,8 @@ typedef struct {
     double held_wall;           /* s, monotonic: when it arrived */
     /* counters */
     int64_t commands_received, commands_rejected, command_timeouts;
+    int64_t commands_malformed;      /* ARM_COMMAND payloads that did not decode (also rejected) */
+    int64_t controls_malformed;      /* SIM_CONTROL payloads that did not decode (ignored) */
     int64_t n_state, n_status, overruns;
     /* SIM_CONTROL */
     int paused, quit, reset;
@@ -84,12 +87,33 @@ static double sim_time(const run_t *r)
 
 /* --- bus ---------------------------------------------------------------------------------- */
 
-static void on_command(const lcm_recv_buf_t *rbuf, const char *channel,
-                       const hc_arm_command_t *msg, void *user)
+/* A payload that does not decode as the expected type (another type's fingerprint, truncated,
+ * trailing bytes): counted in *count by the caller; the first one is described on stderr. The
+ * lcm-gen subscription stubs would print every one and count none, so both channels are
+ * subscribed raw and decoded here. Returns 1 if the payload decoded exactly. */
+static int decoded(const lcm_recv_buf_t *rbuf, const char *channel, int n, const char *type,
+                   int64_t *malformed)
 {
-    (void)rbuf;
-    (void)channel;
+    if (n >= 0 && (uint32_t)n == rbuf->data_size)
+        return 1;
+    if ((*malformed)++ == 0)
+        fprintf(stderr, "sim: %s: dropped a %u-byte message that is not a valid %s (%s); further "
+                "ones are only counted\n", channel, (unsigned)rbuf->data_size, type,
+                n < 0 ? "fingerprint mismatch or truncated" : "trailing bytes");
+    return 0;
+}
+
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
     run_t *r = user;
+    hc_arm_command_t m;
+    memset(&m, 0, sizeof(m));
+    const int n = hc_arm_command_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m);
+    if (!decoded(rbuf, channel, n, "hc.arm_command_t", &r->commands_malformed)) {
+        r->commands_rejected++; /* not an answer to anything: lockstep keeps waiting */
+        return;
+    }
+    const hc_arm_command_t *msg = &m;
     const int valid = sim_arm_torque_valid(msg->tau);
     if (r->a->clock == SIM_CLOCK_LOCKSTEP) {
         if (r->expect_seq < 0 || msg->state_seq != r->expect_seq || r->answered) {
@@ -123,13 +147,20 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel,
     r->held_wall = now_s();
 }
 
-static void on_control(const lcm_recv_buf_t *rbuf, const char *channel,
-                       const hc_sim_control_t *msg, void *user)
+static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    (void)rbuf;
-    (void)channel;
     run_t *r = user;
-    switch (msg->command) {
+    hc_sim_control_t m;
+    memset(&m, 0, sizeof(m));
+    const int n = hc_sim_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m);
+    /* The scenario string is not used. A failed decode may still have allocated it (lcm-gen
+     * mallocs the length read from the wire before it finds the payload truncated and does
+     * not free it): free it either way (m was zeroed, so free(NULL) when nothing was). */
+    free(m.scenario);
+    m.scenario = NULL;
+    if (!decoded(rbuf, channel, n, "hc.sim_control_t", &r->controls_malformed))
+        return;
+    switch (m.command) {
     case HC_SIM_CONTROL_T_CMD_PAUSE:
         r->paused = 1;
         break;
@@ -502,10 +533,18 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         sim_arm_destroy(&r.arm);
         return SIM_EXIT_STARTUP;
     }
-    hc_arm_command_t_subscription_t *sub_cmd =
-        hc_arm_command_t_subscribe(r.lcm, CH_COMMAND, on_command, &r);
-    hc_sim_control_t_subscription_t *sub_ctl =
-        hc_sim_control_t_subscribe(r.lcm, CH_CONTROL, on_control, &r);
+    lcm_subscription_t *sub_cmd = lcm_subscribe(r.lcm, CH_COMMAND, on_command, &r);
+    lcm_subscription_t *sub_ctl = lcm_subscribe(r.lcm, CH_CONTROL, on_control, &r);
+    if (!sub_cmd || !sub_ctl) {
+        fprintf(stderr, "sim: cannot subscribe %s / %s\n", CH_COMMAND, CH_CONTROL);
+        if (sub_cmd)
+            lcm_unsubscribe(r.lcm, sub_cmd);
+        if (sub_ctl)
+            lcm_unsubscribe(r.lcm, sub_ctl);
+        lcm_destroy(r.lcm);
+        sim_arm_destroy(&r.arm);
+        return SIM_EXIT_STARTUP;
+    }
 
     printf("sim: %s clock, physics %d Hz, control %d Hz, duration %g s, theta0 (%g, %g) rad, "
            "tau_max (%g, %g) N m, lcm %s\n",
@@ -523,14 +562,15 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     static const char *const k_names[] = {"RUNNING", "DONE", "BLOWUP", "ERROR"};
     const double wall = now_s() - r.wall_start;
     printf("sim: %s (%s): t %.3f s, %llu physics steps, real-time factor %.3g, states %lld, "
-           "commands %lld ok / %lld rejected, %lld timeouts, %lld overruns\n",
+           "commands %lld ok / %lld rejected (%lld malformed), %lld timeouts, %lld overruns\n",
            k_names[r.status & 3], r.detail, sim_time(&r), (unsigned long long)r.arm.steps,
            wall > 0.0 ? sim_time(&r) / wall : 0.0, (long long)r.n_state,
            (long long)r.commands_received, (long long)r.commands_rejected,
+           (long long)r.commands_malformed,
            (long long)r.command_timeouts, (long long)r.overruns);
     fflush(stdout);
-    hc_arm_command_t_unsubscribe(r.lcm, sub_cmd);
-    hc_sim_control_t_unsubscribe(r.lcm, sub_ctl);
+    lcm_unsubscribe(r.lcm, sub_cmd);
+    lcm_unsubscribe(r.lcm, sub_ctl);
     lcm_destroy(r.lcm);
     sim_arm_destroy(&r.arm);
     return rc;

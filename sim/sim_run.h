@@ -16,6 +16,8 @@
  *    than 100 ms behind it drops the backlog instead of racing (counted in overruns).
  * Validation: every torque finite and |tau| <= SIM_ARM_TAU_ABSURD (1e4 N m); valid torques
  * beyond --tau-max are clamped (sim_arm), the result is reported in tau_applied.
+ * ARM_COMMAND / SIM_CONTROL payloads that do not decode are dropped and counted (a malformed
+ * command in commands_rejected; it answers nothing), the first of each described on stderr.
  * SIM_CONTROL: PAUSE stops physics and ARM_STATE (SIM_STATUS continues, detail "paused");
  * RESUME continues (realtime re-bases its deadlines: no catch-up); STEP while paused runs one
  * control period; RESET returns the arm to --theta0 at rest with zero held torque (seq and utime

@@ -49,16 +49,33 @@ void hal_state_to_input(const hc_arm_state_t *s, loop_input_t *in)
     }
 }
 
-static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, const hc_arm_state_t *msg,
-                     void *user)
+/* ARM_STATE handler on the raw payload. The lcm-gen subscription stub would
+ * print every decode failure and drop it uncounted; here a payload that is not
+ * an hc.arm_state_t (another type's fingerprint, truncated, trailing garbage) is
+ * counted in states_malformed (reported as rejected in CONTROLLER_STATUS), the
+ * first one is described on stderr, and it never reaches the loop: to the loop
+ * it is a lost message, so the watchdog still stops the arm if only garbage
+ * arrives. */
+static void on_state_raw(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    (void)rbuf;
-    (void)channel;
     hal_lcm_t *h = user;
+    hc_arm_state_t msg;
+    memset(&msg, 0, sizeof msg);
+    const int n = hc_arm_state_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg);
+    if (n < 0 || (uint32_t)n != rbuf->data_size) {
+        if (h->states_malformed++ == 0) {
+            fprintf(stderr, "firmware: %s: dropped a %u-byte message that is not a valid "
+                    "hc.arm_state_t (%s; expected %d bytes); further ones are only counted\n",
+                    channel, (unsigned)rbuf->data_size,
+                    n < 0 ? "fingerprint mismatch or truncated" : "trailing bytes",
+                    hc_arm_state_t_encoded_size(&msg));
+        }
+        return;
+    }
     if (h->state_new > 0) {
         h->states_superseded++;
     }
-    h->state = *msg;             /* fixed-size arrays only: a plain copy is complete */
+    h->state = msg;              /* fixed-size arrays only: a plain copy is complete */
     h->state_new++;
     h->states_in++;
 }
@@ -72,7 +89,7 @@ int hal_lcm_open(hal_lcm_t *h, const char *url)
                 "provider://address, e.g. " HAL_DEFAULT_URL "\n", url);
         return -1;
     }
-    h->sub = hc_arm_state_t_subscribe(h->lcm, HAL_CH_STATE, on_state, h);
+    h->sub = lcm_subscribe(h->lcm, HAL_CH_STATE, on_state_raw, h);
     if (h->sub == NULL) {
         fprintf(stderr, "firmware: cannot subscribe %s\n", HAL_CH_STATE);
         lcm_destroy(h->lcm);
@@ -86,7 +103,7 @@ void hal_lcm_close(hal_lcm_t *h)
 {
     if (h->lcm != NULL) {
         if (h->sub != NULL) {
-            hc_arm_state_t_unsubscribe(h->lcm, h->sub);
+            lcm_unsubscribe(h->lcm, h->sub);
         }
         lcm_destroy(h->lcm);
     }

@@ -24,11 +24,13 @@ enum { HAL_PUB_COMMAND = 0, HAL_PUB_STATUS = 1, HAL_PUB_N = 2 };
 
 typedef struct {
     lcm_t *lcm;
-    hc_arm_state_t_subscription_t *sub;
+    lcm_subscription_t *sub;     /* ARM_STATE, decoded here (see on_state_raw in hal_lcm.c) */
     hc_arm_state_t state;        /* newest ARM_STATE received */
     int     state_new;           /* messages received since hal_lcm_take_state() */
     int64_t states_in;           /* ARM_STATE messages received */
     int64_t states_superseded;   /* received but replaced by a newer one before a tick took it */
+    int64_t states_malformed;    /* ARM_STATE payloads that do not decode as hc.arm_state_t
+                                    (wrong fingerprint, truncated): dropped, never reach the loop */
     int64_t published[HAL_PUB_N];
     int64_t publish_errors;
 } hal_lcm_t;

@@ -181,6 +181,13 @@ static int tick_percentile(const fw_t *fw, int frac_permille)
 
 /* ---- status ------------------------------------------------------------------ */
 
+/* Rejected by the loop (invalid, stale), by the lockstep HAL (older than the
+ * last answer) and by the decoder (malformed payloads). */
+static int64_t states_rejected_total(const fw_t *fw)
+{
+    return fw->loop.states_rejected + fw->hal_rejected + fw->io.states_malformed;
+}
+
 static void publish_status(fw_t *fw, int is_final)
 {
     const loop_t *l = &fw->loop;
@@ -199,7 +206,7 @@ static void publish_status(fw_t *fw, int is_final)
     st.max_tick_us = fw->max_tick_us;
     st.tick_period_us = l->cfg.period_us;
     st.states_received = l->states_received;
-    st.states_rejected = l->states_rejected + fw->hal_rejected;
+    st.states_rejected = states_rejected_total(fw);
     st.saturations = (int64_t)l->sat.count;
     for (int i = 0; i < ARM_DOF; i++) {
         st.tracking_err[i] = hal_q16_to_double(l->track_err[i]);
@@ -413,10 +420,11 @@ int main(int argc, char **argv)
     publish_status(fw, 1);
     const loop_t *l = &fw->loop;
     fprintf(stderr, "firmware: exit: mode %s, %lld ticks (%lld wait), states %lld accepted %lld "
-            "rejected, deadline misses %lld (releases skipped %lld), tick us: mean %.1f p50 %d p99 %d "
-            "max %d (%lld timed), resends answered %lld, saturations %lu, torque clamps %lu\n",
+            "rejected (%lld malformed), deadline misses %lld (releases skipped %lld), tick us: "
+            "mean %.1f p50 %d p99 %d max %d (%lld timed), resends answered %lld, saturations %lu, torque clamps %lu\n",
             loop_mode_name(l->mode), (long long)l->tick, (long long)l->wait_ticks,
-            (long long)l->states_received, (long long)(l->states_rejected + fw->hal_rejected),
+            (long long)l->states_received, (long long)states_rejected_total(fw),
+            (long long)fw->io.states_malformed,
             (long long)fw->deadline_misses, (long long)fw->releases_skipped,
             fw->timed_ticks > 0 ? (double)fw->sum_tick_ns / 1e3 / (double)fw->timed_ticks : 0.0,
             tick_percentile(fw, 500), tick_percentile(fw, 990), (int)fw->max_tick_us,
