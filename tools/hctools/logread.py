@@ -105,15 +105,19 @@ def read_log(path, keep_raw=False):
 
 def match_commands(rl):
     """Indices (ci, si): command ci answered the state si (state_seq == seq). When a state
-    seq appears more than once (lockstep re-send) the first copy is used; they are equal."""
+    seq appears more than once (lockstep re-send) the first copy is used; they are equal.
+    A command re-published unchanged for a re-sent state (same command seq) is one tick
+    and counts once."""
     s_seq = rl.state['seq']
     first = {}
     for i, s in enumerate(s_seq.tolist()):
         first.setdefault(s, i)
     ci, si = [], []
-    for i, s in enumerate(rl.command['state_seq'].tolist()):
+    seen = set()
+    for i, (c, s) in enumerate(zip(rl.command['seq'].tolist(), rl.command['state_seq'].tolist())):
         j = first.get(s)
-        if j is not None:
+        if j is not None and c not in seen:
+            seen.add(c)
             ci.append(i)
             si.append(j)
     return np.array(ci, dtype=np.int64), np.array(si, dtype=np.int64)
