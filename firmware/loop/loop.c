@@ -218,7 +218,10 @@ static int traj_ok(const loop_config_t *c, const traj_t *t)
 
 fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
 {
-    if (l == NULL || cfg == NULL || traj == NULL || !config_ok(cfg) || !traj_ok(cfg, traj)) {
+    traj_t checked;   /* traj re-validated by traj_init: a hand-built traj_t whose segments are
+                         too fast for q16 would overflow int64 in traj_eval */
+    if (l == NULL || cfg == NULL || traj == NULL || !config_ok(cfg) || !traj_ok(cfg, traj) ||
+        traj_init(&checked, traj->wp, traj->n) != FIX_OK) {
         return FIX_EDOMAIN;
     }
     /* Field-by-field clear: no libc, no compound literal of a large struct. */
@@ -227,7 +230,7 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
         b[k] = 0;
     }
     l->cfg = *cfg;
-    l->traj = *traj;
+    l->traj = checked;
     l->mode = LOOP_MODE_IDLE;
     l->stop_reason = LOOP_STOP_NONE;
     l->stop_detail = "";
@@ -320,7 +323,9 @@ static int state_accept(loop_t *l, const loop_input_t *in)
 static q16_t clamp_count(q16_t x, q16_t lim, uint32_t *clamps)
 {
     if (x > lim || x < -lim) {
-        (*clamps)++;
+        if (*clamps != UINT32_MAX) {
+            (*clamps)++;              /* saturates, as arm_torque_eq29's count does */
+        }
         return x > lim ? lim : -lim;
     }
     return x;

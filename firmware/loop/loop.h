@@ -92,7 +92,8 @@ typedef struct {
     char     detail[LOOP_DETAIL_LEN]; /* stop detail text, NUL-terminated */
 } loop_t;
 
-/* Validates cfg and traj (FIX_EDOMAIN on nonsense: period <= 0, min >= max, ...),
+/* Validates cfg and traj (FIX_EDOMAIN on nonsense: period <= 0, min >= max, ...;
+ * traj is re-checked by traj_init, so a hand-built traj_t gets traj_init's limits),
  * stores them and clears state; mode IDLE until the first valid state. */
 fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj);
 void loop_config_default(loop_config_t *cfg);

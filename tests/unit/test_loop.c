@@ -137,13 +137,16 @@ static void spoil_n0(loop_config_t *c, traj_t *t) { (void)c; t->n = 0; }
 static void spoil_n17(loop_config_t *c, traj_t *t) { (void)c; t->n = TRAJ_MAX_WAYPOINTS + 1; }
 static void spoil_dur(loop_config_t *c, traj_t *t) { (void)c; t->wp[1].duration = 0; }
 static void spoil_wp(loop_config_t *c, traj_t *t) { (void)c; t->wp[1].theta[1] = q(3.0); }
+/* hand-built traj_t (not through traj_init): 0.5 rad in one LSB of time (15 us), a peak speed
+ * beyond the q16 range that traj_init refuses */
+static void spoil_fast(loop_config_t *c, traj_t *t) { (void)c; t->wp[1].duration = 1; }
 
 static void test_init_rejects_bad_config_and_leaves_the_loop_unaltered(void **state)
 {
     fixture_t *f = *state;
     static const spoil_fn spoil[] = { spoil_period, spoil_timeout, spoil_range, spoil_rate,
                                       spoil_track, spoil_taumax, spoil_kv, spoil_len,
-                                      spoil_n0, spoil_n17, spoil_dur, spoil_wp };
+                                      spoil_n0, spoil_n17, spoil_dur, spoil_wp, spoil_fast };
     for (size_t k = 0; k < sizeof spoil / sizeof spoil[0]; k++) {
         loop_config_t c = f->cfg;
         traj_t t = f->traj;
