@@ -12,9 +12,10 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "arm/arm.h"
 
-#define LSB (1.0 / 65536.0)
 #define PI 3.14159265358979323846
 /* Tolerances, in q16 LSB (2^-16), derived in the comments of arm.c:
  * sin/cos <= 0.53 LSB each, one rounding per smac2/smul. */
@@ -26,17 +27,6 @@
                                    * q16 rounding of the end point fed to IK */
 #define TOL_M (4.0 * LSB)         /* kg m^2 */
 #define FD_H 1e-5
-
-#define assert_near(a, b, tol)                                                          \
-    do {                                                                                \
-        const double a_ = (a), b_ = (b), t_ = (tol);                                    \
-        if (!(fabs(a_ - b_) <= t_))                                                     \
-            fail_msg("%s = %.12g, expected %.12g +- %.3g (diff %.3g LSB)", #a, a_, b_, t_, \
-                     (a_ - b_) / LSB);                                                  \
-    } while (0)
-
-static q16_t q(double x) { return (q16_t)llround(x * 65536.0); }
-static double d(q16_t x) { return (double)x / 65536.0; }
 
 typedef struct {
     arm_params_t p;

@@ -18,11 +18,11 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "arm/arm.h"
 #include "../../sim/sim_arm.h"
 
-#define LSB (1.0 / 65536.0)
-#define PI_D 3.14159265358979323846
 /* A q16 parameter is the sim's decimal rounded to nearest. */
 #define TOL_PARAM (0.5 * LSB)
 /* arm_inertia's documented accuracy (arm.c: <= 4 LSB for the default parameters) against
@@ -34,17 +34,6 @@
 #define TOL_C_CONST (1.0 * LSB)
 #define TOL_C_PER_V (1.7 * LSB)
 #define N_SWEEP 4001
-
-#define assert_near(a, b, tol)                                                          \
-    do {                                                                                \
-        const double a_ = (a), b_ = (b), t_ = (tol);                                    \
-        if (!(fabs(a_ - b_) <= t_))                                                     \
-            fail_msg("%s = %.12g, expected %.12g +- %.3g (diff %.3g LSB)", #a, a_, b_, t_, \
-                     (a_ - b_) / LSB);                                                  \
-    } while (0)
-
-static q16_t q(double x) { return (q16_t)llround(x * 65536.0); }
-static double d(q16_t x) { return (double)x / 65536.0; }
 
 static void test_link_parameters_agree_to_half_an_lsb(void **state)
 {

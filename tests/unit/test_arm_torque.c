@@ -14,10 +14,11 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "arm/arm.h"
 #include "arm/traj.h"
 
-#define LSB (1.0 / 65536.0)
 #define PI 3.14159265358979323846
 /* eq. (29): one rounding (0.5 LSB) + M error (<= 4 LSB, test_arm_kin) x |theta_ddot_d|
  * + C error (<= 1 + 1.2 |v| LSB) + 1 LSB slack. */
@@ -29,17 +30,6 @@
  * 1 % for |sin theta3| >= 0.05. */
 #define TOL39_REL_WELL 1e-3
 #define TOL39_REL_NEAR_SINGULAR 1e-2
-
-#define assert_near(a, b, tol)                                                          \
-    do {                                                                                \
-        const double a_ = (a), b_ = (b), t_ = (tol);                                    \
-        if (!(fabs(a_ - b_) <= t_))                                                     \
-            fail_msg("%s = %.12g, expected %.12g +- %.3g (diff %.3g LSB)", #a, a_, b_, t_, \
-                     (a_ - b_) / LSB);                                                  \
-    } while (0)
-
-static q16_t q(double x) { return (q16_t)llround(x * 65536.0); }
-static double d(q16_t x) { return (double)x / 65536.0; }
 
 typedef struct {
     double l1, l2, m1, m2, lc1, lc2, i1, i2;

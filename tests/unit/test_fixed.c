@@ -16,26 +16,16 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "fixed/fixed.h"
 
-#define LSB (1.0 / 65536.0)
 /* 0.5 LSB plus the double reference's own rounding (products up to 2^62 are
  * rounded to 53 bits in the reference: 2^-7 LSB at most). */
 #define TOL_ROUND_LSB (0.5 + 1.0 / 128.0)
 #define N_RANDOM 200000
 
 /* Deterministic xorshift64* generator (no libc rand: reproducible everywhere). */
-typedef struct {
-    uint64_t s;
-} rng_t;
-
-static uint64_t rng_next(rng_t *r)
-{
-    r->s ^= r->s >> 12;
-    r->s ^= r->s << 25;
-    r->s ^= r->s >> 27;
-    return r->s * 2685821657736338717ull;
-}
 
 /* A q16 with a random magnitude scale (2^0 .. 2^31 LSB), so small and large
  * values are both well represented. */

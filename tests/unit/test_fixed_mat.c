@@ -14,9 +14,10 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "fixed/fixed.h"
 
-#define LSB (1.0 / 65536.0)
 #define NMAX FIX_MAT_MAX
 
 /* Tolerances (LSB = 2^-16), stated once. */
@@ -28,18 +29,6 @@
 #define TOL_SYM2_BIG_LSB 0.51        /* anywhere in the q16 range, unsaturated */
 #define TOL_EIG_LSB    0.51          /* n <= 6, max |a_ij| <= 5000 */
 #define COND_MAX       200.0
-
-typedef struct {
-    uint64_t s;
-} rng_t;
-
-static uint64_t rng_next(rng_t *r)
-{
-    r->s ^= r->s >> 12;
-    r->s ^= r->s << 25;
-    r->s ^= r->s >> 27;
-    return r->s * 2685821657736338717ull;
-}
 
 /* uniform q16 in [-range, range] (range in q16 units, < 2^31) */
 static q16_t rng_q16_in(rng_t *r, int64_t range)

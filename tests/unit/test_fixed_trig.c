@@ -12,26 +12,14 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "fixed/fixed.h"
 
-#define LSB (1.0 / 65536.0)
-#define PI_D 3.14159265358979323846
 #define TOL_SINCOS_LSB 0.502
 #define TOL_ATAN2_LSB 0.53
 #define TOL_WRAP_LSB 0.5000001   /* exact rounding; the slack covers the double reference */
 #define FOUR_PI_LSB ((int64_t)823550)   /* ceil(4 pi * 2^16) */
-
-typedef struct {
-    uint64_t s;
-} rng_t;
-
-static uint64_t rng_next(rng_t *r)
-{
-    r->s ^= r->s >> 12;
-    r->s ^= r->s << 25;
-    r->s ^= r->s >> 27;
-    return r->s * 2685821657736338717ull;
-}
 
 static double qd(q16_t x)
 {

@@ -11,9 +11,10 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "arm/traj.h"
 
-#define LSB (1.0 / 65536.0)
 /* Tolerances vs the double quintic (traj.c, "Scaling and overflow"): the Q28
  * polynomial carries ~1e-8 relative, delta/T and delta/T^2 are rounded to
  * 0.5 LSB before multiplying by s' <= 1.875 and s'' <= 5.78, plus the final
@@ -27,17 +28,6 @@
 #define TOL_BOUNDARY_POS (1.0 * LSB)
 #define TOL_BOUNDARY_VEL (1.0 * LSB)
 #define TOL_BOUNDARY_ACC (2.0 * LSB)
-
-#define assert_near(a, b, tol)                                                          \
-    do {                                                                                \
-        const double a_ = (a), b_ = (b), t_ = (tol);                                    \
-        if (!(fabs(a_ - b_) <= t_))                                                     \
-            fail_msg("%s = %.12g, expected %.12g +- %.3g (diff %.3g LSB)", #a, a_, b_, t_, \
-                     (a_ - b_) / LSB);                                                  \
-    } while (0)
-
-static q16_t q(double x) { return (q16_t)llround(x * 65536.0); }
-static double d(q16_t x) { return (double)x / 65536.0; }
 
 typedef struct {
     traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS + 1];
