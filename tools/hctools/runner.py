@@ -345,7 +345,10 @@ class Runner:
         if self.logger_kind == 'lcm-logger':
             argv = [LOGGER_BIN, f'--lcm-url={logger_url}', '-f', '--flush-interval=50',
                     self.log_file]
-            nice = LOGGER_NICE
+            # Above sim and firmware when they run SCHED_FIFO: a recorder preempted by them
+            # for 30 ms overflows liblcm's 30-message queue (seen under load in make test).
+            prio = self._prio()
+            nice = ('fifo', prio[1] + 1) if prio else LOGGER_NICE
         else:
             argv = [sys.executable, BUSLOG, '--lcm-url', logger_url, self.log_file]
             nice = 0
