@@ -1,0 +1,272 @@
+/*
+ * harmonic.h - the harmonic field over a configuration-space grid: a software
+ * resistive grid (Connolly & Grupen 1992, sections 2, 3 and 5; Tarassenko &
+ * Blake 1991). DESIGN.md section 2.2; the user-level description, figures and
+ * measured numbers are in docs/harmonic.md.
+ *
+ * Grid. rows x cols cells, row-major, cell (r, c) has index r*cols + c. The
+ * column axis is "x" (theta1 in the arm's c-space), the row axis is "y"
+ * (theta3). Each axis is bounded (the cells beyond the edge are obstacles) or
+ * periodic (a revolute joint without limits). Cells are FREE, OBSTACLE or GOAL.
+ * One free cell may be the SOURCE (the start configuration) of the Neumann
+ * field, see below.
+ *
+ * Potentials: hq30_t, signed Q1.30 in an int32_t (1.0 = 2^30, LSB = 9.3e-10).
+ *   Why: every potential lies in [0, 1] (maximum principle), so one integer
+ *   bit is all the range needed and the remaining 30 bits are all precision
+ *   (DESIGN 2.2 asks for >= 30 fractional bits). int32 storage halves the RAM
+ *   of an int64 format (two 256 x 256 fields: 512 KiB instead of 1 MiB; two
+ *   64 x 64 fields on the Cortex-M3: 32 KiB). Sums of the four neighbours and
+ *   all products are formed in int64 (headroom >= 2^28, see harmonic.c).
+ *   Every relaxation update is projected onto [0, 1] (the box that holds the
+ *   solution, so the projected iteration converges to the same field); the
+ *   projections are counted in harmonic_t.clamps, and no narrowing to int32
+ *   can overflow. Saturation events (fix_sat_t) therefore stay 0 on every
+ *   legal input; the counter exists to prove it (tests/unit/test_harmonic.c).
+ *
+ * The two fields and their blend (paper 3.3):
+ *   phi_D  Dirichlet: obstacles (and bounded edges) at 1, goals at 0.
+ *   phi_N  Neumann: values reflected across obstacle faces and bounded edges
+ *          (n . grad phi = 0: an obstacle neighbour is a removed resistor),
+ *          goals at 0, the SOURCE cell at 1 (the current injected at the start
+ *          of Tarassenko & Blake's grid). Without a source the Neumann problem
+ *          has only the goals as data and phi_N is identically 0 wherever a
+ *          goal is reachable: the blend then carries only k phi_D.
+ *   phi = k phi_D + (1 - k) phi_N,  k in [0, 1] (hq30_t), default 0.98 (paper 7).
+ *   Only the fields with a non-zero weight are relaxed.
+ *
+ * No path (paper 3.2, Conjecture 1). A connected-component pass (4-connected,
+ * through free cells, wrapping on periodic axes) marks every cell of a
+ * component that holds a goal REACHED. Unreached free cells are not relaxed:
+ * both fields hold exactly 1 there, so phi is exactly 1 and grad phi exactly 0,
+ * and lookups there return HARMONIC_NO_PATH.
+ *
+ * Residual (the stopping measure), in Q1.30:
+ *   res = max over relaxed cells i of ceil(|sum_j phit_j - 4 phi_i| / 4)
+ *       = max_i |phi_i - mean of the four (ghost) neighbour values|,
+ * where phit_j is neighbour j's value after the boundary condition: for phi_D
+ * an obstacle or bounded edge contributes 1; for phi_N it contributes phi_i
+ * itself (the mirror value); goals contribute 0, the source 1, a periodic axis
+ * wraps. The residual of the blend is the maximum over the relaxed fields.
+ *
+ * Solvers (harmonic.c, harmonic_mg.c):
+ *   JACOBI     every cell to the mean of its neighbours' old values, what the
+ *              analog grid does; in place with three line buffers.
+ *   SOR        red-black successive over-relaxation, omega = 2/(1 + sigma),
+ *              sigma = pi sqrt((1/a^2 + 1/b^2)/2), a = rows + 1, b = cols + 1:
+ *              the optimum for the obstacle-free Dirichlet grid (for a square
+ *              grid sigma = pi h ~ sin(pi h), h = 1/(n+1)); obstacles shrink the
+ *              effective domain, so this omega is on the safe (large) side.
+ *   MULTIGRID  V-cycles of an aggregation multigrid: 2 x 2 aggregates,
+ *              piecewise-constant transfer and the Galerkin coarse operator
+ *              P^T A P, which is again a 5-point stencil with small integer
+ *              weights and takes obstacles, goals, the source, Neumann faces
+ *              and periodic wrap into account exactly at every level;
+ *              red-black Gauss-Seidel smoothing, coarse correction scaled by
+ *              7/4 (over-correction, Braess 1995). Convergence is guaranteed
+ *              (symmetric smoother, A-orthogonal coarse correction).
+ *
+ * Anytime operation. harmonic_relax() takes a budget in cell visits (one
+ * visit = one cell position of one field looked at by a sweep or a residual
+ * pass) and never spends more. Jacobi and SOR resume mid-sweep at the next
+ * call. A multigrid V-cycle is atomic: it runs only if its whole cost fits the
+ * remaining budget; a smaller remainder is spent on red-black SOR visits, so a
+ * tick budget below one V-cycle still converges (at SOR speed). Setting cells
+ * (new obstacles learned at run time) marks the topology dirty: the next call
+ * re-labels the components and rebuilds the coarse operators, and relaxation
+ * continues from the current field (no restart).
+ *
+ * Lookup (harmonic_lookup.c): phi and grad phi at a continuous point (cell
+ * centres at integer coordinates) by bilinear interpolation of the cell values
+ * and of their central differences, the steepest-descent streamline.
+ *
+ * Storage is static, sized at compile time: HARMONIC_MAX_DIM (default 256)
+ * bounds rows and cols; -DHARMONIC_MAX_DIM=64 for the Cortex-M3 build, and
+ * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays (about 60 % of the
+ * struct). sizeof(harmonic_t) is ~0.98 MiB at 256, ~86 KiB at 64
+ * (~37 KiB at 64 without multigrid). The caller owns the struct.
+ *
+ * No floating point, no malloc, no libc I/O.
+ */
+#ifndef HC_HARMONIC_H
+#define HC_HARMONIC_H
+
+#include <stdint.h>
+
+#include "fixed/fixed.h"
+
+#ifndef HARMONIC_MAX_DIM
+#define HARMONIC_MAX_DIM 256
+#endif
+#ifndef HARMONIC_WITH_MULTIGRID
+#define HARMONIC_WITH_MULTIGRID 1
+#endif
+#define HARMONIC_MAX_CELLS (HARMONIC_MAX_DIM * HARMONIC_MAX_DIM)
+#define HARMONIC_MG_MAX_LEVELS 12
+/* Cells of all coarse levels together: sum_{l>=1} ceil(R/2^l) ceil(C/2^l)
+ * < R C / 3 + (R + C) + levels. */
+#define HARMONIC_MG_CELLS (HARMONIC_MAX_CELLS / 3 + 2 * HARMONIC_MAX_DIM + HARMONIC_MG_MAX_LEVELS)
+
+typedef int32_t hq30_t;                      /* Q1.30: potentials, residuals, gradients per cell, k */
+#define HQ30_FRAC_BITS 30
+#define HQ30_ONE ((hq30_t)0x40000000)         /* 1.0 */
+/* Compile-time constant num/den in Q1.30, rounded (den > 0, |num/den| < 2). */
+#define HQ30_RATIO(num, den) ((hq30_t)((((int64_t)(num) << 31) / (den) + 1) >> 1))
+
+typedef enum { HARMONIC_FREE = 0, HARMONIC_OBSTACLE = 1, HARMONIC_GOAL = 2 } harmonic_cell_t;
+
+/* Axis flags for harmonic_init(). */
+#define HARMONIC_WRAP_X 1u   /* columns wrap: cell (r, cols-1) neighbours (r, 0) */
+#define HARMONIC_WRAP_Y 2u   /* rows wrap */
+
+typedef enum { HARMONIC_JACOBI = 0, HARMONIC_SOR = 1, HARMONIC_MULTIGRID = 2 } harmonic_solver_t;
+
+typedef enum {
+    HARMONIC_OK = 0,
+    HARMONIC_NO_PATH,      /* in a free component without a goal: phi = 1, grad = 0 exactly */
+    HARMONIC_IN_OBSTACLE,  /* the point's cell is an obstacle */
+    HARMONIC_AT_GOAL,      /* the point's cell is a goal (streamline: reached) */
+    HARMONIC_OUTSIDE,      /* beyond a bounded axis */
+    HARMONIC_STALLED,      /* streamline: grad phi = 0 or phi does not decrease (round-off plateau) */
+    HARMONIC_MAX_STEPS     /* streamline: step limit reached */
+} harmonic_status_t;
+
+/* Relaxation cursor (internal; resumable sweeps). */
+typedef struct {
+    uint8_t phase;         /* 0 idle/converged, 1 sweep, 2 residual check */
+    uint8_t field;         /* 0 = phi_D, 1 = phi_N */
+    uint8_t colour;        /* red-black colour of the current half sweep */
+    int32_t r, c;          /* next cell */
+    hq30_t est;            /* running max |update residual| of the sweep */
+    hq30_t chk;            /* running max residual of the check pass */
+} harmonic_cursor_t;
+
+typedef struct {
+    int32_t rows, cols;             /* grid size per level */
+    int32_t off;                    /* first cell of the level in the coarse arrays */
+    int32_t unknowns[2];            /* coarse cells with a relaxed child, per field */
+} harmonic_level_t;
+
+typedef struct {
+    /* geometry */
+    int32_t rows, cols;             /* 1..HARMONIC_MAX_DIM */
+    uint8_t wrap;                   /* HARMONIC_WRAP_X | HARMONIC_WRAP_Y */
+    int32_t source;                 /* cell index of the Neumann source, -1 none */
+    /* cell[i]: bits 0-1 harmonic_cell_t, bit 2 REACHED (component holds a goal) */
+    uint8_t cell[HARMONIC_MAX_CELLS];
+    hq30_t phi_d[HARMONIC_MAX_CELLS];   /* Q1.30 Dirichlet field; obstacles 1, goals 0 */
+    hq30_t phi_n[HARMONIC_MAX_CELLS];   /* Q1.30 Neumann field; goals 0, source 1, obstacles 1 (unused) */
+    /* parameters */
+    hq30_t k;                       /* Q1.30 blend weight of phi_D, [0, 1] */
+    hq30_t tol;                     /* Q1.30 stop when residual <= tol (default 1e-6 = 1074 LSB) */
+    int32_t omega_q24;              /* SOR omega, Q8.24, [1, 2) */
+    harmonic_solver_t solver;
+    /* relaxation state */
+    int topo_dirty;                 /* cells changed since the last labelling */
+    int converged;                  /* 1 when the last check pass met tol and nothing changed since */
+    hq30_t residual;                /* Q1.30 last exact residual (check pass), HQ30_ONE before any */
+    hq30_t estimate;                /* Q1.30 max update residual of the last completed sweep (Jacobi:
+                                     * the exact residual of the field before that sweep) */
+    harmonic_cursor_t cur;
+    hq30_t line_prev[HARMONIC_MAX_DIM];  /* Jacobi: old values of row r-1 */
+    hq30_t line_cur[HARMONIC_MAX_DIM];   /* Jacobi: old values of row r */
+    hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
+    /* statistics (since init; never reset by relax) */
+    int64_t work;                   /* cell visits spent */
+    int64_t sweeps;                 /* completed fine sweeps over all relaxed fields (Jacobi/SOR) */
+    int64_t vcycles;                /* completed V-cycles (each over all relaxed fields) */
+    int64_t checks;                 /* completed residual check passes */
+    int64_t clamps;                 /* updates projected onto [0, 1] */
+    int64_t relabels;               /* component labellings */
+    fix_sat_t sat;                  /* saturation events: 0 on legal input */
+#if HARMONIC_WITH_MULTIGRID
+    int32_t mg_nlevels;             /* levels including the fine one (>= 1) */
+    int64_t mg_cost;                /* cell visits of one V-cycle over the relaxed fields + check */
+    harmonic_level_t mg_level[HARMONIC_MG_MAX_LEVELS];
+    /* Galerkin coarse operators, per field, per coarse cell: diag = 0 marks a
+     * cell without relaxed children. Integer weights (unitless conductances). */
+    int32_t mg_diag[2][HARMONIC_MG_CELLS];
+    uint16_t mg_we[2][HARMONIC_MG_CELLS]; /* coupling to the east neighbour */
+    uint16_t mg_ws[2][HARMONIC_MG_CELLS]; /* coupling to the south neighbour */
+    int64_t mg_e[HARMONIC_MG_CELLS];      /* correction, Q1.30 LSB << HARMONIC_MG_XBITS */
+    int64_t mg_r[HARMONIC_MG_CELLS];      /* restricted residual, same scale */
+    int mg_dirty;                   /* coarse operators out of date */
+#endif
+} harmonic_t;
+
+/* Per-call report of harmonic_relax(). */
+typedef struct {
+    int64_t work;          /* cell visits spent in this call (<= budget) */
+    int32_t sweeps;        /* fine sweeps completed in this call */
+    int32_t vcycles;       /* V-cycles completed in this call */
+    hq30_t residual;       /* Q1.30 last exact residual */
+    int converged;         /* residual <= tol, confirmed by a check pass */
+} harmonic_report_t;
+
+/* All cells FREE, no source, fields at their start value (1 in free cells),
+ * k = 0.98, tol = 1e-6, solver SOR, omega for this grid.
+ * FIX_EDOMAIN if rows or cols is outside 1..HARMONIC_MAX_DIM or wrap has
+ * other bits (h unaltered then). */
+fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap);
+
+/* Set one cell (setup, or at run time: a learned obstacle). Out-of-range
+ * coordinates: FIX_EDOMAIN, nothing changes. An obstacle or goal on the source
+ * cell removes the source. The field value of a new obstacle or goal is set
+ * (1 or 0), other cells keep theirs; the next relax re-labels. */
+fix_err_t harmonic_set_cell(harmonic_t *h, int32_t r, int32_t c, harmonic_cell_t t);
+harmonic_cell_t harmonic_get_cell(const harmonic_t *h, int32_t r, int32_t c);
+/* The Neumann source (start cell), a FREE cell; r = -1 clears it.
+ * FIX_EDOMAIN if out of range or not FREE. */
+fix_err_t harmonic_set_source(harmonic_t *h, int32_t r, int32_t c);
+/* k in [0, HQ30_ONE], else FIX_EDOMAIN. */
+fix_err_t harmonic_set_k(harmonic_t *h, hq30_t k);
+/* tol > 0, else FIX_EDOMAIN. */
+fix_err_t harmonic_set_tol(harmonic_t *h, hq30_t tol);
+/* FIX_EDOMAIN for an unknown solver, or MULTIGRID when built without it. */
+fix_err_t harmonic_set_solver(harmonic_t *h, harmonic_solver_t s);
+/* Override the SOR omega (Q8.24, in [1, 2)), else FIX_EDOMAIN. */
+fix_err_t harmonic_set_omega(harmonic_t *h, int32_t omega_q24);
+/* The omega harmonic_init() picks for a rows x cols grid (Q8.24). */
+int32_t harmonic_omega_opt(int32_t rows, int32_t cols);
+/* Field back to the start value (free cells 1): a fresh solve follows. */
+void harmonic_reset_field(harmonic_t *h);
+
+/* Relax with the selected solver until converged or the budget (cell visits,
+ * > 0) is spent. Returns 1 if converged, 0 if the budget ran out. */
+int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep);
+/* Exact residual of the relaxed fields now (a full pass; does not touch the
+ * statistics). Labels first if the topology changed (not const). */
+hq30_t harmonic_residual(harmonic_t *h);
+
+/* 1 if cell i is FREE and its component holds no goal (valid after a relax). */
+int harmonic_cell_no_path(const harmonic_t *h, int32_t i);
+/* Blended potential of cell i (Q1.30). */
+hq30_t harmonic_cell_phi(const harmonic_t *h, int32_t i);
+
+/* Lookup at a continuous point (y = row, x = column, q16 cells; cell centres
+ * at integers). phi and grad = (dphi/drow, dphi/dcol) per cell, Q1.30.
+ * Returns OK, NO_PATH (phi = 1, grad = 0 exactly), IN_OBSTACLE (phi = 1,
+ * grad = 0), AT_GOAL (values still filled) or OUTSIDE. */
+harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2]);
+
+/* Streamline by steepest descent from (y0, x0) with step `step` (q16 cells,
+ * > 0; 0.25 is a good value), at most max_steps steps. Writes the distinct
+ * cells it passes (index, in order, starting with the start cell) to cells
+ * (capacity cap; n_cells counts all, even beyond cap) and, if pts != NULL, the
+ * points (y, x pairs, q16; capacity pts_cap points; n_pts counts all).
+ * length = arc length in q16 cells. Returns AT_GOAL when a goal cell is
+ * entered, NO_PATH, IN_OBSTACLE/OUTSIDE (start not free), STALLED or
+ * MAX_STEPS. Never steps into an obstacle cell. */
+typedef struct {
+    uint32_t *cells; int32_t cap; int32_t n_cells;
+    q16_t *pts; int32_t pts_cap; int32_t n_pts;
+    q16_t length;
+    uint32_t last_cell;   /* internal */
+} harmonic_path_t;
+harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q16_t step,
+                                      int32_t max_steps, harmonic_path_t *path);
+
+const char *harmonic_status_name(harmonic_status_t s);
+const char *harmonic_solver_name(harmonic_solver_t s);
+
+#endif

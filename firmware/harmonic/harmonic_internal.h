@@ -1,0 +1,159 @@
+/*
+ * harmonic_internal.h - helpers shared by harmonic.c, harmonic_mg.c and
+ * harmonic_lookup.c. Not part of the module's contract.
+ */
+#ifndef HC_HARMONIC_INTERNAL_H
+#define HC_HARMONIC_INTERNAL_H
+
+#include "harmonic/harmonic.h"
+
+#define HCELL_TYPE 3u        /* bits 0-1: harmonic_cell_t */
+#define HCELL_REACHED 4u     /* component holds a goal (goals themselves too) */
+#define HCELL_SOURCE 8u      /* the Neumann source */
+
+#define HFIELD_D 0
+#define HFIELD_N 1
+
+/* Extra fractional bits of the coarse-level corrections (Q1.30 LSB << 8). */
+#define HARMONIC_MG_XBITS 8
+#define HARMONIC_MG_NU1 2        /* pre-smoothing sweeps (red-black Gauss-Seidel) */
+#define HARMONIC_MG_NU2 2        /* post-smoothing sweeps */
+#define HARMONIC_MG_COARSEST 24  /* Gauss-Seidel sweeps on the coarsest level (<= 2 x 2) */
+
+static inline unsigned hcell_type(uint8_t c) { return (unsigned)c & HCELL_TYPE; }
+
+/* Cell i is relaxed in field f: FREE and REACHED (and, for phi_N, not the source). */
+static inline int hcell_relaxed(uint8_t c, int f)
+{
+    unsigned m = (unsigned)c & (HCELL_TYPE | HCELL_REACHED | HCELL_SOURCE);
+    return f == HFIELD_D ? (m & (HCELL_TYPE | HCELL_REACHED)) == HCELL_REACHED
+                         : m == HCELL_REACHED;
+}
+
+/* Neighbour row/column with wrap; -1 beyond a bounded edge. */
+static inline int32_t hnb(int32_t i, int32_t d, int32_t n, int wrap)
+{
+    int32_t j = i + d;
+    if (j < 0) {
+        return wrap ? n - 1 : -1;
+    }
+    if (j >= n) {
+        return wrap ? 0 : -1;
+    }
+    return j;
+}
+
+/* The four neighbour indices (up, down, left, right) of (r, c), -1 at a
+ * bounded edge. */
+static inline void hnbrs(const harmonic_t *h, int32_t r, int32_t c, int32_t nb[4])
+{
+    int32_t ru = hnb(r, -1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
+    int32_t rd = hnb(r, 1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
+    int32_t cl = hnb(c, -1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
+    int32_t cr = hnb(c, 1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
+    nb[0] = ru < 0 ? -1 : ru * h->cols + c;
+    nb[1] = rd < 0 ? -1 : rd * h->cols + c;
+    nb[2] = cl < 0 ? -1 : r * h->cols + cl;
+    nb[3] = cr < 0 ? -1 : r * h->cols + cr;
+}
+
+/* Which fields the blend needs: bit f set if field f has a non-zero weight. */
+static inline unsigned hfields(const harmonic_t *h)
+{
+    return (h->k > 0 ? 1u : 0u) | (h->k < HQ30_ONE ? 2u : 0u);
+}
+
+static inline hq30_t *hfield(harmonic_t *h, int f) { return f == HFIELD_D ? h->phi_d : h->phi_n; }
+static inline const hq30_t *hfield_c(const harmonic_t *h, int f) { return f == HFIELD_D ? h->phi_d : h->phi_n; }
+
+/* Operator row of relaxed cell i in field f, on the values v (current field):
+ * *s = sum of the neighbour values the update averages (phi_D: all four, an
+ * edge counted as 1; phi_N: the non-obstacle ones), *den = their count, so
+ * that mean = s / den and residual*4 = s - den*v[i] (exact: for phi_N the
+ * mirror terms cancel). 0 <= s <= 4 * 2^30. */
+static inline void hrow(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c,
+                        int64_t *s, int32_t *den)
+{
+    int32_t nb[4];
+    int64_t sum = 0;
+    int32_t n = 0;
+    hnbrs(h, r, c, nb);
+    for (int q = 0; q < 4; q++) {
+        int32_t j = nb[q];
+        if (f == HFIELD_D) {
+            sum += j < 0 ? (int64_t)HQ30_ONE : (int64_t)v[j];
+            n++;
+        } else if (j >= 0 && hcell_type(h->cell[j]) != HARMONIC_OBSTACLE) {
+            sum += v[j];
+            n++;
+        }
+    }
+    *s = sum;
+    *den = n;
+}
+
+/* Rounded quotient of a non-negative numerator by den in 1..4. */
+static inline int64_t hdiv_small(int64_t s, int32_t den)
+{
+    switch (den) {
+    case 4: return (s + 2) >> 2;
+    case 3: return (s + 1) / 3;
+    case 2: return (s + 1) >> 1;
+    default: return s;
+    }
+}
+
+/* Rounded signed quotient n/d, d > 0, ties away from zero. */
+static inline int64_t hdiv_round(int64_t n, int64_t d)
+{
+    return n >= 0 ? (n + d / 2) / d : -((-n + d / 2) / d);
+}
+
+/* |x|/4 rounded up, as Q1.30 (|x| <= 2^33). */
+static inline hq30_t hres4(int64_t x)
+{
+    int64_t m = x < 0 ? -x : x;
+    return (hq30_t)((m + 3) >> 2);
+}
+
+/* Store an update of a relaxed cell: projected onto [0, 1], projections counted. */
+static inline hq30_t hproject(harmonic_t *h, int64_t x)
+{
+    if (x < 0) {
+        h->clamps++;
+        return 0;
+    }
+    if (x > (int64_t)HQ30_ONE) {
+        h->clamps++;
+        return HQ30_ONE;
+    }
+    return (hq30_t)x;
+}
+
+/* One red-black SOR half sweep's cell update (omega in Q8.24); returns the
+ * cell's residual before the update (Q1.30). */
+static inline hq30_t hsor_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32_t c, int32_t omega_q24)
+{
+    int64_t s;
+    int32_t den;
+    int32_t i = r * h->cols + c;
+    hrow(h, f, v, r, c, &s, &den);
+    int64_t old = v[i];
+    int64_t delta = hdiv_small(s, den) - old;
+    if (delta != 0) {
+        v[i] = hproject(h, old + fix_rshift_round_s64(delta * omega_q24, 24));
+    }
+    return hres4(s - (int64_t)den * old);
+}
+
+/* Multigrid (harmonic_mg.c). */
+void harmonic_mg_build(harmonic_t *h);
+/* One V-cycle on field f; returns the cell visits spent. */
+int64_t harmonic_mg_vcycle(harmonic_t *h, int f);
+/* Visits of one V-cycle on one field (after harmonic_mg_build). */
+int64_t harmonic_mg_cycle_cost(const harmonic_t *h);
+
+/* harmonic.c: component labelling (also called by the relax engine). */
+void harmonic_label(harmonic_t *h);
+
+#endif

@@ -1,0 +1,251 @@
+/*
+ * harmonic_lookup.c - phi and grad phi at a continuous point, and the
+ * steepest-descent streamline.
+ *
+ * Cell-centre gradient: central differences (v(+1) - v(-1)) / 2 per axis, the
+ * neighbour values taken with the field's boundary condition (phi_D: an
+ * obstacle or bounded edge is 1; phi_N: it mirrors the cell's own value), then
+ * blended with k. In a component without a goal every such value is exactly 1,
+ * so the blended gradient is exactly 0 and phi exactly 1.
+ *
+ * Interpolation at (y, x): bilinear over the four surrounding cell centres,
+ * using only corners that are not obstacles, lie inside bounded axes, and
+ * belong to the same kind of component (reached or not) as the nearest cell;
+ * the weights are renormalised over the corners used. The nearest cell
+ * (round(y), round(x)) carries weight >= 1/4, so the sum is never 0.
+ *
+ * Scaling and overflow: weights are Q0.16 (<= 2^16), values and gradients
+ * Q1.30 (|.| <= 2^30): sums of four products < 2^48 in int64. Blend:
+ * k * v <= 2^60. Gradient magnitude: g_y^2 + g_x^2 <= 2^61 in uint64.
+ */
+#include "harmonic/harmonic_internal.h"
+
+/* Cell-centre value and gradient of field f at cell (r, c), Q1.30. */
+static void cell_vg(const harmonic_t *h, int f, int32_t r, int32_t c, hq30_t *val, hq30_t g[2])
+{
+    const hq30_t *v = hfield_c(h, f);
+    int32_t i = r * h->cols + c;
+    int32_t nb[4];
+    hnbrs(h, r, c, nb);
+    int64_t nv[4];
+    for (int q = 0; q < 4; q++) {
+        int32_t j = nb[q];
+        if (j < 0 || hcell_type(h->cell[j]) == HARMONIC_OBSTACLE) {
+            nv[q] = f == HFIELD_D ? (int64_t)HQ30_ONE : (int64_t)v[i];
+        } else {
+            nv[q] = v[j];
+        }
+    }
+    *val = v[i];
+    g[0] = (hq30_t)fix_rshift_round_s64(nv[1] - nv[0], 1);
+    g[1] = (hq30_t)fix_rshift_round_s64(nv[3] - nv[2], 1);
+}
+
+static hq30_t blend(hq30_t k, hq30_t d, hq30_t n)
+{
+    int64_t s = (int64_t)k * d + (int64_t)(HQ30_ONE - k) * n;
+    return (hq30_t)fix_rshift_round_s64(s, HQ30_FRAC_BITS);
+}
+
+static void cell_blend(const harmonic_t *h, int32_t r, int32_t c, hq30_t *val, hq30_t g[2])
+{
+    hq30_t vd = 0, vn = 0, gd[2] = { 0, 0 }, gn[2] = { 0, 0 };
+    unsigned m = hfields(h);
+    if ((m & 1u) != 0u) {
+        cell_vg(h, HFIELD_D, r, c, &vd, gd);
+    }
+    if ((m & 2u) != 0u) {
+        cell_vg(h, HFIELD_N, r, c, &vn, gn);
+    }
+    *val = blend(h->k, vd, vn);
+    g[0] = blend(h->k, gd[0], gn[0]);
+    g[1] = blend(h->k, gd[1], gn[1]);
+}
+
+/* floor(v) of a q16 value, without right-shifting a negative number. */
+static int32_t floor_q16(int64_t v)
+{
+    return v >= 0 ? (int32_t)(v >> 16) : -(int32_t)((-v + 65535) >> 16);
+}
+
+/* Axis coordinate -> cell index (wrap or -1 outside a bounded axis). */
+static int32_t axis_cell(int32_t i, int32_t n, int wrap)
+{
+    if (wrap) {
+        i %= n;
+        return i < 0 ? i + n : i;
+    }
+    return (i < 0 || i >= n) ? -1 : i;
+}
+
+harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2])
+{
+    int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+    *phi = HQ30_ONE;
+    grad[0] = 0;
+    grad[1] = 0;
+    int32_t ny = axis_cell(floor_q16((int64_t)y + Q16_HALF), h->rows, wy);
+    int32_t nx = axis_cell(floor_q16((int64_t)x + Q16_HALF), h->cols, wx);
+    if (ny < 0 || nx < 0) {
+        return HARMONIC_OUTSIDE;
+    }
+    uint8_t cn = h->cell[ny * h->cols + nx];
+    if (hcell_type(cn) == HARMONIC_OBSTACLE) {
+        return HARMONIC_IN_OBSTACLE;
+    }
+    if ((cn & HCELL_REACHED) == 0u) {
+        return HARMONIC_NO_PATH;   /* the component's cells are exactly 1, gradient 0 */
+    }
+    int32_t y0 = floor_q16(y), x0 = floor_q16(x);
+    int64_t fy = (int64_t)y - ((int64_t)y0 << 16), fx = (int64_t)x - ((int64_t)x0 << 16);
+    int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
+    for (int q = 0; q < 4; q++) {
+        int32_t ry = axis_cell(y0 + (q >> 1), h->rows, wy);
+        int32_t rx = axis_cell(x0 + (q & 1), h->cols, wx);
+        int64_t w = ((q >> 1) ? fy : 65536 - fy) * ((q & 1) ? fx : 65536 - fx);
+        w = (w + 32768) >> 16;
+        if (ry < 0 || rx < 0 || w == 0) {
+            continue;
+        }
+        uint8_t cc = h->cell[ry * h->cols + rx];
+        if (hcell_type(cc) == HARMONIC_OBSTACLE || (cc & HCELL_REACHED) == 0u) {
+            continue;
+        }
+        hq30_t val, g[2];
+        cell_blend(h, ry, rx, &val, g);
+        sw += w;
+        sv += w * val;
+        sg0 += w * g[0];
+        sg1 += w * g[1];
+    }
+    if (sw <= 0) {
+        return HARMONIC_IN_OBSTACLE;   /* unreachable: the nearest cell has weight >= 1/4 */
+    }
+    *phi = (hq30_t)hdiv_round(sv, sw);
+    grad[0] = (hq30_t)hdiv_round(sg0, sw);
+    grad[1] = (hq30_t)hdiv_round(sg1, sw);
+    return hcell_type(cn) == HARMONIC_GOAL ? HARMONIC_AT_GOAL : HARMONIC_OK;
+}
+
+static void path_add_cell(harmonic_path_t *p, uint32_t cell)
+{
+    if (p->n_cells > 0 && p->last_cell == cell) {
+        return;
+    }
+    if (p->cells != NULL && p->n_cells < p->cap) {
+        p->cells[p->n_cells] = cell;
+    }
+    p->last_cell = cell;
+    p->n_cells++;
+}
+
+static void path_add_pt(harmonic_path_t *p, q16_t y, q16_t x)
+{
+    if (p->pts != NULL && p->n_pts < p->pts_cap) {
+        p->pts[2 * p->n_pts] = y;
+        p->pts[2 * p->n_pts + 1] = x;
+    }
+    p->n_pts++;
+}
+
+/* Wrap a coordinate on a periodic axis into [-0.5, n - 0.5). */
+static q16_t wrap_coord(q16_t v, int32_t n, int wrap)
+{
+    if (!wrap) {
+        return v;
+    }
+    int64_t span = (int64_t)n << 16, lo = -(int64_t)Q16_HALF;
+    int64_t w = ((int64_t)v - lo) % span;
+    if (w < 0) {
+        w += span;
+    }
+    return (q16_t)(w + lo);
+}
+
+static uint32_t nearest_cell(const harmonic_t *h, q16_t y, q16_t x)
+{
+    int32_t ny = axis_cell(floor_q16((int64_t)y + Q16_HALF), h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
+    int32_t nx = axis_cell(floor_q16((int64_t)x + Q16_HALF), h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
+    return (uint32_t)(ny * h->cols + nx);
+}
+
+harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q16_t step,
+                                      int32_t max_steps, harmonic_path_t *path)
+{
+    int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+    path->n_cells = 0;
+    path->n_pts = 0;
+    path->length = 0;
+    hq30_t phi, g[2];
+    q16_t y = wrap_coord(y0, h->rows, wy), x = wrap_coord(x0, h->cols, wx);
+    harmonic_status_t st = harmonic_sample(h, y, x, &phi, g);
+    if (st == HARMONIC_OUTSIDE || st == HARMONIC_IN_OBSTACLE) {
+        return st;
+    }
+    path_add_cell(path, nearest_cell(h, y, x));
+    path_add_pt(path, y, x);
+    if (st != HARMONIC_OK) {
+        return st;   /* NO_PATH or AT_GOAL */
+    }
+    if (step <= 0) {
+        return HARMONIC_STALLED;
+    }
+    int64_t len = 0;
+    for (int32_t n = 0; n < max_steps; n++) {
+        uint64_t g2 = (uint64_t)((int64_t)g[0] * g[0]) + (uint64_t)((int64_t)g[1] * g[1]);
+        int64_t mag = (int64_t)fix_isqrt_u64(g2);   /* Q1.30 */
+        if (mag == 0) {
+            path->length = (q16_t)len;
+            return HARMONIC_STALLED;
+        }
+        /* unit descent direction, q16 */
+        int64_t dy = -(((int64_t)g[0] << 16) / mag), dx = -(((int64_t)g[1] << 16) / mag);
+        int moved = 0;
+        for (int halve = 0; halve < 4 && !moved; halve++) {
+            int64_t s = (int64_t)step >> halve;
+            /* full direction, then the two axis components (sliding along a wall) */
+            int64_t cand[3][2] = { { dy, dx }, { dy, 0 }, { 0, dx } };
+            int order[3] = { 0, 1, 2 };
+            if ((dx < 0 ? -dx : dx) > (dy < 0 ? -dy : dy)) {
+                order[1] = 2;
+                order[2] = 1;
+            }
+            for (int q = 0; q < 3 && !moved; q++) {
+                int64_t cy = cand[order[q]][0], cx = cand[order[q]][1];
+                if (cy == 0 && cx == 0) {
+                    continue;
+                }
+                q16_t ny = wrap_coord((q16_t)(y + fix_rshift_round_s64(s * cy, 16)), h->rows, wy);
+                q16_t nx = wrap_coord((q16_t)(x + fix_rshift_round_s64(s * cx, 16)), h->cols, wx);
+                hq30_t nphi, ng[2];
+                harmonic_status_t ns = harmonic_sample(h, ny, nx, &nphi, ng);
+                if (ns != HARMONIC_OK && ns != HARMONIC_AT_GOAL) {
+                    continue;
+                }
+                if (ns == HARMONIC_OK && nphi >= phi) {
+                    continue;   /* no descent: round-off plateau or overshoot */
+                }
+                int64_t ml = (int64_t)fix_isqrt_u64((uint64_t)(cy * cy + cx * cx)); /* q16 */
+                len += (s * ml) >> 16;
+                y = ny;
+                x = nx;
+                phi = nphi;
+                g[0] = ng[0];
+                g[1] = ng[1];
+                moved = 1;
+                path_add_cell(path, nearest_cell(h, y, x));
+                path_add_pt(path, y, x);
+                if (ns == HARMONIC_AT_GOAL) {
+                    path->length = (q16_t)(len > Q16_MAX ? Q16_MAX : len);
+                    return HARMONIC_AT_GOAL;
+                }
+            }
+        }
+        if (!moved) {
+            path->length = (q16_t)(len > Q16_MAX ? Q16_MAX : len);
+            return HARMONIC_STALLED;
+        }
+    }
+    path->length = (q16_t)(len > Q16_MAX ? Q16_MAX : len);
+    return HARMONIC_MAX_STEPS;
+}

@@ -1,0 +1,457 @@
+/*
+ * harmonic_mg.c - aggregation multigrid V-cycle in integer arithmetic.
+ *
+ * Hierarchy: level 0 is the grid; level l+1 has ceil(rows_l / 2) x
+ * ceil(cols_l / 2) cells, cell (r, c) aggregating the (up to four) cells
+ * (2r..2r+1, 2c..2c+1) of level l; periodic axes stay periodic. Coarsening
+ * stops at 2 x 2 (or HARMONIC_MG_MAX_LEVELS levels).
+ *
+ * Operators: the fine operator of field f on the relaxed cells is
+ *   (A v)_i = den_i v_i - sum_{relaxed neighbours j} v_j
+ * (den_i = 4 for phi_D; the number of non-obstacle neighbours for phi_N), with
+ * the Dirichlet neighbours (obstacles and edges for phi_D, goals, the source)
+ * on the right-hand side. With P the piecewise-constant prolongation (a coarse
+ * cell's value to all its relaxed children) the Galerkin operator A_{l+1} =
+ * P^T A_l P is again a 5-point stencil: the coupling between two neighbouring
+ * aggregates is the sum of the fine couplings across their common face, the
+ * diagonal is the sum of the children's diagonals minus twice their internal
+ * couplings. All weights are small integers (<= 2^l per face, diagonal <=
+ * 4^(l+1)), so obstacles, goals, the source, Neumann faces and wrap are
+ * represented exactly at every level; a coarse cell without relaxed children
+ * has diagonal 0 and is skipped.
+ *
+ * Cycle: nu1 red-black Gauss-Seidel sweeps, residual r = b - A v restricted by
+ * summation (R = P^T), coarse correction from zero, prolongation scaled by
+ * alpha = 7/4 (the piecewise-constant Galerkin correction is too short by
+ * about a factor 2 for the Laplacian; over-correction as in Braess 1995),
+ * nu2 sweeps in the reverse colour order (symmetric cycle). On the coarsest
+ * level 24 Gauss-Seidel sweeps. The projection of the fine update onto [0, 1]
+ * is the only non-linearity; it is inactive near the solution.
+ *
+ * Scaling and overflow: fine residuals are <= 2^32 in magnitude and are
+ * restricted as r << 8 (HARMONIC_MG_XBITS: 8 extra fractional bits for the
+ * corrections); a level-l residual sums at most 4^l of them, <= 2^(40 + 2 l)
+ * = 2^56 for the 256 x 256 grid (l = 8): int64 headroom 2^7. Corrections
+ * approximate the fine error (|error| <= 1 = 2^38 at this scale) and coarse
+ * sums w * e stay below 2^(8 + 2 + 39) = 2^49. Restriction sums saturate at
+ * +-2^60 (counted in h->sat; never reached on a legal grid).
+ */
+#include "harmonic/harmonic_internal.h"
+
+#if HARMONIC_WITH_MULTIGRID
+
+#define MG_SUM_LIMIT ((int64_t)1 << 60)
+
+static int64_t sat_add(harmonic_t *h, int64_t a, int64_t b)
+{
+    int64_t s = a + b;   /* |a|, |b| <= 2^61: no overflow */
+    if (s > MG_SUM_LIMIT) {
+        h->sat.count++;
+        return MG_SUM_LIMIT;
+    }
+    if (s < -MG_SUM_LIMIT) {
+        h->sat.count++;
+        return -MG_SUM_LIMIT;
+    }
+    return s;
+}
+
+static inline int wrap_x(const harmonic_t *h) { return (h->wrap & HARMONIC_WRAP_X) != 0u; }
+static inline int wrap_y(const harmonic_t *h) { return (h->wrap & HARMONIC_WRAP_Y) != 0u; }
+
+/* Coarse-array index of the parent of (r, c) of level l. */
+static inline int32_t parent(const harmonic_t *h, int l, int32_t r, int32_t c)
+{
+    const harmonic_level_t *p = &h->mg_level[l + 1];
+    return p->off + (r >> 1) * p->cols + (c >> 1);
+}
+
+static void build_level1(harmonic_t *h, int f)
+{
+    const harmonic_level_t *L1 = &h->mg_level[1];
+    int32_t *diag = h->mg_diag[f];
+    uint16_t *we = h->mg_we[f], *ws = h->mg_ws[f];
+    for (int32_t i = L1->off; i < L1->off + L1->rows * L1->cols; i++) {
+        diag[i] = 0;
+        we[i] = 0;
+        ws[i] = 0;
+    }
+    for (int32_t r = 0; r < h->rows; r++) {
+        for (int32_t c = 0; c < h->cols; c++) {
+            int32_t i = r * h->cols + c;
+            if (!hcell_relaxed(h->cell[i], f)) {
+                continue;
+            }
+            int32_t nb[4];
+            hnbrs(h, r, c, nb);
+            int32_t den = 4;
+            if (f == HFIELD_N) {
+                den = 0;
+                for (int q = 0; q < 4; q++) {
+                    if (nb[q] >= 0 && hcell_type(h->cell[nb[q]]) != HARMONIC_OBSTACLE) {
+                        den++;
+                    }
+                }
+            }
+            int32_t I = parent(h, 0, r, c);
+            diag[I] += den;
+            /* east (nb[3]) and south (nb[1]) edges, each fine edge once */
+            if (nb[3] >= 0 && hcell_relaxed(h->cell[nb[3]], f)) {
+                int32_t J = parent(h, 0, r, nb[3] % h->cols);
+                if (J == I) {
+                    diag[I] -= 2;
+                } else {
+                    we[I]++;
+                }
+            }
+            if (nb[1] >= 0 && hcell_relaxed(h->cell[nb[1]], f)) {
+                int32_t J = parent(h, 0, nb[1] / h->cols, c);
+                if (J == I) {
+                    diag[I] -= 2;
+                } else {
+                    ws[I]++;
+                }
+            }
+        }
+    }
+}
+
+static void build_coarser(harmonic_t *h, int f, int l)
+{
+    const harmonic_level_t *Ll = &h->mg_level[l], *Lp = &h->mg_level[l + 1];
+    int32_t *diag = h->mg_diag[f];
+    uint16_t *we = h->mg_we[f], *ws = h->mg_ws[f];
+    for (int32_t i = Lp->off; i < Lp->off + Lp->rows * Lp->cols; i++) {
+        diag[i] = 0;
+        we[i] = 0;
+        ws[i] = 0;
+    }
+    for (int32_t r = 0; r < Ll->rows; r++) {
+        for (int32_t c = 0; c < Ll->cols; c++) {
+            int32_t I = Ll->off + r * Ll->cols + c;
+            if (diag[I] == 0) {
+                continue;
+            }
+            int32_t P = parent(h, l, r, c);
+            diag[P] += diag[I];
+            int32_t ce = hnb(c, 1, Ll->cols, wrap_x(h));
+            if (ce >= 0 && we[I] != 0u) {
+                int32_t Q = parent(h, l, r, ce);
+                if (Q == P) {
+                    diag[P] -= 2 * (int32_t)we[I];
+                } else {
+                    we[P] = (uint16_t)(we[P] + we[I]);
+                }
+            }
+            int32_t rs = hnb(r, 1, Ll->rows, wrap_y(h));
+            if (rs >= 0 && ws[I] != 0u) {
+                int32_t Q = parent(h, l, rs, c);
+                if (Q == P) {
+                    diag[P] -= 2 * (int32_t)ws[I];
+                } else {
+                    ws[P] = (uint16_t)(ws[P] + ws[I]);
+                }
+            }
+        }
+    }
+}
+
+int64_t harmonic_mg_cycle_cost(const harmonic_t *h)
+{
+    int64_t cost = 0;
+    int L = h->mg_nlevels;
+    for (int l = 0; l < L; l++) {
+        int64_t n = (int64_t)h->mg_level[l].rows * h->mg_level[l].cols;
+        cost += l == L - 1 ? n * HARMONIC_MG_COARSEST : n * (HARMONIC_MG_NU1 + HARMONIC_MG_NU2 + 2);
+        if (l > 0) {
+            cost += 2 * n;   /* the two passes of the step length */
+        }
+    }
+    return cost + (int64_t)h->rows * h->cols;   /* + the exact residual check */
+}
+
+void harmonic_mg_build(harmonic_t *h)
+{
+    harmonic_level_t *lv = h->mg_level;
+    lv[0].rows = h->rows;
+    lv[0].cols = h->cols;
+    lv[0].off = 0;
+    int L = 1;
+    int32_t off = 0;
+    while (L < HARMONIC_MG_MAX_LEVELS && (lv[L - 1].rows > 2 || lv[L - 1].cols > 2)) {
+        lv[L].rows = (lv[L - 1].rows + 1) / 2;
+        lv[L].cols = (lv[L - 1].cols + 1) / 2;
+        lv[L].off = off;
+        off += lv[L].rows * lv[L].cols;
+        L++;
+    }
+    h->mg_nlevels = L;
+    for (int f = 0; f < 2; f++) {
+        if (L > 1) {
+            build_level1(h, f);
+            for (int l = 1; l + 1 < L; l++) {
+                build_coarser(h, f, l);
+            }
+        }
+        for (int l = 1; l < L; l++) {
+            int32_t n = 0;
+            for (int32_t i = lv[l].off; i < lv[l].off + lv[l].rows * lv[l].cols; i++) {
+                n += h->mg_diag[f][i] > 0 ? 1 : 0;
+            }
+            lv[l].unknowns[f] = n;
+        }
+    }
+    unsigned m = hfields(h);
+    int nf = (int)(m & 1u) + (int)((m >> 1) & 1u);
+    h->mg_cost = harmonic_mg_cycle_cost(h) * nf;
+    h->mg_dirty = 0;
+}
+
+/* Red-black Gauss-Seidel sweep on the fine field, colours in the given order. */
+static void fine_gs(harmonic_t *h, int f, int first_colour)
+{
+    hq30_t *v = hfield(h, f);
+    for (int k = 0; k < 2; k++) {
+        int colour = first_colour ^ k;
+        for (int32_t r = 0; r < h->rows; r++) {
+            for (int32_t c = (r + colour) & 1; c < h->cols; c += 2) {
+                if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
+                    (void)hsor_cell(h, f, v, r, c, 1 << 24);
+                }
+            }
+        }
+    }
+}
+
+/* Sum of w * e over the coarse neighbours of (r, c) at level l. */
+static inline int64_t coarse_nsum(const harmonic_t *h, int f, int l, int32_t r, int32_t c)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    const uint16_t *we = h->mg_we[f], *ws = h->mg_ws[f];
+    const int64_t *e = h->mg_e;
+    int32_t I = lv->off + r * lv->cols + c;
+    int64_t s = 0;
+    int32_t ce = hnb(c, 1, lv->cols, wrap_x(h));
+    int32_t cw = hnb(c, -1, lv->cols, wrap_x(h));
+    int32_t rs = hnb(r, 1, lv->rows, wrap_y(h));
+    int32_t rn = hnb(r, -1, lv->rows, wrap_y(h));
+    if (ce >= 0) {
+        s += (int64_t)we[I] * e[lv->off + r * lv->cols + ce];
+    }
+    if (cw >= 0) {
+        int32_t W = lv->off + r * lv->cols + cw;
+        s += (int64_t)we[W] * e[W];
+    }
+    if (rs >= 0) {
+        s += (int64_t)ws[I] * e[lv->off + rs * lv->cols + c];
+    }
+    if (rn >= 0) {
+        int32_t N = lv->off + rn * lv->cols + c;
+        s += (int64_t)ws[N] * e[N];
+    }
+    return s;
+}
+
+static void coarse_gs(harmonic_t *h, int f, int l, int first_colour)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    const int32_t *diag = h->mg_diag[f];
+    for (int k = 0; k < 2; k++) {
+        int colour = first_colour ^ k;
+        for (int32_t r = 0; r < lv->rows; r++) {
+            for (int32_t c = (r + colour) & 1; c < lv->cols; c += 2) {
+                int32_t I = lv->off + r * lv->cols + c;
+                if (diag[I] > 0) {
+                    h->mg_e[I] = hdiv_round(h->mg_r[I] + coarse_nsum(h, f, l, r, c), diag[I]);
+                }
+            }
+        }
+    }
+}
+
+static int bitlen(uint64_t x)
+{
+    int n = 0;
+    while (x != 0u) {
+        n++;
+        x >>= 1;
+    }
+    return n;
+}
+
+/* Energy-minimising step for the coarse correction E of level l (its
+ * right-hand side R still in mg_r): alpha = (E . R) / (E^T A_l E), which is
+ * (P E . r) / (P E . A P E) on the finer level, in Q16, clamped to (0, 2].
+ * The sums are formed on copies scaled down to |E| <= 2^21, |R| <= 2^25 so
+ * that each sum stays below 2^62 (cells_l * |E| * (|R| or 2 diag_max |E|),
+ * cells_l * 4^(l+1) <= 4 * 2^16 for a 256 x 256 grid). */
+static int64_t step_q16(harmonic_t *h, int f, int l)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    const int32_t *diag = h->mg_diag[f];
+    uint64_t me = 0, mr = 0;
+    int32_t n = lv->rows * lv->cols;
+    for (int32_t i = lv->off; i < lv->off + n; i++) {
+        if (diag[i] > 0) {
+            uint64_t ae = (uint64_t)(h->mg_e[i] < 0 ? -h->mg_e[i] : h->mg_e[i]);
+            uint64_t ar = (uint64_t)(h->mg_r[i] < 0 ? -h->mg_r[i] : h->mg_r[i]);
+            me = ae > me ? ae : me;
+            mr = ar > mr ? ar : mr;
+        }
+    }
+    if (me == 0u) {
+        return 1 << 16;
+    }
+    int se = bitlen(me) > 21 ? bitlen(me) - 21 : 0;
+    int sr = bitlen(mr) > 25 ? bitlen(mr) - 25 : 0;
+    int64_t num = 0, den = 0;
+    for (int32_t r = 0; r < lv->rows; r++) {
+        for (int32_t c = 0; c < lv->cols; c++) {
+            int32_t I = lv->off + r * lv->cols + c;
+            if (diag[I] <= 0) {
+                continue;
+            }
+            /* A E at I from the scaled copies (coarse_nsum on scaled values) */
+            int64_t es = se > 0 ? fix_rshift_round_s64(h->mg_e[I], (unsigned)se) : h->mg_e[I];
+            int64_t rs = sr > 0 ? fix_rshift_round_s64(h->mg_r[I], (unsigned)sr) : h->mg_r[I];
+            int64_t nsum = coarse_nsum(h, f, l, r, c);
+            int64_t ns = se > 0 ? fix_rshift_round_s64(nsum, (unsigned)se) : nsum;
+            num += es * rs;
+            den += es * ((int64_t)diag[I] * es - ns);
+        }
+    }
+    if (num <= 0 || den <= 0) {
+        return 1 << 16;
+    }
+    /* alpha = num / den * 2^(sr - se), in Q16: mantissas < 2^31, then one
+     * division of (nm << 31) / dm and a shift by the exponent. */
+    int ex = 16 + sr - se;
+    while (num >= ((int64_t)1 << 31)) {
+        num >>= 1;
+        ex++;
+    }
+    while (den >= ((int64_t)1 << 31)) {
+        den >>= 1;
+        ex--;
+    }
+    if (den == 0) {
+        return 2 << 16;
+    }
+    int64_t q = (num << 31) / den;   /* ratio * 2^31, < 2^62 */
+    ex -= 31;
+    if (ex >= 0) {
+        q = (ex > 20 || q > ((int64_t)(2 << 16) >> (ex > 20 ? 0 : ex))) ? (2 << 16) : q << ex;
+    } else {
+        q = ex < -62 ? 0 : q >> (-ex);
+    }
+    if (q > (2 << 16)) {
+        q = 2 << 16;
+    }
+    return q < 1 ? 1 : q;
+}
+
+static void zero_level(harmonic_t *h, int l)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    for (int32_t i = lv->off; i < lv->off + lv->rows * lv->cols; i++) {
+        h->mg_e[i] = 0;
+        h->mg_r[i] = 0;
+    }
+}
+
+/* Correction cycle on coarse level l >= 1: mg_r holds the right-hand side,
+ * mg_e starts at 0. */
+static void coarse_cycle(harmonic_t *h, int f, int l)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    const int32_t *diag = h->mg_diag[f];
+    if (l == h->mg_nlevels - 1) {
+        for (int s = 0; s < HARMONIC_MG_COARSEST; s++) {
+            coarse_gs(h, f, l, s & 1);
+        }
+        return;
+    }
+    for (int s = 0; s < HARMONIC_MG_NU1; s++) {
+        coarse_gs(h, f, l, 0);
+    }
+    zero_level(h, l + 1);
+    for (int32_t r = 0; r < lv->rows; r++) {
+        for (int32_t c = 0; c < lv->cols; c++) {
+            int32_t I = lv->off + r * lv->cols + c;
+            if (diag[I] > 0) {
+                int64_t res = h->mg_r[I] + coarse_nsum(h, f, l, r, c) - (int64_t)diag[I] * h->mg_e[I];
+                int32_t P = parent(h, l, r, c);
+                h->mg_r[P] = sat_add(h, h->mg_r[P], res);
+            }
+        }
+    }
+    coarse_cycle(h, f, l + 1);
+    int64_t alpha = step_q16(h, f, l + 1);
+    for (int32_t r = 0; r < lv->rows; r++) {
+        for (int32_t c = 0; c < lv->cols; c++) {
+            int32_t I = lv->off + r * lv->cols + c;
+            if (diag[I] > 0) {
+                int64_t ec = h->mg_e[parent(h, l, r, c)];
+                h->mg_e[I] += fix_rshift_round_s64(ec * alpha, 16);
+            }
+        }
+    }
+    for (int s = 0; s < HARMONIC_MG_NU2; s++) {
+        coarse_gs(h, f, l, 1);
+    }
+}
+
+int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
+{
+    hq30_t *v = hfield(h, f);
+    if (h->mg_nlevels == 1) {
+        for (int s = 0; s < HARMONIC_MG_COARSEST; s++) {
+            fine_gs(h, f, s & 1);
+        }
+        return harmonic_mg_cycle_cost(h) - (int64_t)h->rows * h->cols;
+    }
+    for (int s = 0; s < HARMONIC_MG_NU1; s++) {
+        fine_gs(h, f, 0);
+    }
+    zero_level(h, 1);
+    for (int32_t r = 0; r < h->rows; r++) {
+        for (int32_t c = 0; c < h->cols; c++) {
+            int32_t i = r * h->cols + c;
+            if (!hcell_relaxed(h->cell[i], f)) {
+                continue;
+            }
+            int64_t s;
+            int32_t den;
+            hrow(h, f, v, r, c, &s, &den);
+            int64_t res = (s - (int64_t)den * v[i]) * ((int64_t)1 << HARMONIC_MG_XBITS);
+            int32_t P = parent(h, 0, r, c);
+            h->mg_r[P] = sat_add(h, h->mg_r[P], res);
+        }
+    }
+    coarse_cycle(h, f, 1);
+    int64_t alpha = step_q16(h, f, 1);
+    for (int32_t r = 0; r < h->rows; r++) {
+        for (int32_t c = 0; c < h->cols; c++) {
+            int32_t i = r * h->cols + c;
+            if (hcell_relaxed(h->cell[i], f)) {
+                int64_t ec = h->mg_e[parent(h, 0, r, c)];
+                int64_t d = fix_rshift_round_s64(ec * alpha, 16 + HARMONIC_MG_XBITS);
+                if (d != 0) {
+                    v[i] = hproject(h, (int64_t)v[i] + d);
+                }
+            }
+        }
+    }
+    for (int s = 0; s < HARMONIC_MG_NU2; s++) {
+        fine_gs(h, f, 1);
+    }
+    return harmonic_mg_cycle_cost(h) - (int64_t)h->rows * h->cols;
+}
+
+#else
+
+void harmonic_mg_build(harmonic_t *h) { (void)h; }
+int64_t harmonic_mg_vcycle(harmonic_t *h, int f) { (void)h; (void)f; return 0; }
+int64_t harmonic_mg_cycle_cost(const harmonic_t *h) { (void)h; return 0; }
+
+#endif
