@@ -22,7 +22,7 @@
  * q16, so the narrowing in traj_eval never clips for an accepted trajectory
  * (it still goes through q16_sat_from_q32_16 and would be counted).
  * Error vs exact arithmetic: position <= 1 LSB, velocity <= 2 LSB,
- * acceleration <= 4 LSB + 2^-27 relative (tested against double).
+ * acceleration <= 4 LSB + 2^-27 relative (tested against a binary64 reference).
  */
 #include "arm/traj.h"
 

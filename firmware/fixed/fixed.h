@@ -92,7 +92,7 @@ q16_t q16_atan2(q16_t y, q16_t x);   /* in (-pi, pi]; atan2(0,0) = 0 */
 q16_t q16_wrap_pi(q16_t rad);        /* wrap to [-pi, pi) */
 
 /* Wire conversion without floating point: an IEEE-754 binary64 given as its
- * bit pattern (memcpy a double into a uint64_t in the HAL) -> q16, rounded to
+ * bit pattern (the HAL memcpys the wire value into a uint64_t) -> q16, rounded to
  * nearest. NaN/Inf -> FIX_ENAN, |x| beyond the q16 range -> FIX_ERANGE; out
  * unaltered on error. q16 -> binary64 bits is exact. */
 fix_err_t q16_from_f64_bits(uint64_t bits, q16_t *out);

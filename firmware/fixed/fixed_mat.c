@@ -14,7 +14,7 @@
  *   cyclic Jacobi rotations with the tangent in Q30 and cos/sin in Q62
  *   (128-bit products), applied exactly to first order, then scaled back with
  *   one rounding.
- * Accuracy (measured by tests/unit/test_fixed_mat.c against double):
+ * Accuracy (measured by tests/unit/test_fixed_mat.c against a binary64 reference):
  *   mul <= 0.5 LSB (exact sum, one rounding);
  *   solve/inv: iterative refinement with exact residuals brings the result to
  *   the final rounding: measured 0.5000 LSB for cond_inf <= 1e4, 0.55 LSB at

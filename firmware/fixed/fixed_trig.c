@@ -1,7 +1,7 @@
 /*
  * fixed_trig.c - sin, cos, atan2 and angle wrapping on q16 radians.
  *
- * Maximum error (LSB = 2^-16), measured against <math.h> in double over every
+ * Maximum error (LSB = 2^-16), measured against <math.h> in binary64 over every
  * 7th q16 angle in [-4 pi, 4 pi] plus edge cases (tests/unit/test_fixed_trig.c
  * asserts these bounds):
  *   q16_sin, q16_cos, q16_sincos : <= 0.502 LSB (0.5 of it is the final rounding;
