@@ -1,0 +1,859 @@
+/*
+ * harmonic - the harmonic map solver, built from the firmware's own module
+ * (firmware/harmonic/). Not part of the core: stdio and double are fine here.
+ *
+ *   harmonic solve MAP [--k K] [--solver jacobi|sor|multigrid] [--tol T]
+ *                      [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]
+ *                      [--max-sweeps N] [--seeds N]
+ *   harmonic bench [--quick] [--sizes 64,128,256]
+ *   harmonic cspace [--rows N] [--cols N] [--box x0,y0,x1,y1]... [--segment ax,ay,bx,by,r]...
+ *                   [--goal-ws x,y,r] [--goal-joint a0,a1,b0,b1] [--start t1,t3]
+ *                   [--det-min D] [--link-radius R] [--limits lo1,hi1,lo3,hi3] [--out FILE]
+ *     writes the arm's c-space (theta1 = columns, theta3 = rows) as a MAP
+ *     (metres, radians; without --limits both axes span [-pi, pi) and wrap:
+ *     solve it with --periodic xy).
+ *
+ * MAP: one text row per grid row, '#' obstacle, 'G' goal, 'S' start (free),
+ * '.' free; rows of equal length; LF or CRLF line ends. Anything else is an
+ * error naming the line and column.
+ *
+ * Exit status: 0 success, 4 the map has an S and no path exists from it
+ * (its free component holds no goal), 2 bad input (flags, map, files).
+ * See docs/harmonic.md.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "harmonic/harmonic.h"
+#include "harmonic/harmonic_cspace.h"
+
+#define EXIT_NOPATH 4
+#define EXIT_BADINPUT 2
+#define Q30 1073741824.0
+#define STEP_Q16 16384        /* streamline step 0.25 cell */
+
+static harmonic_t g_h;        /* ~1 MiB: static, not on the stack */
+
+typedef struct {
+    const char *map;
+    double k;
+    harmonic_solver_t solver;
+    double tol;
+    uint8_t wrap;
+    const char *csv, *png;
+    int json;
+    double max_sweeps;
+    int seeds;
+} opts_t;
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+static int usage(FILE *f)
+{
+    fprintf(f,
+            "usage: harmonic solve MAP [--k K] [--solver jacobi|sor|multigrid] [--tol T]\n"
+            "                          [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]\n"
+            "                          [--max-sweeps N] [--seeds N]\n"
+            "       harmonic bench [--quick] [--sizes N,N,...]\n"
+            "       harmonic cspace [--rows N] [--cols N] [--box x0,y0,x1,y1]... [--segment ax,ay,bx,by,r]...\n"
+            "                       [--goal-ws x,y,r] [--goal-joint a0,a1,b0,b1] [--start t1,t3] [--det-min D]\n"
+            "                       [--link-radius R] [--limits lo1,hi1,lo3,hi3] [--out FILE]\n"
+            "MAP rows: '#' obstacle, 'G' goal, 'S' start, '.' free. Exit: 0 ok, 4 no path from S, 2 bad input.\n");
+    return EXIT_BADINPUT;
+}
+
+static int bad_value(const char *flag, const char *val, const char *allowed)
+{
+    fprintf(stderr, "harmonic: bad value '%s' for %s (allowed: %s)\n", val, flag, allowed);
+    return EXIT_BADINPUT;
+}
+
+static int parse_double(const char *s, double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno != 0 || end == s || *end != '\0' || !isfinite(v)) {
+        return 0;
+    }
+    *out = v;
+    return 1;
+}
+
+/* --- map ------------------------------------------------------------------ */
+
+typedef struct {
+    int rows, cols;
+    int sr, sc;               /* start, -1 if none */
+    int ngoals;
+} mapinfo_t;
+
+/* Parse MAP into g_h (after harmonic_init). Returns 0 or prints an error
+ * "MAP:LINE:COL: ..." and returns EXIT_BADINPUT. */
+static int load_map(const char *path, uint8_t wrap, mapinfo_t *mi)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        fprintf(stderr, "harmonic: cannot open map '%s': %s\n", path, strerror(errno));
+        return EXIT_BADINPUT;
+    }
+    static char buf[HARMONIC_MAX_CELLS + 4 * HARMONIC_MAX_DIM + 64];
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    int toolong = !feof(f);
+    fclose(f);
+    buf[n] = '\0';
+    /* strip trailing newlines (the final row may or may not end in one) */
+    while (n > 0 && (buf[n - 1] == '\n' || buf[n - 1] == '\r')) {
+        buf[--n] = '\0';
+    }
+    if (n == 0) {
+        fprintf(stderr, "%s:1:1: empty map\n", path);
+        return EXIT_BADINPUT;
+    }
+    static uint8_t cells[HARMONIC_MAX_CELLS];
+    int rows = 0, cols = -1, sr = -1, sc = -1, ngoals = 0;
+    size_t p = 0;
+    int line = 1;
+    while (p <= n) {
+        size_t e = p;
+        while (e < n && buf[e] != '\n') {
+            e++;
+        }
+        size_t len = e - p;
+        if (len > 0 && buf[e - 1] == '\r') {
+            len--;
+        }
+        if (len == 0) {
+            fprintf(stderr, "%s:%d:1: empty row (every row needs %d cells)\n", path, line,
+                    cols > 0 ? cols : 1);
+            return EXIT_BADINPUT;
+        }
+        if (rows >= HARMONIC_MAX_DIM) {
+            fprintf(stderr, "%s:%d:1: more than %d rows (HARMONIC_MAX_DIM)\n", path, line, HARMONIC_MAX_DIM);
+            return EXIT_BADINPUT;
+        }
+        if ((int)len > HARMONIC_MAX_DIM) {
+            fprintf(stderr, "%s:%d:%d: row longer than %d columns (HARMONIC_MAX_DIM)\n", path, line,
+                    HARMONIC_MAX_DIM + 1, HARMONIC_MAX_DIM);
+            return EXIT_BADINPUT;
+        }
+        for (size_t q = 0; q < len; q++) {
+            char ch = buf[p + q];
+            uint8_t t;
+            switch (ch) {
+            case '#': t = HARMONIC_OBSTACLE; break;
+            case 'G': t = HARMONIC_GOAL; ngoals++; break;
+            case '.': t = HARMONIC_FREE; break;
+            case 'S':
+                t = HARMONIC_FREE;
+                if (sr >= 0) {
+                    fprintf(stderr, "%s:%d:%zu: second start 'S' (the first is at line %d, column %d)\n",
+                            path, line, q + 1, sr + 1, sc + 1);
+                    return EXIT_BADINPUT;
+                }
+                sr = rows;
+                sc = (int)q;
+                break;
+            default:
+                if ((unsigned char)ch >= 0x20 && (unsigned char)ch < 0x7f) {
+                    fprintf(stderr, "%s:%d:%zu: unexpected character '%c' (allowed: '#' obstacle, 'G' goal, "
+                            "'S' start, '.' free)\n", path, line, q + 1, ch);
+                } else {
+                    fprintf(stderr, "%s:%d:%zu: unexpected byte 0x%02x (allowed: '#' obstacle, 'G' goal, "
+                            "'S' start, '.' free)\n", path, line, q + 1, (unsigned char)ch);
+                }
+                return EXIT_BADINPUT;
+            }
+            if (cols > 0 && (int)q >= cols) {
+                fprintf(stderr, "%s:%d:%zu: row has %zu columns, expected %d (as in line 1)\n", path, line,
+                        q + 1, len, cols);
+                return EXIT_BADINPUT;
+            }
+            cells[rows * HARMONIC_MAX_DIM + (int)q] = t;
+        }
+        if (cols < 0) {
+            cols = (int)len;
+        } else if ((int)len != cols) {
+            fprintf(stderr, "%s:%d:%zu: row has %zu columns, expected %d (as in line 1)\n", path, line,
+                    len + 1, len, cols);
+            return EXIT_BADINPUT;
+        }
+        rows++;
+        line++;
+        p = e + 1;
+    }
+    if (toolong) {
+        fprintf(stderr, "%s:%d:1: map larger than %d x %d\n", path, line, HARMONIC_MAX_DIM, HARMONIC_MAX_DIM);
+        return EXIT_BADINPUT;
+    }
+    if (harmonic_init(&g_h, rows, cols, wrap) != FIX_OK) {
+        fprintf(stderr, "%s: grid %d x %d not accepted\n", path, rows, cols);
+        return EXIT_BADINPUT;
+    }
+    for (int r = 0; r < rows; r++) {
+        for (int c = 0; c < cols; c++) {
+            harmonic_set_cell(&g_h, r, c, (harmonic_cell_t)cells[r * HARMONIC_MAX_DIM + c]);
+        }
+    }
+    if (sr >= 0) {
+        harmonic_set_source(&g_h, sr, sc);
+    }
+    mi->rows = rows;
+    mi->cols = cols;
+    mi->sr = sr;
+    mi->sc = sc;
+    mi->ngoals = ngoals;
+    return 0;
+}
+
+/* --- geometry helpers (CLI side, double) ------------------------------------ */
+
+/* Distance from point (y, x) (cells) to the nearest obstacle cell square or
+ * bounded grid edge, wrapping periodic axes. */
+static double clearance_at(const harmonic_t *h, double y, double x)
+{
+    int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+    double best = 1e30;
+    if (!wy) {
+        best = fmin(best, fmin(y + 0.5, (double)h->rows - 0.5 - y));
+    }
+    if (!wx) {
+        best = fmin(best, fmin(x + 0.5, (double)h->cols - 0.5 - x));
+    }
+    int cy = (int)floor(y + 0.5), cx = (int)floor(x + 0.5);
+    int maxr = h->rows > h->cols ? h->rows : h->cols;
+    for (int rad = 0; rad <= maxr; rad++) {
+        if ((double)rad - 1.0 > best) {
+            break;
+        }
+        for (int dy = -rad; dy <= rad; dy++) {
+            for (int dx = -rad; dx <= rad; dx++) {
+                if (abs(dy) != rad && abs(dx) != rad) {
+                    continue;
+                }
+                int r = cy + dy, c = cx + dx;
+                if (wy) {
+                    r = ((r % h->rows) + h->rows) % h->rows;
+                } else if (r < 0 || r >= h->rows) {
+                    continue;
+                }
+                if (wx) {
+                    c = ((c % h->cols) + h->cols) % h->cols;
+                } else if (c < 0 || c >= h->cols) {
+                    continue;
+                }
+                if (harmonic_get_cell(h, r, c) != HARMONIC_OBSTACLE) {
+                    continue;
+                }
+                double oy = (double)(cy + dy), ox = (double)(cx + dx);
+                double ddy = fabs(y - oy) - 0.5, ddx = fabs(x - ox) - 0.5;
+                ddy = ddy < 0 ? 0 : ddy;
+                ddx = ddx < 0 ? 0 : ddx;
+                double d = sqrt(ddy * ddy + ddx * ddx);
+                if (d < best) {
+                    best = d;
+                }
+            }
+        }
+    }
+    return best;
+}
+
+/* --- solve ------------------------------------------------------------------ */
+
+static uint32_t g_cells[4 * HARMONIC_MAX_CELLS];
+static q16_t g_pts[2 * 4 * HARMONIC_MAX_CELLS];
+
+static int write_csv(const char *path, const harmonic_t *h)
+{
+    FILE *f = fopen(path, "w");
+    if (f == NULL) {
+        fprintf(stderr, "harmonic: cannot write '%s': %s\n", path, strerror(errno));
+        return EXIT_BADINPUT;
+    }
+    for (int r = 0; r < h->rows; r++) {
+        for (int c = 0; c < h->cols; c++) {
+            fprintf(f, "%s%.10f", c ? "," : "", harmonic_cell_phi(h, r * h->cols + c) / Q30);
+        }
+        fputc('\n', f);
+    }
+    if (fclose(f) != 0) {
+        fprintf(stderr, "harmonic: cannot write '%s'\n", path);
+        return EXIT_BADINPUT;
+    }
+    return 0;
+}
+
+/* Find tools/plot_field.py next to the executable's repository
+ * (build/bin/harmonic or build/san/bin/harmonic) or the working directory. */
+static int find_repo(char *out, size_t cap)
+{
+    char exe[4096];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n > 0) {
+        exe[n] = '\0';
+        for (int up = 0; up < 5; up++) {
+            char *s = strrchr(exe, '/');
+            if (s == NULL) {
+                break;
+            }
+            *s = '\0';
+            char probe[4200];
+            snprintf(probe, sizeof probe, "%s/tools/plot_field.py", exe);
+            if (access(probe, R_OK) == 0) {
+                snprintf(out, cap, "%s", exe);
+                return 1;
+            }
+        }
+    }
+    if (access("tools/plot_field.py", R_OK) == 0) {
+        snprintf(out, cap, ".");
+        return 1;
+    }
+    return 0;
+}
+
+static void json_path_pts(FILE *f, const harmonic_path_t *p)
+{
+    int n = p->n_pts < p->pts_cap ? p->n_pts : p->pts_cap;
+    fputc('[', f);
+    for (int i = 0; i < n; i++) {
+        fprintf(f, "%s[%.4f,%.4f]", i ? "," : "", p->pts[2 * i] / 65536.0, p->pts[2 * i + 1] / 65536.0);
+    }
+    fputc(']', f);
+}
+
+static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, const harmonic_path_t *path,
+                     harmonic_status_t pst, double clearance)
+{
+    char repo[4096];
+    if (!find_repo(repo, sizeof repo)) {
+        fprintf(stderr, "harmonic: --png needs tools/plot_field.py (not found next to the binary)\n");
+        return EXIT_BADINPUT;
+    }
+    char tmpl[] = "/tmp/harmonic_plot_XXXXXX";
+    int fd = mkstemp(tmpl);
+    if (fd < 0) {
+        fprintf(stderr, "harmonic: cannot create a temporary file: %s\n", strerror(errno));
+        return EXIT_BADINPUT;
+    }
+    FILE *f = fdopen(fd, "w");
+    fprintf(f, "{\"rows\":%d,\"cols\":%d,\"k\":%.6g,\"solver\":\"%s\",\"map\":\"%s\",\"wrap\":%u,", h->rows, h->cols,
+            o->k, harmonic_solver_name(o->solver), o->map, (unsigned)h->wrap);
+    fprintf(f, "\"cells\":[");
+    for (int i = 0; i < h->rows * h->cols; i++) {
+        int t = (int)harmonic_get_cell(h, i / h->cols, i % h->cols);
+        if (harmonic_cell_no_path(h, i)) {
+            t = 3;
+        }
+        fprintf(f, "%s%d", i ? "," : "", t);
+    }
+    fprintf(f, "],\"phi\":[");
+    for (int i = 0; i < h->rows * h->cols; i++) {
+        fprintf(f, "%s%.10g", i ? "," : "", harmonic_cell_phi(h, i) / Q30);
+    }
+    fprintf(f, "],\"streamlines\":[");
+    /* seeds on a lattice of free reached cells */
+    int nseed = o->seeds;
+    int first = 1;
+    static q16_t spts[2 * 4 * HARMONIC_MAX_CELLS];
+    if (nseed > 0) {
+        int step = (h->rows > h->cols ? h->rows : h->cols) / nseed;
+        step = step < 2 ? 2 : step;
+        for (int r = step / 2; r < h->rows; r += step) {
+            for (int c = step / 2; c < h->cols; c += step) {
+                int i = r * h->cols + c;
+                if (harmonic_get_cell(h, r, c) != HARMONIC_FREE || harmonic_cell_no_path(h, i)) {
+                    continue;
+                }
+                harmonic_path_t sp = { NULL, 0, 0, spts, 4 * HARMONIC_MAX_CELLS, 0, 0, 0 };
+                harmonic_streamline(h, (q16_t)(r * 65536), (q16_t)(c * 65536), STEP_Q16,
+                                    4 * h->rows * h->cols + 100, &sp);
+                fprintf(f, "%s", first ? "" : ",");
+                first = 0;
+                json_path_pts(f, &sp);
+            }
+        }
+    }
+    fprintf(f, "]");
+    if (mi->sr >= 0) {
+        fprintf(f, ",\"start\":[%d,%d],\"path_status\":\"%s\",\"clearance\":%.4f,\"path\":", mi->sr, mi->sc,
+                harmonic_status_name(pst), clearance);
+        json_path_pts(f, path);
+    }
+    fprintf(f, "}\n");
+    fclose(f);
+    char cmd[16384];
+    snprintf(cmd, sizeof cmd, "'%s/.venv/bin/python' '%s/tools/plot_field.py' '%s' '%s'", repo, repo, tmpl, o->png);
+    int rc = system(cmd);
+    unlink(tmpl);
+    if (rc != 0) {
+        fprintf(stderr, "harmonic: plotting failed (%s)\n", cmd);
+        return EXIT_BADINPUT;
+    }
+    return 0;
+}
+
+static int is_value_flag(const char *a)
+{
+    static const char *const flags[] = { "--k", "--solver", "--tol", "--periodic", "--csv", "--png",
+                                         "--max-sweeps", "--seeds" };
+    for (size_t i = 0; i < sizeof flags / sizeof flags[0]; i++) {
+        if (strcmp(a, flags[i]) == 0) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+static int cmd_solve(int argc, char **argv)
+{
+    opts_t o = { NULL, 0.98, HARMONIC_MULTIGRID, 1e-6, 0, NULL, NULL, 0, 1e6, 16 };
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        int has = i + 1 < argc;
+        (void)has;
+        if (a[0] != '-' || a[1] == '\0') {
+            if (o.map != NULL) {
+                fprintf(stderr, "harmonic: unexpected argument '%s' (one MAP only)\n", a);
+                return EXIT_BADINPUT;
+            }
+            o.map = a;
+        } else if (strcmp(a, "--json") == 0) {
+            o.json = 1;
+        } else if (!has && is_value_flag(a)) {
+            fprintf(stderr, "harmonic: %s needs a value\n", a);
+            return EXIT_BADINPUT;
+        } else if (strcmp(a, "--k") == 0) {
+            const char *v = argv[++i];
+            if (!parse_double(v, &o.k) || o.k < 0 || o.k > 1) {
+                return bad_value(a, v, "a number in [0, 1]");
+            }
+        } else if (strcmp(a, "--solver") == 0) {
+            const char *v = argv[++i];
+            if (strcmp(v, "jacobi") == 0) {
+                o.solver = HARMONIC_JACOBI;
+            } else if (strcmp(v, "sor") == 0) {
+                o.solver = HARMONIC_SOR;
+            } else if (strcmp(v, "multigrid") == 0) {
+                o.solver = HARMONIC_MULTIGRID;
+            } else {
+                return bad_value(a, v, "jacobi, sor, multigrid");
+            }
+        } else if (strcmp(a, "--tol") == 0) {
+            const char *v = argv[++i];
+            if (!parse_double(v, &o.tol) || o.tol < 1.0 / Q30 || o.tol > 1) {
+                return bad_value(a, v, "a number in [9.4e-10, 1] (>= one Q1.30 LSB)");
+            }
+        } else if (strcmp(a, "--periodic") == 0) {
+            const char *v = argv[++i];
+            if (strcmp(v, "x") == 0) {
+                o.wrap = HARMONIC_WRAP_X;
+            } else if (strcmp(v, "y") == 0) {
+                o.wrap = HARMONIC_WRAP_Y;
+            } else if (strcmp(v, "xy") == 0 || strcmp(v, "yx") == 0) {
+                o.wrap = HARMONIC_WRAP_X | HARMONIC_WRAP_Y;
+            } else {
+                return bad_value(a, v, "x (columns wrap), y (rows wrap), xy");
+            }
+        } else if (strcmp(a, "--csv") == 0) {
+            o.csv = argv[++i];
+        } else if (strcmp(a, "--png") == 0) {
+            o.png = argv[++i];
+        } else if (strcmp(a, "--max-sweeps") == 0) {
+            const char *v = argv[++i];
+            if (!parse_double(v, &o.max_sweeps) || o.max_sweeps < 1 || o.max_sweeps > 1e12) {
+                return bad_value(a, v, "a number of sweep equivalents in [1, 1e12]");
+            }
+        } else if (strcmp(a, "--seeds") == 0) {
+            const char *v = argv[++i];
+            double s;
+            if (!parse_double(v, &s) || s < 0 || s > 64 || s != floor(s)) {
+                return bad_value(a, v, "an integer in [0, 64] (streamline seeds per side in the PNG)");
+            }
+            o.seeds = (int)s;
+        } else {
+            fprintf(stderr, "harmonic: unknown flag '%s'\n", a);
+            return usage(stderr);
+        }
+    }
+    if (o.map == NULL) {
+        fprintf(stderr, "harmonic: solve needs a MAP file\n");
+        return usage(stderr);
+    }
+    mapinfo_t mi;
+    int rc = load_map(o.map, o.wrap, &mi);
+    if (rc != 0) {
+        return rc;
+    }
+    harmonic_t *h = &g_h;
+    hq30_t kq = (hq30_t)llround(o.k * Q30);
+    hq30_t tq = (hq30_t)llround(o.tol * Q30);
+    harmonic_set_k(h, kq);
+    harmonic_set_tol(h, tq < 1 ? 1 : tq);
+    harmonic_set_solver(h, o.solver);
+    int nf = (kq > 0) + (kq < HQ30_ONE);
+    double cells = (double)mi.rows * mi.cols;
+    double cap = o.max_sweeps * cells * nf;
+    int64_t budget = cap > 9e18 ? INT64_MAX : (int64_t)cap;
+    harmonic_report_t rep;
+    double t0 = now_s();
+    int conv = harmonic_relax(h, budget, &rep);
+    double secs = now_s() - t0;
+    double sweq = (double)rep.work / (cells * nf);
+    if (!conv) {
+        fprintf(stderr, "harmonic: not converged after %.0f sweep equivalents (residual %.3g > tol %.3g); "
+                "raise --max-sweeps or use --solver multigrid\n", sweq, rep.residual / Q30, o.tol);
+    }
+
+    /* start: lookup and streamline */
+    hq30_t sphi = HQ30_ONE, sg[2] = { 0, 0 };
+    harmonic_status_t sst = HARMONIC_OK, pst = HARMONIC_OK;
+    harmonic_path_t path = { g_cells, 4 * HARMONIC_MAX_CELLS, 0, g_pts, 4 * HARMONIC_MAX_CELLS, 0, 0, 0 };
+    int no_path = 0;
+    double clearance = -1;
+    if (mi.sr >= 0) {
+        q16_t y = (q16_t)(mi.sr * 65536), x = (q16_t)(mi.sc * 65536);
+        sst = harmonic_sample(h, y, x, &sphi, sg);
+        no_path = sst == HARMONIC_NO_PATH;
+        pst = harmonic_streamline(h, y, x, STEP_Q16, 4 * mi.rows * mi.cols + 100, &path);
+        int np = path.n_pts < path.pts_cap ? path.n_pts : path.pts_cap;
+        clearance = 1e30;
+        for (int i = 0; i < np; i++) {
+            double c = clearance_at(h, path.pts[2 * i] / 65536.0, path.pts[2 * i + 1] / 65536.0);
+            clearance = c < clearance ? c : clearance;
+        }
+    }
+    int path_found = mi.sr >= 0 && pst == HARMONIC_AT_GOAL;
+
+    if (o.csv != NULL && (rc = write_csv(o.csv, h)) != 0) {
+        return rc;
+    }
+    if (o.png != NULL && (rc = write_png(&o, h, &mi, &path, pst, clearance)) != 0) {
+        return rc;
+    }
+
+    const char *wrapname = o.wrap == 0 ? "" : o.wrap == HARMONIC_WRAP_X ? "x" : o.wrap == HARMONIC_WRAP_Y ? "y" : "xy";
+    if (o.json) {
+        printf("{\"map\":\"%s\",\"rows\":%d,\"cols\":%d,\"periodic\":\"%s\",\"solver\":\"%s\",\"k\":%.6g,\"tol\":%.6g,",
+               o.map, mi.rows, mi.cols, wrapname, harmonic_solver_name(o.solver), kq / Q30, o.tol);
+        if (o.solver == HARMONIC_MULTIGRID) {
+            printf("\"sweeps\":%.2f,\"vcycles\":%d,", sweq, rep.vcycles);
+        } else {
+            printf("\"sweeps\":%d,\"vcycles\":0,", rep.sweeps);
+        }
+        printf("\"sweep_equivalent\":%.2f,\"work\":%lld,\"residual\":%.6g,\"converged\":%s,\"seconds\":%.6f,"
+               "\"saturations\":%u,\"clamps\":%lld,\"goals\":%d",
+               sweq, (long long)rep.work, rep.residual / Q30, conv ? "true" : "false", secs, h->sat.count,
+               (long long)h->clamps, mi.ngoals);
+        if (mi.sr >= 0) {
+            printf(",\"start\":[%d,%d],\"start_phi\":%.12g,\"start_grad\":[%.6e,%.6e],\"no_path\":%s,"
+                   "\"path_found\":%s,\"path_status\":\"%s\",\"path_length\":%.4f,\"min_clearance\":%.4f,"
+                   "\"path_cells\":[",
+                   mi.sr, mi.sc, sphi / Q30, sg[0] / Q30, sg[1] / Q30, no_path ? "true" : "false",
+                   path_found ? "true" : "false", harmonic_status_name(pst), path.length / 65536.0, clearance);
+            int nc = path.n_cells < path.cap ? path.n_cells : path.cap;
+            for (int i = 0; i < nc; i++) {
+                printf("%s[%u,%u]", i ? "," : "", path.cells[i] / (uint32_t)mi.cols, path.cells[i] % (uint32_t)mi.cols);
+            }
+            printf("]");
+        }
+        printf("}\n");
+    } else {
+        printf("%s: %d x %d%s%s, solver %s, k %.4g: %s after ", o.map, mi.rows, mi.cols, *wrapname ? " periodic " : "",
+               wrapname, harmonic_solver_name(o.solver), kq / Q30, conv ? "converged" : "NOT converged");
+        if (o.solver == HARMONIC_MULTIGRID) {
+            printf("%d V-cycles (%.1f sweep equivalents)", rep.vcycles, sweq);
+        } else {
+            printf("%d sweeps", rep.sweeps);
+        }
+        printf(", residual %.3g, %.4f s\n", rep.residual / Q30, secs);
+        if (mi.sr >= 0) {
+            if (no_path) {
+                printf("start (%d, %d): NO_PATH (its component holds no goal: phi = 1, grad = 0)\n", mi.sr, mi.sc);
+            } else {
+                printf("start (%d, %d): phi %.9f, grad (%.3e, %.3e); streamline %s, %d cells, length %.2f, "
+                       "min clearance %.3f cells\n",
+                       mi.sr, mi.sc, sphi / Q30, sg[0] / Q30, sg[1] / Q30, harmonic_status_name(pst), path.n_cells,
+                       path.length / 65536.0, clearance);
+            }
+        }
+    }
+    return no_path ? EXIT_NOPATH : 0;
+}
+
+/* --- bench ------------------------------------------------------------------ */
+
+static uint64_t g_rng;
+static uint32_t rnd(void)
+{
+    g_rng = g_rng * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (uint32_t)(g_rng >> 33);
+}
+
+/* Fixed benchmark map: n x n, random boxes (about 20 % obstacles), a 2-cell
+ * goal near one corner, the start near the opposite one. */
+static void bench_map(int n, uint64_t seed, double k)
+{
+    g_rng = seed;
+    harmonic_init(&g_h, n, n, 0);
+    int nb = n * n / 200;
+    for (int b = 0; b < nb; b++) {
+        int r = (int)(rnd() % (uint32_t)n), c = (int)(rnd() % (uint32_t)n);
+        int hh = 1 + (int)(rnd() % (uint32_t)(n / 16 + 1)), ww = 1 + (int)(rnd() % (uint32_t)(n / 16 + 1));
+        for (int i = r; i < r + hh && i < n; i++) {
+            for (int j = c; j < c + ww && j < n; j++) {
+                harmonic_set_cell(&g_h, i, j, HARMONIC_OBSTACLE);
+            }
+        }
+    }
+    harmonic_set_cell(&g_h, n / 8, n / 8, HARMONIC_GOAL);
+    harmonic_set_cell(&g_h, n / 8 + 1, n / 8, HARMONIC_GOAL);
+    harmonic_set_cell(&g_h, n - n / 8, n - n / 8, HARMONIC_FREE);
+    harmonic_set_source(&g_h, n - n / 8, n - n / 8);
+    harmonic_set_k(&g_h, (hq30_t)llround(k * Q30));
+}
+
+static int cmd_bench(int argc, char **argv)
+{
+    int sizes[8] = { 64, 128, 256 }, ns = 3, quick = 0;
+    for (int i = 0; i < argc; i++) {
+        if (strcmp(argv[i], "--quick") == 0) {
+            quick = 1;
+        } else if (strcmp(argv[i], "--sizes") == 0 && i + 1 < argc) {
+            ns = 0;
+            char *s = argv[++i];
+            while (*s && ns < 8) {
+                char *end;
+                long v = strtol(s, &end, 10);
+                if (end == s || v < 4 || v > HARMONIC_MAX_DIM) {
+                    return bad_value("--sizes", argv[i], "comma-separated sizes in [4, 256]");
+                }
+                sizes[ns++] = (int)v;
+                s = *end == ',' ? end + 1 : end;
+            }
+        } else {
+            fprintf(stderr, "harmonic: unknown bench flag '%s'\n", argv[i]);
+            return usage(stderr);
+        }
+    }
+    if (quick) {
+        sizes[0] = 64;
+        sizes[1] = 128;
+        ns = 2;
+    }
+    printf("harmonic bench: random-box maps (~20%% obstacles), k = 1 (Dirichlet), tol 1e-6, one run each\n");
+    printf("%-6s %-10s %10s %8s %12s %10s %14s\n", "size", "solver", "sweeps", "vcycles", "sweep_equiv", "seconds",
+           "speedup_vs_jac");
+    for (int s = 0; s < ns; s++) {
+        double tj = 0;
+        for (int sv = 0; sv < 3; sv++) {
+            bench_map(sizes[s], 7, 1.0);
+            harmonic_set_solver(&g_h, (harmonic_solver_t)sv);
+            harmonic_report_t rep;
+            double t0 = now_s();
+            harmonic_relax(&g_h, INT64_MAX / 4, &rep);
+            double t = now_s() - t0;
+            if (sv == 0) {
+                tj = t;
+            }
+            double cells = (double)sizes[s] * sizes[s];
+            printf("%-6d %-10s %10d %8d %12.1f %10.4f %14.1f%s\n", sizes[s], harmonic_solver_name((harmonic_solver_t)sv),
+                   rep.sweeps, rep.vcycles, (double)rep.work / cells, t, t > 0 ? tj / t : 0.0,
+                   rep.converged ? "" : "  (not converged)");
+            fflush(stdout);
+        }
+    }
+    return 0;
+}
+
+/* --- cspace ---------------------------------------------------------------- */
+
+static q16_t q16d(double v) { return (q16_t)llround(v * 65536.0); }
+
+/* Parse exactly n comma-separated finite numbers. */
+static int parse_list(const char *s, double *v, int n)
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "%s", s);
+    char *p = buf;
+    for (int i = 0; i < n; i++) {
+        char *end;
+        errno = 0;
+        v[i] = strtod(p, &end);
+        if (errno != 0 || end == p || !isfinite(v[i]) || fabs(v[i]) > 8.0) {
+            return 0;
+        }
+        if (i + 1 < n) {
+            if (*end != ',') {
+                return 0;
+            }
+            p = end + 1;
+        } else if (*end != '\0') {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static int cmd_cspace(int argc, char **argv)
+{
+    static hcs_config_t cfg;
+    hcs_config_default(&cfg);
+    int rows = 64, cols = 64, have_start = 0, have_limits = 0;
+    double start[2] = { 0, 0 }, lim[4] = { 0, 0, 0, 0 };
+    double goal_ws[3] = { 0, 0, 0 }, goal_j[4] = { 0, 0, 0, 0 };
+    int have_gws = 0, have_gj = 0;
+    const char *out = NULL;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        if (i + 1 >= argc) {
+            fprintf(stderr, "harmonic cspace: %s needs a value (or is unknown)\n", a);
+            return EXIT_BADINPUT;
+        }
+        const char *v = argv[++i];
+        double x[5];
+        if (strcmp(a, "--rows") == 0 || strcmp(a, "--cols") == 0) {
+            char *end;
+            long n = strtol(v, &end, 10);
+            if (*end != '\0' || n < 4 || n > HARMONIC_MAX_DIM) {
+                return bad_value(a, v, "an integer in [4, 256]");
+            }
+            *(strcmp(a, "--rows") == 0 ? &rows : &cols) = (int)n;
+        } else if (strcmp(a, "--box") == 0) {
+            if (!parse_list(v, x, 4) || x[0] >= x[2] || x[1] >= x[3] || cfg.n_boxes >= HCS_MAX_BOXES) {
+                return bad_value(a, v, "x0,y0,x1,y1 in metres with x0 < x1, y0 < y1 (at most 16 boxes)");
+            }
+            hcs_box_t b = { q16d(x[0]), q16d(x[1]), q16d(x[2]), q16d(x[3]) };
+            cfg.boxes[cfg.n_boxes++] = b;
+        } else if (strcmp(a, "--segment") == 0) {
+            if (!parse_list(v, x, 5) || x[4] < 0 || cfg.n_segs >= HCS_MAX_SEGMENTS) {
+                return bad_value(a, v, "ax,ay,bx,by,radius in metres, radius >= 0 (at most 16)");
+            }
+            hcs_segment_t g = { q16d(x[0]), q16d(x[1]), q16d(x[2]), q16d(x[3]), q16d(x[4]) };
+            cfg.segs[cfg.n_segs++] = g;
+        } else if (strcmp(a, "--goal-ws") == 0) {
+            if (!parse_list(v, goal_ws, 3) || goal_ws[2] <= 0) {
+                return bad_value(a, v, "x,y,radius in metres, radius > 0");
+            }
+            have_gws = 1;
+        } else if (strcmp(a, "--goal-joint") == 0) {
+            if (!parse_list(v, goal_j, 4) || goal_j[0] > goal_j[1] || goal_j[2] > goal_j[3]) {
+                return bad_value(a, v, "t1lo,t1hi,t3lo,t3hi in radians, lo <= hi");
+            }
+            have_gj = 1;
+        } else if (strcmp(a, "--start") == 0) {
+            if (!parse_list(v, start, 2)) {
+                return bad_value(a, v, "theta1,theta3 in radians");
+            }
+            have_start = 1;
+        } else if (strcmp(a, "--det-min") == 0) {
+            if (!parse_list(v, x, 1) || x[0] < 0) {
+                return bad_value(a, v, "a |det J| threshold in m^2, >= 0");
+            }
+            cfg.det_min = q16d(x[0]);
+        } else if (strcmp(a, "--link-radius") == 0) {
+            if (!parse_list(v, x, 1) || x[0] < 0 || x[0] > 0.5) {
+                return bad_value(a, v, "a radius in metres in [0, 0.5]");
+            }
+            cfg.link_radius[0] = cfg.link_radius[1] = q16d(x[0]);
+        } else if (strcmp(a, "--limits") == 0) {
+            if (!parse_list(v, lim, 4) || lim[0] >= lim[1] || lim[2] >= lim[3]) {
+                return bad_value(a, v, "lo1,hi1,lo3,hi3 in radians, lo < hi");
+            }
+            have_limits = 1;
+        } else if (strcmp(a, "--out") == 0) {
+            out = v;
+        } else {
+            fprintf(stderr, "harmonic cspace: unknown flag '%s'\n", a);
+            return usage(stderr);
+        }
+    }
+    if (have_limits) {
+        cfg.wrap = 0;
+        cfg.lo[0] = cfg.limit_lo[0] = q16d(lim[0]);
+        cfg.hi[0] = cfg.limit_hi[0] = q16d(lim[1]);
+        cfg.lo[1] = cfg.limit_lo[1] = q16d(lim[2]);
+        cfg.hi[1] = cfg.limit_hi[1] = q16d(lim[3]);
+    }
+    harmonic_t *h = &g_h;
+    harmonic_init(h, rows, cols, cfg.wrap);
+    fix_sat_t sat = { 0 };
+    int32_t nobs = hcs_build(h, &cfg, &sat);
+    int32_t ngoal = 0;
+    if (have_gj) {
+        q16_t lo[2] = { q16d(goal_j[0]), q16d(goal_j[2]) }, hi[2] = { q16d(goal_j[1]), q16d(goal_j[3]) };
+        ngoal += hcs_goal_joint(h, &cfg, lo, hi);
+    }
+    if (have_gws) {
+        ngoal += hcs_goal_workspace(h, &cfg, q16d(goal_ws[0]), q16d(goal_ws[1]), q16d(goal_ws[2]), &sat);
+    }
+    int sr = -1, sc = -1;
+    if (have_start) {
+        q16_t th[2] = { q16d(start[0]), q16d(start[1]) }, y, x;
+        if (hcs_theta_to_cell(&cfg, rows, cols, th, &y, &x) != FIX_OK) {
+            fprintf(stderr, "harmonic cspace: --start outside the grid range\n");
+            return EXIT_BADINPUT;
+        }
+        sr = (int)floor(y / 65536.0 + 0.5) % rows;
+        sc = (int)floor(x / 65536.0 + 0.5) % cols;
+        if (harmonic_get_cell(h, sr, sc) != HARMONIC_FREE) {
+            fprintf(stderr, "harmonic cspace: the start configuration is in cell (%d, %d), which is %s\n", sr, sc,
+                    harmonic_get_cell(h, sr, sc) == HARMONIC_GOAL ? "a goal" : "an obstacle");
+            return EXIT_BADINPUT;
+        }
+    }
+    FILE *f = out != NULL ? fopen(out, "w") : stdout;
+    if (f == NULL) {
+        fprintf(stderr, "harmonic: cannot write '%s': %s\n", out, strerror(errno));
+        return EXIT_BADINPUT;
+    }
+    for (int r = 0; r < rows; r++) {
+        for (int c = 0; c < cols; c++) {
+            harmonic_cell_t t = harmonic_get_cell(h, r, c);
+            fputc(r == sr && c == sc ? 'S' : t == HARMONIC_OBSTACLE ? '#' : t == HARMONIC_GOAL ? 'G' : '.', f);
+        }
+        fputc('\n', f);
+    }
+    if (out != NULL && fclose(f) != 0) {
+        fprintf(stderr, "harmonic: cannot write '%s'\n", out);
+        return EXIT_BADINPUT;
+    }
+    fprintf(stderr, "harmonic cspace: %d x %d (theta1 = columns over [%.4f, %.4f), theta3 = rows over [%.4f, %.4f)%s), "
+            "%d obstacle cells, %d goal cells%s\n", rows, cols, cfg.lo[0] / 65536.0, cfg.hi[0] / 65536.0,
+            cfg.lo[1] / 65536.0, cfg.hi[1] / 65536.0, cfg.wrap ? ", periodic: solve with --periodic xy" : "",
+            nobs, ngoal, sat.count ? " (saturation events!)" : "");
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        return usage(stderr);
+    }
+    if (strcmp(argv[1], "solve") == 0) {
+        return cmd_solve(argc - 2, argv + 2);
+    }
+    if (strcmp(argv[1], "bench") == 0) {
+        return cmd_bench(argc - 2, argv + 2);
+    }
+    if (strcmp(argv[1], "cspace") == 0) {
+        return cmd_cspace(argc - 2, argv + 2);
+    }
+    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
+        usage(stdout);
+        return 0;
+    }
+    fprintf(stderr, "harmonic: unknown command '%s' (solve, bench, cspace)\n", argv[1]);
+    return usage(stderr);
+}
