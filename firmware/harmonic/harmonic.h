@@ -80,11 +80,15 @@
  * centres at integer coordinates) by bilinear interpolation of the cell values
  * and of their central differences, the steepest-descent streamline.
  *
- * Storage is static, sized at compile time: HARMONIC_MAX_DIM (default 256)
- * bounds rows and cols; -DHARMONIC_MAX_DIM=64 for the Cortex-M3 build, and
- * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays (about 60 % of the
- * struct). sizeof(harmonic_t) is ~0.98 MiB at 256, ~86 KiB at 64
- * (~37 KiB at 64 without multigrid). The caller owns the struct.
+ * Storage is static, sized at compile time: HARMONIC_MAX_DIM bounds rows and
+ * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
+ * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
+ * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
+ *   MAX_DIM 256: 1 309 088 B (593 024 without multigrid)
+ *   MAX_DIM 128:   332 704 B (149 120)
+ *   MAX_DIM  64:    86 176 B  (37 760)
+ *   MAX_DIM  32:    23 328 B   (9 728)
+ * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no malloc, no libc I/O.
  */
@@ -96,7 +100,11 @@
 #include "fixed/fixed.h"
 
 #ifndef HARMONIC_MAX_DIM
+#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
+#define HARMONIC_MAX_DIM 64     /* Cortex-M (tools/firmware-size): 84 KiB with multigrid */
+#else
 #define HARMONIC_MAX_DIM 256
+#endif
 #endif
 #ifndef HARMONIC_WITH_MULTIGRID
 #define HARMONIC_WITH_MULTIGRID 1
@@ -256,7 +264,11 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
  * points (y, x pairs, q16; capacity pts_cap points; n_pts counts all).
  * length = arc length in q16 cells. Returns AT_GOAL when a goal cell is
  * entered, NO_PATH, IN_OBSTACLE/OUTSIDE (start not free), STALLED or
- * MAX_STEPS. Never steps into an obstacle cell. */
+ * MAX_STEPS. Never steps into an obstacle cell. Each step goes along -grad
+ * phi (sliding along a wall, halving the step) and must lower phi; if none
+ * does (the interpolated gradient next to an obstacle corner can point
+ * uphill), the streamline moves to the lowest neighbouring cell centre below
+ * phi; if there is none it has reached a round-off plateau: STALLED. */
 typedef struct {
     uint32_t *cells; int32_t cap; int32_t n_cells;
     q16_t *pts; int32_t pts_cap; int32_t n_pts;

@@ -242,8 +242,55 @@ harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q
             }
         }
         if (!moved) {
-            path->length = (q16_t)(len > Q16_MAX ? Q16_MAX : len);
-            return HARMONIC_STALLED;
+            /* No gradient step descends (the interpolated gradient near an
+             * obstacle corner can point uphill): move to the lowest
+             * neighbouring cell centre below phi, diagonals only when both
+             * side cells are free. None: a true plateau, STALLED. */
+            int32_t best = -1;
+            hq30_t bphi = phi;
+            int32_t cy = floor_q16((int64_t)y + Q16_HALF), cx = floor_q16((int64_t)x + Q16_HALF);
+            q16_t by = 0, bx = 0;
+            for (int oy_ = -1; oy_ <= 1; oy_++) {
+                for (int dxx = -1; dxx <= 1; dxx++) {
+                    int32_t ry = axis_cell(cy + oy_, h->rows, wy), rx = axis_cell(cx + dxx, h->cols, wx);
+                    if ((oy_ == 0 && dxx == 0) || ry < 0 || rx < 0) {
+                        continue;
+                    }
+                    if (hcell_type(h->cell[ry * h->cols + rx]) == HARMONIC_OBSTACLE) {
+                        continue;
+                    }
+                    if (oy_ != 0 && dxx != 0) {
+                        int32_t ay = axis_cell(cy + oy_, h->rows, wy), ax = axis_cell(cx + dxx, h->cols, wx);
+                        int32_t oy = axis_cell(cy, h->rows, wy), ox = axis_cell(cx, h->cols, wx);
+                        if (hcell_type(h->cell[ay * h->cols + ox]) == HARMONIC_OBSTACLE ||
+                            hcell_type(h->cell[oy * h->cols + ax]) == HARMONIC_OBSTACLE) {
+                            continue;
+                        }
+                    }
+                    hq30_t v = harmonic_cell_phi(h, ry * h->cols + rx);
+                    if (v < bphi) {
+                        bphi = v;
+                        best = ry * h->cols + rx;
+                        by = (q16_t)((cy + oy_) * 65536);
+                        bx = (q16_t)((cx + dxx) * 65536);
+                    }
+                }
+            }
+            if (best < 0) {
+                path->length = (q16_t)(len > Q16_MAX ? Q16_MAX : len);
+                return HARMONIC_STALLED;
+            }
+            int64_t ddy = (int64_t)by - y, ddx = (int64_t)bx - x;
+            len += (int64_t)fix_isqrt_u64((uint64_t)(ddy * ddy + ddx * ddx));
+            y = wrap_coord(by, h->rows, wy);
+            x = wrap_coord(bx, h->cols, wx);
+            harmonic_status_t ns = harmonic_sample(h, y, x, &phi, g);
+            path_add_cell(path, nearest_cell(h, y, x));
+            path_add_pt(path, y, x);
+            if (ns == HARMONIC_AT_GOAL) {
+                path->length = (q16_t)(len > Q16_MAX ? Q16_MAX : len);
+                return HARMONIC_AT_GOAL;
+            }
         }
     }
     path->length = (q16_t)(len > Q16_MAX ? Q16_MAX : len);
