@@ -97,7 +97,7 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
         return HARMONIC_NO_PATH;   /* the component's cells are exactly 1, gradient 0 */
     }
     int32_t y0 = floor_q16(y), x0 = floor_q16(x);
-    int64_t fy = (int64_t)y - ((int64_t)y0 << 16), fx = (int64_t)x - ((int64_t)x0 << 16);
+    int64_t fy = (int64_t)y - (int64_t)y0 * 65536, fx = (int64_t)x - (int64_t)x0 * 65536;
     int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
     for (int q = 0; q < 4; q++) {
         int32_t ry = axis_cell(y0 + (q >> 1), h->rows, wy);
@@ -199,7 +199,7 @@ harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q
             return HARMONIC_STALLED;
         }
         /* unit descent direction, q16 */
-        int64_t dy = -(((int64_t)g[0] << 16) / mag), dx = -(((int64_t)g[1] << 16) / mag);
+        int64_t dy = -(((int64_t)g[0] * 65536) / mag), dx = -(((int64_t)g[1] * 65536) / mag);
         int moved = 0;
         for (int halve = 0; halve < 4 && !moved; halve++) {
             int64_t s = (int64_t)step >> halve;
