@@ -22,16 +22,20 @@ static uint64_t isqrt_u64(uint64_t x)
     return fix_isqrt_u64(x);
 }
 
-int32_t harmonic_omega_opt(int32_t rows, int32_t cols)
+int32_t harmonic_omega_opt(int32_t rows, int32_t cols, int neumann)
 {
     /* sigma = pi * sqrt((a^2 + b^2) / 2) / (a b), a = rows + 1, b = cols + 1:
      * sqrt(1 - rho^2) for the Jacobi spectral radius
-     * rho = (cos(pi/a) + cos(pi/b)) / 2, to second order in 1/a, 1/b.
-     * omega = 2 / (1 + sigma). All in integers: sqrt in Q16, sigma in Q30. */
+     * rho = (cos(pi/a) + cos(pi/b)) / 2, to second order in 1/a, 1/b;
+     * halved for the Neumann field. omega = 2 / (1 + sigma). All in
+     * integers: sqrt in Q16, sigma in Q30. */
     int64_t a = (int64_t)rows + 1, b = (int64_t)cols + 1;
     uint64_t x = (uint64_t)((a * a + b * b) << 31);         /* ((a^2+b^2)/2) in Q32 */
     uint64_t rt = isqrt_u64(x);                             /* Q16 */
     int64_t sigma = (int64_t)((HQ30_PI * (int64_t)rt) / (a * b)) >> 16; /* Q30 */
+    if (neumann) {
+        sigma >>= 1;
+    }
     if (sigma > HQ30_ONE) {
         sigma = HQ30_ONE;
     }
@@ -70,7 +74,8 @@ fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
     }
     h->k = HQ30_RATIO(98, 100);
     h->tol = HQ30_RATIO(1, 1000000);
-    h->omega_q24 = harmonic_omega_opt(rows, cols);
+    h->omega_q24[0] = harmonic_omega_opt(rows, cols, 0);
+    h->omega_q24[1] = harmonic_omega_opt(rows, cols, 1);
     h->solver = HARMONIC_SOR;
     h->topo_dirty = 1;
     h->residual = HQ30_ONE;
@@ -198,7 +203,8 @@ fix_err_t harmonic_set_omega(harmonic_t *h, int32_t omega_q24)
     if (omega_q24 < (1 << 24) || omega_q24 >= (2 << 24)) {
         return FIX_EDOMAIN;
     }
-    h->omega_q24 = omega_q24;
+    h->omega_q24[0] = omega_q24;
+    h->omega_q24[1] = omega_q24;
     return FIX_OK;
 }
 
@@ -446,7 +452,7 @@ static int64_t fine_work(harmonic_t *h, int64_t left)
             }
             continue;
         }
-        res = jacobi ? jacobi_cell(h, f, v, r, c) : hsor_cell(h, f, v, r, c, h->omega_q24);
+        res = jacobi ? jacobi_cell(h, f, v, r, c) : hsor_cell(h, f, v, r, c, h->omega_q24[f]);
         if (res > cu->est) {
             cu->est = res;
         }

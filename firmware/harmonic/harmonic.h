@@ -57,6 +57,10 @@
  *              the optimum for the obstacle-free Dirichlet grid (for a square
  *              grid sigma = pi h ~ sin(pi h), h = 1/(n+1)); obstacles shrink the
  *              effective domain, so this omega is on the safe (large) side.
+ *              phi_N uses sigma / 2: with Dirichlet data only at the goals and
+ *              the source its slowest mode is a quarter wave, as in a grid
+ *              twice as long (measured on maps/rooms_128.map: 1198 sweeps
+ *              instead of 2862 with the Dirichlet omega).
  *   MULTIGRID  V-cycles of an aggregation multigrid: 2 x 2 aggregates,
  *              piecewise-constant transfer and the Galerkin coarse operator
  *              P^T A P, which is again a 5-point stencil with small integer
@@ -167,7 +171,7 @@ typedef struct {
     /* parameters */
     hq30_t k;                       /* Q1.30 blend weight of phi_D, [0, 1] */
     hq30_t tol;                     /* Q1.30 stop when residual <= tol (default 1e-6 = 1074 LSB) */
-    int32_t omega_q24;              /* SOR omega, Q8.24, [1, 2) */
+    int32_t omega_q24[2];           /* SOR omega per field (phi_D, phi_N), Q8.24, [1, 2) */
     harmonic_solver_t solver;
     /* relaxation state */
     int topo_dirty;                 /* cells changed since the last labelling */
@@ -232,10 +236,11 @@ fix_err_t harmonic_set_k(harmonic_t *h, hq30_t k);
 fix_err_t harmonic_set_tol(harmonic_t *h, hq30_t tol);
 /* FIX_EDOMAIN for an unknown solver, or MULTIGRID when built without it. */
 fix_err_t harmonic_set_solver(harmonic_t *h, harmonic_solver_t s);
-/* Override the SOR omega (Q8.24, in [1, 2)), else FIX_EDOMAIN. */
+/* Override the SOR omega of both fields (Q8.24, in [1, 2)), else FIX_EDOMAIN. */
 fix_err_t harmonic_set_omega(harmonic_t *h, int32_t omega_q24);
-/* The omega harmonic_init() picks for a rows x cols grid (Q8.24). */
-int32_t harmonic_omega_opt(int32_t rows, int32_t cols);
+/* The omega harmonic_init() picks for a rows x cols grid (Q8.24), for phi_D
+ * (neumann = 0) or phi_N (neumann = 1). */
+int32_t harmonic_omega_opt(int32_t rows, int32_t cols, int neumann);
 /* Field back to the start value (free cells 1): a fresh solve follows. */
 void harmonic_reset_field(harmonic_t *h);
 

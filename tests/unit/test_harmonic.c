@@ -995,17 +995,19 @@ static void setters_reject_out_of_range_values(void **state)
     harmonic_set_cell(h, 4, 4, HARMONIC_OBSTACLE);
     assert_int_equal(harmonic_set_source(h, 4, 4), FIX_EDOMAIN);
     assert_int_equal(h->source, -1);
-    /* omega = 2 / (1 + pi sqrt((1/a^2 + 1/b^2)/2)), a = rows + 1, b = cols + 1
-     * (harmonic.h), within 1e-6; for a square grid within 3e-3 of the exact
-     * Dirichlet optimum 2 / (1 + sin(pi / (n + 1))) once n >= 16 */
+    /* omega = 2 / (1 + sigma), sigma = pi sqrt((1/a^2 + 1/b^2)/2), a = rows + 1,
+     * b = cols + 1, halved for phi_N (harmonic.h), within 1e-6; for a square
+     * grid within 3e-3 of the exact Dirichlet optimum 2 / (1 + sin(pi/(n+1)))
+     * once n >= 16 */
     const int32_t dims[5][2] = { { 8, 8 }, { 16, 64 }, { 64, 64 }, { 31, 200 }, { 256, 256 } };
     for (int d = 0; d < 5; d++) {
         double a = dims[d][0] + 1.0, b = dims[d][1] + 1.0;
-        double expect = 2.0 / (1.0 + 3.14159265358979 * sqrt((1 / (a * a) + 1 / (b * b)) / 2));
-        assert_near(harmonic_omega_opt(dims[d][0], dims[d][1]) / 16777216.0, expect, 1e-6);
+        double sigma = 3.14159265358979 * sqrt((1 / (a * a) + 1 / (b * b)) / 2);
+        assert_near(harmonic_omega_opt(dims[d][0], dims[d][1], 0) / 16777216.0, 2.0 / (1.0 + sigma), 1e-6);
+        assert_near(harmonic_omega_opt(dims[d][0], dims[d][1], 1) / 16777216.0, 2.0 / (1.0 + sigma / 2), 1e-6);
     }
     for (int32_t n = 16; n <= 256; n *= 2) {
-        assert_near(harmonic_omega_opt(n, n) / 16777216.0, 2.0 / (1.0 + sin(3.14159265358979 / (n + 1))), 3e-3);
+        assert_near(harmonic_omega_opt(n, n, 0) / 16777216.0, 2.0 / (1.0 + sin(3.14159265358979 / (n + 1))), 3e-3);
     }
 }
 

@@ -4,7 +4,7 @@
  *
  *   harmonic solve MAP [--k K] [--solver jacobi|sor|multigrid] [--tol T]
  *                      [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]
- *                      [--max-sweeps N] [--seeds N]
+ *                      [--max-sweeps N] [--seeds N] [--omega W]
  *   harmonic bench [--quick] [--sizes 64,128,256]
  *   harmonic cspace [--rows N] [--cols N] [--box x0,y0,x1,y1]... [--segment ax,ay,bx,by,r]...
  *                   [--goal-ws x,y,r] [--goal-joint a0,a1,b0,b1] [--start t1,t3]
@@ -49,6 +49,7 @@ typedef struct {
     int json;
     double max_sweeps;
     int seeds;
+    double omega;           /* 0: the module's choice */
 } opts_t;
 
 static double now_s(void)
@@ -63,7 +64,7 @@ static int usage(FILE *f)
     fprintf(f,
             "usage: harmonic solve MAP [--k K] [--solver jacobi|sor|multigrid] [--tol T]\n"
             "                          [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]\n"
-            "                          [--max-sweeps N] [--seeds N]\n"
+            "                          [--max-sweeps N] [--seeds N] [--omega W]\n"
             "       harmonic bench [--quick] [--sizes N,N,...]\n"
             "       harmonic cspace [--rows N] [--cols N] [--box x0,y0,x1,y1]... [--segment ax,ay,bx,by,r]...\n"
             "                       [--goal-ws x,y,r] [--goal-joint a0,a1,b0,b1] [--start t1,t3] [--det-min D]\n"
@@ -407,7 +408,7 @@ static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, 
 static int is_value_flag(const char *a)
 {
     static const char *const flags[] = { "--k", "--solver", "--tol", "--periodic", "--csv", "--png",
-                                         "--max-sweeps", "--seeds" };
+                                         "--max-sweeps", "--seeds", "--omega" };
     for (size_t i = 0; i < sizeof flags / sizeof flags[0]; i++) {
         if (strcmp(a, flags[i]) == 0) {
             return 1;
@@ -418,7 +419,7 @@ static int is_value_flag(const char *a)
 
 static int cmd_solve(int argc, char **argv)
 {
-    opts_t o = { NULL, 0.98, HARMONIC_MULTIGRID, 1e-6, 0, NULL, NULL, 0, 1e6, 16 };
+    opts_t o = { NULL, 0.98, HARMONIC_MULTIGRID, 1e-6, 0, NULL, NULL, 0, 1e6, 16, 0 };
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
         int has = i + 1 < argc;
@@ -475,6 +476,11 @@ static int cmd_solve(int argc, char **argv)
             if (!parse_double(v, &o.max_sweeps) || o.max_sweeps < 1 || o.max_sweeps > 1e12) {
                 return bad_value(a, v, "a number of sweep equivalents in [1, 1e12]");
             }
+        } else if (strcmp(a, "--omega") == 0) {
+            const char *v = argv[++i];
+            if (!parse_double(v, &o.omega) || o.omega < 1 || o.omega >= 2) {
+                return bad_value(a, v, "an SOR relaxation factor in [1, 2)");
+            }
         } else if (strcmp(a, "--seeds") == 0) {
             const char *v = argv[++i];
             double s;
@@ -502,6 +508,9 @@ static int cmd_solve(int argc, char **argv)
     harmonic_set_k(h, kq);
     harmonic_set_tol(h, tq < 1 ? 1 : tq);
     harmonic_set_solver(h, o.solver);
+    if (o.omega > 0) {
+        harmonic_set_omega(h, (int32_t)llround(o.omega * 16777216.0));
+    }
     int nf = (kq > 0) + (kq < HQ30_ONE);
     double cells = (double)mi.rows * mi.cols;
     double cap = o.max_sweeps * cells * nf;
