@@ -5,7 +5,10 @@
  *   harmonic solve MAP [--k K] [--solver jacobi|sor|multigrid] [--tol T]
  *                      [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]
  *                      [--max-sweeps N] [--seeds N] [--omega W]
- *   harmonic bench [--quick] [--sizes 64,128,256]
+ *   harmonic bench [--quick] [--full] [--sizes 64,128,256]
+ *     times Jacobi, SOR and multigrid to tol 1e-6 on the maps/rooms_N layout
+ *     (k = 1 at every size, k = 0.98 at the first size; --full: at all) and
+ *     prints the speed-up over Jacobi measured in the same run
  *   harmonic cspace [--rows N] [--cols N] [--box x0,y0,x1,y1]... [--segment ax,ay,bx,by,r]...
  *                   [--goal-ws x,y,r] [--goal-joint a0,a1,b0,b1] [--start t1,t3]
  *                   [--det-min D] [--link-radius R] [--limits lo1,hi1,lo3,hi3] [--out FILE]
@@ -65,7 +68,7 @@ static int usage(FILE *f)
             "usage: harmonic solve MAP [--k K] [--solver jacobi|sor|multigrid] [--tol T]\n"
             "                          [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]\n"
             "                          [--max-sweeps N] [--seeds N] [--omega W]\n"
-            "       harmonic bench [--quick] [--sizes N,N,...]\n"
+            "       harmonic bench [--quick] [--full] [--sizes N,N,...]\n"
             "       harmonic cspace [--rows N] [--cols N] [--box x0,y0,x1,y1]... [--segment ax,ay,bx,by,r]...\n"
             "                       [--goal-ws x,y,r] [--goal-joint a0,a1,b0,b1] [--start t1,t3] [--det-min D]\n"
             "                       [--link-radius R] [--limits lo1,hi1,lo3,hi3] [--out FILE]\n"
@@ -603,50 +606,63 @@ static int cmd_solve(int argc, char **argv)
 
 /* --- bench ------------------------------------------------------------------ */
 
-static uint64_t g_rng;
-static uint32_t rnd(void)
-{
-    g_rng = g_rng * 6364136223846793005ULL + 1442695040888963407ULL;
-    return (uint32_t)(g_rng >> 33);
-}
+/* Fixed benchmark map: the "rooms" layout of maps/rooms_N.map (four rooms
+ * joined by doors, four boxes, a goal in the top-right room, the start in the
+ * bottom-left one), scaled to n x n; generated here so the bench needs no
+ * files (identical to the committed maps for n = 64, 128, 256). */
+static int rf(double x, int n) { return (int)lround(x * n); }
 
-/* Fixed benchmark map: n x n, random boxes (about 20 % obstacles), a 2-cell
- * goal near one corner, the start near the opposite one. */
-static void bench_map(int n, uint64_t seed, double k)
+static void rooms_box(int n, double r0, double r1, double c0, double c1, harmonic_cell_t t)
 {
-    g_rng = seed;
-    harmonic_init(&g_h, n, n, 0);
-    int nb = n * n / 200;
-    for (int b = 0; b < nb; b++) {
-        int r = (int)(rnd() % (uint32_t)n), c = (int)(rnd() % (uint32_t)n);
-        int hh = 1 + (int)(rnd() % (uint32_t)(n / 16 + 1)), ww = 1 + (int)(rnd() % (uint32_t)(n / 16 + 1));
-        for (int i = r; i < r + hh && i < n; i++) {
-            for (int j = c; j < c + ww && j < n; j++) {
-                harmonic_set_cell(&g_h, i, j, HARMONIC_OBSTACLE);
-            }
+    for (int r = rf(r0, n); r < rf(r1, n); r++) {
+        for (int c = rf(c0, n); c < rf(c1, n); c++) {
+            harmonic_set_cell(&g_h, r, c, t);
         }
     }
-    harmonic_set_cell(&g_h, n / 8, n / 8, HARMONIC_GOAL);
-    harmonic_set_cell(&g_h, n / 8 + 1, n / 8, HARMONIC_GOAL);
-    harmonic_set_cell(&g_h, n - n / 8, n - n / 8, HARMONIC_FREE);
-    harmonic_set_source(&g_h, n - n / 8, n - n / 8);
+}
+
+static void bench_map(int n, double k)
+{
+    harmonic_init(&g_h, n, n, 0);
+    int w = n / 32 > 1 ? n / 32 : 1;
+    for (int q = 0; q < n; q++) {
+        for (int d = rf(0.5, n) - w / 2; d < rf(0.5, n) - w / 2 + w; d++) {
+            harmonic_set_cell(&g_h, q, d, HARMONIC_OBSTACLE);
+            harmonic_set_cell(&g_h, d, q, HARMONIC_OBSTACLE);
+        }
+    }
+    rooms_box(n, 0.20, 0.28, 0.45, 0.55, HARMONIC_FREE);
+    rooms_box(n, 0.70, 0.78, 0.45, 0.55, HARMONIC_FREE);
+    rooms_box(n, 0.45, 0.55, 0.15, 0.23, HARMONIC_FREE);
+    rooms_box(n, 0.45, 0.55, 0.80, 0.88, HARMONIC_FREE);
+    rooms_box(n, 0.10, 0.30, 0.12, 0.22, HARMONIC_OBSTACLE);
+    rooms_box(n, 0.62, 0.70, 0.60, 0.90, HARMONIC_OBSTACLE);
+    rooms_box(n, 0.65, 0.90, 0.20, 0.26, HARMONIC_OBSTACLE);
+    rooms_box(n, 0.15, 0.25, 0.70, 0.80, HARMONIC_OBSTACLE);
+    rooms_box(n, 0.08, 0.14, 0.86, 0.92, HARMONIC_GOAL);
+    harmonic_set_cell(&g_h, rf(0.85, n), rf(0.10, n), HARMONIC_FREE);
+    harmonic_set_source(&g_h, rf(0.85, n), rf(0.10, n));
     harmonic_set_k(&g_h, (hq30_t)llround(k * Q30));
 }
 
 static int cmd_bench(int argc, char **argv)
 {
-    int sizes[8] = { 64, 128, 256 }, ns = 3, quick = 0;
+    int sizes[8] = { 64, 128, 256 }, ns = 3, quick = 0, dump = 0, full = 0;
     for (int i = 0; i < argc; i++) {
         if (strcmp(argv[i], "--quick") == 0) {
             quick = 1;
+        } else if (strcmp(argv[i], "--full") == 0) {
+            full = 1;   /* k = 0.98 at every size (Jacobi needs ~15 min at 256) */
+        } else if (strcmp(argv[i], "--dump-map") == 0) {
+            dump = 1;   /* print the first size's map and stop (checks the generator) */
         } else if (strcmp(argv[i], "--sizes") == 0 && i + 1 < argc) {
             ns = 0;
             char *s = argv[++i];
             while (*s && ns < 8) {
                 char *end;
                 long v = strtol(s, &end, 10);
-                if (end == s || v < 4 || v > HARMONIC_MAX_DIM) {
-                    return bad_value("--sizes", argv[i], "comma-separated sizes in [4, 256]");
+                if (end == s || v < 8 || v > HARMONIC_MAX_DIM) {
+                    return bad_value("--sizes", argv[i], "comma-separated sizes in [8, 256]");
                 }
                 sizes[ns++] = (int)v;
                 s = *end == ',' ? end + 1 : end;
@@ -661,26 +677,46 @@ static int cmd_bench(int argc, char **argv)
         sizes[1] = 128;
         ns = 2;
     }
-    printf("harmonic bench: random-box maps (~20%% obstacles), k = 1 (Dirichlet), tol 1e-6, one run each\n");
-    printf("%-6s %-10s %10s %8s %12s %10s %14s\n", "size", "solver", "sweeps", "vcycles", "sweep_equiv", "seconds",
-           "speedup_vs_jac");
-    for (int s = 0; s < ns; s++) {
-        double tj = 0;
-        for (int sv = 0; sv < 3; sv++) {
-            bench_map(sizes[s], 7, 1.0);
-            harmonic_set_solver(&g_h, (harmonic_solver_t)sv);
-            harmonic_report_t rep;
-            double t0 = now_s();
-            harmonic_relax(&g_h, INT64_MAX / 4, &rep);
-            double t = now_s() - t0;
-            if (sv == 0) {
-                tj = t;
+    if (dump) {
+        bench_map(sizes[0], 1.0);
+        for (int r = 0; r < sizes[0]; r++) {
+            for (int c = 0; c < sizes[0]; c++) {
+                int i = r * sizes[0] + c;
+                harmonic_cell_t t = harmonic_get_cell(&g_h, r, c);
+                putchar(i == g_h.source ? 'S' : t == HARMONIC_OBSTACLE ? '#' : t == HARMONIC_GOAL ? 'G' : '.');
             }
-            double cells = (double)sizes[s] * sizes[s];
-            printf("%-6d %-10s %10d %8d %12.1f %10.4f %14.1f%s\n", sizes[s], harmonic_solver_name((harmonic_solver_t)sv),
-                   rep.sweeps, rep.vcycles, (double)rep.work / cells, t, t > 0 ? tj / t : 0.0,
-                   rep.converged ? "" : "  (not converged)");
-            fflush(stdout);
+            putchar('\n');
+        }
+        return 0;
+    }
+    printf("harmonic bench: maps/rooms_N layout, tol 1e-6 (residual), one run per line;\n"
+           "speedup = Jacobi seconds / solver seconds on the same map and k, measured in this run\n");
+    printf("%-5s %-5s %-10s %9s %8s %12s %10s %9s\n", "size", "k", "solver", "sweeps", "vcycles", "sweep_equiv",
+           "seconds", "speedup");
+    const double ks[2] = { 1.0, 0.98 };
+    for (int s = 0; s < ns; s++) {
+        for (int q = 0; q < 2; q++) {
+            if (q == 1 && !full && s > 0) {
+                continue;   /* k = 0.98 only at the first size unless --full */
+            }
+            double tj = 0;
+            for (int sv = 0; sv < 3; sv++) {
+                bench_map(sizes[s], ks[q]);
+                harmonic_set_solver(&g_h, (harmonic_solver_t)sv);
+                harmonic_report_t rep;
+                double t0 = now_s();
+                harmonic_relax(&g_h, INT64_MAX / 4, &rep);
+                double t = now_s() - t0;
+                if (sv == 0) {
+                    tj = t;
+                }
+                int nf = ks[q] < 1.0 ? 2 : 1;
+                double cells = (double)sizes[s] * sizes[s] * nf;
+                printf("%-5d %-5g %-10s %9d %8d %12.1f %10.4f %9.1f%s\n", sizes[s], ks[q],
+                       harmonic_solver_name((harmonic_solver_t)sv), rep.sweeps, rep.vcycles, (double)rep.work / cells,
+                       t, t > 0 ? tj / t : 0.0, rep.converged ? "" : "  (not converged)");
+                fflush(stdout);
+            }
         }
     }
     return 0;
