@@ -67,8 +67,10 @@
  *              weights and takes obstacles, goals, the source, Neumann faces
  *              and periodic wrap into account exactly at every level;
  *              red-black Gauss-Seidel smoothing, coarse correction scaled by
- *              7/4 (over-correction, Braess 1995). Convergence is guaranteed
- *              (symmetric smoother, A-orthogonal coarse correction).
+ *              the energy-minimising step (E.R)/(E^T A_c E), computed on the
+ *              coarse level. Convergence is guaranteed (symmetric smoother,
+ *              energy-non-increasing coarse correction). Weak on mazes (see
+ *              docs/harmonic.md).
  *
  * Anytime operation. harmonic_relax() takes a budget in cell visits (one
  * visit = one cell position of one field looked at by a sweep or a residual

@@ -22,9 +22,11 @@
  *
  * Cycle: nu1 red-black Gauss-Seidel sweeps, residual r = b - A v restricted by
  * summation (R = P^T), coarse correction from zero, prolongation scaled by
- * alpha = 7/4 (the piecewise-constant Galerkin correction is too short by
- * about a factor 2 for the Laplacian; over-correction as in Braess 1995),
- * nu2 sweeps in the reverse colour order (symmetric cycle). On the coarsest
+ * the energy-minimising step alpha = (E.R)/(E^T A_c E) in (0, 2] (the
+ * piecewise-constant correction is about a factor 2 short for smooth
+ * Dirichlet modes but exact for the near-constant Neumann mode, so a fixed
+ * over-correction such as Braess's 7/4 compounds over the levels and makes
+ * phi_N oscillate), nu2 sweeps in the reverse colour order (symmetric cycle). On the coarsest
  * level 24 Gauss-Seidel sweeps. The projection of the fine update onto [0, 1]
  * is the only non-linearity; it is inactive near the solution.
  *
