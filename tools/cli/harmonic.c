@@ -652,7 +652,7 @@ static int cmd_bench(int argc, char **argv)
         if (strcmp(argv[i], "--quick") == 0) {
             quick = 1;
         } else if (strcmp(argv[i], "--full") == 0) {
-            full = 1;   /* k = 0.98 at every size (Jacobi needs ~15 min at 256) */
+            full = 1;   /* k = 0.98 at every size (Jacobi needs ~5 min at 256) */
         } else if (strcmp(argv[i], "--dump-map") == 0) {
             dump = 1;   /* print the first size's map and stop (checks the generator) */
         } else if (strcmp(argv[i], "--sizes") == 0 && i + 1 < argc) {
