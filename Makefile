@@ -119,8 +119,11 @@ test: deps
 spy: all
 	tools/spy
 
+# Lockstep run vs a trivial responder (tools/bench), then the harmonic solvers vs Jacobi
+# (build/bin/harmonic bench); each a ratio against a reference measured in the same run.
 bench: all
 	$(PY) tools/bench
+	$(B)/bin/harmonic bench
 
 firmware-size: deps
 	@tools/firmware-size
