@@ -103,6 +103,7 @@ $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
 
 # --- the user's commands ---------------------------------------------------
 sim: all
+	@tools/lo-route --quiet
 	$(PY) tools/run $(SCENARIO) $(SET)
 
 unit: deps $(UNITS)
