@@ -130,8 +130,14 @@ static inline hq30_t hproject(harmonic_t *h, int64_t x)
     return (hq30_t)x;
 }
 
-/* One red-black SOR half sweep's cell update (omega in Q8.24); returns the
- * cell's residual before the update (Q1.30). */
+/* One red-black SOR half sweep's cell update (omega in Q8.24, >= 1); returns
+ * the cell's residual before the update (Q1.30). The step is the Gauss-Seidel
+ * step delta plus the over-relaxation excess (omega - 1) delta truncated
+ * toward zero: near the solution (|delta| < 1/(omega - 1) LSB) it is plain
+ * Gauss-Seidel. Rounding omega delta to nearest instead overshoots every
+ * 1-LSB correction by one LSB when omega >= 1.5 and makes limit cycles that
+ * floor the residual at ~9 LSB. The fixed points are those of the rounded
+ * mean either way (no bias). |delta (omega - 1)| < 2^30 * 2^24 = 2^54. */
 static inline hq30_t hsor_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32_t c, int32_t omega_q24)
 {
     int64_t s;
@@ -141,7 +147,9 @@ static inline hq30_t hsor_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32
     int64_t old = v[i];
     int64_t delta = hdiv_small(s, den) - old;
     if (delta != 0) {
-        v[i] = hproject(h, old + fix_rshift_round_s64(delta * omega_q24, 24));
+        int64_t ex = delta * (int64_t)(omega_q24 - (1 << 24));
+        ex = ex >= 0 ? ex >> 24 : -((-ex) >> 24);
+        v[i] = hproject(h, old + delta + ex);
     }
     return hres4(s - (int64_t)den * old);
 }

@@ -288,9 +288,9 @@ static void relax_1d_dirichlet_is_linear_all_solvers(void **state)
         assert_int_equal(harmonic_init(h, 1, n, HARMONIC_WRAP_Y), FIX_OK);
         harmonic_set_cell(h, 0, 0, HARMONIC_GOAL);
         set_k(h, 1.0);
-        solve(h, (harmonic_solver_t)s, s == HARMONIC_SOR ? 16 : tol);
+        solve(h, (harmonic_solver_t)s, tol);
         for (int32_t c = 0; c < n; c++) {
-            assert_near(phi_of(h, c), (double)c / n, s == HARMONIC_SOR ? 2 * bound : bound);
+            assert_near(phi_of(h, c), (double)c / n, bound);
         }
     }
 }
@@ -426,7 +426,7 @@ static void jacobi_sor_multigrid_agree(void **state)
             harmonic_t *h = &fx->h;
             random_map(h, n, n, 5 + (uint64_t)pass, HARMONIC_WRAP_X);
             set_k(h, k);
-            solve(h, (harmonic_solver_t)s, s == HARMONIC_SOR ? 16 : 2);
+            solve(h, (harmonic_solver_t)s, 2);
             for (int32_t i = 0; i < n * n; i++) {
                 keep[s][i] = harmonic_cell_phi(h, i);
             }
@@ -582,7 +582,7 @@ static void no_path_in_isolated_regions_is_exact(void **state)
             load_rows(h, problem_b, 16, 0);
             assert_int_equal(harmonic_set_source(h, 7, 14), FIX_OK);   /* start inside the pocket */
             set_k(h, ks[q]);
-            solve(h, (harmonic_solver_t)s, s == HARMONIC_SOR ? 16 : 4);
+            solve(h, (harmonic_solver_t)s, 4);
             int pocket = 0;
             for (int32_t r = 0; r < 16; r++) {
                 for (int32_t c = 0; c < 48; c++) {
@@ -752,6 +752,28 @@ static void incremental_obstacles_converge_to_fresh_solve(void **state)
                       harmonic_solver_name((harmonic_solver_t)s), mx, (long long)work_incr, (long long)fresh->work);
         assert_true(mx < 1e-6);
         assert_true(work_incr < fresh->work);
+    }
+}
+
+/* SOR reaches a residual of 1 LSB (the floor of a rounded mean) on random
+ * maps, every k and wrap, within 20 000 sweeps (measured at most 5 100 on
+ * maps/rooms_64.map). Rounding omega * delta to nearest made 1-LSB limit
+ * cycles (omega >= 1.5 turns a correction of 1 into 2) and floored the
+ * residual at about 9 LSB: this test then ran out of budget. */
+static void sor_reaches_a_one_lsb_residual(void **state)
+{
+    fixture_t *fx = *state;
+    const double ks[3] = { 1.0, 0.98, 0.0 };
+    const uint8_t wraps[3] = { 0, HARMONIC_WRAP_X, HARMONIC_WRAP_X | HARMONIC_WRAP_Y };
+    for (int q = 0; q < 3; q++) {
+        harmonic_t *h = &fx->h;
+        random_map(h, 40, 40, 500 + (uint64_t)q, wraps[q]);
+        set_k(h, ks[q]);
+        assert_int_equal(harmonic_set_solver(h, HARMONIC_SOR), FIX_OK);
+        assert_int_equal(harmonic_set_tol(h, 1), FIX_OK);
+        harmonic_report_t rep;
+        assert_true(harmonic_relax(h, (int64_t)40 * 40 * 2 * 20000, &rep));
+        assert_true(harmonic_residual(h) <= 1);
     }
 }
 
@@ -1026,6 +1048,7 @@ int main(void)
         cmocka_unit_test_setup(periodic_wrap_is_shift_equivariant, setup),
         cmocka_unit_test_setup(periodic_streamline_crosses_the_seam, setup),
         cmocka_unit_test_setup(incremental_obstacles_converge_to_fresh_solve, setup),
+        cmocka_unit_test_setup(sor_reaches_a_one_lsb_residual, setup),
         cmocka_unit_test_setup(relax_never_exceeds_the_budget, setup),
         cmocka_unit_test_setup(saturation_never_happens_on_legal_inputs, setup),
         cmocka_unit_test_setup(precision_k1_loses_gradient_in_corridor_blend_keeps_it, setup),
