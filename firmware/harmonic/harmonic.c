@@ -361,12 +361,33 @@ static hq30_t jacobi_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32_t c)
     return hres4(s - (int64_t)den * old);
 }
 
-static hq30_t check_cell(harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c)
+static hq30_t check_cell(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c)
 {
     int64_t s;
     int32_t den;
     hrow(h, f, v, r, c, &s, &den);
     return hres4(s - (int64_t)den * v[r * h->cols + c]);
+}
+
+/* Exact residual of the relaxed fields (one full pass per field). */
+static hq30_t residual_pass(const harmonic_t *h)
+{
+    hq30_t res = 0;
+    for (int f = 0; f < 2; f++) {
+        if ((hfields(h) & (1u << f)) == 0u) {
+            continue;
+        }
+        const hq30_t *v = hfield_c(h, f);
+        for (int32_t r = 0; r < h->rows; r++) {
+            for (int32_t c = 0; c < h->cols; c++) {
+                if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
+                    hq30_t x = check_cell(h, f, v, r, c);
+                    res = x > res ? x : res;
+                }
+            }
+        }
+    }
+    return res;
 }
 
 /* Advance the cursor after finishing a row. */
@@ -495,22 +516,8 @@ int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep)
                 }
                 h->vcycles++;
                 /* exact residual of the result (the check pass is part of the cost) */
-                hq30_t res = 0;
-                for (int f = 0; f < 2; f++) {
-                    if ((hfields(h) & (1u << f)) == 0u) {
-                        continue;
-                    }
-                    const hq30_t *v = hfield_c(h, f);
-                    for (int32_t r = 0; r < h->rows; r++) {
-                        for (int32_t c = 0; c < h->cols; c++) {
-                            if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
-                                hq30_t x = check_cell(h, f, v, r, c);
-                                res = x > res ? x : res;
-                            }
-                        }
-                    }
-                    spent += (int64_t)h->rows * h->cols;
-                }
+                hq30_t res = residual_pass(h);
+                spent += (int64_t)h->rows * h->cols * hnfields(h);
                 h->checks++;
                 h->residual = res;
                 if (res <= h->tol) {
@@ -542,22 +549,7 @@ hq30_t harmonic_residual(harmonic_t *h)
     if (h->topo_dirty) {
         harmonic_label(h);
     }
-    hq30_t res = 0;
-    for (int f = 0; f < 2; f++) {
-        if ((hfields(h) & (1u << f)) == 0u) {
-            continue;
-        }
-        const hq30_t *v = hfield_c(h, f);
-        for (int32_t r = 0; r < h->rows; r++) {
-            for (int32_t c = 0; c < h->cols; c++) {
-                if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
-                    hq30_t x = check_cell(h, f, v, r, c);
-                    res = x > res ? x : res;
-                }
-            }
-        }
-    }
-    return res;
+    return residual_pass(h);
 }
 
 const char *harmonic_status_name(harmonic_status_t s)

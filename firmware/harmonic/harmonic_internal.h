@@ -63,6 +63,12 @@ static inline unsigned hfields(const harmonic_t *h)
     return (h->k > 0 ? 1u : 0u) | (h->k < HQ30_ONE ? 2u : 0u);
 }
 
+/* How many fields the blend needs (1 or 2). */
+static inline int32_t hnfields(const harmonic_t *h)
+{
+    return (h->k > 0 ? 1 : 0) + (h->k < HQ30_ONE ? 1 : 0);
+}
+
 static inline hq30_t *hfield(harmonic_t *h, int f) { return f == HFIELD_D ? h->phi_d : h->phi_n; }
 static inline const hq30_t *hfield_c(const harmonic_t *h, int f) { return f == HFIELD_D ? h->phi_d : h->phi_n; }
 

@@ -22,7 +22,7 @@
  *
  * Cycle: nu1 red-black Gauss-Seidel sweeps, residual r = b - A v restricted by
  * summation (R = P^T), coarse correction from zero, prolongation scaled by
- * the energy-minimising step alpha = (E.R)/(E^T A_c E) in (0, 2] (the
+ * the energy-minimising step alpha = (E.R)/(E^T A_c E) in [0, 2] (the
  * piecewise-constant correction is about a factor 2 short for smooth
  * Dirichlet modes but exact for the near-constant Neumann mode, so a fixed
  * over-correction such as Braess's 7/4 compounds over the levels and makes
@@ -203,9 +203,7 @@ void harmonic_mg_build(harmonic_t *h)
             lv[l].unknowns[f] = n;
         }
     }
-    unsigned m = hfields(h);
-    int nf = (int)(m & 1u) + (int)((m >> 1) & 1u);
-    h->mg_cost = harmonic_mg_cycle_cost(h) * nf;
+    h->mg_cost = harmonic_mg_cycle_cost(h) * hnfields(h);
     h->mg_dirty = 0;
 }
 
@@ -283,7 +281,8 @@ static int bitlen(uint64_t x)
 
 /* Energy-minimising step for the coarse correction E of level l (its
  * right-hand side R still in mg_r): alpha = (E . R) / (E^T A_l E), which is
- * (P E . r) / (P E . A P E) on the finer level, in Q16, clamped to (0, 2].
+ * (P E . r) / (P E . A P E) on the finer level, in Q16, clamped to (0, 2];
+ * 0 (no correction) when E . R <= 0, where any positive step raises the energy.
  * The sums are formed on copies scaled down to |E| <= 2^21, |R| <= 2^25 so
  * that each sum stays below 2^62 (cells_l * |E| * (|R| or 2 diag_max |E|),
  * cells_l * 4^(l+1) <= 4 * 2^16 for a 256 x 256 grid). */
@@ -322,8 +321,11 @@ static int64_t step_q16(harmonic_t *h, int f, int l)
             den += es * ((int64_t)diag[I] * es - ns);
         }
     }
-    if (num <= 0 || den <= 0) {
-        return 1 << 16;
+    if (num <= 0) {
+        return 0;   /* E does not descend (E.R <= 0): skip the correction */
+    }
+    if (den <= 0) {
+        return 1 << 16;   /* only round-off can make E^T A E <= 0 */
     }
     /* alpha = num / den * 2^(sr - se), in Q16: mantissas < 2^31, then one
      * division of (nm << 31) / dm and a shift by the exponent. */
