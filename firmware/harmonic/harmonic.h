@@ -141,7 +141,7 @@ typedef enum {
     HARMONIC_IN_OBSTACLE,  /* the point's cell is an obstacle */
     HARMONIC_AT_GOAL,      /* the point's cell is a goal (streamline: reached) */
     HARMONIC_OUTSIDE,      /* beyond a bounded axis */
-    HARMONIC_STALLED,      /* streamline: grad phi = 0 or phi does not decrease (round-off plateau) */
+    HARMONIC_STALLED,      /* streamline: no step and no neighbour cell lowers phi (a flat plateau) */
     HARMONIC_MAX_STEPS     /* streamline: step limit reached */
 } harmonic_status_t;
 
@@ -271,11 +271,14 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
  * points (y, x pairs, q16; capacity pts_cap points; n_pts counts all).
  * length = arc length in q16 cells. Returns AT_GOAL when a goal cell is
  * entered, NO_PATH, IN_OBSTACLE/OUTSIDE (start not free), STALLED or
- * MAX_STEPS. Never steps into an obstacle cell. Each step goes along -grad
- * phi (sliding along a wall, halving the step) and must lower phi; if none
- * does (the interpolated gradient next to an obstacle corner can point
- * uphill), the streamline moves to the lowest neighbouring cell centre below
- * phi; if there is none it has reached a round-off plateau: STALLED. */
+ * MAX_STEPS. Never steps into an obstacle cell, nor diagonally past one
+ * (two obstacles meeting at a corner close the grid, as in the labelling).
+ * Each step goes along -grad phi (else along one axis at the full step:
+ * sliding along a wall; then halving the step, down to 1/8) and must lower
+ * phi; if none does (the interpolated gradient next to an obstacle corner
+ * can point uphill; grad phi = 0 at a saddle), the streamline moves to the
+ * lowest neighbouring cell centre below phi; if there is none it is on a
+ * flat plateau: STALLED. phi strictly decreases along the points. */
 typedef struct {
     uint32_t *cells; int32_t cap; int32_t n_cells;
     q16_t *pts; int32_t pts_cap; int32_t n_pts;

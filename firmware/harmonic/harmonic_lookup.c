@@ -10,8 +10,10 @@
  *
  * Interpolation at (y, x): bilinear over the four surrounding cell centres,
  * using only corners that are not obstacles, lie inside bounded axes, and
- * belong to the same kind of component (reached or not) as the nearest cell;
- * the weights are renormalised over the corners used. The nearest cell
+ * belong to the same kind of component (reached or not) as the nearest cell,
+ * and not the corner opposite the nearest one when both side corners are
+ * unusable (two obstacles meeting at a corner close the grid there); the
+ * weights are renormalised over the corners used. The nearest cell
  * (round(y), round(x)) carries weight >= 1/4, so the sum is never 0.
  *
  * Scaling and overflow: weights are Q0.16 (<= 2^16), values and gradients
@@ -98,17 +100,29 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
     }
     int32_t y0 = floor_q16(y), x0 = floor_q16(x);
     int64_t fy = (int64_t)y - (int64_t)y0 * 65536, fx = (int64_t)x - (int64_t)x0 * 65536;
+    /* corner q = (row bit << 1) | column bit; usable if inside, not an
+     * obstacle, in a goal component */
+    int use[4];
+    for (int q = 0; q < 4; q++) {
+        int32_t ry = axis_cell(y0 + (q >> 1), h->rows, wy);
+        int32_t rx = axis_cell(x0 + (q & 1), h->cols, wx);
+        uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
+        use[q] = hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u;
+    }
+    /* the corner opposite the nearest one is dropped when both side corners
+     * are obstacles: the grid is closed there (4-connected), and mixing in
+     * the far side's values would pull the streamline into the gap */
+    int qn = (ny != axis_cell(y0, h->rows, wy) ? 2 : 0) | (nx != axis_cell(x0, h->cols, wx) ? 1 : 0);
+    if (!use[qn ^ 1] && !use[qn ^ 2]) {
+        use[qn ^ 3] = 0;
+    }
     int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
     for (int q = 0; q < 4; q++) {
         int32_t ry = axis_cell(y0 + (q >> 1), h->rows, wy);
         int32_t rx = axis_cell(x0 + (q & 1), h->cols, wx);
         int64_t w = ((q >> 1) ? fy : 65536 - fy) * ((q & 1) ? fx : 65536 - fx);
         w = (w + 32768) >> 16;
-        if (ry < 0 || rx < 0 || w == 0) {
-            continue;
-        }
-        uint8_t cc = h->cell[ry * h->cols + rx];
-        if (hcell_type(cc) == HARMONIC_OBSTACLE || (cc & HCELL_REACHED) == 0u) {
+        if (!use[q] || w == 0) {
             continue;
         }
         hq30_t val, g[2];
@@ -169,6 +183,24 @@ static uint32_t nearest_cell(const harmonic_t *h, q16_t y, q16_t x)
     return (uint32_t)(ny * h->cols + nx);
 }
 
+/* 1 if the move from the cell nearest (y, x) to the cell nearest (ny, nx)
+ * is diagonal and one of the two side cells is an obstacle: the move would
+ * pass through that obstacle's corner (two obstacles meeting at a corner
+ * close the gap, as in the 4-connected labelling). */
+static int cuts_corner(const harmonic_t *h, q16_t y, q16_t x, q16_t ny, q16_t nx)
+{
+    uint32_t a = nearest_cell(h, y, x), b = nearest_cell(h, ny, nx);
+    int32_t ar = (int32_t)a / h->cols, ac = (int32_t)a % h->cols;
+    int32_t br = (int32_t)b / h->cols, bc = (int32_t)b % h->cols;
+    if (ar == br || ac == bc) {
+        return 0;
+    }
+    return hcell_type(h->cell[br * h->cols + ac]) == HARMONIC_OBSTACLE ||
+           hcell_type(h->cell[ar * h->cols + bc]) == HARMONIC_OBSTACLE;
+}
+
+static int64_t sgn_q16(int64_t v) { return v > 0 ? 65536 : v < 0 ? -65536 : 0; }
+
 harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q16_t step,
                                       int32_t max_steps, harmonic_path_t *path)
 {
@@ -193,18 +225,17 @@ harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q
     int64_t len = 0;
     for (int32_t n = 0; n < max_steps; n++) {
         uint64_t g2 = (uint64_t)((int64_t)g[0] * g[0]) + (uint64_t)((int64_t)g[1] * g[1]);
-        int64_t mag = (int64_t)fix_isqrt_u64(g2);   /* Q1.30 */
-        if (mag == 0) {
-            path->length = (q16_t)len;
-            return HARMONIC_STALLED;
-        }
+        int64_t mag = (int64_t)fix_isqrt_u64(g2);   /* Q1.30; 0 at a saddle too: the fallback below */
         /* unit descent direction, q16 */
-        int64_t dy = -(((int64_t)g[0] * 65536) / mag), dx = -(((int64_t)g[1] * 65536) / mag);
+        int64_t dy = mag > 0 ? -(((int64_t)g[0] * 65536) / mag) : 0;
+        int64_t dx = mag > 0 ? -(((int64_t)g[1] * 65536) / mag) : 0;
         int moved = 0;
-        for (int halve = 0; halve < 4 && !moved; halve++) {
+        for (int halve = 0; halve < 4 && !moved && mag > 0; halve++) {
             int64_t s = (int64_t)step >> halve;
-            /* full direction, then the two axis components (sliding along a wall) */
-            int64_t cand[3][2] = { { dy, dx }, { dy, 0 }, { 0, dx } };
+            /* full direction, then the two axis directions (sliding along a
+             * wall at the full step: a slide by the bare component could
+             * crawl by a few q16 units per step, lowering phi by an LSB) */
+            int64_t cand[3][2] = { { dy, dx }, { sgn_q16(dy), 0 }, { 0, sgn_q16(dx) } };
             int order[3] = { 0, 1, 2 };
             if ((dx < 0 ? -dx : dx) > (dy < 0 ? -dy : dy)) {
                 order[1] = 2;
@@ -222,8 +253,8 @@ harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q
                 if (ns != HARMONIC_OK && ns != HARMONIC_AT_GOAL) {
                     continue;
                 }
-                if (ns == HARMONIC_OK && nphi >= phi) {
-                    continue;   /* no descent: round-off plateau or overshoot */
+                if ((ns == HARMONIC_OK && nphi >= phi) || cuts_corner(h, y, x, ny, nx)) {
+                    continue;   /* no descent (round-off plateau or overshoot), or a corner */
                 }
                 int64_t ml = (int64_t)fix_isqrt_u64((uint64_t)(cy * cy + cx * cx)); /* q16 */
                 len += (s * ml) >> 16;
@@ -243,7 +274,7 @@ harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q
         }
         if (!moved) {
             /* No gradient step descends (the interpolated gradient near an
-             * obstacle corner can point uphill): move to the lowest
+             * obstacle corner can point uphill, or is 0 at a saddle): move to the lowest
              * neighbouring cell centre below phi, diagonals only when both
              * side cells are free. None: a true plateau, STALLED. */
             int32_t best = -1;
@@ -259,13 +290,10 @@ harmonic_status_t harmonic_streamline(const harmonic_t *h, q16_t y0, q16_t x0, q
                     if (hcell_type(h->cell[ry * h->cols + rx]) == HARMONIC_OBSTACLE) {
                         continue;
                     }
-                    if (oy_ != 0 && dxx != 0) {
-                        int32_t ay = axis_cell(cy + oy_, h->rows, wy), ax = axis_cell(cx + dxx, h->cols, wx);
-                        int32_t oy = axis_cell(cy, h->rows, wy), ox = axis_cell(cx, h->cols, wx);
-                        if (hcell_type(h->cell[ay * h->cols + ox]) == HARMONIC_OBSTACLE ||
-                            hcell_type(h->cell[oy * h->cols + ax]) == HARMONIC_OBSTACLE) {
-                            continue;
-                        }
+                    int32_t oy = axis_cell(cy, h->rows, wy), ox = axis_cell(cx, h->cols, wx);
+                    if (oy_ != 0 && dxx != 0 && (hcell_type(h->cell[ry * h->cols + ox]) == HARMONIC_OBSTACLE ||
+                                                 hcell_type(h->cell[oy * h->cols + rx]) == HARMONIC_OBSTACLE)) {
+                        continue;
                     }
                     hq30_t v = harmonic_cell_phi(h, ry * h->cols + rx);
                     if (v < bphi) {

@@ -997,6 +997,65 @@ static void streamlines_descend_to_a_goal_and_avoid_obstacles(void **state)
     assert_int_equal(reached, tried);
 }
 
+/* A wall of cells that touch only at their corners (an anti-diagonal
+ * staircase) is closed for the 4-connected grid: no streamline may step
+ * diagonally between two cells one of which is an obstacle (before the fix:
+ * 330 such steps), nor be pulled into the gap by values interpolated across
+ * it. Starts from every free cell behind the wall, k = 1, 0.98, 0: all reach
+ * the goal but the k = 0 starts on the symmetry diagonal (see below). */
+static void streamlines_do_not_cut_obstacle_corners(void **state)
+{
+    fixture_t *fx = *state;
+    harmonic_t *h = &fx->h;
+    enum { N = 24 };
+    const double ks[3] = { 1.0, 0.98, 0.0 };
+    int cuts = 0, starts = 0, reached = 0, ridge = 0;
+    for (int q = 0; q < 3; q++) {
+        assert_int_equal(harmonic_init(h, N, N, 0), FIX_OK);
+        for (int32_t r = 3; r <= 20; r++) {
+            harmonic_set_cell(h, r, N - 1 - r, HARMONIC_OBSTACLE);
+        }
+        harmonic_set_cell(h, 1, 1, HARMONIC_GOAL);
+        assert_int_equal(harmonic_set_source(h, N - 2, N - 2), FIX_OK);
+        set_k(h, ks[q]);
+        solve(h, HARMONIC_MULTIGRID, 2);
+        for (int32_t r = 0; r < N; r++) {
+            for (int32_t c = N - r; c < N; c++) {
+                if (harmonic_get_cell(h, r, c) != HARMONIC_FREE) {
+                    continue;
+                }
+                harmonic_path_t path = { fx->cells, 4096, 0, NULL, 0, 0, 0, 0 };
+                harmonic_status_t st = harmonic_streamline(h, r << 16, c << 16, 1 << 14, 20000, &path);
+                starts++;
+                if (st == HARMONIC_AT_GOAL) {
+                    reached++;
+                } else {
+                    /* only on the symmetry diagonal at k = 0: the Neumann
+                     * streamline runs head-on into the wall's middle, a
+                     * stagnation point where the cell's two free neighbours
+                     * are mirror images and phi_N is exactly flat */
+                    assert_int_equal(st, HARMONIC_STALLED);
+                    assert_true(ks[q] == 0.0 && r == c);
+                    ridge++;
+                }
+                for (int32_t p = 1; p < path.n_cells && p < 4096; p++) {
+                    int32_t r0 = (int32_t)path.cells[p - 1] / N, c0 = (int32_t)path.cells[p - 1] % N;
+                    int32_t r1 = (int32_t)path.cells[p] / N, c1 = (int32_t)path.cells[p] % N;
+                    if (r0 != r1 && c0 != c1 &&
+                        (harmonic_get_cell(h, r1, c0) == HARMONIC_OBSTACLE ||
+                         harmonic_get_cell(h, r0, c1) == HARMONIC_OBSTACLE)) {
+                        cuts++;
+                    }
+                }
+            }
+        }
+    }
+    print_message("staircase wall: %d starts, %d reached the goal, %d stalled on the k = 0 ridge, %d corner cuts\n",
+                  starts, reached, ridge, cuts);
+    assert_int_equal(cuts, 0);
+    assert_true(ridge <= 12);   /* (12, 12) ... (23, 23) */
+}
+
 /* Parameter checks: nothing changes on refusal. */
 static void setters_reject_out_of_range_values(void **state)
 {
@@ -1054,6 +1113,7 @@ int main(void)
         cmocka_unit_test_setup(precision_k1_loses_gradient_in_corridor_blend_keeps_it, setup),
         cmocka_unit_test_setup(sample_interpolates_cell_values_and_central_differences, setup),
         cmocka_unit_test_setup(streamlines_descend_to_a_goal_and_avoid_obstacles, setup),
+        cmocka_unit_test_setup(streamlines_do_not_cut_obstacle_corners, setup),
         cmocka_unit_test_setup(setters_reject_out_of_range_values, setup),
     };
     return cmocka_run_group_tests_name("harmonic", tests, NULL, NULL);
