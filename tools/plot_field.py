@@ -89,7 +89,11 @@ def main(argv):
     ax.set_ylim(rows - 0.5, -0.5)
     ax.set_aspect("equal")
     fig.tight_layout()
-    fig.savefig(argv[2])
+    try:
+        fig.savefig(argv[2])
+    except OSError as e:
+        print(f"plot_field.py: cannot write {argv[2]}: {e.strerror or e}", file=sys.stderr)
+        return 2
     return 0
 
 

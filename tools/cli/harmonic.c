@@ -29,6 +29,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -92,6 +93,23 @@ static int parse_double(const char *s, double *out)
     }
     *out = v;
     return 1;
+}
+
+/* A JSON string literal of s (quotes, backslashes and control bytes escaped). */
+static void json_str(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s != '\0'; s++) {
+        unsigned char ch = (unsigned char)*s;
+        if (ch == '"' || ch == '\\') {
+            fprintf(f, "\\%c", ch);
+        } else if (ch < 0x20) {
+            fprintf(f, "\\u%04x", ch);
+        } else {
+            fputc(ch, f);
+        }
+    }
+    fputc('"', f);
 }
 
 /* --- map ------------------------------------------------------------------ */
@@ -352,8 +370,10 @@ static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, 
         return EXIT_BADINPUT;
     }
     FILE *f = fdopen(fd, "w");
-    fprintf(f, "{\"rows\":%d,\"cols\":%d,\"k\":%.6g,\"solver\":\"%s\",\"map\":\"%s\",\"wrap\":%u,", h->rows, h->cols,
-            o->k, harmonic_solver_name(o->solver), o->map, (unsigned)h->wrap);
+    fprintf(f, "{\"rows\":%d,\"cols\":%d,\"k\":%.6g,\"solver\":\"%s\",\"wrap\":%u,\"map\":", h->rows, h->cols, o->k,
+            harmonic_solver_name(o->solver), (unsigned)h->wrap);
+    json_str(f, o->map);
+    fputc(',', f);
     fprintf(f, "\"cells\":[");
     for (int i = 0; i < h->rows * h->cols; i++) {
         int t = (int)harmonic_get_cell(h, i / h->cols, i % h->cols);
@@ -397,12 +417,25 @@ static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, 
     }
     fprintf(f, "}\n");
     fclose(f);
-    char cmd[16384];
-    snprintf(cmd, sizeof cmd, "'%s/.venv/bin/python' '%s/tools/plot_field.py' '%s' '%s'", repo, repo, tmpl, o->png);
-    int rc = system(cmd);
+    /* exec, not system(): no shell, so any file name is passed as it is */
+    char py[4200], script[4200];
+    snprintf(py, sizeof py, "%s/.venv/bin/python", repo);
+    snprintf(script, sizeof script, "%s/tools/plot_field.py", repo);
+    int status = -1;
+    fflush(NULL);
+    pid_t pid = fork();
+    if (pid == 0) {
+        char *const args[] = { py, script, tmpl, (char *)o->png, NULL };
+        execv(py, args);
+        _exit(127);
+    }
+    if (pid > 0) {
+        while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+        }
+    }
     unlink(tmpl);
-    if (rc != 0) {
-        fprintf(stderr, "harmonic: plotting failed (%s)\n", cmd);
+    if (pid < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+        fprintf(stderr, "harmonic: plotting failed (%s %s %s %s)\n", py, script, tmpl, o->png);
         return EXIT_BADINPUT;
     }
     return 0;
@@ -523,9 +556,16 @@ static int cmd_solve(int argc, char **argv)
     int conv = harmonic_relax(h, budget, &rep);
     double secs = now_s() - t0;
     double sweq = (double)rep.work / (cells * nf);
+    /* the exact residual now (rep.residual is that of the last check pass,
+     * which a run stopped by --max-sweeps may never have reached) */
+    double resid = harmonic_residual(h) / Q30;
     if (!conv) {
         fprintf(stderr, "harmonic: not converged after %.0f sweep equivalents (residual %.3g > tol %.3g); "
-                "raise --max-sweeps or use --solver multigrid\n", sweq, rep.residual / Q30, o.tol);
+                "raise --max-sweeps or use --solver multigrid\n", sweq, resid, o.tol);
+    }
+    if (mi.sr < 0 && kq < HQ30_ONE && mi.ngoals > 0) {
+        fprintf(stderr, "harmonic: note: the map has no S, so the Neumann field has no source and is 0 "
+                "wherever a goal is reachable: phi = k phi_D%s\n", kq == 0 ? " = 0 (no gradient at k = 0)" : "");
     }
 
     /* start: lookup and streamline */
@@ -557,8 +597,10 @@ static int cmd_solve(int argc, char **argv)
 
     const char *wrapname = o.wrap == 0 ? "" : o.wrap == HARMONIC_WRAP_X ? "x" : o.wrap == HARMONIC_WRAP_Y ? "y" : "xy";
     if (o.json) {
-        printf("{\"map\":\"%s\",\"rows\":%d,\"cols\":%d,\"periodic\":\"%s\",\"solver\":\"%s\",\"k\":%.6g,\"tol\":%.6g,",
-               o.map, mi.rows, mi.cols, wrapname, harmonic_solver_name(o.solver), kq / Q30, o.tol);
+        printf("{\"map\":");
+        json_str(stdout, o.map);
+        printf(",\"rows\":%d,\"cols\":%d,\"periodic\":\"%s\",\"solver\":\"%s\",\"k\":%.6g,\"tol\":%.6g,", mi.rows,
+               mi.cols, wrapname, harmonic_solver_name(o.solver), kq / Q30, o.tol);
         if (o.solver == HARMONIC_MULTIGRID) {
             printf("\"sweeps\":%.2f,\"vcycles\":%d,", sweq, rep.vcycles);
         } else {
@@ -566,7 +608,7 @@ static int cmd_solve(int argc, char **argv)
         }
         printf("\"sweep_equivalent\":%.2f,\"work\":%lld,\"residual\":%.6g,\"converged\":%s,\"seconds\":%.6f,"
                "\"saturations\":%u,\"clamps\":%lld,\"goals\":%d",
-               sweq, (long long)rep.work, rep.residual / Q30, conv ? "true" : "false", secs, h->sat.count,
+               sweq, (long long)rep.work, resid, conv ? "true" : "false", secs, h->sat.count,
                (long long)h->clamps, mi.ngoals);
         if (mi.sr >= 0) {
             printf(",\"start\":[%d,%d],\"start_phi\":%.12g,\"start_grad\":[%.6e,%.6e],\"no_path\":%s,"
@@ -589,7 +631,7 @@ static int cmd_solve(int argc, char **argv)
         } else {
             printf("%d sweeps", rep.sweeps);
         }
-        printf(", residual %.3g, %.4f s\n", rep.residual / Q30, secs);
+        printf(", residual %.3g, %.4f s\n", resid, secs);
         if (mi.sr >= 0) {
             if (no_path) {
                 printf("start (%d, %d): NO_PATH (its component holds no goal: phi = 1, grad = 0)\n", mi.sr, mi.sc);
