@@ -59,8 +59,10 @@
  *              effective domain, so this omega is on the safe (large) side.
  *              phi_N uses sigma / 2: with Dirichlet data only at the goals and
  *              the source its slowest mode is a quarter wave, as in a grid
- *              twice as long (measured on maps/rooms_128.map: 1198 sweeps
- *              instead of 2862 with the Dirichlet omega).
+ *              twice as long (measured on maps/rooms_128.map, k = 0: 1478
+ *              sweeps instead of 2861 with the Dirichlet omega). The
+ *              over-relaxation excess is truncated toward zero, so SOR
+ *              reaches a 1-LSB residual like Jacobi (harmonic_internal.h).
  *   MULTIGRID  V-cycles of an aggregation multigrid: 2 x 2 aggregates,
  *              piecewise-constant transfer and the Galerkin coarse operator
  *              P^T A P, which is again a 5-point stencil with small integer
@@ -74,7 +76,12 @@
  *
  * Anytime operation. harmonic_relax() takes a budget in cell visits (one
  * visit = one cell position of one field looked at by a sweep or a residual
- * pass) and never spends more. Jacobi and SOR resume mid-sweep at the next
+ * pass) and never spends more on relaxation. Not counted: after a topology
+ * change (set_cell, set_source) the call first re-labels the components
+ * (raster passes until nothing changes: measured 0.8 sweep-times on
+ * maps/rooms_256.map, 3.6 on the 15-leg maps/maze.map; about one pass per
+ * corridor turn in the worst case) and, for multigrid, rebuilds the coarse
+ * operators (about 1 sweep-time). Jacobi and SOR resume mid-sweep at the next
  * call. A multigrid V-cycle is atomic: it runs only if its whole cost fits the
  * remaining budget; a smaller remainder is spent on red-black SOR visits, so a
  * tick budget below one V-cycle still converges (at SOR speed). Setting cells
