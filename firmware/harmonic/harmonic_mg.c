@@ -68,16 +68,22 @@ static inline int32_t parent(const harmonic_t *h, int l, int32_t r, int32_t c)
     return p->off + (r >> 1) * p->cols + (c >> 1);
 }
 
+/* Operator of field f on coarse level l to zero. */
+static void clear_ops(harmonic_t *h, int f, int l)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    for (int32_t i = lv->off; i < lv->off + lv->rows * lv->cols; i++) {
+        h->mg_diag[f][i] = 0;
+        h->mg_we[f][i] = 0;
+        h->mg_ws[f][i] = 0;
+    }
+}
+
 static void build_level1(harmonic_t *h, int f)
 {
-    const harmonic_level_t *L1 = &h->mg_level[1];
     int32_t *diag = h->mg_diag[f];
     uint16_t *we = h->mg_we[f], *ws = h->mg_ws[f];
-    for (int32_t i = L1->off; i < L1->off + L1->rows * L1->cols; i++) {
-        diag[i] = 0;
-        we[i] = 0;
-        ws[i] = 0;
-    }
+    clear_ops(h, f, 1);
     for (int32_t r = 0; r < h->rows; r++) {
         for (int32_t c = 0; c < h->cols; c++) {
             int32_t i = r * h->cols + c;
@@ -120,14 +126,10 @@ static void build_level1(harmonic_t *h, int f)
 
 static void build_coarser(harmonic_t *h, int f, int l)
 {
-    const harmonic_level_t *Ll = &h->mg_level[l], *Lp = &h->mg_level[l + 1];
+    const harmonic_level_t *Ll = &h->mg_level[l];
     int32_t *diag = h->mg_diag[f];
     uint16_t *we = h->mg_we[f], *ws = h->mg_ws[f];
-    for (int32_t i = Lp->off; i < Lp->off + Lp->rows * Lp->cols; i++) {
-        diag[i] = 0;
-        we[i] = 0;
-        ws[i] = 0;
-    }
+    clear_ops(h, f, l + 1);
     for (int32_t r = 0; r < Ll->rows; r++) {
         for (int32_t c = 0; c < Ll->cols; c++) {
             int32_t I = Ll->off + r * Ll->cols + c;
