@@ -15,6 +15,7 @@ over the free cells, so the flat Dirichlet regions still show contours),
 streamlines thin, the path from S thick red.
 """
 import json
+import os
 import sys
 
 import matplotlib
@@ -90,6 +91,9 @@ def main(argv):
     ax.set_aspect("equal")
     fig.tight_layout()
     try:
+        parent = os.path.dirname(argv[2])
+        if parent:
+            os.makedirs(parent, exist_ok=True)   # like tools/run: the output folder is made
         fig.savefig(argv[2])
     except OSError as e:
         print(f"plot_field.py: cannot write {argv[2]}: {e.strerror or e}", file=sys.stderr)
