@@ -49,7 +49,7 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
-.PHONY: all deps sim test unit integration spy bench firmware-size clean gen
+.PHONY: all deps sim test unit integration integration-san spy bench firmware-size clean gen
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
 
 deps:
@@ -111,6 +111,12 @@ unit: deps $(UNITS)
 
 integration: all
 	$(PY) -m unittest discover -s tests/integration -p 'test_*.py' -v
+
+# The integration tests again with the ASan+UBSan builds of sim and firmware (.ci/run).
+integration-san: all
+	@$(MAKE) --no-print-directory SAN=1 build/san/bin/sim build/san/bin/firmware
+	HC_SIM_BIN=build/san/bin/sim HC_FIRMWARE_BIN=build/san/bin/firmware \
+	  $(PY) -m unittest discover -s tests/integration -p 'test_*.py'
 
 test: deps
 	@$(MAKE) --no-print-directory unit
