@@ -17,13 +17,12 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "harmonic/harmonic_cspace.h"
 
 #define PI 3.14159265358979323846
-#define LSB (1.0 / 65536.0)
 
-static q16_t q(double x) { return (q16_t)llround(x * 65536.0); }
-static double d(q16_t x) { return (double)x / 65536.0; }
 
 typedef struct {
     harmonic_t h;

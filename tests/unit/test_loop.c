@@ -13,32 +13,17 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "loop/loop.h"
 
 /* Tolerances (stated once, used below). */
 #define PI_D 3.14159265358979323846
-#define LSB (1.0 / 65536.0)
 #define TOL_TAU_NM 2e-3        /* N m: eq. (29) / brake vs double, few-LSB products of gains ~1e3 */
 #define TOL_REF_RAD 1e-4       /* rad: reference vs the double min-jerk formula */
 #define TOL_CFG (2.0 * LSB)    /* default config values vs their double definitions */
 #define TOL_CLOSED_RAD 0.01    /* rad: worst tracking error of the closed loop */
 
-#define assert_near(a, b, tol)                                                            \
-    do {                                                                                  \
-        const double a_ = (a), b_ = (b), t_ = (tol);                                      \
-        if (!(fabs(a_ - b_) <= t_))                                                       \
-            fail_msg("%s = %.17g, expected %.17g +- %.3g", #a, a_, b_, t_);               \
-    } while (0)
-
-static q16_t q(double x)
-{
-    return (q16_t)lround(x * 65536.0);
-}
-
-static double d(q16_t x)
-{
-    return (double)x / 65536.0;
-}
 
 typedef struct {
     loop_config_t cfg;

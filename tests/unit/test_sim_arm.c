@@ -11,6 +11,8 @@
 
 #include <cmocka.h>
 
+#include "unit_util.h"
+
 #include "../../sim/sim_arm.h"
 
 /* Tolerances (stated once, used below). */
@@ -20,13 +22,6 @@
 #define TOL_WRENCH_REST 1e-6 /* N, N m: sensor at rest, no torque */
 #define TOL_WRENCH_INERTIAL 1e-3 /* N: sensor force vs -m_tool a_tool while accelerating */
 
-/* cmocka 1.1's assert_float_equal compares in float: compare in double, print both values. */
-#define assert_near(a, b, tol)                                                                \
-    do {                                                                                  \
-        const double a_ = (a), b_ = (b), t_ = (tol);                                      \
-        if (!(fabs(a_ - b_) <= t_))                                                       \
-            fail_msg("%s = %.17g, expected %.17g +- %.3g", #a, a_, b_, t_);               \
-    } while (0)
 
 typedef struct {
     sim_arm_config_t cfg;
