@@ -42,6 +42,18 @@ class RunLog:
         return fin[-1] if fin else None
 
 
+# Fields of the per-tick messages kept as columns (plus t_log, the recorder's time stamp).
+STATE_FIELDS = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint')
+COMMAND_FIELDS = ('seq', 'state_seq', 'utime', 'tau', 'theta_d', 'theta_dot_d', 'mode',
+                  'tick_us')
+
+
+def _collect(cols, msg, fields, t_log):
+    for f in fields:
+        cols[f].append(getattr(msg, f))
+    cols['t_log'].append(t_log)
+
+
 def read_log(path, keep_raw=False):
     hc = use_generated_types()
     log = lcm.EventLog(path, 'r')
@@ -53,26 +65,9 @@ def read_log(path, keep_raw=False):
         out.counts[ch] += 1
         try:
             if ch == 'ARM_STATE':
-                m = hc.arm_state_t.decode(ev.data)
-                st['seq'].append(m.seq)
-                st['utime'].append(m.utime)
-                st['theta'].append(m.theta)
-                st['theta_dot'].append(m.theta_dot)
-                st['wrench'].append(m.wrench)
-                st['tau_applied'].append(m.tau_applied)
-                st['endpoint'].append(m.endpoint)
-                st['t_log'].append(ev.timestamp)
+                _collect(st, hc.arm_state_t.decode(ev.data), STATE_FIELDS, ev.timestamp)
             elif ch == 'ARM_COMMAND':
-                m = hc.arm_command_t.decode(ev.data)
-                cm['seq'].append(m.seq)
-                cm['state_seq'].append(m.state_seq)
-                cm['utime'].append(m.utime)
-                cm['tau'].append(m.tau)
-                cm['theta_d'].append(m.theta_d)
-                cm['theta_dot_d'].append(m.theta_dot_d)
-                cm['mode'].append(m.mode)
-                cm['tick_us'].append(m.tick_us)
-                cm['t_log'].append(ev.timestamp)
+                _collect(cm, hc.arm_command_t.decode(ev.data), COMMAND_FIELDS, ev.timestamp)
             elif ch == 'CONTROLLER_STATUS':
                 out.ctrl_status.append(hc.controller_status_t.decode(ev.data))
                 out.ctrl_status_t_log.append(ev.timestamp)
