@@ -312,3 +312,34 @@ uint64_t q16_to_f64_bits(q16_t x)
     m = (m << (52u - p)) & (((uint64_t)1 << 52) - 1u);
     return sign | ((uint64_t)(p + 1023u - 16u) << 52) | m;
 }
+
+/* ---- exp(-x) for filter coefficients ------------------------------------- */
+
+#define Q30_ONE ((int64_t)1 << 30)
+
+fix_err_t fix_exp_neg_ratio_q30(int64_t num, int64_t den, int64_t *out)
+{
+    if (num < 0 || den <= 0 || num >= ((int64_t)1 << 31) || den >= ((int64_t)1 << 31) ||
+        num > 16 * den) {
+        return FIX_EDOMAIN;
+    }
+    /* x in Q32, rounded: num * 2^32 < 2^63 */
+    int64_t x = (int64_t)(((uint64_t)num << 32) + (uint64_t)(den / 2)) / den;
+    unsigned k = 0;
+    while (x >= ((int64_t)1 << 28)) {          /* x >= 1/16 */
+        x = (x + 1) >> 1;
+        k++;
+    }
+    const int64_t y = fix_rshift_round_s64(x, 2);   /* Q30, < 2^26 */
+    /* exp(-y) = sum (-y)^n / n!, |terms| decrease fast: y < 1/16 -> 8 terms leave < 2^-50 */
+    int64_t sum = Q30_ONE, term = Q30_ONE;
+    for (int n = 1; n <= 8; n++) {
+        term = -fix_rshift_round_s64(term * y, 30) / n;
+        sum += term;
+    }
+    for (unsigned s = 0; s < k; s++) {
+        sum = fix_rshift_round_s64(sum * sum, 30);
+    }
+    *out = sum;
+    return FIX_OK;
+}

@@ -83,6 +83,16 @@ q16_t q16_clamp(q16_t x, q16_t lo, q16_t hi);
 /* Integer square root of a 64-bit value: floor(sqrt(x)). */
 uint32_t fix_isqrt_u64(uint64_t x);
 
+/* exp(-num/den) in Q30 (*out = round(2^30 exp(-x)), x = num/den), for the exact
+ * zero-order-hold coefficients of first-order filters (exp(-P/T)). Domain:
+ * 0 <= num < 2^31, 0 < den < 2^31, x <= 16 (else FIX_EDOMAIN, out unaltered).
+ * Scaling and overflow: x is formed in Q32 (int64), halved k times until
+ * x/2^k < 1/16 (k = 0 for x < 1/16, at most 8), exp(-x/2^k) summed as a
+ * Taylor series in Q30 (terms < 2^30, products < 2^56: no overflow) and
+ * squared back k times in Q30 (products < 2^60). Error: <= 2 LSB of Q30 for
+ * x < 1/16, growing about 2x per squaring (tested: <= 2^(k+1) LSB). */
+fix_err_t fix_exp_neg_ratio_q30(int64_t num, int64_t den, int64_t *out);
+
 /* Trigonometry (fixed/fixed_trig.c). Angles in radians, any q16 value.
  * Max error is documented there and tested (LSB = 2^-16). */
 q16_t q16_sin(q16_t rad);

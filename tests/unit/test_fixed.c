@@ -634,6 +634,49 @@ static void wire_q16_to_f64_is_exact_and_round_trips(void **state)
     }
 }
 
+/* exp(-num/den) in Q30 against binary64: <= 2 LSB below x = 1/16 (no squaring),
+ * <= 2^(k+1) LSB after k squarings, over a sweep of x in (0, 16]; refusals. */
+static void exp_neg_ratio_q30_matches_double_within_stated_lsb(void **state)
+{
+    (void)state;
+    double worst_small = 0.0, worst_any = 0.0;
+    for (int64_t num = 0; num <= 16000; num += 7) {
+        const int64_t den = 1000;
+        int64_t out = -1;
+        assert_int_equal(fix_exp_neg_ratio_q30(num, den, &out), FIX_OK);
+        const double x = (double)num / (double)den;
+        const double ref = exp(-x) * 1073741824.0;
+        const double err = fabs((double)out - ref);
+        int k = 0;
+        for (double y = x; y >= 1.0 / 16.0; y /= 2.0) {
+            k++;
+        }
+        if (!(err <= ldexp(1.0, k + 1))) {
+            fail_msg("x = %.6f: exp error %.2f LSB of Q30 (k = %d)", x, err, k);
+        }
+        if (k == 0 && err > worst_small) {
+            worst_small = err;
+        }
+        if (err > worst_any) {
+            worst_any = err;
+        }
+    }
+    /* the tick's coefficient: P = 1 ms, T = 50 ms */
+    int64_t a = 0;
+    assert_int_equal(fix_exp_neg_ratio_q30(1000, 50000, &a), FIX_OK);
+    assert_true(fabs((double)a - exp(-0.02) * 1073741824.0) <= 2.0);
+    assert_int_equal(fix_exp_neg_ratio_q30(0, 5, &a), FIX_OK);
+    assert_int_equal(a, (int64_t)1 << 30);
+    print_message("exp_neg: worst %.2f LSB below x = 1/16, %.2f LSB overall\n", worst_small,
+                  worst_any);
+    int64_t keep = 12345;
+    assert_int_equal(fix_exp_neg_ratio_q30(-1, 5, &keep), FIX_EDOMAIN);
+    assert_int_equal(fix_exp_neg_ratio_q30(1, 0, &keep), FIX_EDOMAIN);
+    assert_int_equal(fix_exp_neg_ratio_q30(17, 1, &keep), FIX_EDOMAIN);
+    assert_int_equal(fix_exp_neg_ratio_q30((int64_t)1 << 31, (int64_t)1 << 30, &keep), FIX_EDOMAIN);
+    assert_int_equal(keep, 12345);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -661,6 +704,7 @@ int main(void)
         cmocka_unit_test(wire_half_lsb_ties_round_away_from_zero),
         cmocka_unit_test(wire_random_doubles_match_round_half_away),
         cmocka_unit_test(wire_q16_to_f64_is_exact_and_round_trips),
+        cmocka_unit_test(exp_neg_ratio_q30_matches_double_within_stated_lsb),
     };
     return cmocka_run_group_tests_name("fixed", tests, NULL, NULL);
 }
