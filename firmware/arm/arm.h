@@ -70,6 +70,7 @@ void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_
                      q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat);
 
 /* Stability bound of eq. (39) at one configuration: sigma_min(J Kp^-1 J^T), m/N.
+ * (Implemented in arm_bound.c; sigma_max and the bound along a path: arm_bound.h.)
  * Coarse: the bound is ~1e-4..5e-4 m/N = 7..33 LSB, so this q16 value has up to
  * 0.5 LSB (~2..7 %) rounding error. Same computation as
  * arm_eq39_sigma_min_um_per_n(), rounded once to q16 m/N (cannot saturate: the
