@@ -17,19 +17,31 @@
 #define Q3_LIM 2.8
 #define WP_T_MAX 600.0
 
+#define XY_LIM 2.0          /* m: path points within +-2 m (reach is 0.95 m) */
+
 static const char *const k_flags =
-    "--lcm-url --clock --rate-hz --waypoints --kp --kv --tau-max --state-timeout-ms "
+    "--lcm-url --clock --rate-hz --waypoints --path --elbow --wall-normal --h0 "
+    "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --help";
 
 void hal_args_usage(FILE *f)
 {
     fprintf(f,
         "usage: firmware --waypoints 'q1,q3,T;q1,q3,T;...' [options]\n"
+        "       firmware --path 'x,y,T;x,y,T;...' [--h0 M_PER_N ...] [options]\n"
         "  --lcm-url URL            LCM URL (default " HAL_DEFAULT_URL ")\n"
         "  --clock realtime|lockstep  tick on own deadlines, or once per ARM_STATE (default realtime)\n"
         "  --rate-hz N              control rate, integer in [1, 10000] dividing 1000000 (default 1000)\n"
         "  --waypoints W            1..%d waypoints q1,q3,T (rad, rad, s); q1 in [-pi, pi], q3 in\n"
         "                           [-2.8, 2.8], T in (0, %g] s to reach it (ignored for the first)\n"
+        "  --path P                 instead of --waypoints: 1..%d end-point waypoints x,y,T (m, m, s;\n"
+        "                           x, y in [-2, 2]) tracked through the compliance compensator\n"
+        "                           e = r - H(f), H = H0/(Ts+1) on the wall-normal force\n"
+        "  --elbow 1|-1             path mode: inverse-kinematics branch, theta3 > 0 or < 0 (default 1)\n"
+        "  --wall-normal nx,ny      unit wall normal pointing from the wall to the arm (default -1,0)\n"
+        "  --h0 X                   compensator DC gain H0, m/N, in [0, 0.03] (default 0)\n"
+        "  --h-time-constant S      compensator time constant T, s, in [0.0005, 10] (default 0.05)\n"
+        "  --contact-force on,off   CONTACT above on, left below off, N, 0 <= off < on <= 1000 (default 2,0.5)\n"
         "  --kp a,b                 position gains, N*m/rad, in [0, 10000] (default 400,200)\n"
         "  --kv a,b                 velocity gains, N*m*s/rad, in [0, 1000] (default 40,15)\n"
         "  --tau-max a,b            torque limits, N*m, in (0, 1000] (default 150,50)\n"
@@ -38,7 +50,7 @@ void hal_args_usage(FILE *f)
         "  --status-hz N            CONTROLLER_STATUS rate, integer in [1, 1000] (default 50)\n"
         "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
         "Exit status 2 on a bad command line (nothing is published).\n",
-        TRAJ_MAX_WAYPOINTS, WP_T_MAX);
+        TRAJ_MAX_WAYPOINTS, WP_T_MAX, TRAJ_MAX_WAYPOINTS);
 }
 
 static void seterr(char *err, size_t n, const char *fmt, ...)
@@ -121,7 +133,17 @@ static int parse_pair(const char *s, double lo, int lo_open, double hi, double o
     return 1;
 }
 
-static int parse_waypoints(const char *s, hal_args_t *a, char *why, size_t n)
+typedef struct {
+    const char *n1, *n2;       /* names of the two coordinates in messages */
+    double lim1, lim2;         /* |coordinate| limits */
+    const char *lim1_s, *lim2_s;
+} wp_kind_t;
+
+static const wp_kind_t k_joint = { "q1", "q3", Q1_LIM, Q3_LIM, "[-pi, pi]", "[-2.8, 2.8]" };
+static const wp_kind_t k_cart = { "x", "y", XY_LIM, XY_LIM, "[-2, 2] m", "[-2, 2] m" };
+
+static int parse_waypoints(const char *s, const wp_kind_t *kind, double (*wp)[3], int *n_wp,
+                           char *why, size_t n)
 {
     char buf[2048];
     if (strlen(s) >= sizeof buf) {
@@ -162,31 +184,31 @@ static int parse_waypoints(const char *s, hal_args_t *a, char *why, size_t n)
         double v[3];
         if (nf != 3 || !parse_double(f[0], &v[0]) || !parse_double(f[1], &v[1]) ||
             !parse_double(f[2], &v[2])) {
-            seterr(why, n, "waypoint %d is not three numbers q1,q3,T", k + 1);
+            seterr(why, n, "waypoint %d is not three numbers %s,%s,T", k + 1, kind->n1, kind->n2);
             return 0;
         }
-        if (v[0] < -Q1_LIM || v[0] > Q1_LIM) {
-            seterr(why, n, "waypoint %d: q1 = %g outside [-pi, pi]", k + 1, v[0]);
+        if (v[0] < -kind->lim1 || v[0] > kind->lim1) {
+            seterr(why, n, "waypoint %d: %s = %g outside %s", k + 1, kind->n1, v[0], kind->lim1_s);
             return 0;
         }
-        if (v[1] < -Q3_LIM || v[1] > Q3_LIM) {
-            seterr(why, n, "waypoint %d: q3 = %g outside [-2.8, 2.8]", k + 1, v[1]);
+        if (v[1] < -kind->lim2 || v[1] > kind->lim2) {
+            seterr(why, n, "waypoint %d: %s = %g outside %s", k + 1, kind->n2, v[1], kind->lim2_s);
             return 0;
         }
         if (k > 0 && (v[2] <= 0.0 || v[2] > WP_T_MAX)) {
             seterr(why, n, "waypoint %d: T = %g s outside (0, %g]", k + 1, v[2], WP_T_MAX);
             return 0;
         }
-        a->wp[k][0] = v[0];
-        a->wp[k][1] = v[1];
-        a->wp[k][2] = k > 0 ? v[2] : 0.0;
+        wp[k][0] = v[0];
+        wp[k][1] = v[1];
+        wp[k][2] = k > 0 ? v[2] : 0.0;
         k++;
         if (semi == NULL) {
             break;
         }
         item = semi + 1;
     }
-    a->n_wp = k;
+    *n_wp = k;
     return 1;
 }
 
@@ -198,12 +220,21 @@ static void defaults(hal_args_t *a)
     a->rate_hz = 1000;
     a->status_hz = 50;
     a->state_timeout_ms = 20;
+    a->elbow = 1;
+    a->wall_normal[0] = -1.0;
+    a->wall_normal[1] = 0.0;
+    a->h0 = 0.0;
+    a->h_time_constant = 0.05;
+    a->contact_force[0] = 2.0;
+    a->contact_force[1] = 0.5;
 }
 
-enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS, F_N };
+enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
+       F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
-    "--state-timeout-ms", "--track-err-max", "--status-hz"
+    "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
+    "--h0", "--h-time-constant", "--contact-force"
 };
 static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
@@ -215,7 +246,13 @@ static const char *const k_allowed[F_N] = {
     "two numbers a,b in (0, 1000] N*m",
     "an integer number of milliseconds in [1, 10000]",
     "a number of radians in (0, 3.14]",
-    "an integer in [1, 1000] Hz"
+    "an integer in [1, 1000] Hz",
+    "1..16 waypoints x,y,T separated by ';' (m, m, s; x, y in [-2, 2], T in (0, 600])",
+    "1 or -1",
+    "two numbers nx,ny forming a unit vector (|n| within 1e-3 of 1)",
+    "a number of m/N in [0, 0.03]",
+    "a number of seconds in [0.0005, 10]",
+    "two numbers on,off in N with 0 <= off < on <= 1000"
 };
 
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
@@ -281,7 +318,32 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = parse_int(val, 1, 10000, &a->rate_hz) && 1000000 % a->rate_hz == 0;
             break;
         case F_WP:
-            ok = parse_waypoints(val, a, why, sizeof why);
+            ok = parse_waypoints(val, &k_joint, a->wp, &a->n_wp, why, sizeof why);
+            break;
+        case F_PATH:
+            ok = parse_waypoints(val, &k_cart, a->path, &a->n_path, why, sizeof why);
+            break;
+        case F_ELBOW:
+            ok = strcmp(val, "1") == 0 || strcmp(val, "+1") == 0 || strcmp(val, "-1") == 0;
+            a->elbow = val[0] == '-' ? -1 : 1;
+            break;
+        case F_NORMAL: {
+            ok = parse_pair(val, -1.001, 0, 1.001, a->wall_normal);
+            const double n2 = a->wall_normal[0] * a->wall_normal[0] +
+                              a->wall_normal[1] * a->wall_normal[1];
+            ok = ok && fabs(sqrt(n2) - 1.0) <= 1e-3;
+            break;
+        }
+        case F_H0:
+            ok = parse_double(val, &a->h0) && a->h0 >= 0.0 && a->h0 <= 0.03;
+            break;
+        case F_HT:
+            ok = parse_double(val, &a->h_time_constant) && a->h_time_constant >= 0.0005 &&
+                 a->h_time_constant <= 10.0;
+            break;
+        case F_CONTACT:
+            ok = parse_pair(val, 0.0, 0, 1000.0, a->contact_force) &&
+                 a->contact_force[1] < a->contact_force[0];
             break;
         case F_KP:
             ok = parse_pair(val, 0.0, 0, 10000.0, a->kp);
@@ -321,8 +383,14 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             return HAL_ARGS_BAD;
         }
     }
-    if (!seen[F_WP]) {
-        seterr(err, errlen, "--waypoints is required: %s", k_allowed[F_WP]);
+    if (seen[F_WP] && seen[F_PATH]) {
+        seterr(err, errlen, "--waypoints and --path both given; give one (joint waypoints or an "
+               "end-point path)");
+        return HAL_ARGS_BAD;
+    }
+    if (!seen[F_WP] && !seen[F_PATH]) {
+        seterr(err, errlen, "--waypoints or --path is required: %s; or %s", k_allowed[F_WP],
+               k_allowed[F_PATH]);
         return HAL_ARGS_BAD;
     }
     if ((int64_t)a->state_timeout_ms * 1000 < 1000000 / a->rate_hz) {

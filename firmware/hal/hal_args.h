@@ -28,6 +28,14 @@ typedef struct {
     double  track_err_max;            /* rad */
     int     n_wp;                     /* 1..TRAJ_MAX_WAYPOINTS */
     double  wp[TRAJ_MAX_WAYPOINTS][3];/* q1 (rad), q3 (rad), T (s) */
+    /* Cartesian path mode (--path instead of --waypoints) and the compensator */
+    int     n_path;                   /* 0 = joint mode, else 1..TRAJ_MAX_WAYPOINTS */
+    double  path[TRAJ_MAX_WAYPOINTS][3]; /* x (m), y (m), T (s) */
+    int32_t elbow;                    /* IK branch +1 / -1 (default +1) */
+    double  wall_normal[2];           /* unit, from the wall towards the arm (default -1,0) */
+    double  h0;                       /* m/N: H0 (default 0) */
+    double  h_time_constant;          /* s: T (default 0.05) */
+    double  contact_force[2];         /* N: on, off thresholds (default 2, 0.5) */
 } hal_args_t;
 
 typedef enum { HAL_ARGS_OK = 0, HAL_ARGS_HELP = 1, HAL_ARGS_BAD = 2 } hal_args_rc_t;

@@ -82,6 +82,42 @@ static int to_q16(double x, q16_t *out, const char *what)
     return 1;
 }
 
+/* Path mode: the end-point path and the compensator (H0 goes to um/N, T to us). */
+static int build_path(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
+{
+    traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS];
+    memset(wp, 0, sizeof wp);
+    for (int k = 0; k < a->n_path; k++) {
+        if (!to_q16(a->path[k][0], &wp[k].theta[0], "path x") ||
+            !to_q16(a->path[k][1], &wp[k].theta[1], "path y") ||
+            !to_q16(k > 0 ? a->path[k][2] : 1.0, &wp[k].duration, "path T")) {
+            return 0;
+        }
+        if (k > 0 && wp[k].duration <= 0) {
+            fprintf(stderr, "firmware: --path: waypoint %d: T = %g s rounds to 0 in Q15.16\n", k + 1,
+                    a->path[k][2]);
+            return 0;
+        }
+    }
+    if (traj_init(&cfg->path, wp, a->n_path) != FIX_OK) {
+        fprintf(stderr, "firmware: --path: refused by traj_init (a segment too short for its "
+                "distance)\n");
+        return 0;
+    }
+    *traj = cfg->path;
+    cfg->path_mode = 1;
+    cfg->elbow = a->elbow;
+    if (!to_q16(a->wall_normal[0], &cfg->comp.normal[0], "--wall-normal") ||
+        !to_q16(a->wall_normal[1], &cfg->comp.normal[1], "--wall-normal") ||
+        !to_q16(a->h0 * 1e6, &cfg->comp.h0_um_per_n, "--h0") ||
+        !to_q16(a->contact_force[0], &cfg->comp.force_on, "--contact-force") ||
+        !to_q16(a->contact_force[1], &cfg->comp.force_off, "--contact-force")) {
+        return 0;
+    }
+    cfg->comp.t_us = (int32_t)(a->h_time_constant * 1e6 + 0.5);
+    return 1;
+}
+
 static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
 {
     loop_config_default(cfg);
@@ -96,6 +132,10 @@ static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
     }
     if (a->have_track_err_max && !to_q16(a->track_err_max, &cfg->track_err_max, "--track-err-max")) {
         return 0;
+    }
+    cfg->comp.period_us = cfg->period_us;
+    if (a->n_path > 0) {
+        return build_path(a, cfg, traj);
     }
     traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS];
     memset(wp, 0, sizeof wp);
@@ -150,6 +190,8 @@ static void fill_command(fw_t *fw, const loop_output_t *out, int64_t utime, int6
         c->tau[i] = hal_q16_to_double(out->tau[i]);
         c->theta_d[i] = hal_q16_to_double(out->ref.theta[i]);
         c->theta_dot_d[i] = hal_q16_to_double(out->ref.theta_dot[i]);
+        c->x_path[i] = hal_q16_to_double(fw->loop.x_path[i]);
+        c->x_cmd[i] = hal_q16_to_double(fw->loop.x_cmd[i]);
     }
     c->mode = (int8_t)out->mode;
     c->tick_us = tick_us;
@@ -211,6 +253,19 @@ static void publish_status(fw_t *fw, int is_final)
     for (int i = 0; i < ARM_DOF; i++) {
         st.tracking_err[i] = hal_q16_to_double(l->track_err[i]);
     }
+    st.path_mode = (int8_t)l->cfg.path_mode;
+    st.h0 = hal_q16_to_double(l->comp.cfg.h0_um_per_n) * 1e-6;
+    st.h_time_constant = (double)l->comp.cfg.t_us * 1e-6;
+    st.h0_bound = l->cfg.path_mode ? hal_q16_to_double(l->bound.inf_sigma_min_um) * 1e-6 : 0.0;
+    st.h0_bound_t = l->cfg.path_mode ? hal_q16_to_double(l->bound.t_inf) : 0.0;
+    st.h0_satisfies_bound = (int8_t)(l->cfg.path_mode && l->h0_ok);
+    st.sigma_min_now = hal_q16_to_double(l->sigma_now_um) * 1e-6;
+    st.sigma_min_inf = l->sigma_inf_um == Q16_MAX ? 0.0 : hal_q16_to_double(l->sigma_inf_um) * 1e-6;
+    st.normal_force = hal_q16_to_double(l->comp.f_n);
+    st.normal_force_filtered = hal_q16_to_double(comp_filtered_force(&l->comp));
+    st.compensator_offset = hal_q16_to_double(l->comp.delta);
+    st.contact_entries = (int32_t)(l->comp.entries > INT32_MAX ? INT32_MAX : l->comp.entries);
+    st.contact_exits = (int32_t)(l->comp.exits > INT32_MAX ? INT32_MAX : l->comp.exits);
     st.is_final = (int8_t)is_final;
     hal_lcm_publish_status(&fw->io, &st);
 }
@@ -375,9 +430,30 @@ int main(int argc, char **argv)
         return 2;
     }
     if (loop_init(&fw->loop, &cfg, &traj) != FIX_OK) {
-        fprintf(stderr, "firmware: the configuration was refused by loop_init (check waypoints "
-                "against the joint ranges, gains and timeout)\n");
+        if (cfg.path_mode) {
+            fprintf(stderr, "firmware: the configuration was refused by loop_init: the --path must "
+                    "stay reachable and away from singular J (|det J| >= 0.01 m^2) with --elbow %d "
+                    "at every one of %d samples; check gains, timeout, --h-time-constant against "
+                    "the period\n", (int)cfg.elbow, LOOP_BOUND_SAMPLES);
+        } else {
+            fprintf(stderr, "firmware: the configuration was refused by loop_init (check waypoints "
+                    "against the joint ranges, gains and timeout)\n");
+        }
         return 2;
+    }
+    if (cfg.path_mode) {
+        const loop_t *l = &fw->loop;
+        fprintf(stderr, "firmware: path mode: %d end-point waypoints (%.3f s), elbow %d, wall normal "
+                "(%.4g, %.4g), H0 = %.6g m/N, T = %.4g s, contact above %.3g N until below %.3g N; "
+                "eq. (39): inf sigma_min(J Kp^-1 J^T) along the path = %.6g m/N at t = %.3f s, "
+                "sup sigma_max = %.6g m/N: H0 %s the bound\n",
+                cfg.path.n, hal_q16_to_double(cfg.path.total), (int)cfg.elbow,
+                hal_q16_to_double(cfg.comp.normal[0]), hal_q16_to_double(cfg.comp.normal[1]),
+                hal_q16_to_double(cfg.comp.h0_um_per_n) * 1e-6, (double)cfg.comp.t_us * 1e-6,
+                hal_q16_to_double(cfg.comp.force_on), hal_q16_to_double(cfg.comp.force_off),
+                hal_q16_to_double(l->bound.inf_sigma_min_um) * 1e-6, hal_q16_to_double(l->bound.t_inf),
+                hal_q16_to_double(l->bound.sup_sigma_max_um) * 1e-6,
+                l->h0_ok ? "satisfies" : "violates");
     }
 
     struct sigaction sa;

@@ -26,8 +26,24 @@
  *   are kept. tau = -Kv theta_dot (damping brake) if the newest state message
  *   was valid and is at most one period old, else tau = 0.
  * - Every tau is clamped to +-tau_max (counted in torque_clamps).
+ * Path mode (cfg.path_mode, the wall experiments of Kazerooni et al. 1990):
+ * - The reference is the end-point path r(t) = traj_eval(cfg.path) through the
+ *   compliance compensator (admittance/compliance.h): e = r - H(f), with the
+ *   wrench of the newest valid state; theta_d = IK(e), theta_dot_d = J^-1 r_dot,
+ *   theta_ddot_d = J^-1 (r_ddot - Jdot theta_dot_d) (admittance/cart_ref.h);
+ *   then the tracking check and eq. (29) exactly as above. e out of reach or
+ *   |det J| too small -> SAFE_STOP (TRACKING_ERROR, detail names the point).
+ * - CONTACT while the compensator's contact flag is set (normal force above
+ *   force_on until it falls below force_off); otherwise TRACKING, and AT_GOAL
+ *   once the path is finished and the goal test above holds. AT_GOAL and
+ *   CONTACT are left when the contact flag changes.
+ * - The compensator is not advanced on wait ticks (no new force sample).
+ * Both modes: sigma_min(J Kp^-1 J^T) of eq. (39) at the measured configuration
+ * every tick that computes a torque, and its infimum over those ticks.
  */
 #include "loop/loop.h"
+
+#include "admittance/cart_ref.h"
 
 /* ---- tiny formatter into a fixed buffer (always NUL-terminated) -------- */
 
@@ -172,6 +188,12 @@ void loop_config_default(loop_config_t *cfg)
     cfg->goal_rate_tol = Q16_RATIO(5, 100);
     arm_params_default(&cfg->arm);
     arm_gains_default(&cfg->gains);
+    cfg->path_mode = 0;
+    cfg->path.n = 0;
+    cfg->path.total = 0;
+    cfg->elbow = 1;
+    comp_config_default(&cfg->comp);
+    cfg->comp.period_us = cfg->period_us;
 }
 
 static int config_ok(const loop_config_t *c)
@@ -216,13 +238,62 @@ static int traj_ok(const loop_config_t *c, const traj_t *t)
     return 1;
 }
 
+/* Path mode: re-checks the path and the compensator, computes the eq. (39)
+ * bound along the path. 1 if all is well. */
+static int path_ok(const loop_config_t *c, traj_t *path, comp_t *comp, arm_bound_path_t *bound)
+{
+    fix_sat_t sat = { 0 };
+    if (c->elbow != 1 && c->elbow != -1) {
+        return 0;
+    }
+    if (traj_init(path, c->path.wp, c->path.n) != FIX_OK || comp_init(comp, &c->comp) != FIX_OK ||
+        c->comp.period_us != c->period_us) {
+        return 0;
+    }
+    if (arm_bound_along_path(&c->arm, &c->gains, path, c->elbow, LOOP_BOUND_SAMPLES, NULL, bound,
+                             &sat) != FIX_OK) {
+        return 0;
+    }
+    /* every sample must also map through cart_ref (reach and det J margin) */
+    for (int k = 0; k < LOOP_BOUND_SAMPLES; k++) {
+        arm_ref_t cart, ref;
+        int64_t t_us = (int64_t)path->total * 1000000 / 65536 * k / (LOOP_BOUND_SAMPLES - 1);
+        traj_eval(path, t_us, &cart, &sat);
+        if (cart_ref_to_joint(&c->arm, c->elbow, cart.theta, cart.theta_dot, cart.theta_ddot, &ref,
+                              &sat) != FIX_OK) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
 {
     traj_t checked;   /* traj re-validated by traj_init: a hand-built traj_t whose segments are
                          too fast for q16 would overflow int64 in traj_eval */
-    if (l == NULL || cfg == NULL || traj == NULL || !config_ok(cfg) || !traj_ok(cfg, traj) ||
-        traj_init(&checked, traj->wp, traj->n) != FIX_OK) {
+    traj_t path;
+    comp_t comp;
+    arm_bound_path_t bound = { 0, 0, 0, 0 };
+    if (l == NULL || cfg == NULL || !config_ok(cfg)) {
         return FIX_EDOMAIN;
+    }
+    if (cfg->path_mode) {
+        if (!path_ok(cfg, &path, &comp, &bound)) {
+            return FIX_EDOMAIN;
+        }
+    } else {
+        if (traj == NULL || !traj_ok(cfg, traj) || traj_init(&checked, traj->wp, traj->n) != FIX_OK) {
+            return FIX_EDOMAIN;
+        }
+        comp_config_t cc = cfg->comp;
+        cc.period_us = cfg->period_us;
+        if (comp_init(&comp, &cc) != FIX_OK) {
+            comp_config_default(&cc);
+            cc.period_us = cfg->period_us;
+            if (comp_init(&comp, &cc) != FIX_OK) {
+                return FIX_EDOMAIN;
+            }
+        }
     }
     /* Field-by-field clear: no libc, no compound literal of a large struct. */
     unsigned char *b = (unsigned char *)l;
@@ -230,13 +301,31 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
         b[k] = 0;
     }
     l->cfg = *cfg;
-    l->traj = checked;
     l->mode = LOOP_MODE_IDLE;
     l->stop_reason = LOOP_STOP_NONE;
     l->stop_detail = "";
     l->last_seq = -1;
-    l->ref.theta[0] = traj->wp[0].theta[0];
-    l->ref.theta[1] = traj->wp[0].theta[1];
+    l->comp = comp;
+    l->sigma_inf_um = Q16_MAX;
+    if (cfg->path_mode) {
+        l->cfg.path = path;
+        l->traj = path;                 /* unused in path mode; keeps traj_t_us semantics */
+        l->bound = bound;
+        l->h0_ok = cfg->comp.h0_um_per_n < bound.inf_sigma_min_um;
+        arm_ref_t cart;
+        traj_eval(&l->cfg.path, 0, &cart, &l->sat);
+        (void)cart_ref_to_joint(&cfg->arm, cfg->elbow, cart.theta, cart.theta_dot, cart.theta_ddot,
+                                &l->ref, &l->sat);
+        l->x_path[0] = l->x_cmd[0] = cart.theta[0];
+        l->x_path[1] = l->x_cmd[1] = cart.theta[1];
+    } else {
+        l->traj = checked;
+        l->ref.theta[0] = traj->wp[0].theta[0];
+        l->ref.theta[1] = traj->wp[0].theta[1];
+        arm_fk(&cfg->arm, l->ref.theta, l->x_cmd, &l->sat);
+        l->x_path[0] = l->x_cmd[0];
+        l->x_path[1] = l->x_cmd[1];
+    }
     return FIX_OK;
 }
 
@@ -331,6 +420,8 @@ static q16_t clamp_count(q16_t x, q16_t lim, uint32_t *clamps)
     return x;
 }
 
+static int check_tracking(loop_t *l, int *near);
+
 /* Reference, tracking check and eq. (29) for TRACKING / AT_GOAL. */
 static void track(loop_t *l, q16_t tau[ARM_DOF])
 {
@@ -339,9 +430,27 @@ static void track(loop_t *l, q16_t tau[ARM_DOF])
     int moving = traj_eval(&l->traj, l->traj_t_us, &ref, &l->sat);
     l->traj_t_us += c->period_us;
     l->ref = ref;
-    int near = 1;
+    arm_fk(&c->arm, ref.theta, l->x_cmd, &l->sat);
+    l->x_path[0] = l->x_cmd[0];
+    l->x_path[1] = l->x_cmd[1];
+    int near;
+    if (!check_tracking(l, &near)) {
+        return;
+    }
+    arm_torque_eq29(&c->arm, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
+    if (!moving && near && l->mode == LOOP_MODE_TRACKING) {
+        l->mode = LOOP_MODE_AT_GOAL;
+    }
+}
+
+/* Tracking check on l->ref against the newest state; 1 if within the limit
+ * (near = the goal test), 0 after entering SAFE_STOP. */
+static int check_tracking(loop_t *l, int *near)
+{
+    const loop_config_t *c = &l->cfg;
+    *near = 1;
     for (int i = 0; i < ARM_DOF; i++) {
-        l->track_err[i] = q16_ssub(ref.theta[i], l->theta[i], &l->sat);
+        l->track_err[i] = q16_ssub(l->ref.theta[i], l->theta[i], &l->sat);
         q16_t a = q16_sabs(l->track_err[i], &l->sat);
         if (a > c->track_err_max) {
             fmt_t f;
@@ -353,15 +462,69 @@ static void track(loop_t *l, q16_t tau[ARM_DOF])
                 fmt_str(&f, " rad beyond +-");
                 fmt_q16(&f, c->track_err_max);
             }
-            return;
+            return 0;
         }
         if (a > c->goal_tol || q16_sabs(l->theta_dot[i], &l->sat) > c->goal_rate_tol) {
-            near = 0;
+            *near = 0;
         }
     }
+    return 1;
+}
+
+/* Path mode: r(t) through the compensator, cart_ref, tracking check, eq. (29). */
+static void track_path(loop_t *l, q16_t tau[ARM_DOF])
+{
+    const loop_config_t *c = &l->cfg;
+    arm_ref_t cart, ref;
+    int moving = traj_eval(&c->path, l->traj_t_us, &cart, &l->sat);
+    l->traj_t_us += c->period_us;
+    q16_t off[2];
+    comp_step(&l->comp, l->wrench, off, &l->sat);
+    const q16_t e[2] = { q16_sadd(cart.theta[0], off[0], &l->sat),
+                         q16_sadd(cart.theta[1], off[1], &l->sat) };
+    l->x_path[0] = cart.theta[0];
+    l->x_path[1] = cart.theta[1];
+    l->x_cmd[0] = e[0];
+    l->x_cmd[1] = e[1];
+    fix_err_t err = cart_ref_to_joint(&c->arm, c->elbow, e, cart.theta_dot, cart.theta_ddot, &ref,
+                                      &l->sat);
+    if (err == FIX_EDOMAIN || err == FIX_ESINGULAR) {
+        fmt_t f;
+        if (stop_begin(l, LOOP_STOP_TRACKING_ERROR, &f)) {
+            fmt_str(&f, err == FIX_EDOMAIN ? "reference out of reach at (" :
+                        "reference too close to a singular J at (");
+            fmt_q16(&f, e[0]);
+            fmt_str(&f, ", ");
+            fmt_q16(&f, e[1]);
+            fmt_str(&f, ") m");
+        }
+        return;
+    }
+    l->ref = ref;
+    int near;
+    if (!check_tracking(l, &near)) {
+        return;
+    }
     arm_torque_eq29(&c->arm, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
+    if (l->comp.contact) {
+        l->mode = LOOP_MODE_CONTACT;
+    } else if (l->mode == LOOP_MODE_CONTACT) {
+        l->mode = LOOP_MODE_TRACKING;
+    }
     if (!moving && near && l->mode == LOOP_MODE_TRACKING) {
         l->mode = LOOP_MODE_AT_GOAL;
+    }
+}
+
+/* eq. (39) at the measured configuration, and its infimum over the ticks. */
+static void sigma_update(loop_t *l)
+{
+    q16_t s;
+    if (arm_eq39_sigma_min_um_per_n(&l->cfg.arm, &l->cfg.gains, l->theta, &s, &l->sat) == FIX_OK) {
+        l->sigma_now_um = s;
+        if (s < l->sigma_inf_um) {
+            l->sigma_inf_um = s;
+        }
     }
 }
 
@@ -383,6 +546,7 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
             for (int i = 0; i < ARM_DOF; i++) {
                 l->theta[i] = in->theta[i];
                 l->theta_dot[i] = in->theta_dot[i];
+                l->wrench[i] = in->wrench[i];
             }
             l->last_seq = in->seq;
             l->last_state_t_us = now;
@@ -417,7 +581,12 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
             tau[0] = l->tau[0];
             tau[1] = l->tau[1];
         } else {
-            track(l, tau);
+            if (c->path_mode) {
+                track_path(l, tau);
+            } else {
+                track(l, tau);
+            }
+            sigma_update(l);
         }
         break;
     case LOOP_MODE_IDLE:

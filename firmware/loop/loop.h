@@ -8,7 +8,9 @@
 #ifndef HC_LOOP_H
 #define HC_LOOP_H
 
+#include "admittance/compliance.h"
 #include "arm/arm.h"
+#include "arm/arm_bound.h"
 #include "arm/traj.h"
 
 typedef enum {
@@ -33,7 +35,17 @@ typedef struct {
     q16_t   goal_rate_tol;          /* rad/s: ... and |theta_dot| at most this -> AT_GOAL */
     arm_params_t arm;
     arm_gains_t  gains;
+    /* Cartesian path mode (the wall experiments of Kazerooni et al. 1990, Fig. 10):
+     * the reference is the end-point path r(t) through the compliance compensator,
+     * e = r - H(f), mapped to joint space by admittance/cart_ref. */
+    int      path_mode;             /* 1: path mode; 0: the joint trajectory of loop_init */
+    traj_t   path;                  /* path mode: waypoints' theta[0..1] hold end point x, y (m) */
+    int      elbow;                 /* path mode: IK branch, +1 (theta3 > 0) or -1 */
+    comp_config_t comp;             /* the compensator (also active for H0 = 0: contact flag) */
 } loop_config_t;
+
+/* Samples of the planned path for the eq. (39) infimum at loop_init. */
+#define LOOP_BOUND_SAMPLES 201
 
 /* The plant state as the HAL hands it over, already converted from the wire.
  * conv_err != FIX_OK means the HAL's q16_from_f64_bits() refused a field
@@ -51,7 +63,7 @@ typedef struct {
                                        torque is repeated unless the loop stops */
     q16_t    theta[ARM_DOF];        /* rad */
     q16_t    theta_dot[ARM_DOF];    /* rad/s */
-    q16_t    wrench[6];             /* N, N*m */
+    q16_t    wrench[6];             /* N, N*m: by the environment on the arm, world frame */
 } loop_input_t;
 
 typedef struct {
@@ -90,11 +102,24 @@ typedef struct {
     arm_ref_t ref;                  /* reference of the last tick */
     q16_t    tau[ARM_DOF];          /* N*m: torque of the last tick */
     char     detail[LOOP_DETAIL_LEN]; /* stop detail text, NUL-terminated */
+    /* compliance and eq. (39) */
+    comp_t   comp;
+    q16_t    wrench[2];             /* N: x, y force of the last valid state */
+    q16_t    x_path[2];             /* m: r of the last tick (path mode), else FK(theta_d) */
+    q16_t    x_cmd[2];              /* m: e = r - H(f) of the last tick, else FK(theta_d) */
+    arm_bound_path_t bound;         /* path mode: eq. (39) along the planned path (at init) */
+    int      h0_ok;                 /* path mode: H0 < bound.inf_sigma_min_um */
+    q16_t    sigma_now_um;          /* um/N: sigma_min(J Kp^-1 J^T) at the measured theta, last tick */
+    q16_t    sigma_inf_um;          /* um/N: its infimum over the ticks so far (Q16_MAX before any) */
 } loop_t;
 
 /* Validates cfg and traj (FIX_EDOMAIN on nonsense: period <= 0, min >= max, ...;
  * traj is re-checked by traj_init, so a hand-built traj_t gets traj_init's limits),
- * stores them and clears state; mode IDLE until the first valid state. */
+ * stores them and clears state; mode IDLE until the first valid state.
+ * With cfg->path_mode traj is not used (may be NULL); cfg->path is re-checked by
+ * traj_init, the compensator by comp_init, and the path must be reachable and
+ * away from singular J at every one of LOOP_BOUND_SAMPLES samples (its eq. (39)
+ * bound is computed here), else FIX_EDOMAIN. */
 fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj);
 void loop_config_default(loop_config_t *cfg);
 /* One tick at controller time l->t_us; advances t_us by period_us. The tick
