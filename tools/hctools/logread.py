@@ -25,7 +25,8 @@ class RunLog:
     def __init__(self):
         self.counts = collections.Counter()     # channel -> events in the log
         self.state = {}      # seq, utime, theta, theta_dot, wrench, tau_applied, endpoint, t_log
-        self.command = {}    # seq, state_seq, utime, tau, theta_d, theta_dot_d, mode, tick_us, t_log
+        self.command = {}    # seq, state_seq, utime, tau, theta_d, theta_dot_d, mode, tick_us,
+        #                      x_path, x_cmd, t_log
         self.ctrl_status = []   # hc.controller_status_t in log order
         self.ctrl_status_t_log = []   # their log time stamps, microseconds (wall)
         self.sim_status = []    # hc.sim_status_t in log order
@@ -45,7 +46,7 @@ class RunLog:
 # Fields of the per-tick messages kept as columns (plus t_log, the recorder's time stamp).
 STATE_FIELDS = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint')
 COMMAND_FIELDS = ('seq', 'state_seq', 'utime', 'tau', 'theta_d', 'theta_dot_d', 'mode',
-                  'tick_us')
+                  'tick_us', 'x_path', 'x_cmd')
 
 
 def _collect(cols, msg, fields, t_log):
@@ -83,11 +84,12 @@ def read_log(path, keep_raw=False):
             out.raw[ch].append(bytes(ev.data))
     log.close()
     shapes = {'theta': 2, 'theta_dot': 2, 'wrench': 6, 'tau_applied': 2, 'endpoint': 2,
-              'tau': 2, 'theta_d': 2, 'theta_dot_d': 2}
+              'tau': 2, 'theta_d': 2, 'theta_dot_d': 2, 'x_path': 2, 'x_cmd': 2}
     for src, dst in ((st, out.state), (cm, out.command)):
         keys = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint',
                 't_log') if src is st else ('seq', 'state_seq', 'utime', 'tau', 'theta_d',
-                                           'theta_dot_d', 'mode', 'tick_us', 't_log')
+                                           'theta_dot_d', 'mode', 'tick_us', 'x_path',
+                                           'x_cmd', 't_log')
         for k in keys:
             if k in shapes:
                 dst[k] = np.array(src[k], dtype=float).reshape(-1, shapes[k])

@@ -5,6 +5,8 @@ tracking_error.png  theta_d - theta of each command against the state it answere
 torques.png         commanded torque vs torque the sim applied
 timing.png          tick_us histogram and over time, cumulative deadline misses
 workspace.png       end-point path (actual and commanded) with the arm drawn at a few instants
+contact_force.png, wall_path.png, bound.png   wall runs only (plot_contact.py; needs the
+                    run's summary.json next to the log)
 """
 import os
 
@@ -190,6 +192,13 @@ def plot_run(outdir, rl=None, title=None):
     ax.grid(alpha=0.3)
     ax.legend(loc='lower left', fontsize=7)
     files.append(_save(fig, os.path.join(outdir, 'workspace.png')))
+    summary_path = os.path.join(outdir, 'summary.json')
+    if os.path.isfile(summary_path):
+        import json
+        from . import plot_contact
+        with open(summary_path) as fh:
+            summary = json.load(fh)
+        files += plot_contact.plot_contact(outdir, rl, summary, title)
     return files
 
 

@@ -543,6 +543,7 @@ def build_summary(r, sc):
         s['failures'].append(f'the log is incomplete (published - logged per channel: {lost}; '
                              f'recorder {r.logger_kind})')
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
+    _compliance_figures(s, sc, rl, last_c, last_s)
     # verdict
     ec = s['exit_codes']
     for n in ('sim', 'firmware', 'logger'):
@@ -554,8 +555,54 @@ def build_summary(r, sc):
         s['failures'].append('no final SIM_STATUS')
     if 'firmware' in ec and fc is None:
         s['failures'].append('no final CONTROLLER_STATUS')
+    s['expect'] = sc['expect']
+    s['expect_met'], why = _expectation(s, sc['expect'])
+    if not s['expect_met']:
+        s['failures'].append(f"expected {sc['expect']}: {why}")
     s['ok'] = not s['failures']
     return s, rl
+
+
+def _expectation(s, expect):
+    """(met, why not) for the scenario's `expect` key."""
+    mode, reason = s.get('mode_final'), s.get('stop_reason')
+    if expect == 'NO_SAFE_STOP':
+        if s.get('safe_stops'):
+            return False, f"the run ended in a safe stop ({reason}: {s.get('stop_detail')})"
+        return True, ''
+    if expect in ('AT_GOAL', 'CONTACT'):
+        return mode == expect, f'final mode {mode}' + (f' ({reason}: {s.get("stop_detail")})'
+                                                       if mode == 'SAFE_STOP' else '')
+    if expect.startswith('SAFE_STOP:'):
+        want = expect.split(':', 1)[1]
+        return (mode == 'SAFE_STOP' and reason == want,
+                f'final mode {mode}, stop reason {reason}')
+    if expect in ('CONTACT_STABLE', 'CONTACT_OSCILLATING'):
+        v = s.get('contact_verdict')
+        if s.get('safe_stops'):
+            return False, f"the run ended in a safe stop ({reason}: {s.get('stop_detail')})"
+        return v == expect.split('_', 1)[1], f'the contact was judged {v}'
+    return False, f'unknown expectation {expect}'
+
+
+def _compliance_figures(s, sc, rl, last_c, last_s):
+    """Wall runs: the compensator, the eq. (39) bound and the contact judgement."""
+    if last_c is not None:
+        s['h0'] = last_c.h0
+        s['h_time_constant'] = last_c.h_time_constant
+        s['h0_bound'] = last_c.h0_bound if last_c.path_mode else None
+        s['h0_bound_t'] = last_c.h0_bound_t if last_c.path_mode else None
+        s['h0_satisfies_bound'] = bool(last_c.h0_satisfies_bound) if last_c.path_mode else None
+        s['sigma_min_inf_ticks'] = last_c.sigma_min_inf or None
+        s['contact_entries'] = last_c.contact_entries
+    if last_s is not None:
+        s['max_penetration_m'] = getattr(last_s, 'max_penetration', None)
+        s['contact_steps'] = getattr(last_s, 'contact_steps', None)
+    if sc['wall_position'] is None or rl is None:
+        return
+    from . import contact
+    s.update(contact.judge(rl, sc.wall_normal(), sc['judge_window'], sc['contact_force'][0],
+                           sc['contact_force'][1]))
 
 
 def _fmt_pair(v, fmt='{:.4f}'):
@@ -586,6 +633,21 @@ def print_summary(s):
     chans = sorted(set(pub) | set(logd))
     print('messages        ' + '; '.join(f"{c} {pub.get(c, '-')}/{logd.get(c, 0)}" for c in chans)
           + '  (published/logged)' + ('' if s['messages_match'] else '  MISMATCH'))
+    if s.get('h0_bound') is not None:
+        print(f"compliance      H0 {s['h0']:.6g} m/N, eq. (39) bound {s['h0_bound']:.4g} m/N "
+              f"(inf sigma_min(J Kp^-1 J^T) along the path; {s['sigma_min_inf_ticks'] or 0:.4g} "
+              f"over the ticks): H0 {'satisfies' if s['h0_satisfies_bound'] else 'violates'} "
+              f"the bound")
+    if s.get('contact_verdict') is not None or s.get('normal_force_max_N') is not None:
+        mean, pp = s.get('normal_force_mean_N'), s.get('normal_force_pp_N')
+        w = s.get('judge_window_s') or [None, None]
+        win = f"{w[0]:.2f}-{w[1]:.2f} s" if w[0] is not None else 'n/a'
+        print(f"contact         {s.get('contact_verdict')}: normal force over {win} mean "
+              + (f"{mean:.2f} N, peak-to-peak {pp:.3f} N" if mean is not None else 'n/a')
+              + f"; lost {s.get('contact_lost_count')} time(s), max penetration "
+              + (f"{s['max_penetration_m'] * 1e3:.3f} mm" if s.get('max_penetration_m') is not None
+                 else 'n/a'))
+    print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
     for f in s['failures']:
         print(f'FAILED: {f}')

@@ -63,8 +63,11 @@ class Key:
     """One scenario key: name, kind, default, allowed range, meaning, where it goes."""
 
     def __init__(self, name, kind, default, meaning, maps_to, unit='', lo=None, hi=None,
-                 lo_open=False, hi_open=False, choices=None, lo3=None, hi3=None):
+                 lo_open=False, hi_open=False, choices=None, lo3=None, hi3=None, preset=False,
+                 pair_names=None):
         self.name, self.kind, self.default = name, kind, default
+        self.preset = preset            # default None = the value of the `plant` preset (the sim's)
+        self.pair_names = pair_names
         self.lo3, self.hi3 = lo3, hi3   # waypoints: range of q3 when it differs from q1's
         self.meaning, self.maps_to, self.unit = meaning, maps_to, unit
         self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
@@ -72,6 +75,12 @@ class Key:
 
     # what a valid value looks like, for error messages and the doc
     def allowed(self):
+        a = self._allowed()
+        if self.preset:
+            a = "'preset' (the plant preset's value) or " + a
+        return a
+
+    def _allowed(self):
         u = f" ({self.unit})" if self.unit else ''
         rng = _interval(self.lo, self.hi, self.lo_open, self.hi_open) if self.lo is not None else ''
         if self.kind == 'choice':
@@ -83,7 +92,12 @@ class Key:
         if self.kind == 'optfloat':
             return f"'off' or a number in {rng}{u}"
         if self.kind == 'pair':
-            return f"two numbers 'a,b' (joint 1, joint 3), each in {rng}{u}"
+            what = self.pair_names or 'joint 1, joint 3'
+            return f"two numbers 'a,b' ({what}), each in {rng}{u}"
+        if self.kind == 'vec6':
+            return f"six numbers '{self.pair_names}', each in {rng}{u}"
+        if self.kind == 'bits':
+            return f"0 (exact) or an integer in {rng}{u}"
         if self.kind == 'text':
             return "any text on one line"
         if self.kind == 'waypoints':
@@ -100,6 +114,23 @@ class Key:
         """Value from its text; ValueError when not allowed."""
         t = text.strip()
         k = self.kind
+        if self.preset and t == 'preset':
+            return None
+        if k == 'vec6':
+            parts = t.split(',')
+            if len(parts) != 6:
+                raise ValueError
+            v = [_num(p) for p in parts]
+            for x in v:
+                self._check(x)
+            return v
+        if k == 'bits':
+            if not re.fullmatch(r'\d+', t):
+                raise ValueError
+            v = int(t)
+            if v != 0:
+                self._check(v)
+            return v
         if k == 'text':
             return t
         if k == 'choice':
@@ -156,8 +187,8 @@ class Key:
     def format(self, v):
         """Text of a value, as it goes on a process command line (and parses back)."""
         if v is None:
-            return 'off'
-        if self.kind == 'pair':
+            return 'preset' if self.preset else 'off'
+        if self.kind in ('pair', 'vec6'):
             return ','.join(_fmt_num(x) for x in v)
         if self.kind == 'waypoints':
             return ';'.join(','.join(_fmt_num(x) for x in w) for w in v)
@@ -167,6 +198,8 @@ class Key:
 
 
 PI = math.pi
+# firmware/arm/arm.c arm_params_default: link lengths for the path's start point FK(theta0)
+ARM_L1, ARM_L2 = 0.50, 0.45
 # Watchdog of lockstep runs unless state_timeout_ms is given (below resend_ms = 500 ms).
 LOCKSTEP_STATE_TIMEOUT_MS = 250
 
@@ -174,6 +207,14 @@ LOCKSTEP_STATE_TIMEOUT_MS = 250
 SCHEMA = [
     Key('description', 'text', '', 'what the scenario is for (copied into summary.json)',
         'tools/run only'),
+    Key('expect', 'choice', 'NO_SAFE_STOP', 'the outcome the scenario expects; the run is OK only '
+        'if the processes ran to the end cleanly AND it happened: NO_SAFE_STOP = no safe stop '
+        'at all; AT_GOAL, CONTACT = the final mode; '
+        'CONTACT_STABLE / CONTACT_OSCILLATING = the contact judgement; SAFE_STOP:<reason> = a '
+        'safe stop with that reason', 'tools/run only (verdict)',
+        choices=['NO_SAFE_STOP', 'AT_GOAL', 'CONTACT', 'CONTACT_STABLE', 'CONTACT_OSCILLATING',
+                 'SAFE_STOP:STATE_TIMEOUT', 'SAFE_STOP:STATE_INVALID',
+                 'SAFE_STOP:TRACKING_ERROR', 'SAFE_STOP:OPERATOR']),
     Key('clock', 'choice', 'realtime',
         'realtime: both processes follow the wall clock; lockstep: the sim waits for the '
         'command answering each state (deterministic, as fast as the machine allows)',
@@ -219,12 +260,79 @@ SCHEMA = [
     Key('sim_tau_max', 'pair', [150.0, 50.0], 'actuator limits of the simulated motors '
         '(the sim clips what it applies to these)', 'sim --tau-max', unit='N m', lo=0.001,
         hi=1000.0),
-    Key('joint_damping', 'pair', [0.0, 0.0], 'viscous friction of the simulated joints',
-        'sim --joint-damping', unit='N m s/rad', lo=0.0, hi=100.0),
+    Key('plant', 'choice', 'identified', 'the simulated arm: identified = differs from the '
+        "firmware's model the way an identified model does (parameters off by a few %, a tool "
+        'the model leaves out, friction, quantised encoders, velocity and current-loop lags, '
+        'F/T bias and noise; values in docs/arm.md); exact = the model itself, ideal sensing. '
+        "Keys shown as 'preset' take the preset's value", 'sim --plant',
+        choices=['identified', 'exact']),
+    Key('plant_scale', 'vec6', None, "factors on the model's m1, m2, lc1, lc2, I1, I2 giving the "
+        'plant\'s', 'sim --plant-scale', lo=0.5, hi=2.0, preset=True,
+        pair_names='m1,m2,lc1,lc2,I1,I2'),
+    Key('tool_mass', 'float', None, 'mass beyond the F/T sensor at the end point that the model '
+        'leaves out (tool, wrist); the sensor reads its inertial force', 'sim --tool-mass',
+        unit='kg', lo=0.0, hi=5.0, preset=True),
+    Key('joint_damping', 'pair', None, 'viscous friction of the simulated joints',
+        'sim --joint-damping', unit='N m s/rad', lo=0.0, hi=100.0, preset=True),
+    Key('coulomb_friction', 'pair', None, 'Coulomb friction of the simulated joints',
+        'sim --coulomb-friction', unit='N m', lo=0.0, hi=50.0, preset=True),
+    Key('encoder_bits', 'bits', None, 'resolution of the joint angle sensors: theta published '
+        'quantised to 2 pi / 2^bits', 'sim --encoder-bits', lo=8, hi=24, preset=True),
+    Key('velocity_lag_ms', 'float', None, 'theta_dot as a tracking resolver-to-digital '
+        'converter gives it: the true rate through a first-order lag', 'sim --velocity-lag-ms',
+        unit='ms', lo=0.0, hi=20.0, preset=True),
+    Key('current_lag_ms', 'float', None, 'motor torque follows the command through a '
+        'first-order lag (current loop)', 'sim --current-lag-ms', unit='ms', lo=0.0, hi=20.0,
+        preset=True),
+    Key('wrench_bias', 'pair', None, 'constant offset of the F/T sensor\'s x, y force',
+        'sim --wrench-bias', unit='N', lo=-100.0, hi=100.0, preset=True, pair_names='fx, fy'),
+    Key('command_delay', 'int', 1, 'sample-and-hold: the torque computed from state n acts from '
+        'control period n + command_delay (0 = same period, lockstep only)',
+        'sim --command-delay', unit='periods', lo=0, hi=10),
     Key('torque_noise', 'float', 0.0, 'standard deviation of Gaussian noise the sim adds to '
         'the applied torques', 'sim --torque-noise', unit='N m', lo=0.0, hi=100.0),
-    Key('wrench_noise', 'float', 0.0, 'standard deviation of Gaussian noise on the sensed '
-        'wrench', 'sim --wrench-noise', unit='N, N m', lo=0.0, hi=1000.0),
+    Key('wrench_noise', 'float', None, 'standard deviation of Gaussian noise on the sensed '
+        'wrench', 'sim --wrench-noise', unit='N, N m', lo=0.0, hi=1000.0, preset=True),
+    # --- the wall and the compliance compensator (Kazerooni, Waibel & Kim 1990) ---
+    Key('wall_position', 'optfloat', None, "x of the end point when the tool touches the wall "
+        "(the wall is the plane x = wall_position, the arm on the x < wall_position side). "
+        "Set: the sim builds the wall and the firmware follows the end-point path of "
+        "wall_path (waypoints are not used); off: no wall, joint waypoints",
+        'sim --wall-x; firmware --path', unit='m', lo=-1.0, hi=1.0),
+    Key('wall_stiffness', 'float', 2e5, 'contact stiffness of the wall (tool, sensor and wall '
+        'in series), converted to ERP/CFM for the physics step', 'sim --wall-stiffness',
+        unit='N/m', lo=0.0, hi=1e8, lo_open=True),
+    Key('wall_damping', 'float', 200.0, 'contact damping of the wall', 'sim --wall-damping',
+        unit='N s/m', lo=0.0, hi=1e5),
+    Key('wall_friction', 'float', 0.2, 'Coulomb friction coefficient tool-wall',
+        'sim --wall-friction', lo=0.0, hi=2.0),
+    Key('wall_max_penetration', 'float', 0.01, 'penetration beyond this stops the sim (BLOWUP)',
+        'sim --wall-max-penetration', unit='m', lo=0.0, hi=0.1, lo_open=True),
+    Key('wall_path', 'pair', [-0.22, -0.40], 'y where the slide along the wall starts and ends '
+        '(the path of Fig. 10: approach from theta0 to approach_gap before the wall, press to '
+        'push_depth beyond it, slide, hold)', 'firmware --path', unit='m', lo=-1.0, hi=1.0,
+        pair_names='y start, y end'),
+    Key('push_depth', 'float', 0.01, 'how far beyond the wall surface the path r is commanded',
+        'firmware --path', unit='m', lo=0.0, hi=0.05),
+    Key('approach_gap', 'float', 0.02, 'the approach ends this far before the wall',
+        'firmware --path', unit='m', lo=0.0, hi=0.5),
+    Key('approach_time', 'float', 1.5, 'time from theta0 to the approach point',
+        'firmware --path', unit='s', lo=0.05, hi=600.0),
+    Key('press_time', 'float', 1.0, 'time from the approach point to push_depth beyond the wall',
+        'firmware --path', unit='s', lo=0.05, hi=600.0),
+    Key('slide_time', 'float', 4.0, 'time of the slide along the wall', 'firmware --path',
+        unit='s', lo=0.05, hi=600.0),
+    Key('h0', 'float', 0.0, 'DC gain H0 of the compliance compensator H = H0/(Ts+1) on the '
+        'wall-normal force (eq. 40); compare with the eq. (39) bound in summary.json',
+        'firmware --h0', unit='m/N', lo=0.0, hi=0.03),
+    Key('h_time_constant', 'float', 0.05, 'time constant T of H (the paper: 0.05 s)',
+        'firmware --h-time-constant', unit='s', lo=0.0005, hi=10.0),
+    Key('contact_force', 'pair', [2.0, 0.5], 'CONTACT mode begins above the first sensed '
+        'normal force and ends below the second (hysteresis)', 'firmware --contact-force',
+        unit='N', lo=0.0, hi=1000.0, pair_names='on, off'),
+    Key('judge_window', 'float', 1.0, 'contact stability is judged over the last this many '
+        'seconds of the run (docs/scenarios.md, "Contact stability")', 'tools/run only',
+        unit='s', lo=0.05, hi=600.0),
     Key('resend_ms', 'float', 500.0, 'lockstep: the sim re-publishes a state not answered '
         'within this wall time', 'sim --resend-ms', unit='ms', lo=1.0, hi=60000.0),
     Key('give_up_s', 'float', 10.0, 'lockstep: the sim gives up (status ERROR, exit 4) after '
@@ -244,6 +352,12 @@ SCHEMA = [
         'automatic (60 s + 5 x duration)', 'tools/run only', unit='s', lo=0.0, hi=86400.0),
 ]
 KEYS = {k.name: k for k in SCHEMA}
+# plant keys and their sim flags (passed only when not 'preset')
+PLANT_FLAGS = [('plant_scale', '--plant-scale'), ('tool_mass', '--tool-mass'),
+               ('joint_damping', '--joint-damping'), ('coulomb_friction', '--coulomb-friction'),
+               ('encoder_bits', '--encoder-bits'), ('velocity_lag_ms', '--velocity-lag-ms'),
+               ('current_lag_ms', '--current-lag-ms'), ('wrench_bias', '--wrench-bias'),
+               ('wrench_noise', '--wrench-noise')]
 
 
 class Scenario:
@@ -269,10 +383,18 @@ class Scenario:
         argv = [binary, '--lcm-url', url, '--clock', v['clock'], '--duration', f('duration'),
                 '--physics-hz', f('physics_hz'), '--control-hz', f('control_hz'),
                 '--theta0', f('theta0'), '--tau-max', f('sim_tau_max'),
-                '--joint-damping', f('joint_damping'), '--torque-noise', f('torque_noise'),
-                '--wrench-noise', f('wrench_noise'), '--resend-ms', f('resend_ms'),
+                '--torque-noise', f('torque_noise'), '--resend-ms', f('resend_ms'),
                 '--give-up-s', f('give_up_s'), '--max-energy', f('max_energy'),
-                '--seed', f('seed')]
+                '--seed', f('seed'), '--plant', v['plant'],
+                '--command-delay', f('command_delay')]
+        # plant keys left at 'preset' are not passed: the sim's preset gives them
+        for key, flag in PLANT_FLAGS:
+            if v[key] is not None:
+                argv += [flag, f(key)]
+        if v['wall_position'] is not None:
+            argv += ['--wall-x', f('wall_position'), '--wall-stiffness', f('wall_stiffness'),
+                     '--wall-damping', f('wall_damping'), '--wall-friction', f('wall_friction'),
+                     '--wall-max-penetration', f('wall_max_penetration')]
         if v['fault_silence_at'] is not None:
             argv += ['--fault-silence-at', f('fault_silence_at')]
         if v['fault_nan_at'] is not None:
@@ -281,10 +403,44 @@ class Scenario:
 
     def firmware_argv(self, binary, url):
         v, f = self.values, lambda key: KEYS[key].format(self.values[key])
-        return [binary, '--lcm-url', url, '--clock', v['clock'], '--rate-hz', f('control_hz'),
-                '--waypoints', f('waypoints'), '--kp', f('kp'), '--kv', f('kv'),
-                '--tau-max', f('tau_max'), '--state-timeout-ms', self.state_timeout_arg(),
-                '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz')]
+        argv = [binary, '--lcm-url', url, '--clock', v['clock'], '--rate-hz', f('control_hz')]
+        if v['wall_position'] is not None:
+            argv += self.path_args()
+        else:
+            argv += ['--waypoints', f('waypoints')]
+        return argv + ['--kp', f('kp'), '--kv', f('kv'),
+                       '--tau-max', f('tau_max'), '--state-timeout-ms', self.state_timeout_arg(),
+                       '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz')]
+
+    def wall_normal(self):
+        """Unit wall normal, from the wall towards the arm (the sim's wall is x = const)."""
+        return (-1.0, 0.0)
+
+    def end_point_path(self):
+        """The end-point path r of a wall scenario: [[x, y, T], ...] (m, m, s from the
+        previous point): FK(theta0) -> approach_gap before the wall at y start ->
+        push_depth beyond it -> slide to y end. FK with the firmware's link lengths."""
+        v = self.values
+        t1, t3 = v['theta0']
+        x0 = ARM_L1 * math.cos(t1) + ARM_L2 * math.cos(t1 + t3)
+        y0 = ARM_L1 * math.sin(t1) + ARM_L2 * math.sin(t1 + t3)
+        xw, (ya, yb) = v['wall_position'], v['wall_path']
+        xp = xw + v['push_depth']
+        return [[round(x0, 6), round(y0, 6), 0.0],
+                [round(xw - v['approach_gap'], 6), ya, v['approach_time']],
+                [round(xp, 6), ya, v['press_time']],
+                [round(xp, 6), yb, v['slide_time']]]
+
+    def end_point_path_total(self):
+        return sum(p[2] for p in self.end_point_path()[1:])
+
+    def path_args(self):
+        f = lambda key: KEYS[key].format(self.values[key])
+        n = self.wall_normal()
+        return ['--path', ';'.join(','.join(_fmt_num(x) for x in p) for p in self.end_point_path()),
+                '--elbow', '1', '--wall-normal', f'{_fmt_num(n[0])},{_fmt_num(n[1])}',
+                '--h0', f('h0'), '--h-time-constant', f('h_time_constant'),
+                '--contact-force', f('contact_force')]
 
     def state_timeout_arg(self):
         if self.values['clock'] == 'lockstep' and self.origin['state_timeout_ms'] == 'default':
@@ -417,6 +573,28 @@ def _cross_check(sc):
             errors.append(f"{o[k]}: key '{k}': value '{KEYS[k].format(v[k])}' is not allowed; "
                           f"expected 'off' or a time before duration = "
                           f"{KEYS['duration'].format(v['duration'])} s")
+    if v['command_delay'] == 0 and v['clock'] == 'realtime':
+        errors.append(f"{o['command_delay']}: key 'command_delay': value '0' is not allowed with "
+                      f"clock = realtime ({o['clock']}); expected at least 1 (in real time a "
+                      f"command cannot act before it is computed) or clock = lockstep")
+    if v['contact_force'][1] >= v['contact_force'][0]:
+        errors.append(f"{o['contact_force']}: key 'contact_force': value "
+                      f"'{KEYS['contact_force'].format(v['contact_force'])}' is not allowed; "
+                      f"expected on > off")
+    if v['wall_position'] is not None:
+        if o['waypoints'] != 'default':
+            sc.warnings.append(f"waypoints ({o['waypoints']}) are not used: wall_position is set, "
+                               f"the firmware follows the end-point path")
+        tail = v['duration'] - sc.end_point_path_total()
+        if tail < v['judge_window']:
+            sc.warnings.append(f"the wall path takes {_fmt_num(round(sc.end_point_path_total(), 6))} s and "
+                               f"duration = {KEYS['duration'].format(v['duration'])} s: the last "
+                               f"judge_window = {KEYS['judge_window'].format(v['judge_window'])} s "
+                               f"of the run is not all after the slide")
+        return errors
+    if v['expect'] in ('CONTACT_STABLE', 'CONTACT_OSCILLATING', 'CONTACT'):
+        errors.append(f"{o['expect']}: key 'expect': value '{v['expect']}' is not allowed without "
+                      f"a wall; expected NO_SAFE_STOP, AT_GOAL or SAFE_STOP:<reason> (or set wall_position)")
     w0 = v['waypoints'][0]
     if max(abs(w0[0] - v['theta0'][0]), abs(w0[1] - v['theta0'][1])) > 1e-3:
         sc.warnings.append(f"theta0 = {KEYS['theta0'].format(v['theta0'])} differs from the first "
@@ -451,6 +629,23 @@ if __name__ == '__main__':
             print('warning:', w, file=sys.stderr)
         for k in KEYS:
             print(f"{k} = {KEYS[k].format(s[k])}    # {s.origin[k]}")
+    elif len(sys.argv) >= 3 and sys.argv[1] == '--bound-args':
+        # build/bin/hbound --scenario: the end-point path and gains of a wall scenario,
+        # as one line of hbound flags
+        try:
+            s = load(sys.argv[2], sys.argv[3:])
+        except ScenarioError as e:
+            print(e, file=sys.stderr)
+            sys.exit(2)
+        if s['wall_position'] is None:
+            print(f"scenario '{s.name}' ({s.path}) has no wall (wall_position = off): no end-point "
+                  f"path to bound", file=sys.stderr)
+            sys.exit(2)
+        import shlex
+        a = s.path_args()
+        print(shlex.join([a[0], a[1], '--kp', KEYS['kp'].format(s['kp']), '--elbow', '1',
+                          '--h0', KEYS['h0'].format(s['h0'])]))
     else:
-        print('usage: scenario.py --doc | --check SCENARIO [key=value ...]', file=sys.stderr)
+        print('usage: scenario.py --doc | --check SCENARIO [key=value ...] | '
+              '--bound-args SCENARIO [key=value ...]', file=sys.stderr)
         sys.exit(2)
