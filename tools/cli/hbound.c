@@ -53,6 +53,7 @@
 #define H0_MAX 0.0327      /* m/N: the um/N q16 range */
 #define SAMPLES_MAX 100000
 #define PRINT_EVERY 10
+#define PARSE_HELP (-1)
 
 typedef struct {
     double wp[TRAJ_MAX_WAYPOINTS][3];
@@ -275,8 +276,7 @@ static int parse_flags(int argc, char **argv, opts_t *o, int from_scenario)
             continue;
         }
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            exit(0);
+            return PARSE_HELP;
         }
         if (is_value_flag(a) && i + 1 >= argc) {
             fprintf(stderr, "hbound: %s%s needs a value\n", g_ctx, a);
@@ -737,23 +737,18 @@ static int write_png(const opts_t *o, const char *repo, const arm_bound_sample_t
     return 0;
 }
 
-int main(int argc, char **argv)
+/* Everything but the allocations (main owns and frees them). */
+static int run(int argc, char **argv, opts_t *op, arm_bound_sample_t **samples)
 {
-    opts_t o;
-    memset(&o, 0, sizeof o);
-    o.kp[0] = 400;
-    o.kp[1] = 200;
-    o.elbow = 1;
-    o.samples = 201;
-    o.overrides = calloc((size_t)argc + 1, sizeof *o.overrides);
-    if (o.overrides == NULL) {
-        fprintf(stderr, "hbound: out of memory\n");
-        return EXIT_BADINPUT;
-    }
+    opts_t o = *op;
     if (argc < 2) {
         return usage(stderr);
     }
     int rc = parse_flags(argc - 1, argv + 1, &o, 0);
+    if (rc == PARSE_HELP) {
+        usage(stdout);
+        return 0;
+    }
     if (rc != 0) {
         return rc;
     }
@@ -825,6 +820,7 @@ int main(int argc, char **argv)
     }
 
     arm_bound_sample_t *s = calloc((size_t)o.samples, sizeof *s);
+    *samples = s;
     if (s == NULL) {
         fprintf(stderr, "hbound: out of memory for %d samples\n", o.samples);
         return EXIT_BADINPUT;
@@ -859,7 +855,6 @@ int main(int argc, char **argv)
     int satisfies = o.have_h0 && h0_um < r.inf_sigma_min_um;
 
     if (o.png != NULL && (rc = write_png(&o, repo, s, &r, inf_i, satisfies)) != 0) {
-        free(s);
         return rc;
     }
     if (o.json) {
@@ -891,7 +886,25 @@ int main(int argc, char **argv)
     if (sat.count > 0) {
         fprintf(stderr, "hbound: warning: %u fixed-point saturation event(s)\n", (unsigned)sat.count);
     }
-    free(s);
-    free(o.overrides);
     return 0;
+}
+
+int main(int argc, char **argv)
+{
+    opts_t o;
+    arm_bound_sample_t *samples = NULL;
+    memset(&o, 0, sizeof o);
+    o.kp[0] = 400;
+    o.kp[1] = 200;
+    o.elbow = 1;
+    o.samples = 201;
+    o.overrides = calloc((size_t)argc + 1, sizeof *o.overrides);
+    if (o.overrides == NULL) {
+        fprintf(stderr, "hbound: out of memory\n");
+        return EXIT_BADINPUT;
+    }
+    int rc = run(argc, argv, &o, &samples);
+    free(samples);
+    free(o.overrides);
+    return rc;
 }
