@@ -4,7 +4,7 @@
 Usage: plot_bound.py BOUND.json OUT.png
 
 BOUND.json (written by the CLI, everything computed by the firmware module
-firmware/arm/arm_bound.c): path ([x, y, T] waypoints), samples (list of
+firmware/arm/arm_bound.c): links [l1, l2] (m), path ([x, y, T] waypoints), samples (list of
 {t, x, y, theta1, theta3, sigma_min, sigma_max}, m/N), inf_sigma_min, t_inf,
 xy_inf, sup_sigma_max, kp, elbow, h0 (or null), h0_satisfies_bound (or null).
 
@@ -23,7 +23,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-L1, L2 = 0.50, 0.45   # m, docs/arm.md (arm_params_default)
 
 
 def main(argv):
@@ -41,6 +40,7 @@ def main(argv):
     inf, t_inf = d["inf_sigma_min"], d["t_inf"]
     x_inf, y_inf = d["xy_inf"]
     h0 = d.get("h0")
+    L1, L2 = d["links"]
 
     fig, (ax, axp) = plt.subplots(1, 2, figsize=(10.0, 4.6), dpi=130,
                                   gridspec_kw={"width_ratios": [2.6, 1.0]})

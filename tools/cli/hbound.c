@@ -660,10 +660,10 @@ static int report_exit(double t, double x, double y, int which, int seg, double 
 static double qs(q16_t v) { return (double)v / 65536.0; }
 static double um_to_si(q16_t um) { return (double)um / 65536.0 * 1e-6; }
 
-static void write_json(FILE *f, const opts_t *o, const arm_bound_sample_t *s, const arm_bound_path_t *r,
-                       int inf_i, int satisfies)
+static void write_json(FILE *f, const opts_t *o, const arm_params_t *p, const arm_bound_sample_t *s,
+                       const arm_bound_path_t *r, int inf_i, int satisfies)
 {
-    fprintf(f, "{\"path\":[");
+    fprintf(f, "{\"links\":[%.9g,%.9g],\"path\":[", qs(p->l1), qs(p->l2));
     for (int k = 0; k < o->n_wp; k++) {
         fprintf(f, "%s[%.9g,%.9g,%.9g]", k ? "," : "", o->wp[k][0], o->wp[k][1], o->wp[k][2]);
     }
@@ -701,8 +701,8 @@ static void write_json(FILE *f, const opts_t *o, const arm_bound_sample_t *s, co
     fprintf(f, "}\n");
 }
 
-static int write_png(const opts_t *o, const char *repo, const arm_bound_sample_t *s, const arm_bound_path_t *r,
-                     int inf_i, int satisfies)
+static int write_png(const opts_t *o, const char *repo, const arm_params_t *p, const arm_bound_sample_t *s,
+                     const arm_bound_path_t *r, int inf_i, int satisfies)
 {
     char tmpl[] = "/tmp/hbound_plot_XXXXXX";
     int fd = mkstemp(tmpl);
@@ -717,7 +717,7 @@ static int write_png(const opts_t *o, const char *repo, const arm_bound_sample_t
         fprintf(stderr, "hbound: cannot write a temporary file\n");
         return EXIT_BADINPUT;
     }
-    write_json(f, o, s, r, inf_i, satisfies);
+    write_json(f, o, p, s, r, inf_i, satisfies);
     if (fclose(f) != 0) {
         unlink(tmpl);
         fprintf(stderr, "hbound: cannot write the temporary file %s\n", tmpl);
@@ -854,11 +854,11 @@ static int run(int argc, char **argv, opts_t *op, arm_bound_sample_t **samples)
     q16_t h0_um = (q16_t)llround(o.h0 * 1e6 * 65536.0);
     int satisfies = o.have_h0 && h0_um < r.inf_sigma_min_um;
 
-    if (o.png != NULL && (rc = write_png(&o, repo, s, &r, inf_i, satisfies)) != 0) {
+    if (o.png != NULL && (rc = write_png(&o, repo, &p, s, &r, inf_i, satisfies)) != 0) {
         return rc;
     }
     if (o.json) {
-        write_json(stdout, &o, s, &r, inf_i, satisfies);
+        write_json(stdout, &o, &p, s, &r, inf_i, satisfies);
     } else {
         printf("hbound: %d waypoint%s, %.3f s; %d samples; Kp = %g, %g N m/rad; elbow %+d%s%s\n", o.n_wp,
                o.n_wp == 1 ? "" : "s", qs(path.total), r.n, o.kp[0], o.kp[1], o.elbow,
