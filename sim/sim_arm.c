@@ -87,8 +87,17 @@ static int config_valid(const sim_arm_config_t *c)
     if (!isfinite(c->physics_hz) || c->physics_hz < 100.0 || c->physics_hz > 1e6)
         return 0;
     const double bmax = sim_arm_max_damping(c);
+    if (!isfinite(c->tool_mass) || c->tool_mass < 0.0 || c->tool_mass > SIM_ARM_TOOL_MASS_MAX)
+        return 0;
+    if (!isfinite(c->current_lag_s) || c->current_lag_s < 0.0 ||
+        c->current_lag_s > SIM_ARM_CURRENT_LAG_MAX)
+        return 0;
+    if (c->wall_enabled && !sim_wall_config_valid(&c->wall))
+        return 0;
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         if (!isfinite(c->theta0[i]) || !isfinite(c->theta_dot0[i]))
+            return 0;
+        if (!isfinite(c->coulomb[i]) || c->coulomb[i] < 0.0 || c->coulomb[i] > SIM_ARM_COULOMB_MAX)
             return 0;
         if (!finite_pos(c->tau_max[i]) || c->tau_max[i] > SIM_ARM_TAU_ABSURD)
             return 0;
@@ -157,6 +166,10 @@ int sim_arm_init(sim_arm_t *a, const sim_arm_config_t *cfg)
 
     double mb, izzb;
     link2_body(p, &mb, &a->lcb2, &izzb);
+    /* the extra tool mass: a solid sphere of the tool radius at the end point */
+    a->tool_mass = SIM_ARM_TOOL_MASS + cfg->tool_mass;
+    const double tool_izz =
+        SIM_ARM_TOOL_IZZ + 0.4 * cfg->tool_mass * SIM_TOOL_RADIUS * SIM_TOOL_RADIUS;
 
     a->link1 = dBodyCreate(a->world);
     a->link2 = dBodyCreate(a->world);
@@ -164,8 +177,7 @@ int sim_arm_init(sim_arm_t *a, const sim_arm_config_t *cfg)
     /* Izz as specified; a link is a slender beam along its local x axis: Iyy ~ Izz, Ixx small. */
     set_body_mass(a->link1, p->m1, p->i1, 0.1 * p->i1, p->i1);
     set_body_mass(a->link2, mb, izzb, 0.1 * izzb, izzb);
-    set_body_mass(a->tool, SIM_ARM_TOOL_MASS, SIM_ARM_TOOL_IZZ, SIM_ARM_TOOL_IZZ,
-                  SIM_ARM_TOOL_IZZ);
+    set_body_mass(a->tool, a->tool_mass, tool_izz, tool_izz, tool_izz);
 
     /* Joints are defined at theta = (0, 0) so that the hinge angles read 0 there, i.e. they
      * are the absolute theta1 and the relative theta3; then the arm is moved to theta0. */
@@ -184,18 +196,41 @@ int sim_arm_init(sim_arm_t *a, const sim_arm_config_t *cfg)
     dJointSetHingeAnchor(a->hinge2, p->l1, 0.0, 0.0);
     dJointSetHingeAxis(a->hinge2, 0.0, 0.0, 1.0);
 
+    /* Coulomb friction: the hinge motor holds rate 0 with at most coulomb[i] (no row if 0) */
+    const dJointID hinges[SIM_ARM_DOF] = {a->hinge1, a->hinge2};
+    for (int i = 0; i < SIM_ARM_DOF; i++) {
+        if (cfg->coulomb[i] > 0.0) {
+            dJointSetHingeParam(hinges[i], dParamVel, 0.0);
+            dJointSetHingeParam(hinges[i], dParamFMax, cfg->coulomb[i]);
+        }
+        sim_lag_init(&a->current[i], cfg->current_lag_s, a->h, 0.0);
+    }
+
     /* body1 = tool: feedback f1/t1 is what link 2 applies to the tool (about the end point). */
     a->sensor = dJointCreateFixed(a->world, 0);
     dJointAttach(a->sensor, a->tool, a->link2);
     dJointSetFixed(a->sensor);
     dJointSetFeedback(a->sensor, &a->sensor_fb);
 
+    if (cfg->wall_enabled) {
+        if (sim_wall_init(&a->wall, &cfg->wall, a->world, a->tool, a->h) != 0) {
+            dWorldDestroy(a->world);
+            a->world = 0;
+            ode_release();
+            return -1;
+        }
+        a->has_wall = 1;
+    }
     sim_arm_reset(a);
     return 0;
 }
 
 void sim_arm_destroy(sim_arm_t *a)
 {
+    if (a->has_wall) {
+        sim_wall_destroy(&a->wall); /* before the world: its geom is attached to the tool */
+        a->has_wall = 0;
+    }
     if (a->world) {
         dWorldDestroy(a->world); /* also destroys the bodies and joints */
         a->world = 0;
@@ -208,12 +243,15 @@ void sim_arm_reset(sim_arm_t *a)
     place(a, a->cfg.theta0, a->cfg.theta_dot0);
     memset(&a->sensor_fb, 0, sizeof(a->sensor_fb));
     /* a resting tool reads its weight on the sensor: start from that (tared to zero) */
-    a->sensor_fb.f1[2] = SIM_ARM_TOOL_MASS * SIM_ARM_GRAVITY;
+    a->sensor_fb.f1[2] = a->tool_mass * SIM_ARM_GRAVITY;
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         a->tau_cmd[i] = 0.0;
         a->tau_noise[i] = 0.0;
+        sim_lag_set(&a->current[i], 0.0);
     }
     a->f_ext[0] = a->f_ext[1] = a->f_ext[2] = 0.0;
+    if (a->has_wall)
+        sim_wall_reset(&a->wall);
 }
 
 int sim_arm_torque_valid(const double tau[SIM_ARM_DOF])
@@ -228,6 +266,9 @@ int sim_arm_set_torque(sim_arm_t *a, const double tau[SIM_ARM_DOF])
 {
     if (!sim_arm_torque_valid(tau)) {
         a->tau_cmd[0] = a->tau_cmd[1] = 0.0;
+        for (int i = 0; i < SIM_ARM_DOF; i++)
+            if (a->current[i].decay == 0.0) /* no current lag: the torque is the command */
+                sim_lag_set(&a->current[i], 0.0);
         return -1;
     }
     int n = 0;
@@ -242,6 +283,8 @@ int sim_arm_set_torque(sim_arm_t *a, const double tau[SIM_ARM_DOF])
             n++;
         }
         a->tau_cmd[i] = t;
+        if (a->current[i].decay == 0.0)
+            sim_lag_set(&a->current[i], t);
     }
     a->clamps += (uint64_t)n;
     return n;
@@ -264,11 +307,17 @@ void sim_arm_step(sim_arm_t *a)
     const dJointID j[SIM_ARM_DOF] = {a->hinge1, a->hinge2};
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         const double rate = dJointGetHingeAngleRate(j[i]);
-        dJointAddHingeTorque(j[i], a->tau_cmd[i] + a->tau_noise[i] - a->cfg.damping[i] * rate);
+        double motor;
+        sim_lag_step(&a->current[i], a->tau_cmd[i], &motor); /* mean over this step */
+        dJointAddHingeTorque(j[i], motor + a->tau_noise[i] - a->cfg.damping[i] * rate);
     }
     if (a->f_ext[0] != 0.0 || a->f_ext[1] != 0.0 || a->f_ext[2] != 0.0)
         dBodyAddForce(a->tool, a->f_ext[0], a->f_ext[1], a->f_ext[2]);
+    if (a->has_wall)
+        sim_wall_before_step(&a->wall);
     dWorldStep(a->world, a->h);
+    if (a->has_wall)
+        sim_wall_after_step(&a->wall);
     a->steps++;
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         /* hinge angles are wrapped to (-pi, pi]: follow them continuously (|step| << pi) */
@@ -287,12 +336,12 @@ void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r)
     const dJointFeedback *fb = &a->sensor_fb;
     r->wrench[0] = -fb->f1[0];
     r->wrench[1] = -fb->f1[1];
-    r->wrench[2] = -fb->f1[2] + SIM_ARM_TOOL_MASS * SIM_ARM_GRAVITY;
+    r->wrench[2] = -fb->f1[2] + a->tool_mass * SIM_ARM_GRAVITY;
     r->wrench[3] = -fb->t1[0];
     r->wrench[4] = -fb->t1[1];
     r->wrench[5] = -fb->t1[2];
-    r->tau_applied[0] = a->tau_cmd[0];
-    r->tau_applied[1] = a->tau_cmd[1];
+    r->tau_applied[0] = a->current[0].y;
+    r->tau_applied[1] = a->current[1].y;
     const dReal *pe = dBodyGetPosition(a->tool);
     r->endpoint[0] = pe[0];
     r->endpoint[1] = pe[1];
@@ -338,6 +387,18 @@ int sim_arm_state_finite(const sim_arm_t *a)
             return 0;
     }
     return isfinite(a->theta[0]) && isfinite(a->theta[1]);
+}
+
+const sim_wall_t *sim_arm_wall(const sim_arm_t *a)
+{
+    return a->has_wall ? &a->wall : NULL;
+}
+
+void sim_arm_model_endpoint(const sim_arm_params_t *p, const double theta[SIM_ARM_DOF],
+                            double xy[2])
+{
+    xy[0] = p->l1 * cos(theta[0]) + p->l2 * cos(theta[0] + theta[1]);
+    xy[1] = p->l1 * sin(theta[0]) + p->l2 * sin(theta[0] + theta[1]);
 }
 
 void sim_arm_model_inertia(const sim_arm_params_t *p, const double theta[SIM_ARM_DOF], double m[4])
