@@ -3,6 +3,8 @@
  */
 #include "sim_args.h"
 
+#include "sim_cmdq.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -12,12 +14,34 @@
 static const char k_usage[] =
     "usage: sim [--lcm-url URL] [--clock realtime|lockstep] [--duration S]\n"
     "           [--physics-hz N] [--control-hz N] [--theta0 a,b] [--tau-max a,b]\n"
-    "           [--joint-damping b|b1,b2] [--torque-noise NM] [--wrench-noise N]\n"
+    "           [--torque-noise NM] [--command-delay N]\n"
+    "           [--plant identified|exact] [--plant-scale m1,m2,lc1,lc2,i1,i2]\n"
+    "           [--tool-mass KG] [--joint-damping b|b1,b2] [--coulomb-friction a,b]\n"
+    "           [--encoder-bits B] [--velocity-lag-ms MS] [--current-lag-ms MS]\n"
+    "           [--wrench-bias fx,fy] [--wrench-noise N]\n"
+    "           [--wall-x X] [--wall-stiffness K] [--wall-damping C] [--wall-friction MU]\n"
+    "           [--wall-max-penetration D]\n"
     "           [--fault-silence-at S] [--fault-nan-at S] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
     "  defaults: udpm://239.255.76.67:7667?ttl=0, realtime, 10 s, 10000 Hz, 1000 Hz,\n"
-    "            theta0 0,1.2 rad, tau-max 150,50 N m, damping 0, noise 0, seed 1,\n"
-    "            max-energy 1000 J, resend 500 ms, give-up 10 s\n"
+    "            theta0 0,1.2 rad, tau-max 150,50 N m, torque noise 0, command delay 1\n"
+    "            control period (the torque computed from state n acts from period n+N;\n"
+    "            realtime needs N >= 1), seed 1, max-energy 1000 J, resend 500 ms, give-up 10 s\n"
+    "  plant presets (--plant, default identified; each plant flag given explicitly wins):\n"
+    "                          identified                      exact\n"
+    "    --plant-scale         1.04,0.96,0.98,1.05,1.06,0.95   1,1,1,1,1,1  (each [0.5, 2])\n"
+    "    --tool-mass           0.25 kg                         0            ([0, 5])\n"
+    "    --joint-damping       0.3,0.1 N m s/rad               0,0          ([0, 100])\n"
+    "    --coulomb-friction    0.5,0.2 N m                     0,0          ([0, 50])\n"
+    "    --encoder-bits        16                              0 = exact    (0 or [8, 24])\n"
+    "    --velocity-lag-ms     0.5                             0            ([0, 20])\n"
+    "    --current-lag-ms      0.3                             0            ([0, 20])\n"
+    "    --wrench-bias         0.1,-0.05 N                     0,0          ([-100, 100])\n"
+    "    --wrench-noise        0.05 N                          0            ([0, 1000])\n"
+    "    exact is the firmware's model; identified adds what an identified model misses\n"
+    "  wall (only with --wall-x, m, the end point's x at contact; tool radius 0.02 m):\n"
+    "    stiffness 2e5 N/m (0, 1e8], damping 200 N s/m [0, 1e5], friction 0.2 [0, 2],\n"
+    "    max-penetration 0.01 m (0, 0.1] (deeper: blow-up, exit 3)\n"
     "  exit: 0 done, 1 startup failure, 2 bad command line, 3 blow-up, 4 lockstep give-up\n";
 
 const char *sim_args_usage(void)
@@ -36,7 +60,6 @@ void sim_args_default(sim_args_t *a)
     a->theta0[0] = 0.0;
     a->theta0[1] = 1.2;
     a->torque_noise = 0.0;
-    a->wrench_noise = 0.0;
     a->fault_silence_at = -1.0;
     a->fault_nan_at = -1.0;
     a->seed = 1;
@@ -45,6 +68,12 @@ void sim_args_default(sim_args_t *a)
     a->tau_max[1] = 50.0;
     a->resend_ms = 500.0;
     a->give_up_s = 10.0;
+    a->plant_preset = SIM_PLANT_IDENTIFIED;
+    sim_plant_preset(a->plant_preset, &a->plant);
+    a->plant_set = 0;
+    a->command_delay = 1;
+    a->wall_enabled = 0;
+    sim_wall_config_default(&a->wall);
 }
 
 /* Strict number: the whole string, finite. */
@@ -103,6 +132,41 @@ static int parse_pair(const char *s, double lo, double hi, int allow_one, double
     return 0;
 }
 
+/* Exactly n comma-separated numbers, each in [lo, hi]. */
+static int parse_list(const char *s, int n, double lo, double hi, double *out)
+{
+    double v[8];
+    const char *p = s;
+    for (int i = 0; i < n; i++) {
+        const char *comma = strchr(p, ',');
+        const int last = i == n - 1;
+        if (last != (comma == NULL))
+            return -1;
+        char buf[64];
+        const size_t len = comma ? (size_t)(comma - p) : strlen(p);
+        if (len == 0 || len >= sizeof(buf))
+            return -1;
+        memcpy(buf, p, len);
+        buf[len] = '\0';
+        if (parse_range(buf, lo, hi, &v[i]) != 0)
+            return -1;
+        p = comma ? comma + 1 : p + len;
+    }
+    for (int i = 0; i < n; i++)
+        out[i] = v[i];
+    return 0;
+}
+
+/* A number in (lo, hi]. */
+static int parse_open_closed(const char *s, double lo, double hi, double *out)
+{
+    double v;
+    if (parse_double(s, &v) != 0 || !(v > lo) || v > hi)
+        return -1;
+    *out = v;
+    return 0;
+}
+
 static int url_ok(const char *s)
 {
     static const char *const k_prefix[] = {"udpm://", "memq://", "file://", "tcpq://"};
@@ -153,14 +217,73 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
         if (parse_pair(val, 1e-3, 1000.0, 0, a->tau_max) != 0)
             BAD("two limits a,b in N m, each in [0.001, 1000]");
     } else if (strcmp(flag, "--joint-damping") == 0) {
-        if (parse_pair(val, 0.0, 100.0, 1, a->joint_damping) != 0)
+        if (parse_pair(val, 0.0, 100.0, 1, a->plant.joint_damping) != 0)
             BAD("b or b1,b2 in N m s/rad, each in [0, 100]");
+        a->plant_set |= SIM_ARGS_SET_DAMPING;
     } else if (strcmp(flag, "--torque-noise") == 0) {
         if (parse_range(val, 0.0, 100.0, &a->torque_noise) != 0)
             BAD("a standard deviation in N m in [0, 100]");
     } else if (strcmp(flag, "--wrench-noise") == 0) {
-        if (parse_range(val, 0.0, 1000.0, &a->wrench_noise) != 0)
+        if (parse_range(val, 0.0, 1000.0, &a->plant.wrench_noise) != 0)
             BAD("a standard deviation in N (and N m) in [0, 1000]");
+        a->plant_set |= SIM_ARGS_SET_NOISE;
+    } else if (strcmp(flag, "--plant") == 0) {
+        if (strcmp(val, "identified") == 0)
+            a->plant_preset = SIM_PLANT_IDENTIFIED;
+        else if (strcmp(val, "exact") == 0)
+            a->plant_preset = SIM_PLANT_EXACT;
+        else
+            BAD("identified or exact");
+    } else if (strcmp(flag, "--plant-scale") == 0) {
+        if (parse_list(val, SIM_PLANT_SCALE_N, SIM_PLANT_SCALE_MIN, SIM_PLANT_SCALE_MAX,
+                       a->plant.scale) != 0)
+            BAD("six factors m1,m2,lc1,lc2,i1,i2, each in [0.5, 2]");
+        a->plant_set |= SIM_ARGS_SET_SCALE;
+    } else if (strcmp(flag, "--tool-mass") == 0) {
+        if (parse_range(val, 0.0, SIM_ARM_TOOL_MASS_MAX, &a->plant.tool_mass) != 0)
+            BAD("a mass in kg in [0, 5]");
+        a->plant_set |= SIM_ARGS_SET_TOOL_MASS;
+    } else if (strcmp(flag, "--coulomb-friction") == 0) {
+        if (parse_pair(val, 0.0, SIM_ARM_COULOMB_MAX, 0, a->plant.coulomb) != 0)
+            BAD("two friction torques a,b in N m, each in [0, 50]");
+        a->plant_set |= SIM_ARGS_SET_COULOMB;
+    } else if (strcmp(flag, "--encoder-bits") == 0) {
+        if (parse_int(val, 0, SIM_PLANT_BITS_MAX, &iv) != 0 || (iv != 0 && iv < SIM_PLANT_BITS_MIN))
+            BAD("0 (exact angles) or an integer in [8, 24]");
+        a->plant.encoder_bits = (int32_t)iv;
+        a->plant_set |= SIM_ARGS_SET_BITS;
+    } else if (strcmp(flag, "--velocity-lag-ms") == 0) {
+        if (parse_range(val, 0.0, SIM_PLANT_LAG_MS_MAX, &a->plant.velocity_lag_ms) != 0)
+            BAD("a time constant in ms in [0, 20]");
+        a->plant_set |= SIM_ARGS_SET_VEL_LAG;
+    } else if (strcmp(flag, "--current-lag-ms") == 0) {
+        if (parse_range(val, 0.0, SIM_PLANT_LAG_MS_MAX, &a->plant.current_lag_ms) != 0)
+            BAD("a time constant in ms in [0, 20]");
+        a->plant_set |= SIM_ARGS_SET_CUR_LAG;
+    } else if (strcmp(flag, "--wrench-bias") == 0) {
+        if (parse_pair(val, -SIM_PLANT_BIAS_MAX, SIM_PLANT_BIAS_MAX, 0, a->plant.wrench_bias) != 0)
+            BAD("two forces fx,fy in N, each in [-100, 100]");
+        a->plant_set |= SIM_ARGS_SET_BIAS;
+    } else if (strcmp(flag, "--command-delay") == 0) {
+        if (parse_int(val, 0, SIM_CMDQ_MAX_DELAY, &iv) != 0)
+            BAD("an integer number of control periods in [0, 10]");
+        a->command_delay = (int32_t)iv;
+    } else if (strcmp(flag, "--wall-x") == 0) {
+        if (parse_range(val, -2.0, 2.0, &a->wall.x) != 0)
+            BAD("the end point's x at contact in m, in [-2, 2]");
+        a->wall_enabled = 1;
+    } else if (strcmp(flag, "--wall-stiffness") == 0) {
+        if (parse_open_closed(val, 0.0, 1e8, &a->wall.stiffness) != 0)
+            BAD("a stiffness in N/m in (0, 1e8]");
+    } else if (strcmp(flag, "--wall-damping") == 0) {
+        if (parse_range(val, 0.0, 1e5, &a->wall.damping) != 0)
+            BAD("a damping in N s/m in [0, 1e5]");
+    } else if (strcmp(flag, "--wall-friction") == 0) {
+        if (parse_range(val, 0.0, 2.0, &a->wall.friction) != 0)
+            BAD("a Coulomb friction coefficient in [0, 2]");
+    } else if (strcmp(flag, "--wall-max-penetration") == 0) {
+        if (parse_open_closed(val, 0.0, 0.1, &a->wall.max_penetration) != 0)
+            BAD("a depth in m in (0, 0.1]");
     } else if (strcmp(flag, "--fault-silence-at") == 0) {
         if (parse_range(val, 0.0, 1e7, &a->fault_silence_at) != 0)
             BAD("a sim time in seconds in [0, 1e7]");
@@ -183,13 +306,43 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else {
         snprintf(err, errlen,
                  "sim: unknown flag '%s': allowed --lcm-url --clock --duration --physics-hz "
-                 "--control-hz --theta0 --tau-max --joint-damping --torque-noise --wrench-noise "
+                 "--control-hz --theta0 --tau-max --torque-noise --command-delay --plant "
+                 "--plant-scale --tool-mass --joint-damping --coulomb-friction --encoder-bits "
+                 "--velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise --wall-x "
+                 "--wall-stiffness --wall-damping --wall-friction --wall-max-penetration "
                  "--fault-silence-at --fault-nan-at --seed --max-energy --resend-ms --give-up-s "
                  "--help",
                  flag);
         return -1;
     }
     return 0;
+}
+
+/* Settings not given explicitly take the preset's values. */
+static void resolve_plant(sim_args_t *a)
+{
+    sim_plant_t pre;
+    sim_plant_preset(a->plant_preset, &pre);
+    sim_plant_t *p = &a->plant;
+    const uint32_t set = a->plant_set;
+    if (!(set & SIM_ARGS_SET_SCALE))
+        memcpy(p->scale, pre.scale, sizeof(p->scale));
+    if (!(set & SIM_ARGS_SET_TOOL_MASS))
+        p->tool_mass = pre.tool_mass;
+    if (!(set & SIM_ARGS_SET_DAMPING))
+        memcpy(p->joint_damping, pre.joint_damping, sizeof(p->joint_damping));
+    if (!(set & SIM_ARGS_SET_COULOMB))
+        memcpy(p->coulomb, pre.coulomb, sizeof(p->coulomb));
+    if (!(set & SIM_ARGS_SET_BITS))
+        p->encoder_bits = pre.encoder_bits;
+    if (!(set & SIM_ARGS_SET_VEL_LAG))
+        p->velocity_lag_ms = pre.velocity_lag_ms;
+    if (!(set & SIM_ARGS_SET_CUR_LAG))
+        p->current_lag_ms = pre.current_lag_ms;
+    if (!(set & SIM_ARGS_SET_BIAS))
+        memcpy(p->wrench_bias, pre.wrench_bias, sizeof(p->wrench_bias));
+    if (!(set & SIM_ARGS_SET_NOISE))
+        p->wrench_noise = pre.wrench_noise;
 }
 
 int sim_args_parse(int argc, char *const argv[], sim_args_t *a, char *err, size_t errlen)
@@ -239,6 +392,22 @@ int sim_args_parse(int argc, char *const argv[], sim_args_t *a, char *err, size_
                  "sim: bad value '%d' for --physics-hz with --control-hz %d: allowed a multiple of "
                  "the control rate",
                  (int)a->physics_hz, (int)a->control_hz);
+        return -1;
+    }
+    if (a->clock == SIM_CLOCK_REALTIME && a->command_delay == 0) {
+        snprintf(err, errlen,
+                 "sim: bad value '0' for --command-delay with --clock realtime: allowed an "
+                 "integer in [1, 10] (a command cannot act before it is computed; 0 only in "
+                 "lockstep)");
+        return -1;
+    }
+    resolve_plant(a);
+    sim_arm_params_t pp;
+    char why[160];
+    if (sim_plant_params(&a->plant, &pp, why, sizeof(why)) != 0) {
+        const double *k = a->plant.scale;
+        snprintf(err, errlen, "sim: bad value '%g,%g,%g,%g,%g,%g' for --plant-scale: %s", k[0],
+                 k[1], k[2], k[3], k[4], k[5], why);
         return -1;
     }
     return 0;

@@ -4,12 +4,25 @@
  * Every flag takes a value, as "--flag value" or "--flag=value". Unknown flags, missing or bad
  * values and positional arguments are refused with a message that names the flag, the value
  * and what is allowed (the caller prints it and exits 2, before anything is published).
+ *
+ * Plant settings (sim_plant.h): --plant identified|exact picks a preset that gives the value
+ * of every plant setting (--plant-scale --tool-mass --joint-damping --coulomb-friction
+ * --encoder-bits --velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise) not given
+ * explicitly; explicit ones win whatever their order on the line. The result is in a->plant
+ * after sim_args_parse. --command-delay and --torque-noise are not part of a preset.
+ * Wall settings (sim_wall.h) are accepted without --wall-x (then there is no wall and they
+ * are unused), so a caller may always pass them.
+ * Cross-checks after all flags: physics rate a multiple of the control rate; realtime refuses
+ * --command-delay 0; a --plant-scale whose centre of mass falls outside its link is refused.
  */
 #ifndef HC_SIM_ARGS_H
 #define HC_SIM_ARGS_H
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include "sim_plant.h"
+#include "sim_wall.h"
 
 #define SIM_ARGS_URL_MAX 256
 
@@ -23,21 +36,40 @@ typedef struct {
     int32_t control_hz;       /* Hz: ARM_STATE rate */
     double theta0[2];         /* rad: initial theta1, theta3 */
     double torque_noise;      /* N m: std dev of Gaussian joint torque disturbance, per period */
-    double wrench_noise;      /* N and N m: std dev of Gaussian noise on each wrench component */
     double fault_silence_at;  /* s: stop publishing ARM_STATE from this sim time on; < 0 off */
     double fault_nan_at;      /* s: publish NaN in theta[0] from this sim time on; < 0 off */
     uint64_t seed;            /* noise generator seed */
     double max_energy;        /* J: kinetic energy above this is a blow-up */
-    double joint_damping[2];  /* N m s/rad: viscous joint friction */
     double tau_max[2];        /* N m: motor torque limits (amplifier current limits) */
     double resend_ms;         /* ms: lockstep re-publishes the state after this wait */
     double give_up_s;         /* s: lockstep gives up (ERROR) after this long without answer */
+    sim_plant_preset_t plant_preset; /* --plant */
+    sim_plant_t plant;        /* resolved plant: preset + explicit settings (incl. joint
+                               * damping, wrench noise) */
+    uint32_t plant_set;       /* SIM_ARGS_SET_* bits: plant settings given explicitly */
+    int32_t command_delay;    /* control periods between a state and its torque, [0, 10] */
+    int wall_enabled;         /* --wall-x given */
+    sim_wall_config_t wall;   /* x, stiffness, damping, friction, max penetration */
 } sim_args_t;
 
+/* Bits of sim_args_t.plant_set. */
+#define SIM_ARGS_SET_SCALE (1u << 0)
+#define SIM_ARGS_SET_TOOL_MASS (1u << 1)
+#define SIM_ARGS_SET_DAMPING (1u << 2)
+#define SIM_ARGS_SET_COULOMB (1u << 3)
+#define SIM_ARGS_SET_BITS (1u << 4)
+#define SIM_ARGS_SET_VEL_LAG (1u << 5)
+#define SIM_ARGS_SET_CUR_LAG (1u << 6)
+#define SIM_ARGS_SET_BIAS (1u << 7)
+#define SIM_ARGS_SET_NOISE (1u << 8)
+
+/* Defaults of docs/interfaces.md: the identified plant, command delay 1, no wall. */
 void sim_args_default(sim_args_t *a);
 
 /* Parse argv[1..argc-1] over the defaults. Returns 0 on success, 1 if --help/-h was given
- * (usage text in err), -1 on error with the message in err (always NUL-terminated). */
+ * (usage text in err), -1 on error with the message in err (always NUL-terminated). The plant
+ * is resolved at the end: every setting whose bit is not in a->plant_set takes the value of
+ * the preset a->plant_preset. */
 int sim_args_parse(int argc, char *const argv[], sim_args_t *a, char *err, size_t errlen);
 
 /* Usage text (static storage). */

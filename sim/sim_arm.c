@@ -347,6 +347,12 @@ void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r)
     r->endpoint[1] = pe[1];
 }
 
+void sim_arm_joint_rates(const sim_arm_t *a, double rate[SIM_ARM_DOF])
+{
+    rate[0] = dJointGetHingeAngleRate(a->hinge1);
+    rate[1] = dJointGetHingeAngleRate(a->hinge2);
+}
+
 static double body_energy(dBodyID b)
 {
     dMass m;

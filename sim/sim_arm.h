@@ -167,6 +167,8 @@ void sim_arm_set_external_force(sim_arm_t *a, const double f[3]);
 void sim_arm_step(sim_arm_t *a);
 
 void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r);
+/* The true joint rates theta1', theta3' (rad/s), as sim_arm_read gives them, cheaper. */
+void sim_arm_joint_rates(const sim_arm_t *a, double rate[SIM_ARM_DOF]);
 /* Kinetic energy of all bodies, J (from the ODE body velocities). */
 double sim_arm_kinetic_energy(const sim_arm_t *a);
 /* 1 if every body position, orientation and velocity is finite. */

@@ -18,6 +18,8 @@
 #include "hc_sim_control_t.h"
 #include "hc_sim_status_t.h"
 #include "sim_arm.h"
+#include "sim_cmdq.h"
+#include "sim_plant.h"
 #include "sim_rng.h"
 
 #define CH_STATE "ARM_STATE"
@@ -30,6 +32,8 @@ typedef struct {
     volatile sig_atomic_t *stop;
     lcm_t *lcm;
     sim_arm_t arm;
+    sim_sensor_t sensor;        /* encoders, rate sensing, force sensor bias/noise */
+    sim_cmdq_t cmdq;            /* commands in flight (--command-delay) */
     sim_rng_t rng;
     int steps_per_period;       /* physics_hz / control_hz */
     int64_t periods_total;      /* control periods in --duration */
@@ -40,10 +44,10 @@ typedef struct {
     int64_t expect_seq;         /* state seq whose answer is awaited, -1 none */
     int answered;               /* the answer for expect_seq arrived */
     double answer_tau[2];       /* N m: its torque (zero if it was rejected) */
-    /* realtime held command */
+    /* realtime held command (the newest one due, taken from cmdq at a period start) */
     int held;
     double held_tau[2];         /* N m */
-    double held_wall;           /* s, monotonic: when it arrived */
+    double held_wall;           /* s, monotonic: its arrival + (N - 1) periods */
     /* counters */
     int64_t commands_received, commands_rejected, command_timeouts;
     int64_t commands_malformed;      /* ARM_COMMAND payloads that did not decode (also rejected) */
@@ -133,18 +137,16 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     }
     if (!valid || msg->state_seq > r->last_pub_seq) {
         r->commands_rejected++;
-        if (!valid) { /* never applied: the held torque becomes zero */
-            r->held = 1;
-            r->held_tau[0] = r->held_tau[1] = 0.0;
-            r->held_wall = now_s();
+        if (!valid) { /* never applied: when it is due the held torque becomes zero */
+            const double zero[2] = {0.0, 0.0};
+            const int64_t s = msg->state_seq < r->last_pub_seq ? msg->state_seq
+                                                                : r->last_pub_seq;
+            sim_cmdq_push(&r->cmdq, s, zero, now_s());
         }
         return;
     }
     r->commands_received++;
-    r->held = 1;
-    r->held_tau[0] = msg->tau[0];
-    r->held_tau[1] = msg->tau[1];
-    r->held_wall = now_s();
+    sim_cmdq_push(&r->cmdq, msg->state_seq, msg->tau, now_s());
 }
 
 static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -202,6 +204,10 @@ static void publish_status(run_t *r, int is_final)
     s.commands_received = r->commands_received;
     s.commands_rejected = r->commands_rejected;
     s.command_timeouts = r->command_timeouts;
+    const sim_wall_t *w = sim_arm_wall(&r->arm);
+    s.max_penetration = w ? w->max_depth : 0.0;
+    s.contact_force = w ? w->normal_force : 0.0;
+    s.contact_steps = w ? (int64_t)w->contact_steps : 0;
     s.status = r->status;
     s.detail = r->detail;
     if (!is_final && r->status == HC_SIM_STATUS_T_STATUS_RUNNING)
@@ -230,6 +236,7 @@ static void prepare_state(run_t *r)
 {
     sim_arm_reading_t rd;
     sim_arm_read(&r->arm, &rd);
+    sim_sensor_read(&r->sensor, &rd, &r->rng, &rd);
     hc_arm_state_t *m = &r->state_msg;
     m->utime = sim_utime(r);
     m->seq = r->seq;
@@ -240,9 +247,7 @@ static void prepare_state(run_t *r)
         m->endpoint[i] = rd.endpoint[i];
     }
     for (int i = 0; i < 6; i++)
-        m->wrench[i] = rd.wrench[i] + (r->a->wrench_noise > 0.0
-                                           ? r->a->wrench_noise * sim_rng_gauss(&r->rng)
-                                           : 0.0);
+        m->wrench[i] = rd.wrench[i];
     if (r->a->fault_nan_at >= 0.0 && sim_time(r) >= r->a->fault_nan_at)
         m->theta[0] = NAN;
 }
@@ -262,7 +267,13 @@ static void set_end(run_t *r, int8_t status, const char *detail)
     snprintf(r->detail, sizeof(r->detail), "%s", detail);
 }
 
-/* One control period with motor torque tau. Returns -1 on blow-up (status set). */
+static void blowup(run_t *r, const char *msg)
+{
+    set_end(r, HC_SIM_STATUS_T_STATUS_BLOWUP, msg);
+    fprintf(stderr, "sim: BLOWUP: %s; simulation stopped\n", msg);
+}
+
+/* One control period with motor torque command tau. Returns -1 on blow-up (status set). */
 static int period(run_t *r, const double tau[2])
 {
     sim_arm_set_torque(&r->arm, tau);
@@ -271,11 +282,26 @@ static int period(run_t *r, const double tau[2])
                              r->a->torque_noise * sim_rng_gauss(&r->rng)};
         sim_arm_set_disturbance(&r->arm, d);
     }
-    for (int k = 0; k < r->steps_per_period; k++)
+    const sim_wall_t *w = sim_arm_wall(&r->arm);
+    char msg[200];
+    for (int k = 0; k < r->steps_per_period; k++) {
         sim_arm_step(&r->arm);
+        double rate[2];
+        sim_arm_joint_rates(&r->arm, rate);
+        sim_sensor_step(&r->sensor, rate);
+        if (w && w->depth > w->cfg.max_penetration) {
+            snprintf(msg, sizeof(msg),
+                     "wall penetration %.4g m beyond --wall-max-penetration %g m at t=%.4f s: "
+                     "the controller pushes too hard or the wall is too soft",
+                     w->depth, w->cfg.max_penetration, sim_time(r));
+            r->seq++;
+            r->ke = sim_arm_kinetic_energy(&r->arm);
+            blowup(r, msg);
+            return -1;
+        }
+    }
     r->seq++;
     r->ke = sim_arm_kinetic_energy(&r->arm);
-    char msg[200];
     if (!sim_arm_state_finite(&r->arm) || !isfinite(r->ke)) {
         snprintf(msg, sizeof(msg), "NaN/Inf in the ODE state at t=%.4f s", sim_time(r));
     } else if (r->ke > r->a->max_energy) {
@@ -284,8 +310,7 @@ static int period(run_t *r, const double tau[2])
     } else {
         return 0;
     }
-    set_end(r, HC_SIM_STATUS_T_STATUS_BLOWUP, msg);
-    fprintf(stderr, "sim: BLOWUP: %s; simulation stopped\n", msg);
+    blowup(r, msg);
     return -1;
 }
 
@@ -293,6 +318,10 @@ static void do_reset(run_t *r)
 {
     r->reset = 0;
     sim_arm_reset(&r->arm);
+    double rate[2];
+    sim_arm_joint_rates(&r->arm, rate);
+    sim_sensor_reset(&r->sensor, rate);
+    sim_cmdq_reset(&r->cmdq); /* commands in flight are dropped with the held torque */
     r->held = 0;
     r->held_tau[0] = r->held_tau[1] = 0.0;
     r->ke = sim_arm_kinetic_energy(&r->arm);
@@ -399,7 +428,15 @@ static int run_lockstep(run_t *r)
         r->expect_seq = -1;
         if (!r->answered)
             continue; /* stop or quit while waiting: finished() ends the run */
-        if (period(r, r->answer_tau) != 0)
+        /* sample and hold: period n applies the answer to state n - N (zero before any) */
+        sim_cmdq_push(&r->cmdq, r->seq, r->answer_tau, 0.0);
+        sim_cmdq_entry_t due;
+        double tau[2] = {0.0, 0.0};
+        if (sim_cmdq_take(&r->cmdq, r->seq - r->a->command_delay, &due)) {
+            tau[0] = due.tau[0];
+            tau[1] = due.tau[1];
+        }
+        if (period(r, tau) != 0)
             return SIM_EXIT_BLOWUP;
     }
     return SIM_EXIT_OK;
@@ -462,6 +499,16 @@ static int run_realtime(run_t *r)
             prepare_state(r);
             publish_state(r);
         }
+        /* sample and hold: the newest command answering a state <= n - N is due now; its age
+         * counts from arrival + (N - 1) periods (N = 1: from its arrival, as an amplifier
+         * watchdog would; the further N - 1 periods are the modelled pipeline, not staleness) */
+        sim_cmdq_entry_t due;
+        if (sim_cmdq_take(&r->cmdq, r->seq - r->a->command_delay, &due)) {
+            r->held = 1;
+            r->held_tau[0] = due.tau[0];
+            r->held_tau[1] = due.tau[1];
+            r->held_wall = due.t_arrival + (double)(r->a->command_delay - 1) / r->a->control_hz;
+        }
         double tau[2] = {0.0, 0.0};
         if (r->held && (now_s() - r->held_wall) * 1e3 <= SIM_RUN_STALE_MS) {
             tau[0] = r->held_tau[0];
@@ -493,6 +540,38 @@ static int run_realtime(run_t *r)
 
 /* --- entry -------------------------------------------------------------------------------- */
 
+/* The resolved plant, every value, for the banner (so every sim.log records it). */
+static void describe_plant(const sim_args_t *a, const sim_arm_params_t *pp, char *buf, size_t n)
+{
+    const sim_plant_t *p = &a->plant;
+    char wall[300];
+    if (a->wall_enabled) {
+        double erp = 0.0, cfm = 0.0;
+        sim_contact_erp_cfm(a->wall.stiffness, a->wall.damping, 1.0 / a->physics_hz, &erp, &cfm);
+        snprintf(wall, sizeof(wall),
+                 "wall at end-point x %g m (plane x %g m, tool radius %g m), stiffness %g N/m, "
+                 "damping %g N s/m (ERP %.4g, CFM %.4g m/(N s)), friction %g, max penetration "
+                 "%g m",
+                 a->wall.x, a->wall.x + SIM_TOOL_RADIUS, SIM_TOOL_RADIUS, a->wall.stiffness,
+                 a->wall.damping, erp, cfm, a->wall.friction, a->wall.max_penetration);
+    } else {
+        snprintf(wall, sizeof(wall), "no wall");
+    }
+    snprintf(buf, n,
+             "plant %s: scale m1,m2,lc1,lc2,i1,i2 %g,%g,%g,%g,%g,%g (m1 %.6g kg, m2 %.6g kg, "
+             "lc1 %.6g m, lc2 %.6g m, i1 %.6g kg m^2, i2 %.6g kg m^2, l1 %g m, l2 %g m), tool "
+             "mass +%g kg, joint damping %g,%g N m s/rad, coulomb friction %g,%g N m, encoder "
+             "%d bit%s, velocity lag %g ms, current lag %g ms, wrench bias %g,%g N, wrench noise "
+             "%g N, torque noise %g N m; command delay %d period%s; %s",
+             sim_plant_preset_name(a->plant_preset), p->scale[0], p->scale[1], p->scale[2],
+             p->scale[3], p->scale[4], p->scale[5], pp->m1, pp->m2, pp->lc1, pp->lc2, pp->i1,
+             pp->i2, pp->l1, pp->l2, p->tool_mass, p->joint_damping[0], p->joint_damping[1],
+             p->coulomb[0], p->coulomb[1], (int)p->encoder_bits,
+             p->encoder_bits ? "s" : "s (exact angles)", p->velocity_lag_ms, p->current_lag_ms,
+             p->wrench_bias[0], p->wrench_bias[1], p->wrench_noise, a->torque_noise,
+             (int)a->command_delay, a->command_delay == 1 ? "" : "s", wall);
+}
+
 int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
 {
     static run_t r; /* large (ODE handles, message); one run per process */
@@ -513,20 +592,45 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     for (int i = 0; i < 2; i++) {
         cfg.theta0[i] = args->theta0[i];
         cfg.tau_max[i] = args->tau_max[i];
-        cfg.damping[i] = args->joint_damping[i];
     }
+    char why[200];
+    if (sim_plant_arm_config(&args->plant, &cfg, why, sizeof(why)) != 0) {
+        fprintf(stderr, "sim: bad plant: %s\n", why); /* sim_args_parse checks this first */
+        return SIM_EXIT_USAGE;
+    }
+    const double *jd = args->plant.joint_damping;
     const double bmax = sim_arm_max_damping(&cfg);
-    if (args->joint_damping[0] > bmax || args->joint_damping[1] > bmax) {
+    if (jd[0] > bmax || jd[1] > bmax) {
         fprintf(stderr,
                 "sim: bad value '%g,%g' for --joint-damping with --physics-hz %d: allowed each in "
                 "[0, %.4g] (explicit damping step)\n",
-                args->joint_damping[0], args->joint_damping[1], (int)args->physics_hz, bmax);
+                jd[0], jd[1], (int)args->physics_hz, bmax);
         return SIM_EXIT_USAGE;
+    }
+    if (args->wall_enabled) {
+        cfg.wall_enabled = 1;
+        cfg.wall = args->wall;
+        double e[2];
+        sim_arm_model_endpoint(&cfg.p, cfg.theta0, e);
+        if (e[0] > args->wall.x) {
+            fprintf(stderr,
+                    "sim: bad value '%g' for --wall-x with --theta0 %g,%g: the end point starts "
+                    "at x = %.4g m, inside the wall; allowed a wall at x >= %.4g m (the arm is on "
+                    "the x < wall side)\n",
+                    args->wall.x, args->theta0[0], args->theta0[1], e[0], e[0]);
+            return SIM_EXIT_USAGE;
+        }
     }
     if (sim_arm_init(&r.arm, &cfg) != 0) {
         fprintf(stderr, "sim: cannot build the ODE arm with this configuration\n");
         return SIM_EXIT_STARTUP;
     }
+    if (sim_sensor_init(&r.sensor, &args->plant, 1.0 / args->physics_hz) != 0) {
+        fprintf(stderr, "sim: cannot set up the sensing model with this configuration\n");
+        sim_arm_destroy(&r.arm);
+        return SIM_EXIT_STARTUP;
+    }
+    sim_cmdq_reset(&r.cmdq);
     r.lcm = lcm_create(args->lcm_url);
     if (!r.lcm) {
         fprintf(stderr, "sim: cannot open LCM URL '%s'\n", args->lcm_url);
@@ -546,11 +650,13 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         return SIM_EXIT_STARTUP;
     }
 
+    char plant[1400];
+    describe_plant(args, &cfg.p, plant, sizeof(plant));
     printf("sim: %s clock, physics %d Hz, control %d Hz, duration %g s, theta0 (%g, %g) rad, "
-           "tau_max (%g, %g) N m, lcm %s\n",
+           "tau_max (%g, %g) N m, lcm %s; %s\n",
            args->clock == SIM_CLOCK_LOCKSTEP ? "lockstep" : "realtime", (int)args->physics_hz,
            (int)args->control_hz, args->duration, args->theta0[0], args->theta0[1],
-           args->tau_max[0], args->tau_max[1], args->lcm_url);
+           args->tau_max[0], args->tau_max[1], args->lcm_url, plant);
     fflush(stdout);
 
     r.wall_start = now_s();
@@ -561,13 +667,19 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
 
     static const char *const k_names[] = {"RUNNING", "DONE", "BLOWUP", "ERROR"};
     const double wall = now_s() - r.wall_start;
+    const sim_wall_t *w = sim_arm_wall(&r.arm);
+    char contact[160] = "";
+    if (w)
+        snprintf(contact, sizeof(contact),
+                 ", wall: max penetration %.4g m, %llu contact steps, last normal force %.4g N",
+                 w->max_depth, (unsigned long long)w->contact_steps, w->normal_force);
     printf("sim: %s (%s): t %.3f s, %llu physics steps, real-time factor %.3g, states %lld, "
-           "commands %lld ok / %lld rejected (%lld malformed), %lld timeouts, %lld overruns\n",
+           "commands %lld ok / %lld rejected (%lld malformed), %lld timeouts, %lld overruns%s\n",
            k_names[r.status & 3], r.detail, sim_time(&r), (unsigned long long)r.arm.steps,
            wall > 0.0 ? sim_time(&r) / wall : 0.0, (long long)r.n_state,
            (long long)r.commands_received, (long long)r.commands_rejected,
            (long long)r.commands_malformed,
-           (long long)r.command_timeouts, (long long)r.overruns);
+           (long long)r.command_timeouts, (long long)r.overruns, contact);
     fflush(stdout);
     lcm_unsubscribe(r.lcm, sub_cmd);
     lcm_unsubscribe(r.lcm, sub_ctl);

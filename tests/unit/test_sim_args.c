@@ -17,7 +17,7 @@
 
 typedef struct {
     sim_args_t a;
-    char err[1024];
+    char err[4096];
 } fixture_t;
 
 static int setup(void **state)
@@ -72,8 +72,8 @@ static void test_all_flags_both_syntaxes(void **state)
     assert_int_equal(f->a.control_hz, 500);
     assert_true(f->a.theta0[0] == -0.5 && f->a.theta0[1] == 2.0);
     assert_true(f->a.tau_max[0] == 100.0 && f->a.tau_max[1] == 40.0);
-    assert_true(f->a.joint_damping[0] == 0.3 && f->a.joint_damping[1] == 0.3); /* one value: both */
-    assert_true(f->a.torque_noise == 0.1 && f->a.wrench_noise == 0.5);
+    assert_true(f->a.plant.joint_damping[0] == 0.3 && f->a.plant.joint_damping[1] == 0.3); /* one value: both */
+    assert_true(f->a.torque_noise == 0.1 && f->a.plant.wrench_noise == 0.5);
     assert_true(f->a.fault_silence_at == 1.5 && f->a.fault_nan_at == 0.0);
     assert_true(f->a.seed == 42u);
     assert_true(f->a.max_energy == 50.0);
