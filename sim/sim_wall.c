@@ -59,8 +59,7 @@ int sim_wall_init(sim_wall_t *w, const sim_wall_config_t *cfg, dWorldID world, d
     w->sphere = dCreateSphere(w->space, SIM_TOOL_RADIUS);
     dGeomSetBody(w->sphere, tool);
     w->group = dJointGroupCreate(0);
-    w->depth = tool_depth(w);
-    w->max_depth = w->depth;
+    /* depth 0 until sim_wall_reset: the caller places the arm (sim_arm_reset) after this */
     return 0;
 }
 

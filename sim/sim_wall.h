@@ -87,7 +87,8 @@ int sim_contact_erp_cfm(double k, double c, double h, double *erp, double *cfm);
 int sim_wall_config_valid(const sim_wall_config_t *c);
 
 /* Attach a wall to world for the body tool (its position = the end point), physics step h.
- * Returns 0, or -1 on an invalid config or h (nothing created). */
+ * Returns 0, or -1 on an invalid config or h (nothing created). Depth and maximum start at 0:
+ * call sim_wall_reset once the tool is where it starts. */
 int sim_wall_init(sim_wall_t *w, const sim_wall_config_t *cfg, dWorldID world, dBodyID tool,
                   double h);
 void sim_wall_destroy(sim_wall_t *w);
