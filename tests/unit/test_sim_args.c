@@ -53,6 +53,133 @@ static void test_defaults_match_interfaces_doc(void **state)
     assert_true(f->a.max_energy == 1000.0);
     assert_true(f->a.fault_silence_at < 0.0 && f->a.fault_nan_at < 0.0);
     assert_true(f->a.resend_ms == 500.0 && f->a.give_up_s == 10.0);
+    /* the identified plant, one period of command delay, no wall */
+    assert_int_equal(f->a.plant_preset, SIM_PLANT_IDENTIFIED);
+    sim_plant_t id;
+    sim_plant_preset(SIM_PLANT_IDENTIFIED, &id);
+    assert_memory_equal(&f->a.plant, &id, sizeof(id));
+    assert_int_equal(f->a.command_delay, 1);
+    assert_false(f->a.wall_enabled);
+    assert_true(f->a.wall.stiffness == 2e5 && f->a.wall.damping == 200.0 &&
+                f->a.wall.friction == 0.2 && f->a.wall.max_penetration == 0.01);
+}
+
+static void test_new_plant_and_wall_flags_both_syntaxes(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--plant", "exact", "--plant-scale=1.1,0.9,1,1.2,0.5,2",
+                           "--tool-mass", "0.5", "--coulomb-friction=1.5,0.25", "--encoder-bits",
+                           "12", "--velocity-lag-ms=2", "--current-lag-ms", "0.1",
+                           "--wrench-bias=-1,2.5", "--command-delay", "3", "--wall-x=0.45",
+                           "--wall-stiffness", "1e6", "--wall-damping=50", "--wall-friction",
+                           "0.7", "--wall-max-penetration=0.002"),
+                     0);
+    const sim_plant_t *p = &f->a.plant;
+    assert_int_equal(f->a.plant_preset, SIM_PLANT_EXACT);
+    static const double k[6] = {1.1, 0.9, 1.0, 1.2, 0.5, 2.0};
+    for (int i = 0; i < 6; i++)
+        assert_true(p->scale[i] == k[i]);
+    assert_true(p->tool_mass == 0.5);
+    assert_true(p->coulomb[0] == 1.5 && p->coulomb[1] == 0.25);
+    assert_int_equal(p->encoder_bits, 12);
+    assert_true(p->velocity_lag_ms == 2.0 && p->current_lag_ms == 0.1);
+    assert_true(p->wrench_bias[0] == -1.0 && p->wrench_bias[1] == 2.5);
+    /* not given: the exact preset's */
+    assert_true(p->joint_damping[0] == 0.0 && p->joint_damping[1] == 0.0);
+    assert_true(p->wrench_noise == 0.0);
+    assert_int_equal(f->a.command_delay, 3);
+    assert_true(f->a.wall_enabled);
+    assert_true(f->a.wall.x == 0.45 && f->a.wall.stiffness == 1e6 && f->a.wall.damping == 50.0 &&
+                f->a.wall.friction == 0.7 && f->a.wall.max_penetration == 0.002);
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--encoder-bits", "0", "--encoder-bits=24", "--command-delay",
+                           "10", "--wall-x", "-2"),
+                     0);
+    assert_int_equal(f->a.plant.encoder_bits, 24); /* the last one given counts */
+    assert_int_equal(f->a.command_delay, 10);
+    assert_true(f->a.wall.x == -2.0);
+}
+
+/* The preset gives every plant setting not given explicitly, whatever the order. */
+static void test_preset_fills_only_what_is_not_given(void **state)
+{
+    fixture_t *f = *state;
+    sim_plant_t ex, id;
+    sim_plant_preset(SIM_PLANT_EXACT, &ex);
+    sim_plant_preset(SIM_PLANT_IDENTIFIED, &id);
+    assert_int_equal(PARSE(f, "--plant", "exact"), 0);
+    assert_memory_equal(&f->a.plant, &ex, sizeof(ex));
+    /* an explicit setting wins before and after --plant */
+    static const char *const orders[2][4] = {{"--tool-mass", "0.1", "--plant", "exact"},
+                                             {"--plant", "exact", "--tool-mass", "0.1"}};
+    for (int o = 0; o < 2; o++) {
+        sim_args_default(&f->a);
+        assert_int_equal(PARSE(f, (char *)orders[o][0], (char *)orders[o][1],
+                               (char *)orders[o][2], (char *)orders[o][3]),
+                         0);
+        sim_plant_t want = ex;
+        want.tool_mass = 0.1;
+        assert_memory_equal(&f->a.plant, &want, sizeof(want));
+    }
+    /* the identified preset with the scenario runner's explicit damping 0 and noise 0 */
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--joint-damping", "0,0", "--wrench-noise", "0"), 0);
+    sim_plant_t want = id;
+    want.joint_damping[0] = want.joint_damping[1] = 0.0;
+    want.wrench_noise = 0.0;
+    assert_memory_equal(&f->a.plant, &want, sizeof(want));
+    /* every setting explicit: the preset changes nothing */
+    char *const all[] = {"sim", "--plant-scale", "1,1,1,1,1,1", "--tool-mass", "0",
+                         "--joint-damping", "0", "--coulomb-friction", "0,0", "--encoder-bits",
+                         "0", "--velocity-lag-ms", "0", "--current-lag-ms", "0", "--wrench-bias",
+                         "0,0", "--wrench-noise", "0", NULL};
+    sim_args_default(&f->a);
+    assert_int_equal(parse_argv(f, all), 0);
+    assert_memory_equal(&f->a.plant, &ex, sizeof(ex));
+    /* torque noise and command delay are not part of a preset */
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--plant", "exact", "--torque-noise", "0.2"), 0);
+    assert_int_equal(f->a.command_delay, 1);
+    assert_true(f->a.torque_noise == 0.2);
+}
+
+static void test_command_delay_zero_only_in_lockstep(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--command-delay", "0"), -1); /* realtime is the default */
+    assert_non_null(strstr(f->err, "bad value '0' for --command-delay with --clock realtime"));
+    assert_non_null(strstr(f->err, "cannot act before it is computed"));
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--clock", "realtime", "--command-delay=0"), -1);
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--command-delay", "0", "--clock", "lockstep"), 0);
+    assert_int_equal(f->a.command_delay, 0);
+    sim_args_default(&f->a);
+    assert_int_equal(PARSE(f, "--clock", "realtime", "--command-delay", "1"), 0);
+}
+
+/* A scale whose centre of mass leaves its link is refused at parse time, with the reason. */
+static void test_plant_scale_outside_the_link_refused(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--plant-scale", "1,1,1,1.6,1,1"), -1);
+    assert_non_null(strstr(f->err, "bad value '1,1,1,1.6,1,1' for --plant-scale"));
+    assert_non_null(strstr(f->err, "lc2 factor 1.6"));
+    assert_non_null(strstr(f->err, "beyond its length 0.45 m"));
+}
+
+/* Wall settings without --wall-x are accepted and leave the wall off (a caller may always
+ * pass them); --wall-x turns it on. */
+static void test_wall_settings_without_wall_x_leave_it_off(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(PARSE(f, "--wall-stiffness", "5e4", "--wall-friction", "0"), 0);
+    assert_false(f->a.wall_enabled);
+    assert_true(f->a.wall.stiffness == 5e4 && f->a.wall.friction == 0.0);
+    assert_int_equal(PARSE(f, "--wall-x", "0.6"), 0);
+    assert_true(f->a.wall_enabled && f->a.wall.x == 0.6);
+    assert_int_equal(PARSE(f, "--wall-x"), -1);
+    assert_string_equal(f->err, "sim: missing value for --wall-x");
 }
 
 static void test_all_flags_both_syntaxes(void **state)
@@ -113,6 +240,43 @@ static void test_bad_values_name_flag_value_and_allowed(void **state)
         {"--seed", "-3", "2^63-1"},
         {"--max-energy", "inf", "[1e-9, 1e9]"},
         {"--lcm-url", "http://example.com", "udpm://"},
+        {"--plant", "real", "identified or exact"},
+        {"--plant", "", "identified or exact"},
+        {"--plant-scale", "1,1,1,1,1", "six factors m1,m2,lc1,lc2,i1,i2"},
+        {"--plant-scale", "1,1,1,1,1,1,1", "each in [0.5, 2]"},
+        {"--plant-scale", "1,1,1,1,0.4,1", "each in [0.5, 2]"},
+        {"--plant-scale", "1,1,,1,1,1", "each in [0.5, 2]"},
+        {"--plant-scale", "1,1,1,1,1,2.5", "each in [0.5, 2]"},
+        {"--tool-mass", "-0.1", "kg in [0, 5]"},
+        {"--tool-mass", "5.5", "kg in [0, 5]"},
+        {"--joint-damping", "1,2,3", "[0, 100]"},
+        {"--coulomb-friction", "0.5", "a,b in N m, each in [0, 50]"},
+        {"--coulomb-friction", "0.5,51", "a,b in N m, each in [0, 50]"},
+        {"--coulomb-friction", "-1,0", "a,b in N m, each in [0, 50]"},
+        {"--encoder-bits", "7", "0 (exact angles) or an integer in [8, 24]"},
+        {"--encoder-bits", "25", "0 (exact angles) or an integer in [8, 24]"},
+        {"--encoder-bits", "16.0", "0 (exact angles) or an integer in [8, 24]"},
+        {"--encoder-bits", "-1", "0 (exact angles) or an integer in [8, 24]"},
+        {"--velocity-lag-ms", "20.5", "ms in [0, 20]"},
+        {"--velocity-lag-ms", "-0.1", "ms in [0, 20]"},
+        {"--current-lag-ms", "nan", "ms in [0, 20]"},
+        {"--current-lag-ms", "21", "ms in [0, 20]"},
+        {"--wrench-bias", "0.1", "fx,fy in N, each in [-100, 100]"},
+        {"--wrench-bias", "0,-101", "fx,fy in N, each in [-100, 100]"},
+        {"--wrench-noise", "-1", "[0, 1000]"},
+        {"--command-delay", "11", "[0, 10]"},
+        {"--command-delay", "-1", "[0, 10]"},
+        {"--command-delay", "1.5", "[0, 10]"},
+        {"--wall-x", "2.5", "in [-2, 2]"},
+        {"--wall-x", "wall", "in [-2, 2]"},
+        {"--wall-stiffness", "0", "N/m in (0, 1e8]"},
+        {"--wall-stiffness", "2e8", "N/m in (0, 1e8]"},
+        {"--wall-damping", "-1", "N s/m in [0, 1e5]"},
+        {"--wall-damping", "1e6", "N s/m in [0, 1e5]"},
+        {"--wall-friction", "2.1", "coefficient in [0, 2]"},
+        {"--wall-friction", "-0.1", "coefficient in [0, 2]"},
+        {"--wall-max-penetration", "0", "m in (0, 0.1]"},
+        {"--wall-max-penetration", "0.2", "m in (0, 0.1]"},
     };
     for (size_t k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
         sim_args_default(&f->a);
@@ -153,6 +317,11 @@ static void test_help_returns_usage(void **state)
     assert_int_equal(PARSE(f, "--help"), 1);
     assert_non_null(strstr(f->err, "usage: sim"));
     assert_non_null(strstr(f->err, "exit: 0 done"));
+    /* the presets and their values */
+    assert_non_null(strstr(f->err, "--plant identified|exact"));
+    assert_non_null(strstr(f->err, "1.04,0.96,0.98,1.05,1.06,0.95"));
+    assert_non_null(strstr(f->err, "--wall-max-penetration"));
+    assert_non_null(strstr(f->err, "--command-delay"));
 }
 
 /* The noise source: deterministic for a seed, different seeds differ, moments near N(0,1). */
@@ -186,6 +355,11 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_defaults_match_interfaces_doc, setup),
         cmocka_unit_test_setup(test_all_flags_both_syntaxes, setup),
+        cmocka_unit_test_setup(test_new_plant_and_wall_flags_both_syntaxes, setup),
+        cmocka_unit_test_setup(test_preset_fills_only_what_is_not_given, setup),
+        cmocka_unit_test_setup(test_command_delay_zero_only_in_lockstep, setup),
+        cmocka_unit_test_setup(test_plant_scale_outside_the_link_refused, setup),
+        cmocka_unit_test_setup(test_wall_settings_without_wall_x_leave_it_off, setup),
         cmocka_unit_test_setup(test_unknown_flag_named_in_message, setup),
         cmocka_unit_test_setup(test_bad_values_name_flag_value_and_allowed, setup),
         cmocka_unit_test_setup(test_missing_value_and_positional_refused, setup),
