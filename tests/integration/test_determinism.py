@@ -8,7 +8,8 @@ import itutil
 class LockstepDeterminism(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.runs = [itutil.run(f'determinism_{i}', 'free_space', 'duration=3') for i in (1, 2)]
+        cls.runs = [itutil.run(f'determinism_{i}', 'free_space', 'duration=3',
+                               'expect=NO_SAFE_STOP') for i in (1, 2)]
 
     def test_both_runs_succeed(self):
         for r in self.runs:

@@ -74,9 +74,11 @@ class NanState(unittest.TestCase):
         first = int(np.argmax(answers))
         self.assertTrue((cm['tau'][first:] == 0.0).all())
         self.assertTrue(all(math.isfinite(x) for x in cm['tau'].ravel()))
-        # the sim applied nothing from then on either
-        later = rl.state['seq'] > 2000
-        self.assertTrue((rl.state['tau_applied'][later] == 0.0).all())
+        # the sim applied nothing from then on either, once the command delay (1 period:
+        # period 2000 still runs the answer to state 1999) and the current loop's lag
+        # (0.3 ms: e^-100 after 30 periods) have passed
+        later = rl.state['seq'] > 2000 + 30
+        self.assertTrue((np.abs(rl.state['tau_applied'][later]) < 1e-9).all())
 
     def test_every_published_message_is_in_the_log(self):
         itutil.assert_published_equals_logged(self, self.r)

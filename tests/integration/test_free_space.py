@@ -1,20 +1,29 @@
 """Free-space tracking, real processes (sim + firmware + logger over LCM), lockstep.
 
-Bounds on the tracking error, from what a run measures (10 s of scenarios/free_space.scn,
-min-jerk waypoints, default gains): RMS 6e-6 / 5e-6 rad and max 1.8e-5 / 1.4e-5 rad on
-joints 1 / 3, i.e. about one LSB of the firmware's Q15.16 angles (1.5e-5 rad): the eq. (29)
-feedforward matches the simulated plant. Without the feedforward, the PD part alone would
-have to produce the ~2.5 N m peak torque of this trajectory, an error near 2.5/400 = 6 mrad.
-The bounds, RMS < 1e-4 rad and max < 5e-4 rad, leave 15-25x margin over the measurement
-and still fail an order of magnitude below a controller without working feedforward.
+On the default plant (`plant = identified`: parameters off by a few %, a 0.25 kg tool the
+model leaves out, viscous and Coulomb joint friction, 16-bit encoders, velocity and
+current-loop lags, one period of command delay; docs/arm.md "The plant") the error is set
+by the Coulomb friction, which eq. (29) has no term for: at rest the PD must hold it, an
+error of tau_c / Kp = 0.5/400 = 1.25e-3 rad (joint 1) and 0.2/200 = 1.0e-3 rad (joint 3),
+exactly what a run ends with. Measured over the 10 s of scenarios/free_space.scn: RMS
+1.44e-3 / 1.15e-3 rad, max 2.05e-3 / 1.77e-3 rad. Bounds: RMS < 3e-3 rad, max < 4e-3 rad
+(about 2x the measurement, and still 1.5x below a controller without the feedforward,
+whose PD alone must produce the ~2.5 N m peak torque: 6e-3 rad).
+
+On the exact plant (`plant = exact`, `command_delay = 0`: the firmware's own model, ideal
+sensing, no delay) the feedforward cancels the dynamics: RMS 6e-6 / 5e-6 rad, max 1.8e-5 /
+1.4e-5 rad, about one LSB of Q15.16 (1.5e-5 rad); bounds RMS < 1e-4, max < 5e-4 rad.
 """
 import os
 import unittest
 
 import itutil
 
-RMS_MAX_RAD = 1e-4
-ERR_MAX_RAD = 5e-4
+RMS_MAX_RAD = 3e-3          # identified plant (the default)
+ERR_MAX_RAD = 4e-3
+FRICTION_ERR_RAD = (0.5 / 400, 0.2 / 200)   # tau_c / Kp: the static error at the goal
+EXACT_RMS_MAX_RAD = 1e-4    # exact plant, no command delay
+EXACT_ERR_MAX_RAD = 5e-4
 PLOTS = ('joints.png', 'tracking_error.png', 'torques.png', 'timing.png', 'workspace.png')
 
 
@@ -50,6 +59,15 @@ class FreeSpaceLockstep(unittest.TestCase):
         print(f"\n    tracking rms {s['tracking_rms_rad']} rad, max {s['max_tracking_err_rad']} rad",
               end=' ')
 
+    def test_error_at_the_goal_is_the_coulomb_friction_over_kp(self):
+        # the last command: the arm holds the goal against static friction
+        rl = self.r.log()
+        ci, si = itutil.logread.match_commands(rl)
+        err = rl.command['theta_d'][ci[-1]] - rl.state['theta'][si[-1]]
+        for j in range(2):
+            self.assertLessEqual(abs(err[j]), FRICTION_ERR_RAD[j] * 1.05, f'joint {j}: {err}')
+            self.assertGreater(abs(err[j]), FRICTION_ERR_RAD[j] * 0.5, f'joint {j}: {err}')
+
     def test_no_safe_stop_and_goal_reached(self):
         s = self.s
         self.assertEqual(s['safe_stops'], 0)
@@ -68,12 +86,31 @@ class FreeSpaceLockstep(unittest.TestCase):
             self.assertGreater(os.path.getsize(path), 10000, p)
 
 
+class FreeSpaceExactPlant(unittest.TestCase):
+    """The same scenario on the firmware's own model (plant = exact, no command delay)."""
+
+    def test_feedforward_cancels_the_exact_model_to_about_one_lsb(self):
+        r = itutil.run('free_space_exact', 'free_space', 'plant=exact', 'command_delay=0')
+        self.assertEqual(r.rc, 0, r.describe())
+        s = r.summary
+        self.assertTrue(s['ok'], s['failures'])
+        self.assertEqual(s['tracking_samples'], 10000)
+        for j in range(2):
+            self.assertLess(s['tracking_rms_rad'][j], EXACT_RMS_MAX_RAD, f'joint {j}')
+            self.assertLess(s['max_tracking_err_rad'][j], EXACT_ERR_MAX_RAD, f'joint {j}')
+        with open(os.path.join(r.outdir, 'sim.log')) as fh:
+            self.assertIn('plant exact', fh.read())
+        print(f"\n    exact plant: rms {s['tracking_rms_rad']} rad, max {s['max_tracking_err_rad']} rad",
+              end=' ')
+
+
 class FreeSpaceRealtimeSmoke(unittest.TestCase):
     """2 s on the real-time clock: the default mode of `make sim` works end to end.
     Nothing about timing is asserted (the machine is shared); deadline misses are printed."""
 
     def test_realtime_run_completes_and_logs_everything(self):
-        r = itutil.run('free_space_rt', 'free_space', 'clock=realtime', 'duration=2')
+        r = itutil.run('free_space_rt', 'free_space', 'clock=realtime', 'duration=2',
+                       'expect=NO_SAFE_STOP')
         self.assertEqual(r.rc, 0, r.describe())
         s = r.summary
         self.assertTrue(s['ok'], s['failures'])

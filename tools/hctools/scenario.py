@@ -302,7 +302,8 @@ SCHEMA = [
     Key('wall_stiffness', 'float', 2e5, 'contact stiffness of the wall (tool, sensor and wall '
         'in series), converted to ERP/CFM for the physics step', 'sim --wall-stiffness',
         unit='N/m', lo=0.0, hi=1e8, lo_open=True),
-    Key('wall_damping', 'float', 200.0, 'contact damping of the wall', 'sim --wall-damping',
+    Key('wall_damping', 'float', 50.0, 'contact damping of the wall (tool, sensor and wall; '
+        'damping ratio 0.025 on a 5 kg end point at 2e5 N/m)', 'sim --wall-damping',
         unit='N s/m', lo=0.0, hi=1e5),
     Key('wall_friction', 'float', 0.2, 'Coulomb friction coefficient tool-wall',
         'sim --wall-friction', lo=0.0, hi=2.0),

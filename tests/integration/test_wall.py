@@ -1,0 +1,138 @@
+"""The wall experiments of Kazerooni, Waibel & Kim (1990), run by the physics: real sim
+(identified plant, ODE wall contact), firmware (compliance compensator, eq. 29) and logger
+over LCM, lockstep.
+
+H0 = 0.0003 satisfies the eq. (39) bound (about 3.9e-4 m/N along the path) and is stable;
+H0 = 0.0015 violates it and the contact force oscillates; H0 = 0.0005 violates it and is
+stable: the bound is sufficient, not necessary. The verdict is the rule of
+tools/hctools/contact.py applied to the logged force, not the scenario name: the same
+scenario with other keys gives other verdicts (the sweep shows the threshold).
+"""
+import math
+import os
+import unittest
+
+import numpy as np
+
+import itutil
+
+L1, L2 = 0.50, 0.45
+KP = (400.0, 200.0)
+
+
+def _ik(x, y):
+    c3 = (x * x + y * y - L1 * L1 - L2 * L2) / (2 * L1 * L2)
+    t3 = math.acos(c3)
+    return math.atan2(y, x) - math.atan2(L2 * math.sin(t3), L1 + L2 * math.cos(t3)), t3
+
+
+def _compliance(t1, t3):
+    j = np.array([[-L1 * math.sin(t1) - L2 * math.sin(t1 + t3), -L2 * math.sin(t1 + t3)],
+                  [L1 * math.cos(t1) + L2 * math.cos(t1 + t3), L2 * math.cos(t1 + t3)]])
+    return j @ np.diag([1 / KP[0], 1 / KP[1]]) @ j.T
+
+
+def path_bound(points, n=201):
+    """inf sigma_min(J Kp^-1 J^T) over n samples of the min-jerk end-point path (numpy)."""
+    total = sum(p[2] for p in points[1:])
+    best = math.inf
+    for t in np.linspace(0.0, total, n):
+        acc, k = 0.0, 1
+        while k < len(points) - 1 and acc + points[k][2] < t:
+            acc += points[k][2]
+            k += 1
+        u = min(1.0, max(0.0, (t - acc) / points[k][2]))
+        s = 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5
+        x = points[k - 1][0] + s * (points[k][0] - points[k - 1][0])
+        y = points[k - 1][1] + s * (points[k][1] - points[k - 1][1])
+        best = min(best, np.linalg.eigvalsh(_compliance(*_ik(x, y)))[0])
+    return best
+
+
+class WallExperiments(unittest.TestCase):
+    CASES = {'0.0003': ('STABLE', True), '0.0015': ('OSCILLATING', False),
+             '0.0005': ('STABLE', False)}
+
+    @classmethod
+    def setUpClass(cls):
+        cls.r = {h: itutil.run(f'wall_{h}', f'wall_h0_{h}', plot=(h == '0.0015'))
+                 for h in cls.CASES}
+
+    def test_runs_complete_and_meet_their_expectation(self):
+        for h, r in self.r.items():
+            self.assertEqual(r.rc, 0, f'H0 {h}: ' + r.describe())
+            s = r.summary
+            self.assertTrue(s['ok'], s['failures'])
+            self.assertTrue(s['expect_met'])
+            self.assertEqual(s['safe_stops'], 0)
+            itutil.assert_published_equals_logged(self, r)
+
+    def test_verdicts_and_the_bound(self):
+        for h, (verdict, satisfies) in self.CASES.items():
+            s = self.r[h].summary
+            self.assertEqual(s['contact_verdict'], verdict, f'H0 {h}')
+            self.assertEqual(s['h0_satisfies_bound'], satisfies, f'H0 {h}')
+            self.assertAlmostEqual(s['h0'], float(h), places=9)
+            print(f"\n    H0 {h}: {s['contact_verdict']}, normal force mean "
+                  f"{s['normal_force_mean_N']:.2f} N p-p {s['normal_force_pp_N']:.3f} N, "
+                  f"lost {s['contact_lost_count']}, bound {s['h0_bound']:.4g} m/N", end=' ')
+
+    def test_bound_matches_an_independent_computation_along_the_path(self):
+        s = self.r['0.0003'].summary
+        v = s['scenario_values']
+        t1, t3 = (float(x) for x in v['theta0'].split(','))
+        xw, push, gap = float(v['wall_position']), float(v['push_depth']), float(v['approach_gap'])
+        ya, yb = (float(x) for x in v['wall_path'].split(','))
+        pts = [[L1 * math.cos(t1) + L2 * math.cos(t1 + t3), L1 * math.sin(t1) + L2 * math.sin(t1 + t3), 0],
+               [xw - gap, ya, float(v['approach_time'])], [xw + push, ya, float(v['press_time'])],
+               [xw + push, yb, float(v['slide_time'])]]
+        want = path_bound(pts)
+        self.assertLess(abs(s['h0_bound'] - want) / want, 2e-3, f'{s["h0_bound"]} vs {want}')
+        self.assertTrue(3e-4 < want < 5e-4)
+
+    def test_stable_force_matches_the_static_prediction(self):
+        # at rest against a stiff wall, eq. (37): f = (e - x0) / c_nn with e = r - H0 f, so
+        # f = push / (c_nn + H0 + 1/k_wall), c_nn the arm's servo compliance along the normal
+        for h in ('0.0003', '0.0005'):
+            r = self.r[h]
+            rl = r.log()
+            th = rl.state['theta'][-1]
+            cnn = _compliance(th[0], th[1])[0, 0]
+            v = r.summary['scenario_values']
+            want = float(v['push_depth']) / (cnn + float(h) + 1 / float(v['wall_stiffness']))
+            got = r.summary['normal_force_mean_N']
+            # 15 %: Coulomb joint friction (0.5, 0.2 N m) and wall friction hold part of it
+            self.assertLess(abs(got - want) / want, 0.15, f'H0 {h}: {got:.2f} N vs {want:.2f} N')
+        self.assertGreater(self.r['0.0003'].summary['normal_force_mean_N'],
+                           self.r['0.0005'].summary['normal_force_mean_N'])
+
+    def test_oscillation_loses_contact_again_and_again_stable_ones_settle(self):
+        self.assertGreaterEqual(self.r['0.0015'].summary['contact_lost_count'], 10)
+        for h in ('0.0003', '0.0005'):
+            self.assertLessEqual(self.r[h].summary['contact_lost_count'], 3, h)
+        for r in self.r.values():
+            self.assertLess(r.summary['max_penetration_m'], 1e-3)
+            self.assertGreater(r.summary['max_penetration_m'], 0.0)
+
+    def test_contact_plots_are_written(self):
+        for p in ('contact_force.png', 'wall_path.png', 'bound.png'):
+            path = os.path.join(self.r['0.0015'].outdir, p)
+            self.assertTrue(os.path.isfile(path), p)
+            self.assertGreater(os.path.getsize(path), 10000, p)
+
+
+class WallPenetrationLimit(unittest.TestCase):
+    def test_a_soft_wall_pushed_too_deep_stops_the_sim_with_the_reason(self):
+        r = itutil.run('wall_soft', 'wall_h0_0.0003', 'wall_stiffness=500', 'push_depth=0.03',
+                       'duration=4')
+        self.assertEqual(r.rc, 1, r.describe())
+        s = r.summary
+        self.assertFalse(s['ok'])
+        self.assertEqual(s['sim_status'], 'BLOWUP')
+        self.assertIn('wall penetration', s['sim_detail'])
+        self.assertIn('--wall-max-penetration', s['sim_detail'])
+        itutil.assert_published_equals_logged(self, r)
+
+
+if __name__ == '__main__':
+    unittest.main()
