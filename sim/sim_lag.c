@@ -3,6 +3,7 @@
  */
 #include "sim_lag.h"
 
+#include <float.h>
 #include <math.h>
 
 int sim_lag_init(sim_lag_t *l, double tau_s, double h_s, double y0)
@@ -37,6 +38,9 @@ double sim_lag_step(sim_lag_t *l, double u, double *mean)
     const double e = l->y - u;
     if (mean)
         *mean = u + e * l->mean_gain;
-    l->y = u + e * l->decay;
+    const double d = e * l->decay;
+    /* below DBL_MIN the product would stop shrinking (the smallest subnormal times a decay
+     * above 1/2 rounds to itself) and y would never reach u: it has, to double precision */
+    l->y = fabs(d) < DBL_MIN ? u : u + d;
     return l->y;
 }

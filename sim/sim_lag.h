@@ -6,6 +6,8 @@
  *     mean = u + (y(t) - u) (tau/h) (1 - e^(-h/tau)).
  * A unit step from y = 0 gives y_k = 1 - e^(-k h / tau) at every step k, with no
  * discretisation error. tau = 0 is a pass-through: y = mean = u exactly (no rounding).
+ * Once |y - u| would fall below DBL_MIN the output is u exactly (no subnormals; without this a
+ * decay to 0 would stick at the smallest subnormal, 5e-324, forever).
  * Used for the current loop of the simulated motors (sim_arm) and for the tracking
  * resolver-to-digital converter's rate output (sim_plant). Pure: no allocation, no I/O.
  */

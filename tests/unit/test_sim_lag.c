@@ -74,6 +74,24 @@ static void test_zero_tau_is_an_exact_pass_through(void **state)
     }
 }
 
+/* A decay reaches its target exactly (after ~2130 steps of e^(-1/3) from 3 N m), not a stuck
+ * subnormal. */
+static void test_decay_reaches_the_target_exactly(void **state)
+{
+    (void)state;
+    sim_lag_t l;
+    assert_int_equal(sim_lag_init(&l, 0.3e-3, 1e-4, -3.0), 0);
+    int n = 0;
+    while (l.y != 0.0 && n < 10000) {
+        sim_lag_step(&l, 0.0, NULL);
+        n++;
+        assert_true(l.y == 0.0 || fabs(l.y) >= 2.2250738585072014e-308); /* never subnormal */
+    }
+    print_message("-3 decays to exactly 0 in %d steps\n", n);
+    assert_true(l.y == 0.0);
+    assert_true(n > 2000 && n < 2300); /* ln(3 / 2.2e-308) / (1/3) = 2128 */
+}
+
 static void test_invalid_arguments_refused(void **state)
 {
     (void)state;
@@ -93,6 +111,7 @@ int main(void)
         cmocka_unit_test(test_step_response_is_one_minus_exp),
         cmocka_unit_test(test_mean_gives_the_exact_impulse_and_decay_from_y0),
         cmocka_unit_test(test_zero_tau_is_an_exact_pass_through),
+        cmocka_unit_test(test_decay_reaches_the_target_exactly),
         cmocka_unit_test(test_invalid_arguments_refused),
     };
     return cmocka_run_group_tests_name("sim_lag", tests, NULL, NULL);
