@@ -291,7 +291,7 @@ static int period(run_t *r, const double tau[2])
         sim_sensor_step(&r->sensor, rate);
         if (w && w->depth > w->cfg.max_penetration) {
             snprintf(msg, sizeof(msg),
-                     "wall penetration %.4g m beyond --wall-max-penetration %g m at t=%.4f s: "
+                     "wall penetration %.6g m beyond --wall-max-penetration %g m at t=%.4f s: "
                      "the controller pushes too hard or the wall is too soft",
                      w->depth, w->cfg.max_penetration, sim_time(r));
             r->seq++;
