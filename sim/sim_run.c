@@ -630,7 +630,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         sim_arm_destroy(&r.arm);
         return SIM_EXIT_STARTUP;
     }
-    sim_cmdq_reset(&r.cmdq);
+    sim_cmdq_reset(&r.cmdq); /* (r is zeroed: no drops yet) */
     r.lcm = lcm_create(args->lcm_url);
     if (!r.lcm) {
         fprintf(stderr, "sim: cannot open LCM URL '%s'\n", args->lcm_url);
@@ -668,11 +668,17 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     static const char *const k_names[] = {"RUNNING", "DONE", "BLOWUP", "ERROR"};
     const double wall = now_s() - r.wall_start;
     const sim_wall_t *w = sim_arm_wall(&r.arm);
-    char contact[160] = "";
+    char contact[240] = "";
+    int used = 0;
     if (w)
-        snprintf(contact, sizeof(contact),
-                 ", wall: max penetration %.4g m, %llu contact steps, last normal force %.4g N",
-                 w->max_depth, (unsigned long long)w->contact_steps, w->normal_force);
+        used = snprintf(contact, sizeof(contact),
+                        ", wall: max penetration %.4g m, %llu contact steps, last normal force "
+                        "%.4g N",
+                        w->max_depth, (unsigned long long)w->contact_steps, w->normal_force);
+    if (r.cmdq.dropped > 0 && used >= 0 && (size_t)used < sizeof(contact))
+        snprintf(contact + used, sizeof(contact) - (size_t)used,
+                 ", %llu commands dropped from a full delay queue",
+                 (unsigned long long)r.cmdq.dropped);
     printf("sim: %s (%s): t %.3f s, %llu physics steps, real-time factor %.3g, states %lld, "
            "commands %lld ok / %lld rejected (%lld malformed), %lld timeouts, %lld overruns%s\n",
            k_names[r.status & 3], r.detail, sim_time(&r), (unsigned long long)r.arm.steps,

@@ -1,35 +1,46 @@
 /*
  * sim_run.h - the simulator process: LCM bus, the two clocks, faults, status (docs/interfaces.md).
  *
- * Per control period n (both clocks): publish ARM_STATE seq n (the state at utime n * period),
- * then integrate physics_hz/control_hz ODE steps with the motor torque chosen for the period,
- * then check for blow-up (NaN state, kinetic energy above --max-energy).
- *  - lockstep: the torque is the ARM_COMMAND with state_seq == n. No answer within --resend-ms
- *    (500 ms) of wall time: state n is re-published (command_timeouts + 1); no answer within
- *    --give-up-s (10 s): final status ERROR, exit 4. An answer that fails validation counts as
- *    the answer (so the loop cannot hang on it) but is rejected and zero torque is applied.
- *    Answers for any other seq (late replies to a re-sent state) are stale: rejected, ignored.
- *  - realtime: periods start on absolute CLOCK_MONOTONIC deadlines; the torque is the newest
- *    valid ARM_COMMAND (zero-order hold), zero if none or if it arrived more than 50 ms of wall
- *    time ago (amplifier watchdog). An invalid command is rejected and replaces the held torque
- *    by zero. A command that answers a state not yet published is rejected. If the sim falls more
- *    than 100 ms behind it drops the backlog instead of racing (counted in overruns).
+ * Per control period n (both clocks): publish ARM_STATE seq n (the state at utime n * period,
+ * as the plant's sensors report it: sim_plant.h), then integrate physics_hz/control_hz ODE steps
+ * with the motor torque command chosen for the period, then check for blow-up (NaN state,
+ * kinetic energy above --max-energy; a wall penetration beyond --wall-max-penetration is checked
+ * after every physics step and stops the run at that step).
+ * Sample and hold, N = --command-delay: the torque computed from state n acts from the start of
+ * period n + N (sim_cmdq.h), on both clocks.
+ *  - lockstep: the sim waits for the ARM_COMMAND with state_seq == n, then runs period n with
+ *    the answer to state n - N (zero torque during the first N periods; N = 0: the answer to n).
+ *    No answer within --resend-ms (500 ms) of wall time: state n is re-published
+ *    (command_timeouts + 1); no answer within --give-up-s (10 s): final status ERROR, exit 4.
+ *    An answer that fails validation counts as the answer (so the loop cannot hang on it) but
+ *    is rejected and stands for zero torque. Answers for any other seq (late replies to a
+ *    re-sent state) are stale: rejected, ignored.
+ *  - realtime: periods start on absolute CLOCK_MONOTONIC deadlines; period n holds the newest
+ *    valid ARM_COMMAND answering a state <= n - N (zero-order hold; N >= 1, sim_args refuses
+ *    0), zero if none or if it is older than 50 ms of wall time counted from its arrival plus
+ *    N - 1 periods (amplifier watchdog). An invalid command is rejected and stands for zero
+ *    torque when due. A command that answers a state not yet published is rejected. If the sim
+ *    falls more than 100 ms behind it drops the backlog instead of racing (counted in overruns).
  * Validation: every torque finite and |tau| <= SIM_ARM_TAU_ABSURD (1e4 N m); valid torques
  * beyond --tau-max are clamped (sim_arm), the result is reported in tau_applied.
  * ARM_COMMAND / SIM_CONTROL payloads that do not decode are dropped and counted (a malformed
  * command in commands_rejected; it answers nothing), the first of each described on stderr.
  * SIM_CONTROL: PAUSE stops physics and ARM_STATE (SIM_STATUS continues, detail "paused");
  * RESUME continues (realtime re-bases its deadlines: no catch-up); STEP while paused runs one
- * control period; RESET returns the arm to --theta0 at rest with zero held torque (seq and utime
- * keep counting, so consumers' staleness checks still hold); QUIT ends like --duration (DONE).
+ * control period; RESET returns the arm to --theta0 at rest with zero held torque and no
+ * command in flight (seq and utime keep counting, so consumers' staleness checks still hold;
+ * the wall's maximum penetration and contact steps too); QUIT ends like --duration (DONE).
  * SIGINT/SIGTERM end the same way (detail "signal").
  * SIM_STATUS: every 100 ms of wall time, and once more with is_final = 1 before exit;
- * published_count includes the message that carries it.
+ * published_count includes the message that carries it; max_penetration, contact_force and
+ * contact_steps are the wall's ground truth (sim_wall.h; 0 without a wall).
  * Faults: --fault-silence-at S: from sim time S no ARM_STATE; realtime keeps the physics
  * running, lockstep stops stepping (nothing to step against); after 1 s of wall time the run
  * ends normally (DONE, exit 0). --fault-nan-at S: theta[0] published as NaN from S on.
- * Output: one banner line on stdout at start, one summary line at the end; errors on stderr;
- * nothing per tick.
+ * Output: one banner line on stdout at start (with the resolved plant: every value, the
+ * command delay, the wall), one summary line at the end; errors on stderr; nothing per tick.
+ * Start-up refuses (exit 2) joint damping too stiff for the explicit step and a wall that the
+ * end point starts inside of.
  */
 #ifndef HC_SIM_RUN_H
 #define HC_SIM_RUN_H
