@@ -426,6 +426,45 @@ static void test_init_rejects_invalid_config(void **state)
     (void)f;
 }
 
+/* The plant extensions have ranges too: Coulomb friction [0, 50] N m, extra tool mass [0, 5] kg,
+ * current lag [0, 0.02] s, a valid wall; the defaults are all off (the model). */
+static void test_init_rejects_invalid_plant_extensions(void **state)
+{
+    (void)state;
+    sim_arm_t a;
+    sim_arm_config_t c;
+    sim_arm_config_default(&c);
+    assert_true(c.coulomb[0] == 0.0 && c.coulomb[1] == 0.0 && c.tool_mass == 0.0 &&
+                c.current_lag_s == 0.0 && !c.wall_enabled);
+    c.coulomb[1] = -0.1;
+    assert_int_equal(sim_arm_init(&a, &c), -1);
+    sim_arm_config_default(&c);
+    c.coulomb[0] = 50.5;
+    assert_int_equal(sim_arm_init(&a, &c), -1);
+    sim_arm_config_default(&c);
+    c.tool_mass = 5.1;
+    assert_int_equal(sim_arm_init(&a, &c), -1);
+    sim_arm_config_default(&c);
+    c.tool_mass = NAN;
+    assert_int_equal(sim_arm_init(&a, &c), -1);
+    sim_arm_config_default(&c);
+    c.current_lag_s = 0.021;
+    assert_int_equal(sim_arm_init(&a, &c), -1);
+    sim_arm_config_default(&c);
+    c.wall_enabled = 1;
+    sim_wall_config_default(&c.wall);
+    c.wall.stiffness = 0.0;
+    assert_int_equal(sim_arm_init(&a, &c), -1);
+    c.wall.stiffness = 2e5; /* and a valid one builds and tears down */
+    c.wall.x = 2.0;
+    c.coulomb[0] = 50.0;
+    c.tool_mass = 5.0;
+    c.current_lag_s = 0.02;
+    assert_int_equal(sim_arm_init(&a, &c), 0);
+    assert_non_null(sim_arm_wall(&a));
+    sim_arm_destroy(&a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -443,6 +482,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_reset_returns_to_initial_state, setup, teardown),
         cmocka_unit_test_setup_teardown(test_same_inputs_bit_identical, setup, teardown),
         cmocka_unit_test_setup_teardown(test_init_rejects_invalid_config, setup, teardown),
+        cmocka_unit_test(test_init_rejects_invalid_plant_extensions),
     };
     return cmocka_run_group_tests_name("sim_arm", tests, NULL, NULL);
 }
