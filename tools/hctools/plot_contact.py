@@ -90,12 +90,12 @@ def plot_contact(outdir, rl, summary, title):
         ax.plot(cm['x_cmd'][:, 0], cm['x_cmd'][:, 1], '-', lw=1.0, color='#e6550d',
                 label='tracked command e = r - H(f) (x_cmd)')
     ok = np.isfinite(st['endpoint']).all(axis=1)
-    ax.plot(st['endpoint'][ok, 0], st['endpoint'][ok, 1], lw=1.6, color='#3182bd',
+    ax.plot(st['endpoint'][ok, 0], st['endpoint'][ok, 1], lw=2.0, color='#3182bd', zorder=4,
             label='actual end point (ARM_STATE.endpoint)')
     ys = st['endpoint'][ok, 1] if ok.any() else np.array([-0.5, 0.5])
     lo, hi = float(np.min(ys)) - 0.03, float(np.max(ys)) + 0.03
-    ax.fill_betweenx([lo, hi], xw, xw + 0.03, color='#bdbdbd', alpha=0.6, label='wall')
-    ax.axvline(xw, color='k', lw=1)
+    ax.fill_betweenx([lo, hi], xw, xw + 0.03, color='#bdbdbd', alpha=0.6, label='wall', zorder=1)
+    ax.axvline(xw, color='k', lw=0.6, zorder=2)
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.set_title(f'{title}: end-point path at the wall (top view, Fig. 10)', fontsize=10)

@@ -309,7 +309,7 @@ SCHEMA = [
         'sim --wall-friction', lo=0.0, hi=2.0),
     Key('wall_max_penetration', 'float', 0.01, 'penetration beyond this stops the sim (BLOWUP)',
         'sim --wall-max-penetration', unit='m', lo=0.0, hi=0.1, lo_open=True),
-    Key('wall_path', 'pair', [-0.22, -0.40], 'y where the slide along the wall starts and ends '
+    Key('wall_path', 'pair', [-0.20, -0.30], 'y where the slide along the wall starts and ends '
         '(the path of Fig. 10: approach from theta0 to approach_gap before the wall, press to '
         'push_depth beyond it, slide, hold)', 'firmware --path', unit='m', lo=-1.0, hi=1.0,
         pair_names='y start, y end'),
