@@ -620,6 +620,16 @@ def doc_table():
 if __name__ == '__main__':
     if sys.argv[1:] == ['--doc']:
         sys.stdout.write(doc_table())
+    elif sys.argv[1:] == ['--update-doc']:
+        # rewrite the generated table of docs/scenarios.md in place
+        doc = os.path.join(ROOT, 'docs', 'scenarios.md')
+        with open(doc, encoding='utf-8') as fh:
+            text = fh.read()
+        begin, end = '<!-- BEGIN KEYS (generated) -->\n', '<!-- END KEYS -->'
+        a, b = text.index(begin) + len(begin), text.index(end)
+        with open(doc, 'w', encoding='utf-8') as fh:
+            fh.write(text[:a] + doc_table() + text[b:])
+        print(f'updated {doc}')
     elif len(sys.argv) >= 3 and sys.argv[1] == '--check':
         try:
             s = load(sys.argv[2], sys.argv[3:])
@@ -647,6 +657,6 @@ if __name__ == '__main__':
         print(shlex.join([a[0], a[1], '--kp', KEYS['kp'].format(s['kp']), '--elbow', '1',
                           '--h0', KEYS['h0'].format(s['h0'])]))
     else:
-        print('usage: scenario.py --doc | --check SCENARIO [key=value ...] | '
+        print('usage: scenario.py --doc | --update-doc | --check SCENARIO [key=value ...] | '
               '--bound-args SCENARIO [key=value ...]', file=sys.stderr)
         sys.exit(2)
