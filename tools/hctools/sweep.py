@@ -1,0 +1,729 @@
+"""tools/sweep: a scenario over a 1-D range or a 2-D grid of key values, on Dask distributed.
+
+Every point is one lockstep `tools/run` (sweep_task.run_point, on a Dask worker); each run
+picks its own free LCM port, so points in parallel never share a bus. Everything is
+validated before anything starts (range syntax here; values by the scenario's own validator,
+`tools/hctools/scenario.py --check`, for the first and the last point, and in-process for
+every point). Writes DIR/sweep.json, DIR/stability_map.png and DIR/points/<index>-<key>=<value>/
+(one tools/run output folder per point). `tools/sweep --help`; docs/scenarios.md "Sweeps".
+"""
+import argparse
+import datetime
+import itertools
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+from . import ROOT
+from . import scenario as scn
+
+PY = os.path.join(ROOT, '.venv', 'bin', 'python')
+RUN = os.path.join(ROOT, 'tools', 'run')
+CHECK = os.path.join(ROOT, 'tools', 'hctools', 'scenario.py')
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+VARIABLE_KINDS = ('int', 'float', 'optfloat', 'pair')
+MAX_VARIED = 2
+MAX_POINTS = 10000
+DEFAULT_METRICS = ('normal_force_pp_N', 'max_tracking_err_rad')
+# tools/run's own limit is wall_timeout (auto: 60 s + 5 x duration); the task stops a run
+# that outlives it by this much (a hung tools/run must not hang the sweep).
+TASK_TIMEOUT_MARGIN_S = 120.0
+
+RANGE_HELP = ("a range is key=a:b:n (n >= 2 values from a to b, evenly spaced) or "
+              "key=a:b:n:log (geometric, a and b > 0); a list is key=v1,v2,... for a "
+              "single-number key or key=v1/v2/... for any key (pairs: kp=400,200/800,400); "
+              "a pair key takes a range of pairs, kp=100,50:800,400:4")
+
+
+class SweepError(Exception):
+    """Bad sweep input; str() is the message (one error per line)."""
+
+
+# --- values ------------------------------------------------------------------------------
+
+_NUM = re.compile(r'[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?')
+
+
+def _number(text):
+    t = text.strip()
+    if not _NUM.fullmatch(t):
+        raise ValueError(t)
+    v = float(t)
+    if not math.isfinite(v):
+        raise ValueError(t)
+    return v
+
+
+def _round(v):
+    """12 significant digits: linspace(0, 0.3, 4) gives 0.1, not 0.09999999999999999."""
+    return float(f'{v:.12g}')
+
+
+def _fmt_scalar(v):
+    if isinstance(v, int):
+        return str(v)
+    if float(v).is_integer() and abs(v) < 1e15:
+        return str(int(v))
+    return repr(float(v))
+
+
+def fmt_value(v):
+    """Text of a varied value as it goes on the tools/run command line."""
+    if isinstance(v, (list, tuple)):
+        return ','.join(_fmt_scalar(x) for x in v)
+    return _fmt_scalar(v)
+
+
+class Varied:
+    """One varied key: the argument as given, how it is spaced, the values."""
+
+    def __init__(self, key, spec, spacing, values):
+        self.key, self.spec, self.spacing, self.values = key, spec, spacing, values
+        self.texts = [fmt_value(v) for v in values]
+        self.unit = scn.KEYS[key].unit
+        self.is_pair = scn.KEYS[key].kind == 'pair'
+
+    def coords(self):
+        """One number per value for the plot axis (for a pair: the component that varies,
+        joint 1 unless it is constant), and a label suffix saying which."""
+        if not self.is_pair:
+            return [float(v) for v in self.values], ''
+        for j, name in ((0, 'joint 1'), (1, 'joint 3')):
+            c = [float(v[j]) for v in self.values]
+            if len(set(c)) == len(c):
+                return c, f', {name}'
+        return None, ''     # no component tells the points apart: plot over the index
+
+    def as_json(self):
+        return {'key': self.key, 'unit': self.unit, 'spec': self.spec, 'spacing': self.spacing,
+                'values': self.values}
+
+
+def _parse_end(text, key, arg, which):
+    k = scn.KEYS[key]
+    parts = text.split(',')
+    want = 2 if k.kind == 'pair' else 1
+    if len(parts) != want:
+        raise SweepError(f"argument '{arg}': range {which} '{text}' is not "
+                         f"{'two numbers a,b (joint 1, joint 3)' if want == 2 else 'a number'}"
+                         f"; {RANGE_HELP}")
+    try:
+        v = [_number(p) for p in parts]
+    except ValueError:
+        raise SweepError(f"argument '{arg}': range {which} '{text}' is not "
+                         f"{'two numbers' if want == 2 else 'a number'}; {RANGE_HELP}")
+    return v if want == 2 else v[0]
+
+
+def _parse_range(key, value, arg, log_all):
+    parts = value.split(':')
+    if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3].strip() not in ('log', 'lin')):
+        raise SweepError(f"argument '{arg}': expected a:b:n or a:b:n:log, got '{value}'; "
+                         f"{RANGE_HELP}")
+    a = _parse_end(parts[0], key, arg, 'start')
+    b = _parse_end(parts[1], key, arg, 'end')
+    n_text = parts[2].strip()
+    if not re.fullmatch(r'\d+', n_text) or int(n_text) < 2:
+        raise SweepError(f"argument '{arg}': the number of values n = '{parts[2]}' must be a "
+                         f"whole number >= 2 (a single value is key=value); {RANGE_HELP}")
+    n = int(n_text)
+    if n > MAX_POINTS:
+        raise SweepError(f"argument '{arg}': n = {n} values; at most {MAX_POINTS}")
+    spacing = parts[3].strip() if len(parts) == 4 else ('log' if log_all else 'lin')
+    spacing = 'log' if spacing == 'log' else 'linear'
+    av, bv = (a, b) if isinstance(a, list) else ([a], [b])
+    if spacing == 'log' and any(x <= 0 for x in av + bv):
+        raise SweepError(f"argument '{arg}': geometric spacing (':log'"
+                         f"{' or --log' if log_all else ''}) needs a and b > 0")
+    cols = []
+    for x0, x1 in zip(av, bv):
+        if spacing == 'log':
+            col = [x0 * (x1 / x0) ** (i / (n - 1)) for i in range(n)]
+        else:
+            col = [x0 + (x1 - x0) * i / (n - 1) for i in range(n)]
+        col[0], col[-1] = x0, x1
+        cols.append([_round(c) for c in col])
+    values = [list(t) for t in zip(*cols)] if len(cols) == 2 else cols[0]
+    notes = []
+    if scn.KEYS[key].kind == 'int':
+        rounded = [int(round(v)) for v in values]
+        if rounded != values:
+            if len(set(rounded)) != len(rounded):
+                raise SweepError(f"argument '{arg}': key '{key}' takes integers and the values "
+                                 f"{', '.join(fmt_value(v) for v in values)} round to repeated "
+                                 f"integers; choose fewer points or a wider range")
+            notes.append(f"key '{key}' takes integers: {', '.join(fmt_value(v) for v in values)} "
+                         f"rounded to {', '.join(str(v) for v in rounded)}")
+        values = rounded
+    return Varied(key, value, spacing, values), notes
+
+
+def _parse_list(key, value, arg):
+    k = scn.KEYS[key]
+    sep = '/' if ('/' in value or k.kind == 'pair') else ','
+    elems = [e.strip() for e in value.split(sep)]
+    if len(elems) < 2 or any(e == '' for e in elems):
+        raise SweepError(f"argument '{arg}': a list needs two or more values separated by "
+                         f"'{sep}', none empty; {RANGE_HELP}")
+    values = []
+    for e in elems:
+        parts = e.split(',')
+        want = 2 if k.kind == 'pair' else 1
+        try:
+            if len(parts) != want:
+                raise ValueError(e)
+            v = [_number(p) for p in parts]
+        except ValueError:
+            raise SweepError(f"argument '{arg}': list value '{e}' is not "
+                             f"{'two numbers a,b (joint 1, joint 3)' if want == 2 else 'a number'}"
+                             f" (a varied value must be a number; 'off' cannot be varied)")
+        if want == 1:
+            v = v[0]
+            if k.kind == 'int' and v.is_integer() and re.fullmatch(r'[+-]?\d+', e):
+                v = int(v)
+        values.append(v)
+    if len(set(fmt_value(v) for v in values)) != len(values):
+        raise SweepError(f"argument '{arg}': a value appears twice in the list")
+    return Varied(key, value, 'list', values)
+
+
+FORCED = {'clock': 'lockstep'}
+
+
+def classify(args, log_all):
+    """(varied, fixed, notes) from the command-line key=value arguments.
+    fixed: the key=value texts passed through to every point, unknown keys included (the
+    scenario validator reports those with its 'did you mean')."""
+    varied, fixed, notes, errors = [], [], [], []
+    seen = {}
+    for arg in args:
+        if '=' not in arg:
+            fixed.append(arg)               # the validator says "expected 'key=value'"
+            continue
+        key, value = (s.strip() for s in arg.split('=', 1))
+        k = scn.KEYS.get(key)
+        if k is None:
+            fixed.append(arg)
+            continue
+        if key in seen:
+            errors.append(f"argument '{arg}': key '{key}' given twice (first '{seen[key]}')")
+            continue
+        seen[key] = arg
+        is_range = ':' in value and k.kind not in ('text', 'waypoints')
+        is_list = not is_range and (
+            (k.kind == 'pair' and '/' in value) or
+            (k.kind in ('int', 'float', 'optfloat', 'choice') and (',' in value or '/' in value)))
+        if not (is_range or is_list):
+            if key == 'clock' and value != 'lockstep':
+                errors.append(f"argument '{arg}': every point of a sweep runs with "
+                              f"clock=lockstep (deterministic, as fast as the machine allows)")
+            elif key == 'lcm_port' and value.strip() not in ('0', '+0', '-0'):
+                errors.append(f"argument '{arg}': points run in parallel and each must pick its "
+                              f"own LCM port; leave lcm_port at 0")
+            elif key not in FORCED:
+                fixed.append(f'{key}={value}')
+            continue
+        if k.kind not in VARIABLE_KINDS or key == 'lcm_port':
+            errors.append(f"argument '{arg}': key '{key}' cannot be varied (a sweep varies keys "
+                          f"that take numbers or pairs of numbers)")
+            continue
+        try:
+            if is_range:
+                v, nn = _parse_range(key, value, arg, log_all)
+                notes += nn
+            else:
+                v = _parse_list(key, value, arg)
+        except SweepError as e:
+            errors.append(str(e))
+            continue
+        varied.append(v)
+    if not errors and not varied:
+        errors.append("nothing to sweep: give one or two varied keys, key=a:b:n; " + RANGE_HELP)
+    if len(varied) > MAX_VARIED:
+        errors.append(f"{len(varied)} varied keys ({', '.join(v.key for v in varied)}); at most "
+                      f"{MAX_VARIED} (a 1-D sweep or a 2-D grid)")
+    if not errors:
+        npts = math.prod(len(v.values) for v in varied)
+        if npts > MAX_POINTS:
+            errors.append(f"{npts} points; at most {MAX_POINTS}")
+    if errors:
+        raise SweepError('\n'.join(errors))
+    return varied, fixed, notes
+
+
+def grid(varied):
+    """[(index, [value of each varied key])]: the first key outer, the second inner."""
+    return list(enumerate(itertools.product(*(range(len(v.values)) for v in varied))))
+
+
+def point_overrides(varied, idx):
+    return [f'{v.key}={v.texts[i]}' for v, i in zip(varied, idx)]
+
+
+def point_dirname(index, npts, varied, idx):
+    w = len(str(npts - 1))
+    return f'{index:0{w}d}-' + '-'.join(f'{v.key}={v.texts[i]}' for v, i in zip(varied, idx))
+
+
+# --- validation ---------------------------------------------------------------------------
+
+def validate(scenario, fixed, varied, points):
+    """The scenario's own validator for the first and the last point (its messages, with
+    file:line and 'did you mean'), then every point in-process. Returns (warnings, the
+    wall timeout of each point); SweepError with the validator's message otherwise."""
+    warnings = []
+    ends = [points[0]] + ([points[-1]] if len(points) > 1 else [])
+    for index, idx in ends:
+        argv = [PY, CHECK, '--check', scenario, *fixed, 'clock=lockstep',
+                *point_overrides(varied, idx)]
+        p = subprocess.run(argv, capture_output=True, text=True)
+        if p.returncode != 0:
+            msg = p.stderr.strip() or f'scenario check exited {p.returncode}'
+            what = 'first' if index == 0 else 'last'
+            raise SweepError(f"{msg}\n(the {what} point: {' '.join(point_overrides(varied, idx))})")
+        for line in p.stderr.splitlines():
+            line = line.strip()
+            if line.startswith('warning: '):
+                line = line[len('warning: '):]
+            if line and line not in warnings:
+                warnings.append(line)
+    timeouts, errors = [], []
+    for index, idx in points:
+        ov = point_overrides(varied, idx)
+        try:
+            sc = scn.load(scenario, [*fixed, 'clock=lockstep', *ov])
+        except scn.ScenarioError as e:
+            errors.append(f"point {index} ({' '.join(ov)}): {e}")
+            continue
+        timeouts.append(sc.wall_timeout())
+        for w in sc.warnings:
+            if w not in warnings:
+                warnings.append(w)
+    if errors:
+        raise SweepError('\n'.join(errors))
+    return warnings, timeouts
+
+
+# --- metric, stability --------------------------------------------------------------------
+
+def field(summary, name):
+    cur = summary
+    for part in name.split('.'):
+        if isinstance(cur, dict) and part in cur:
+            cur = cur[part]
+        else:
+            return None
+    return cur
+
+
+def metric_value(summary, name):
+    """The metric of one summary: a number, a bool as 0/1, a list (per joint) as its max;
+    None when absent or not a number."""
+    if not summary:
+        return None
+    v = field(summary, name)
+    if isinstance(v, bool):
+        return float(v)
+    if isinstance(v, (int, float)):
+        return float(v) if math.isfinite(v) else None
+    if isinstance(v, list):
+        nums = [float(x) for x in v if isinstance(x, (int, float)) and not isinstance(x, bool)
+                and math.isfinite(x)]
+        return max(nums) if nums else None
+    return None
+
+
+def choose_metric(points):
+    for name in DEFAULT_METRICS:
+        if any(metric_value(p['summary'], name) is not None for p in points):
+            return name
+    return DEFAULT_METRICS[-1]
+
+
+_UNITS = (('_rad', 'rad'), ('_N', 'N'), ('_us', 'us'), ('_s', 's'), ('_J', 'J'))
+
+
+def metric_label(name, points):
+    unit = {'h0': 'm/N', 'h0_bound': 'm/N'}.get(name.split('.')[-1])
+    for suf, u in _UNITS:
+        if unit is None and name.endswith(suf):
+            unit = u
+    per_joint = any(isinstance(field(p['summary'] or {}, name), list) for p in points)
+    return name + (', max over joints' if per_joint else '') + (f' ({unit})' if unit else '')
+
+
+def stability(point):
+    """'failed', 'stable', 'oscillating' (contact_stable in the summary) or 'ok'."""
+    if not point['ok']:
+        return 'failed'
+    cs = (point['summary'] or {}).get('contact_stable')
+    if cs is None:
+        return 'ok'
+    return 'stable' if cs else 'oscillating'
+
+
+# --- the cluster --------------------------------------------------------------------------
+
+def _start(args):
+    """(client, cluster or None, workers). A LocalCluster on 127.0.0.1 only, or a Client of
+    --scheduler."""
+    import logging
+    import warnings
+    import cloudpickle
+    from distributed import Client, LocalCluster
+    from . import sweep_task
+    cloudpickle.register_pickle_by_value(sweep_task)   # workers need no hctools on sys.path
+    if args.scheduler:
+        client = Client(args.scheduler, timeout='20s')
+        try:
+            client.wait_for_workers(1, timeout=60)
+        except Exception:
+            client.close()
+            raise RuntimeError(f'the scheduler at {args.scheduler} has no worker after 60 s')
+        nw = len(client.scheduler_info().get('workers', {}))
+        return client, None, nw
+    n = args.workers or os.cpu_count() or 1
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')
+        # dashboard_address=None: no dashboard; the scheduler's plain HTTP endpoints
+        # (/health, ...) on 127.0.0.1 at a free port (never the ":PORT" form: that binds
+        # every interface). Workers and nannies listen on host=127.0.0.1.
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               host='127.0.0.1', dashboard_address=None,
+                               worker_dashboard_address=None,
+                               scheduler_kwargs={'dashboard_address': '127.0.0.1:0'},
+                               silence_logs=logging.ERROR)
+    client = Client(cluster)
+    return client, cluster, n
+
+
+def _stop(client, cluster):
+    import logging
+    # Closing the cluster cancels what is still running: the workers' "stream closed"
+    # messages at that moment are not news.
+    logging.getLogger('distributed').setLevel(logging.CRITICAL)
+    try:
+        client.close(timeout=10)
+    except Exception:
+        pass
+    if cluster is not None:
+        try:
+            cluster.close(timeout=20)
+        except Exception:
+            pass
+
+
+# --- output -------------------------------------------------------------------------------
+
+def _outdir(name, given):
+    if given:
+        d = os.path.abspath(given)
+    else:
+        stamp = datetime.datetime.now().strftime('%Y%m%d-%H%M%S')
+        d = os.path.join(ROOT, 'out', f'sweep-{name}-{stamp}')
+        n = 1
+        while os.path.exists(d):
+            n += 1
+            d = os.path.join(ROOT, 'out', f'sweep-{name}-{stamp}-{n}')
+    pts = os.path.join(d, 'points')
+    if os.path.isdir(pts):
+        if not os.path.exists(os.path.join(d, 'sweep.json')):
+            raise SweepError(f"{pts} exists and is not from a sweep (no sweep.json beside it); "
+                             f"choose another --out")
+        shutil.rmtree(pts)          # an earlier sweep's points: replaced
+    for f in ('sweep.json', 'stability_map.png'):
+        if os.path.exists(os.path.join(d, f)):
+            os.remove(os.path.join(d, f))
+    os.makedirs(pts, exist_ok=True)
+    return d
+
+
+def _fmt_metric(v):
+    return '-' if v is None else f'{v:.4g}'
+
+
+def _values_text(p):
+    return ' '.join(f'{k}={fmt_value(v)}' for k, v in p['values'].items())
+
+
+def print_table(sw):
+    pts = sw['points']
+    nok = sum(p['ok'] for p in pts)
+    metric = sw['metric']
+    print(f"---- sweep {sw['scenario']}: {len(pts)} points, {nok} ok, {len(pts) - nok} failed, "
+          f"{sw['workers']} worker(s), {sw['wall_seconds']:.1f} s wall " + '-' * 10)
+    keys = [v['key'] for v in sw['varied']]
+    cols = ['#'] + [f"{k} ({sw['varied'][i]['unit']})" if sw['varied'][i]['unit'] else k
+                    for i, k in enumerate(keys)] + ['ok', metric, 'stable']
+    has_bound = any((p['summary'] or {}).get('h0_satisfies_bound') is not None for p in pts)
+    if has_bound:
+        cols.append('h0 <= bound')
+    rows = []
+    for p in pts:
+        s = p['summary'] or {}
+        cs = s.get('contact_stable')
+        r = [str(p['index'])] + [fmt_value(p['values'][k]) for k in keys] + \
+            ['ok' if p['ok'] else 'FAILED', _fmt_metric(p['metric']),
+             '-' if cs is None else ('yes' if cs else 'no')]
+        if has_bound:
+            hb = s.get('h0_satisfies_bound')
+            r.append('-' if hb is None else ('yes' if hb else 'no'))
+        rows.append(r)
+    w = [max(len(c), *(len(r[i]) for r in rows)) for i, c in enumerate(cols)]
+    print('  '.join(c.ljust(w[i]) for i, c in enumerate(cols)).rstrip())
+    for r in rows:
+        print('  '.join(x.ljust(w[i]) for i, x in enumerate(r)).rstrip())
+    for p in pts:
+        if not p['ok']:
+            print(f"FAILED: point {p['index']} ({_values_text(p)}): {p['failure']}")
+
+
+# --- main ---------------------------------------------------------------------------------
+
+HELP_EPILOG = f"""\
+varied keys (one or two; the other key=value arguments are fixed for every point):
+  key=a:b:n        n values from a to b, evenly spaced (torque_noise=0:0.3:4 -> 0, 0.1, 0.2, 0.3)
+  key=a:b:n:log    n values from a to b, geometric (a, b > 0); --log makes every range geometric
+  key=v1,v2,...    a list, for keys that take one number (int, float)
+  key=v1/v2/...    a list, any numeric key; for a pair key the only list form:
+                   kp=400,200/800,400 (kp=400,200 alone is a fixed pair, as in tools/run)
+  kp=a1,b1:a2,b2:n a range of pairs, each component spaced the same way
+  Integer keys round range values to integers (an error if two points collide). Keys that
+  cannot be varied: description, waypoints, clock (always lockstep), lcm_port (always 0:
+  each run picks its own free LCM port, so points in parallel never share a bus).
+
+every point:
+  {os.path.relpath(PY, ROOT)} tools/run SCENARIO fixed... clock=lockstep varied... \\
+      --out DIR/points/<index>-<key>=<value>[-<key>=<value>] --no-plot -q
+  run as a subprocess by a Dask worker; its stdout/stderr go to run.out/run.err in that folder.
+  A failed point (tools/run exit 1, a crash, no summary.json, a timeout) is reported with its
+  reason and does not stop the sweep. HC_SWEEP_FAIL_POINTS=i,j (in the workers' environment)
+  makes points i, j fail without running (for testing the failure path).
+
+validation, before anything starts:
+  range syntax here; the values by the scenario's own validator (scenario.py --check, same
+  messages as tools/run: file:line, "did you mean") for the first and last point, and
+  in-process for every point. Bad input: exit 2, nothing started.
+
+cluster:
+  default: a Dask LocalCluster with --workers processes (default: os.cpu_count()), one thread
+  each, everything listening on 127.0.0.1 only, no dashboard. --scheduler tcp://HOST:PORT
+  uses an existing Dask cluster instead: every worker machine needs this repository at the
+  same path ({ROOT}), built (make: build/bin/sim, build/bin/firmware) with its .venv, and
+  writes the point folders on its own disk (use a shared filesystem to have them in one
+  place; sweep.json and the map are written here from what the tasks return).
+
+output (default out/sweep-<scenario>-<YYYYmmdd-HHMMSS>/):
+  sweep.json         scenario, varied keys and values, fixed overrides, metric, points
+                     [{{index, values, ok, failure, out_dir, summary, metric, ...}}], started,
+                     finished, wall_seconds, workers
+  stability_map.png  1-D: the metric over the varied key, markers by stability (contact_stable:
+                     stable / oscillating; failed), the eq. (39) bound (summary h0_bound) as a
+                     vertical line when the x key is h0; 2-D: the metric as a grid image over
+                     the two keys (log colour scale when it spans two decades or more),
+                     stability as marker shape, the bound line when the first key is h0
+  points/            one tools/run output folder per point
+  --metric FIELD     a summary.json field (a.b for nested ones; a per-joint list counts as its
+                     max); default normal_force_pp_N when the summaries have it, else
+                     max_tracking_err_rad
+
+exit status: 0 every point ran OK, 1 a point failed (everything is still written), 2 bad input.
+"""
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(
+        prog='tools/sweep', formatter_class=argparse.RawDescriptionHelpFormatter,
+        description='Run a scenario over a range (1-D) or a grid (2-D) of key values, one '
+                    'lockstep tools/run per point, in parallel on Dask distributed; writes '
+                    'sweep.json and stability_map.png.',
+        epilog=HELP_EPILOG)
+    ap.add_argument('scenario', help='a name in scenarios/ or a path to a .scn file')
+    ap.add_argument('args', nargs='*', metavar='key=a:b:n | key=value',
+                    help='one or two varied keys, and fixed overrides')
+    ap.add_argument('--out', metavar='DIR', help='output folder (default '
+                    'out/sweep-<scenario>-<time>/)')
+    ap.add_argument('--workers', type=int, metavar='N', help='LocalCluster worker processes '
+                    '(default: the number of cores)')
+    ap.add_argument('--scheduler', metavar='ADDRESS', help='connect to this Dask scheduler '
+                    'instead of starting a LocalCluster (see below)')
+    ap.add_argument('--log', action='store_true', help='geometric spacing for every a:b:n range')
+    ap.add_argument('--metric', metavar='FIELD', help='summary field on the map and in the '
+                    'table (default normal_force_pp_N if present, else max_tracking_err_rad)')
+    a = ap.parse_intermixed_args(argv)
+
+    def bad(msg):
+        print('sweep: error: ' + str(msg).replace('\n', '\nsweep: error: '), file=sys.stderr)
+        print('sweep: nothing started (tools/sweep --help; keys: docs/scenarios.md)',
+              file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    if a.workers is not None and a.workers < 1:
+        return bad(f'--workers {a.workers}: expected a whole number >= 1')
+    if a.workers is not None and a.scheduler:
+        return bad('--workers and --scheduler: the workers of an existing cluster are its own')
+    if a.metric is not None and not re.fullmatch(r'[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*', a.metric):
+        return bad(f"--metric '{a.metric}': expected a summary.json field name (a.b for a "
+                   f"nested one)")
+    try:
+        name, path = scn.resolve(a.scenario)
+    except scn.ScenarioError as e:
+        return bad(e)
+    try:
+        varied, fixed, notes = classify(a.args, a.log)
+        points = grid(varied)
+        warnings, timeouts = validate(a.scenario, fixed, varied, points)
+    except SweepError as e:
+        return bad(e)
+    for w in warnings:
+        print(f'sweep: warning: {w} (every point)', file=sys.stderr)
+    for n_ in notes:
+        print(f'sweep: note: {n_}', file=sys.stderr)
+    need = [p for p in (os.path.join(ROOT, 'build', 'bin', 'sim'),
+                        os.path.join(ROOT, 'build', 'bin', 'firmware'))
+            if not os.access(p, os.X_OK)] if not (os.environ.get('HC_SIM_BIN') or
+                                                  os.environ.get('HC_FIRMWARE_BIN')) else []
+    if need:
+        return bad(f"missing {', '.join(os.path.relpath(p, ROOT) for p in need)}; build with "
+                   f"`make`")
+    try:
+        outdir = _outdir(name, a.out)
+    except (SweepError, OSError) as e:
+        return bad(e)
+    # tools/run gets the scenario as the user named it, made absolute if it is a file
+    scen_arg = os.path.abspath(a.scenario) if os.path.isfile(a.scenario) else a.scenario
+    npts = len(points)
+    specs = []
+    for (index, idx), tmo in zip(points, timeouts):
+        d = os.path.join(outdir, 'points', point_dirname(index, npts, varied, idx))
+        specs.append({'index': index, 'cwd': ROOT, 'out_dir': d,
+                      'timeout': tmo + TASK_TIMEOUT_MARGIN_S,
+                      'argv': [PY, RUN, scen_arg, *fixed, 'clock=lockstep',
+                               *point_overrides(varied, idx), '--out', d, '--no-plot', '-q']})
+    records = {}
+    started = datetime.datetime.now().astimezone()
+    t0 = time.monotonic()
+    shape = ' x '.join(str(len(v.values)) for v in varied)
+    print(f"sweep: {name}: {npts} points ({shape}: {', '.join(v.key for v in varied)})"
+          + (f"; fixed {' '.join(fixed)}" if fixed else '') + f'; out {outdir}', flush=True)
+    client = cluster = None
+    workers = None
+    interrupted = False
+    try:
+        try:
+            client, cluster, workers = _start(a)
+        except Exception as e:  # noqa: BLE001  (any failure to get a cluster)
+            print(f'sweep: error: cannot start the Dask cluster: {type(e).__name__}: {e}',
+                  file=sys.stderr)
+            if a.scheduler:
+                return bad(f'no cluster at --scheduler {a.scheduler}')
+            return EXIT_FAILED
+        where = a.scheduler or f'LocalCluster on 127.0.0.1, {workers} worker process(es)'
+        print(f'sweep: {where}', flush=True)
+        records, interrupted = _run_all(client, specs, varied, points, a.metric)
+    finally:
+        if client is not None:
+            _stop(client, cluster)
+    finished = datetime.datetime.now().astimezone()
+    wall = time.monotonic() - t0
+    pts = []
+    for (index, idx), spec in zip(points, specs):
+        r = records.get(index) or {'ok': False, 'failure': 'not run (the sweep was interrupted)',
+                                   'exit_code': None, 'summary': None, 'out_dir': spec['out_dir'],
+                                   'wall_seconds': None, 'stderr_tail': [], 'host': None}
+        pts.append({'index': index,
+                    'values': {v.key: v.values[i] for v, i in zip(varied, idx)},
+                    'ok': r['ok'], 'failure': r['failure'], 'out_dir': r['out_dir'],
+                    'summary': r['summary'], 'exit_code': r['exit_code'],
+                    'wall_seconds': r['wall_seconds'], 'stderr_tail': r['stderr_tail'],
+                    'host': r['host']})
+    metric = a.metric or choose_metric(pts)
+    for p in pts:
+        p['metric'] = metric_value(p['summary'], metric)
+        p['stability'] = stability(p)
+    if a.metric and all(p['metric'] is None for p in pts):
+        print(f"sweep: warning: --metric '{a.metric}' is a number in none of the summaries",
+              file=sys.stderr)
+    sw = {'scenario': name, 'scenario_file': os.path.relpath(path, ROOT)
+          if os.path.abspath(path).startswith(ROOT + os.sep) else os.path.abspath(path),
+          'varied': [v.as_json() for v in varied],
+          'fixed': dict(f.split('=', 1) for f in fixed if '=' in f),
+          'metric': metric, 'metric_label': metric_label(metric, pts),
+          'points': pts, 'started': started.isoformat(timespec='seconds'),
+          'finished': finished.isoformat(timespec='seconds'), 'wall_seconds': wall,
+          'workers': workers, 'scheduler': a.scheduler or 'LocalCluster',
+          'interrupted': interrupted,
+          'command': ['tools/sweep'] + (argv if argv is not None else sys.argv[1:])}
+    sweep_json = os.path.join(outdir, 'sweep.json')
+    png = os.path.join(outdir, 'stability_map.png')
+    try:
+        from . import sweep_map
+        sweep_map.draw(png, sw)
+        sw['map'] = png
+    except Exception as e:  # noqa: BLE001  (the map is a convenience; the data stand)
+        print(f'sweep: warning: drawing the map failed: {type(e).__name__}: {e}',
+              file=sys.stderr)
+        png = None
+    with open(sweep_json, 'w') as fh:
+        json.dump(sw, fh, indent=1)
+        fh.write('\n')
+    print_table(sw)
+    print(f'sweep.json      {sweep_json}')
+    if png:
+        print(f'map             {png}')
+    ok = all(p['ok'] for p in pts) and not interrupted
+    return EXIT_OK if ok else EXIT_FAILED
+
+
+def _run_all(client, specs, varied, points, metric_arg):
+    """Submits every point, reports each as it finishes. ({index: record}, interrupted)."""
+    from distributed import as_completed
+    from tqdm import tqdm
+    from . import sweep_task
+    futs = {}
+    for spec in specs:
+        f = client.submit(sweep_task.run_point, spec, key=f"sweep-point-{spec['index']}-"
+                          f"{os.getpid()}-{time.time_ns()}", pure=False)
+        futs[f] = spec
+    records = {}
+    npts = len(specs)
+    bar = tqdm(total=npts, unit='point', file=sys.stderr, disable=None, leave=False,
+               dynamic_ncols=True)
+    by_index = dict(points)
+    try:
+        for f in as_completed(list(futs)):
+            spec = futs[f]
+            try:
+                r = f.result()
+            except Exception as e:  # noqa: BLE001  (worker died, task error: that point failed)
+                r = {'ok': False, 'failure': f'Dask task failed: {type(e).__name__}: {e}',
+                     'exit_code': None, 'summary': None, 'out_dir': spec['out_dir'],
+                     'wall_seconds': None, 'stderr_tail': [], 'host': None}
+            records[spec['index']] = r
+            bar.update(1)
+            vals = ' '.join(point_overrides(varied, by_index[spec['index']]))
+            name = metric_arg or choose_metric([{'summary': r['summary']}])
+            m = metric_value(r['summary'], name)
+            t = f"{r['wall_seconds']:.1f} s" if r['wall_seconds'] is not None else '-'
+            line = (f"[{len(records)}/{npts}] point {spec['index']}  {vals}  "
+                    f"{'ok' if r['ok'] else 'FAILED'}  {name} {_fmt_metric(m)}  ({t})")
+            if not r['ok']:
+                line += f"\n    {r['failure']}"
+                for x in r['stderr_tail'][-3:]:
+                    line += f'\n    | {x}'
+            bar.write(line, file=sys.stdout)
+            sys.stdout.flush()
+        return records, False
+    except KeyboardInterrupt:
+        bar.write('sweep: interrupted: cancelling the points still to run', file=sys.stderr)
+        for f in futs:
+            if not f.done():
+                f.cancel()
+        return records, True
+    finally:
+        bar.close()

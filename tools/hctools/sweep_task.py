@@ -1,0 +1,118 @@
+"""The task tools/sweep runs on a Dask worker: one point = one `tools/run` subprocess.
+
+Standard library only, and shipped to the workers by value (cloudpickle), so a worker needs
+nothing of this repository on its sys.path: it needs the repository itself (same path, built
+binaries, .venv) because the point is a `tools/run` command line.
+
+run_point(spec) never raises for a failed run: it returns a record
+    {ok, failure, exit_code, summary, out_dir, wall_seconds, stderr_tail, host}
+where failure is None for a run that went through, else the reason (tools/run's exit code
+and the failures its summary.json lists, the last stderr lines, or a missing summary).
+"""
+import json
+import os
+import signal
+import socket
+import subprocess
+import time
+
+# Failure injection for tests and for checking a cluster: HC_SWEEP_FAIL_POINTS=0,3 makes the
+# points with these indexes fail without running anything (reason "injected failure").
+FAIL_ENV = 'HC_SWEEP_FAIL_POINTS'
+
+
+def _tail(path, n):
+    try:
+        with open(path, 'rb') as fh:
+            lines = fh.read().decode(errors='replace').splitlines()
+    except OSError:
+        return []
+    return [x for x in lines if x.strip()][-n:]
+
+
+def _child_setup():
+    parent = os.getpid()
+
+    def fn():
+        # SIGTERM when the worker thread that waits for us ends (a killed worker takes its
+        # points with it; tools/run then stops sim and firmware in order on that SIGTERM).
+        try:
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM, 0, 0, 0)  # PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+        if os.getppid() != parent:     # the worker is already gone
+            os._exit(1)
+    return fn
+
+
+def _kill_group(proc):
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(proc.pid, sig)
+        except (ProcessLookupError, PermissionError):
+            return
+        try:
+            proc.wait(10 if sig == signal.SIGTERM else 5)
+            return
+        except subprocess.TimeoutExpired:
+            continue
+
+
+def run_point(spec):
+    """spec: {index, argv, cwd, out_dir, timeout}; returns the record described above."""
+    out_dir = spec['out_dir']
+    rec = {'ok': False, 'failure': None, 'exit_code': None, 'summary': None,
+           'out_dir': out_dir, 'wall_seconds': None, 'stderr_tail': [],
+           'host': socket.gethostname()}
+    fail = {x.strip() for x in os.environ.get(FAIL_ENV, '').split(',') if x.strip()}
+    if str(spec['index']) in fail:
+        rec['failure'] = f'injected failure ({FAIL_ENV}); nothing was run'
+        return rec
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+    except OSError as e:
+        rec['failure'] = f'cannot create {out_dir}: {e}'
+        return rec
+    # Not *.log: tools/run clears the *.log files of its folder before it starts.
+    out_path, err_path = os.path.join(out_dir, 'run.out'), os.path.join(out_dir, 'run.err')
+    t0 = time.monotonic()
+    try:
+        with open(out_path, 'wb') as out, open(err_path, 'wb') as err:
+            proc = subprocess.Popen(spec['argv'], cwd=spec['cwd'], stdin=subprocess.DEVNULL,
+                                    stdout=out, stderr=err, start_new_session=True,
+                                    preexec_fn=_child_setup())
+            try:
+                rc = proc.wait(spec['timeout'])
+            except subprocess.TimeoutExpired:
+                _kill_group(proc)
+                rec['failure'] = (f"tools/run still running after {spec['timeout']:.0f} s "
+                                  f"of wall time: stopped")
+                rc = proc.returncode
+            except BaseException:
+                _kill_group(proc)
+                raise
+    except OSError as e:
+        rec['failure'] = f'cannot start tools/run: {e}'
+        return rec
+    rec['wall_seconds'] = time.monotonic() - t0
+    rec['exit_code'] = rc
+    summary_path = os.path.join(out_dir, 'summary.json')
+    try:
+        with open(summary_path) as fh:
+            rec['summary'] = json.load(fh)
+    except FileNotFoundError:
+        pass
+    except (OSError, ValueError) as e:
+        rec['failure'] = rec['failure'] or f'cannot read {summary_path}: {e}'
+    if rec['failure'] is None:
+        if rc == 0 and rec['summary'] is not None and rec['summary'].get('ok'):
+            rec['ok'] = True
+            return rec
+        if rec['summary'] is None:
+            rec['failure'] = f'tools/run exit code {rc}, no summary.json'
+        else:
+            why = '; '.join(rec['summary'].get('failures') or []) or 'summary says not ok'
+            rec['failure'] = f'tools/run exit code {rc}: {why}'
+    rec['stderr_tail'] = _tail(err_path, 8) or _tail(out_path, 8)
+    return rec
