@@ -196,9 +196,9 @@ FORCED = {'clock': 'lockstep'}
 
 
 def classify(args, log_all):
-    """(varied, fixed, notes) from the command-line key=value arguments.
-    fixed: the key=value texts passed through to every point, unknown keys included (the
-    scenario validator reports those with its 'did you mean')."""
+    """(varied, fixed, notes, errors) from the command-line key=value arguments.
+    fixed: the key=value texts passed through to every point, unknown keys and arguments
+    without '=' included (the scenario validator reports those, with its 'did you mean')."""
     varied, fixed, notes, errors = [], [], [], []
     seen = {}
     for arg in args:
@@ -214,7 +214,7 @@ def classify(args, log_all):
             errors.append(f"argument '{arg}': key '{key}' given twice (first '{seen[key]}')")
             continue
         seen[key] = arg
-        is_range = ':' in value and k.kind not in ('text', 'waypoints')
+        is_range = ':' in value and k.kind != 'text'
         is_list = not is_range and (
             (k.kind == 'pair' and '/' in value) or
             (k.kind in ('int', 'float', 'optfloat', 'choice') and (',' in value or '/' in value)))
@@ -242,18 +242,17 @@ def classify(args, log_all):
             errors.append(str(e))
             continue
         varied.append(v)
-    if not errors and not varied:
-        errors.append("nothing to sweep: give one or two varied keys, key=a:b:n; " + RANGE_HELP)
     if len(varied) > MAX_VARIED:
         errors.append(f"{len(varied)} varied keys ({', '.join(v.key for v in varied)}); at most "
                       f"{MAX_VARIED} (a 1-D sweep or a 2-D grid)")
-    if not errors:
+    elif varied:
         npts = math.prod(len(v.values) for v in varied)
         if npts > MAX_POINTS:
             errors.append(f"{npts} points; at most {MAX_POINTS}")
-    if errors:
-        raise SweepError('\n'.join(errors))
-    return varied, fixed, notes
+    return varied, fixed, notes, errors
+
+
+NOTHING_TO_SWEEP = "nothing to sweep: give one or two varied keys, key=a:b:n; " + RANGE_HELP
 
 
 def grid(varied):
@@ -272,6 +271,13 @@ def point_dirname(index, npts, varied, idx):
 
 # --- validation ---------------------------------------------------------------------------
 
+def check(scenario, overrides):
+    """The scenario's validator as a command: (exit status, stderr)."""
+    p = subprocess.run([PY, CHECK, '--check', scenario, *overrides], capture_output=True,
+                       text=True)
+    return p.returncode, p.stderr.strip()
+
+
 def validate(scenario, fixed, varied, points):
     """The scenario's own validator for the first and the last point (its messages, with
     file:line and 'did you mean'), then every point in-process. Returns (warnings, the
@@ -279,14 +285,12 @@ def validate(scenario, fixed, varied, points):
     warnings = []
     ends = [points[0]] + ([points[-1]] if len(points) > 1 else [])
     for index, idx in ends:
-        argv = [PY, CHECK, '--check', scenario, *fixed, 'clock=lockstep',
-                *point_overrides(varied, idx)]
-        p = subprocess.run(argv, capture_output=True, text=True)
-        if p.returncode != 0:
-            msg = p.stderr.strip() or f'scenario check exited {p.returncode}'
+        rc, err = check(scenario, [*fixed, 'clock=lockstep', *point_overrides(varied, idx)])
+        if rc != 0:
+            msg = err or f'scenario check exited {rc}'
             what = 'first' if index == 0 else 'last'
-            raise SweepError(f"{msg}\n(the {what} point: {' '.join(point_overrides(varied, idx))})")
-        for line in p.stderr.splitlines():
+            raise SweepError(f"{msg}\n(scenario check of the {what} point: {' '.join(point_overrides(varied, idx))})")
+        for line in err.splitlines():
             line = line.strip()
             if line.startswith('warning: '):
                 line = line[len('warning: '):]
@@ -574,8 +578,17 @@ def main(argv=None):
         name, path = scn.resolve(a.scenario)
     except scn.ScenarioError as e:
         return bad(e)
+    varied, fixed, notes, errors = classify(a.args, a.log)
+    if errors or not varied:
+        # the fixed overrides alone through the scenario's validator, so that an unknown key
+        # (also one given as a range) gets its "did you mean" along with the sweep's errors
+        rc, err = check(a.scenario, [*fixed, 'clock=lockstep'])
+        if rc != 0:
+            errors.insert(0, err or f'scenario check exited {rc}')
+        if not errors:
+            errors.append(NOTHING_TO_SWEEP)
+        return bad('\n'.join(errors))
     try:
-        varied, fixed, notes = classify(a.args, a.log)
         points = grid(varied)
         warnings, timeouts = validate(a.scenario, fixed, varied, points)
     except SweepError as e:

@@ -141,8 +141,13 @@ def draw(path, sw):
                            zorder=3, edgecolors='k', linewidths=0.5,
                            transform=ax.get_xaxis_transform(), clip_on=False,
                            label=f'{lab}, no {metric}')
+                # a blended transform does not count for autoscaling: the x range must
+                ax.update_datalim(np.column_stack([xs[nom], np.full(nom.sum(), np.nanmax(ys))
+                                                   if np.isfinite(ys).any()
+                                                   else np.zeros(nom.sum())]), updatey=False)
         if xlog:
             ax.set_xscale('log')
+        ax.autoscale_view()
         if _spans_decades(ys.tolist()):
             ax.set_yscale('log')
         if ticks is not None:

@@ -114,5 +114,8 @@ def run_point(spec):
         else:
             why = '; '.join(rec['summary'].get('failures') or []) or 'summary says not ok'
             rec['failure'] = f'tools/run exit code {rc}: {why}'
-    rec['stderr_tail'] = _tail(err_path, 8) or _tail(out_path, 8)
+    # tools/run's stderr (a traceback, an error) without its scenario warnings, else the end
+    # of its stdout (the FAILED lines and the last lines of the failing process's log)
+    err = [x for x in _tail(err_path, 40) if not x.startswith('run: warning:')]
+    rec['stderr_tail'] = err[-8:] or _tail(out_path, 8)
     return rec
