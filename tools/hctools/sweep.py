@@ -407,18 +407,29 @@ def _start(args):
 
 
 def _stop(client, cluster):
+    """Closes the client; a LocalCluster is scaled to no worker first (each worker leaves
+    while the scheduler still listens: closing both at once makes the workers log
+    heartbeat errors), then closed."""
     import logging
-    # Closing the cluster cancels what is still running: the workers' "stream closed"
-    # messages at that moment are not news.
+    if cluster is not None:
+        try:
+            cluster.scale(0)
+            end = time.monotonic() + 20
+            while time.monotonic() < end and (cluster.workers or
+                                              client.scheduler_info().get('workers')):
+                time.sleep(0.05)
+        except Exception:  # noqa: BLE001  (closing below in any case)
+            pass
+    # what is left now (a cancelled point's worker, an unreachable scheduler) is not news
     logging.getLogger('distributed').setLevel(logging.CRITICAL)
     try:
         client.close(timeout=10)
-    except Exception:
+    except Exception:  # noqa: BLE001
         pass
     if cluster is not None:
         try:
             cluster.close(timeout=20)
-        except Exception:
+        except Exception:  # noqa: BLE001
             pass
 
 

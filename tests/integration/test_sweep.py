@@ -1,0 +1,296 @@
+"""tools/sweep: scenario points as lockstep runs on a 2-worker Dask LocalCluster.
+
+A 4-point 1-D sweep of free_space (torque_noise over 0..0.3 N m, 0.5 s each), a 2 x 2 grid
+where half the points fail at run time (max_energy = 1e-9 J trips the sim's blow-up
+detection in the first milliseconds, a value the validator accepts), and bad input that
+starts nothing. Each sweep process carries a unique environment variable, inherited by the
+cluster's processes and every run: once the sweep has exited, no process may still have it.
+"""
+import json
+import os
+import shutil
+import subprocess
+import time
+import unittest
+import uuid
+
+import itutil
+from hctools import sweep as sw
+
+SWEEP = os.path.join(itutil.ROOT, 'tools', 'sweep')
+TAG_VAR = 'HC_SWEEP_TEST_TAG'
+PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
+
+
+class Sweep:
+    def __init__(self, rc, stdout, stderr, outdir, wall, tag):
+        self.rc, self.stdout, self.stderr, self.outdir = rc, stdout, stderr, outdir
+        self.wall, self.tag = wall, tag
+        path = os.path.join(outdir, 'sweep.json')
+        self.json = None
+        if os.path.exists(path):
+            with open(path) as fh:
+                self.json = json.load(fh)
+
+    def describe(self):
+        return (f'rc={self.rc}\n--- stdout\n{self.stdout[-4000:]}\n--- stderr\n'
+                f'{self.stderr[-4000:]}')
+
+
+def run_sweep(name, *args, timeout=150):
+    itutil.lo_route()
+    outdir = os.path.join(itutil.IT_DIR, name)
+    shutil.rmtree(outdir, ignore_errors=True)
+    tag = uuid.uuid4().hex
+    env = dict(os.environ, **{TAG_VAR: tag})
+    t0 = time.monotonic()
+    p = subprocess.run([itutil.PY, SWEEP, *args, '--out', outdir], cwd=itutil.ROOT, env=env,
+                       capture_output=True, text=True, timeout=timeout)
+    return Sweep(p.returncode, p.stdout, p.stderr, outdir, time.monotonic() - t0, tag)
+
+
+def processes_with(tag, wait=5.0):
+    """PIDs of processes whose environment holds TAG_VAR=tag (polls up to `wait` s for
+    them to be gone)."""
+    needle = f'{TAG_VAR}={tag}'.encode()
+    end = time.monotonic() + wait
+    while True:
+        found = []
+        for pid in os.listdir('/proc'):
+            if not pid.isdigit():
+                continue
+            try:
+                with open(f'/proc/{pid}/environ', 'rb') as fh:
+                    if needle in fh.read().split(b'\0'):
+                        found.append(int(pid))
+            except OSError:
+                pass
+        if not found or time.monotonic() > end:
+            return found
+        time.sleep(0.2)
+
+
+def cmdline(pid):
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as fh:
+            return fh.read().replace(b'\0', b' ').decode(errors='replace')
+    except OSError:
+        return '?'
+
+
+class CleanExit:
+    """Mixin: the cluster is gone and stderr carries only the sweep's own lines."""
+
+    def test_no_process_of_the_sweep_is_left(self):
+        left = processes_with(self.r.tag)
+        self.assertEqual(left, [], 'left running: ' + '; '.join(f'{p}: {cmdline(p)}'
+                                                                for p in left))
+
+    def test_stderr_has_only_the_sweeps_own_lines(self):
+        # no Dask log lines, warnings or tracebacks at start-up or shutdown
+        lines = [x for x in self.r.stderr.splitlines() if x.strip()]
+        self.assertEqual([x for x in lines if not x.startswith('sweep: ')], [],
+                         self.r.describe())
+
+
+class OneKeySweep(CleanExit, unittest.TestCase):
+    """torque_noise = 0, 0.1, 0.2, 0.3 N m on free_space, 0.5 s each, 2 workers."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.r = run_sweep('sweep-1d', 'free_space', 'torque_noise=0:0.3:4', 'duration=0.5',
+                          '--workers', '2')
+        print(f'\n    4-point sweep on 2 workers: {cls.r.wall:.1f} s wall', end=' ', flush=True)
+
+    def setUp(self):
+        self.assertEqual(self.r.rc, 0, self.r.describe())
+        self.j = self.r.json
+
+    def test_four_points_each_ok_with_a_summary(self):
+        pts = self.j['points']
+        self.assertEqual([p['index'] for p in pts], [0, 1, 2, 3])
+        for p in pts:
+            self.assertTrue(p['ok'], p)
+            self.assertIsNone(p['failure'])
+            self.assertEqual(p['exit_code'], 0)
+            s = p['summary']
+            self.assertIsNotNone(s)
+            self.assertTrue(s['ok'], s['failures'])
+            self.assertEqual(s['clock'], 'lockstep')
+            self.assertAlmostEqual(s['sim_seconds'], 0.5, places=3)
+            self.assertTrue(s['messages_match'])
+
+    def test_values_are_the_linspace_and_reach_each_run(self):
+        want = [0.0, 0.1, 0.2, 0.3]
+        self.assertEqual([v['key'] for v in self.j['varied']], ['torque_noise'])
+        self.assertEqual(self.j['varied'][0]['spacing'], 'linear')
+        for got, w in zip(self.j['varied'][0]['values'], want):
+            self.assertAlmostEqual(got, w, places=12)
+        for p, w in zip(self.j['points'], want):
+            self.assertAlmostEqual(p['values']['torque_noise'], w, places=12)
+            self.assertAlmostEqual(float(p['summary']['scenario_values']['torque_noise']), w,
+                                   places=12)
+            self.assertEqual(p['summary']['scenario_values']['duration'], '0.5')
+        self.assertEqual(self.j['fixed'], {'duration': '0.5'})
+
+    def test_each_point_in_its_own_folder_on_its_own_bus(self):
+        names = sorted(os.listdir(os.path.join(self.r.outdir, 'points')))
+        self.assertEqual(names, ['0-torque_noise=0', '1-torque_noise=0.1',
+                                 '2-torque_noise=0.2', '3-torque_noise=0.3'])
+        for p in self.j['points']:
+            self.assertTrue(os.path.isfile(os.path.join(p['out_dir'], 'summary.json')))
+            self.assertTrue(os.path.isfile(os.path.join(p['out_dir'], 'run.lcmlog')))
+        urls = [p['summary']['lcm_url'] for p in self.j['points']]
+        self.assertEqual(len(set(urls)), 4, urls)
+
+    def test_metric_is_the_max_tracking_error_and_grows_with_the_noise(self):
+        self.assertEqual(self.j['metric'], 'max_tracking_err_rad')
+        m = [p['metric'] for p in self.j['points']]
+        for p in self.j['points']:
+            self.assertEqual(p['metric'], max(p['summary']['max_tracking_err_rad']))
+        self.assertLess(m[0], m[-1])
+
+    def test_sweep_json_has_the_run_record(self):
+        j = self.j
+        self.assertEqual(j['scenario'], 'free_space')
+        self.assertEqual(j['workers'], 2)
+        self.assertGreater(j['wall_seconds'], 0)
+        for k in ('started', 'finished'):
+            self.assertRegex(j[k], r'^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d')
+
+    def test_stability_map_is_a_png(self):
+        path = os.path.join(self.r.outdir, 'stability_map.png')
+        with open(path, 'rb') as fh:
+            self.assertEqual(fh.read(8), PNG_MAGIC)
+        self.assertGreater(os.path.getsize(path), 10000)
+
+    def test_a_line_per_point_then_the_table_and_the_paths(self):
+        out = self.r.stdout
+        for i in range(4):
+            self.assertRegex(out, rf'\[\d/4\] point {i}  torque_noise=\S+  ok  '
+                                  r'max_tracking_err_rad ')
+        self.assertIn('4 points, 4 ok, 0 failed, 2 worker(s)', out)
+        self.assertIn(os.path.join(self.r.outdir, 'sweep.json'), out)
+        self.assertIn(os.path.join(self.r.outdir, 'stability_map.png'), out)
+
+
+class GridWithFailingPoints(CleanExit, unittest.TestCase):
+    """max_energy x torque_noise, 2 x 2; the max_energy = 1e-9 J points end in BLOWUP."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.r = run_sweep('sweep-2d-fail', 'free_space', 'max_energy=1e-9:1000:2',
+                          'torque_noise=0,0.3', 'duration=0.5', '--workers', '2')
+
+    def setUp(self):
+        self.assertIsNotNone(self.r.json, self.r.describe())
+        self.j = self.r.json
+
+    def test_exit_1_after_writing_everything(self):
+        self.assertEqual(self.r.rc, 1, self.r.describe())
+        with open(os.path.join(self.r.outdir, 'stability_map.png'), 'rb') as fh:
+            self.assertEqual(fh.read(8), PNG_MAGIC)
+        self.assertEqual(len(self.j['points']), 4)
+
+    def test_failed_points_carry_the_reason_and_the_others_finish(self):
+        for p in self.j['points']:
+            v = p['values']
+            if v['max_energy'] == 1e-9:
+                self.assertFalse(p['ok'])
+                self.assertEqual(p['exit_code'], 1)
+                self.assertIn('BLOWUP', p['failure'])
+                self.assertEqual(p['stability'], 'failed')
+                self.assertIn(f"point {p['index']} (max_energy=1e-09 ", self.r.stdout)
+            else:
+                self.assertTrue(p['ok'], p['failure'])
+                self.assertEqual(p['summary']['sim_status'], 'DONE')
+        self.assertIn('4 points, 2 ok, 2 failed', self.r.stdout)
+
+    def test_grid_order_first_key_outer(self):
+        got = [(p['values']['max_energy'], p['values']['torque_noise'])
+               for p in self.j['points']]
+        self.assertEqual(got, [(1e-9, 0), (1e-9, 0.3), (1000, 0), (1000, 0.3)])
+        self.assertEqual(self.j['varied'][1]['spacing'], 'list')
+
+
+class BadInputStartsNothing(unittest.TestCase):
+    def run_bad(self, *args):
+        r = run_sweep('sweep-bad', 'free_space', *args, '--workers', '2', timeout=60)
+        self.assertEqual(r.rc, 2, r.describe())
+        self.assertFalse(os.path.exists(r.outdir), 'an output folder was created')
+        self.assertIn('sweep: nothing started', r.stderr)
+        self.assertEqual(processes_with(r.tag, wait=0), [])
+        return r
+
+    def test_unknown_key_exits_2_with_did_you_mean(self):
+        r = self.run_bad('torqe_noise=0:0.3:4', 'duration=0.5')
+        self.assertIn("unknown key 'torqe_noise' (did you mean 'torque_noise'?)", r.stderr)
+        r = self.run_bad('torque_noise=0:0.3:4', 'duratoin=0.5')
+        self.assertIn("did you mean 'duration'", r.stderr)
+
+    def test_bad_range_exits_2_naming_the_argument(self):
+        for arg, frag in (('torque_noise=0:0.3', "expected a:b:n or a:b:n:log"),
+                          ('torque_noise=0:0.3:1', 'must be a whole number >= 2'),
+                          ('torque_noise=0:0.3:x', 'must be a whole number >= 2'),
+                          ('torque_noise=0:abc:4', "range end 'abc' is not a number"),
+                          ('torque_noise=0:0.3:4:log', 'needs a and b > 0'),
+                          ('kp=100:800:4', "range start '100' is not two numbers"),
+                          ('waypoints=0:1:2', "key 'waypoints' cannot be varied"),
+                          ('seed=1:3:5', 'round to repeated integers')):
+            with self.subTest(arg=arg):
+                r = self.run_bad(arg)
+                self.assertIn(f"argument '{arg}'", r.stderr)
+                self.assertIn(frag, r.stderr)
+
+    def test_value_outside_the_key_range_gets_the_scenarios_message(self):
+        r = self.run_bad('torque_noise=0:200:3')
+        self.assertIn("command line: key 'torque_noise': value '200' is not allowed; "
+                      "expected a number in [0, 100] (N m)", r.stderr)
+        self.assertIn('last point', r.stderr)
+
+    def test_three_varied_keys_or_none_exit_2(self):
+        r = self.run_bad('torque_noise=0:1:2', 'seed=1:2:2', 'wrench_noise=0:1:2')
+        self.assertIn('at most 2', r.stderr)
+        r = self.run_bad('kp=400,200')      # a pair is a fixed value, not a list
+        self.assertIn('nothing to sweep', r.stderr)
+
+    def test_realtime_clock_is_refused(self):
+        r = self.run_bad('torque_noise=0:1:2', 'clock=realtime')
+        self.assertIn('clock=lockstep', r.stderr)
+
+
+class ArgumentForms(unittest.TestCase):
+    """How key=value arguments are read (in-process, nothing runs)."""
+
+    def test_pairs_pass_through_lists_and_ranges_vary(self):
+        varied, fixed, notes, errors = sw.classify(
+            ['kp=400,200', 'torque_noise=0,0.1,0.3', 'kv=10,5:40,20:4'], False)
+        self.assertEqual(errors, [])
+        self.assertEqual(fixed, ['kp=400,200'])
+        self.assertEqual([v.key for v in varied], ['torque_noise', 'kv'])
+        self.assertEqual(varied[0].values, [0.0, 0.1, 0.3])
+        self.assertEqual(varied[1].values, [[10, 5], [20, 10], [30, 15], [40, 20]])
+        self.assertEqual(varied[1].texts, ['10,5', '20,10', '30,15', '40,20'])
+
+    def test_pair_lists_and_geometric_ranges(self):
+        varied, fixed, _, errors = sw.classify(['kp=400,200/800,400', 'h=1'], True)
+        self.assertEqual(errors, [])
+        self.assertEqual(varied[0].values, [[400, 200], [800, 400]])
+        self.assertEqual(fixed, ['h=1'])          # unknown: left to the validator
+        varied, _, _, errors = sw.classify(['max_energy=1:1000:4:log'], False)
+        self.assertEqual(errors, [])
+        self.assertEqual(varied[0].values, [1, 10, 100, 1000])
+        varied, _, _, errors = sw.classify(['max_energy=1:1000:4'], True)   # --log
+        self.assertEqual(varied[0].values, [1, 10, 100, 1000])
+
+    def test_integer_keys_round(self):
+        varied, _, notes, errors = sw.classify(['seed=1:10:4'], False)
+        self.assertEqual(errors, [])
+        self.assertEqual(varied[0].values, [1, 4, 7, 10])
+        self.assertEqual(varied[0].texts, ['1', '4', '7', '10'])
+        varied, _, notes, errors = sw.classify(['physics_hz=1000:2000:3'], False)
+        self.assertEqual(varied[0].values, [1000, 1500, 2000])
+
+
+if __name__ == '__main__':
+    unittest.main()
