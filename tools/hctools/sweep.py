@@ -15,6 +15,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -378,10 +379,7 @@ def _start(args):
     --scheduler."""
     import logging
     import warnings
-    import cloudpickle
     from distributed import Client, LocalCluster
-    from . import sweep_task
-    cloudpickle.register_pickle_by_value(sweep_task)   # workers need no hctools on sys.path
     if args.scheduler:
         client = Client(args.scheduler, timeout='20s')
         try:
@@ -392,16 +390,23 @@ def _start(args):
         nw = len(client.scheduler_info().get('workers', {}))
         return client, None, nw
     n = args.workers or os.cpu_count() or 1
-    with warnings.catch_warnings():
-        warnings.simplefilter('ignore')
+    # The workers ignore SIGINT (a disposition they inherit): a Ctrl-C at the terminal reaches
+    # the whole process group, and the sweep, not each worker, decides what stops (each
+    # point's tools/run runs in a session of its own and gets SIGINT from the sweep).
+    old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')
         # dashboard_address=None: no dashboard; the scheduler's plain HTTP endpoints
         # (/health, ...) on 127.0.0.1 at a free port (never the ":PORT" form: that binds
         # every interface). Workers and nannies listen on host=127.0.0.1.
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               host='127.0.0.1', dashboard_address=None,
-                               worker_dashboard_address=None,
-                               scheduler_kwargs={'dashboard_address': '127.0.0.1:0'},
-                               silence_logs=logging.ERROR)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   host='127.0.0.1', dashboard_address=None,
+                                   worker_dashboard_address=None,
+                                   scheduler_kwargs={'dashboard_address': '127.0.0.1:0'},
+                                   silence_logs=logging.ERROR)
+    finally:
+        signal.signal(signal.SIGINT, old_int)
     client = Client(cluster)
     return client, cluster, n
 
@@ -638,26 +643,36 @@ def main(argv=None):
     client = cluster = None
     workers = None
     interrupted = False
+    for sig in (signal.SIGTERM, signal.SIGHUP):     # stop like a Ctrl-C
+        signal.signal(sig, _as_interrupt)
     try:
         try:
             client, cluster, workers = _start(a)
+        except KeyboardInterrupt:
+            print('sweep: interrupted while starting the cluster', file=sys.stderr)
+            return EXIT_FAILED
         except Exception as e:  # noqa: BLE001  (any failure to get a cluster)
+            if a.scheduler:
+                return bad(f'cannot use the Dask scheduler at {a.scheduler}: '
+                           f'{type(e).__name__}: {e}')
             print(f'sweep: error: cannot start the Dask cluster: {type(e).__name__}: {e}',
                   file=sys.stderr)
-            if a.scheduler:
-                return bad(f'no cluster at --scheduler {a.scheduler}')
             return EXIT_FAILED
         where = a.scheduler or f'LocalCluster on 127.0.0.1, {workers} worker process(es)'
         print(f'sweep: {where}', flush=True)
         records, interrupted = _run_all(client, specs, varied, points, a.metric)
     finally:
         if client is not None:
-            _stop(client, cluster)
+            old_int = signal.signal(signal.SIGINT, signal.SIG_IGN)   # stopping takes seconds
+            try:
+                _stop(client, cluster)
+            finally:
+                signal.signal(signal.SIGINT, old_int)
     finished = datetime.datetime.now().astimezone()
     wall = time.monotonic() - t0
     pts = []
     for (index, idx), spec in zip(points, specs):
-        r = records.get(index) or {'ok': False, 'failure': 'not run (the sweep was interrupted)',
+        r = records.get(index) or {'ok': False, 'failure': 'not run',
                                    'exit_code': None, 'summary': None, 'out_dir': spec['out_dir'],
                                    'wall_seconds': None, 'stderr_tail': [], 'host': None}
         pts.append({'index': index,
@@ -704,11 +719,36 @@ def main(argv=None):
     return EXIT_OK if ok else EXIT_FAILED
 
 
+_TASK = None
+
+
+def task_module():
+    """sweep_task loaded as a module that is not in sys.modules: pickle cannot refer to its
+    functions by name, so Dask ships them by value (cloudpickle) and a worker (or a
+    scheduler: it unpickles the task graph) needs nothing of this repository on its
+    sys.path. (cloudpickle.register_pickle_by_value is not enough: Dask pickles the task
+    graph around the function with the standard pickle first.)"""
+    global _TASK
+    if _TASK is None:
+        import types
+        from . import sweep_task
+        mod = types.ModuleType('hc_sweep_task_by_value')
+        mod.__file__ = sweep_task.__file__
+        with open(sweep_task.__file__) as fh:
+            exec(compile(fh.read(), sweep_task.__file__, 'exec'), mod.__dict__)
+        _TASK = mod
+    return _TASK
+
+
+def _as_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def _run_all(client, specs, varied, points, metric_arg):
     """Submits every point, reports each as it finishes. ({index: record}, interrupted)."""
     from distributed import as_completed
     from tqdm import tqdm
-    from . import sweep_task
+    sweep_task = task_module()
     futs = {}
     for spec in specs:
         f = client.submit(sweep_task.run_point, spec, key=f"sweep-point-{spec['index']}-"
@@ -744,10 +784,45 @@ def _run_all(client, specs, varied, points, metric_arg):
             sys.stdout.flush()
         return records, False
     except KeyboardInterrupt:
-        bar.write('sweep: interrupted: cancelling the points still to run', file=sys.stderr)
-        for f in futs:
-            if not f.done():
-                f.cancel()
-        return records, True
+        pass
     finally:
         bar.close()
+    _interrupt(client, futs, records)
+    return records, True
+
+
+def _interrupt(client, futs, records):
+    """Ctrl-C (or SIGTERM): points not started are cancelled, running ones get SIGINT (their
+    tools/run stops in order, writes summary.json), and they are waited for, up to 20 s (a
+    second Ctrl-C stops waiting)."""
+    sweep_task = task_module()
+    left = [s for f, s in futs.items() if s['index'] not in records]
+    print(f'sweep: interrupted: cancelling {len(left)} point(s) not finished; stopping the '
+          f'running ones', file=sys.stderr, flush=True)
+    try:
+        client.cancel([f for f in futs if not f.done()])
+        dirs = [s['out_dir'] for s in left]
+        client.run(sweep_task.interrupt_points, dirs, wait=True)
+        end = time.monotonic() + 20
+        while time.monotonic() < end and any(
+                os.path.exists(os.path.join(d, sweep_task.PID_FILE)) for d in dirs):
+            time.sleep(0.1)
+    except KeyboardInterrupt:
+        print('sweep: second interrupt: not waiting for the running points', file=sys.stderr)
+    except Exception as e:  # noqa: BLE001  (the cluster may be gone already)
+        print(f'sweep: could not stop the running points: {type(e).__name__}: {e}',
+              file=sys.stderr)
+    for s in left:      # what an interrupted tools/run wrote, if it is here to read
+        path = os.path.join(s['out_dir'], 'summary.json')
+        summary = None
+        try:
+            with open(path) as fh:
+                summary = json.load(fh)
+        except (OSError, ValueError):
+            pass
+        why = '; '.join((summary or {}).get('failures') or [])
+        records[s['index']] = {
+            'ok': False, 'exit_code': None, 'summary': summary, 'out_dir': s['out_dir'],
+            'failure': ('stopped by the interrupt' + (f': {why}' if why else '')) if summary
+            else 'not run (the sweep was interrupted)',
+            'wall_seconds': None, 'stderr_tail': [], 'host': None}

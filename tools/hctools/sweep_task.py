@@ -19,6 +19,8 @@ import time
 # Failure injection for tests and for checking a cluster: HC_SWEEP_FAIL_POINTS=0,3 makes the
 # points with these indexes fail without running anything (reason "injected failure").
 FAIL_ENV = 'HC_SWEEP_FAIL_POINTS'
+# the process id of a point's tools/run while it runs (interrupt_points reads it)
+PID_FILE = 'run.pid'
 
 
 def _tail(path, n):
@@ -82,7 +84,10 @@ def run_point(spec):
             proc = subprocess.Popen(spec['argv'], cwd=spec['cwd'], stdin=subprocess.DEVNULL,
                                     stdout=out, stderr=err, start_new_session=True,
                                     preexec_fn=_child_setup())
+            pid_path = os.path.join(out_dir, PID_FILE)
             try:
+                with open(pid_path, 'w') as fh:
+                    fh.write(f'{proc.pid}\n')
                 rc = proc.wait(spec['timeout'])
             except subprocess.TimeoutExpired:
                 _kill_group(proc)
@@ -92,6 +97,11 @@ def run_point(spec):
             except BaseException:
                 _kill_group(proc)
                 raise
+            finally:
+                try:
+                    os.remove(pid_path)
+                except OSError:
+                    pass
     except OSError as e:
         rec['failure'] = f'cannot start tools/run: {e}'
         return rec
@@ -119,3 +129,25 @@ def run_point(spec):
     err = [x for x in _tail(err_path, 40) if not x.startswith('run: warning:')]
     rec['stderr_tail'] = err[-8:] or _tail(out_path, 8)
     return rec
+
+
+def interrupt_points(dirs):
+    """Runs on each worker (Client.run) when the sweep is interrupted: SIGINT to the
+    tools/run of every point in `dirs` that this worker runs (it then stops its run in
+    order and writes its summary.json, failed: interrupted). Returns the pids signalled."""
+    hit = []
+    for d in dirs:
+        try:
+            with open(os.path.join(d, PID_FILE)) as fh:
+                pid = int(fh.read().strip())
+            # only this worker's own children: every worker on the machine gets the call,
+            # and a second SIGINT would make tools/run kill its processes at once
+            with open(f'/proc/{pid}/stat') as fh:
+                ppid = int(fh.read().rsplit(')', 1)[1].split()[1])
+            if ppid != os.getpid():
+                continue
+            os.killpg(pid, signal.SIGINT)
+            hit.append(pid)
+        except (OSError, ValueError):
+            continue
+    return hit
