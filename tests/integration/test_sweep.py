@@ -213,6 +213,50 @@ class GridWithFailingPoints(CleanExit, unittest.TestCase):
         self.assertEqual(self.j['varied'][1]['spacing'], 'list')
 
 
+class Interrupted(CleanExit, unittest.TestCase):
+    """SIGTERM (as Ctrl-C) while points run: the running ones are stopped through their
+    tools/run, the rest cancelled, everything written, exit 1, nothing left running."""
+
+    @classmethod
+    def setUpClass(cls):
+        itutil.lo_route()
+        outdir = os.path.join(itutil.IT_DIR, 'sweep-interrupted')
+        shutil.rmtree(outdir, ignore_errors=True)
+        tag = uuid.uuid4().hex
+        env = dict(os.environ, **{TAG_VAR: tag})
+        t0 = time.monotonic()
+        p = subprocess.Popen([itutil.PY, SWEEP, 'free_space', 'torque_noise=0:0.3:6',
+                              'duration=20', '--workers', '2', '--out', outdir],
+                             cwd=itutil.ROOT, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+        pts = os.path.join(outdir, 'points')
+        # wait until a point's sim runs (tools/run has started its processes), then stop
+        end = time.monotonic() + 60
+        while time.monotonic() < end and p.poll() is None:
+            if os.path.isdir(pts) and any(os.path.exists(os.path.join(pts, d, 'sim.log'))
+                                          for d in os.listdir(pts)):
+                break
+            time.sleep(0.1)
+        time.sleep(0.3)
+        p.terminate()
+        out, err = p.communicate(timeout=90)
+        cls.r = Sweep(p.returncode, out, err, outdir, time.monotonic() - t0, tag)
+
+    def test_everything_written_exit_1(self):
+        self.assertEqual(self.r.rc, 1, self.r.describe())
+        j = self.r.json
+        self.assertTrue(j['interrupted'])
+        self.assertEqual(len(j['points']), 6)
+        stopped = [p for p in j['points'] if (p['failure'] or '').startswith('stopped by')]
+        self.assertGreaterEqual(len(stopped), 1, [p['failure'] for p in j['points']])
+        for p in stopped:   # tools/run stopped its run in order and said why
+            self.assertIn('interrupted', p['summary']['failures'])
+            self.assertLess(p['summary']['sim_seconds'] or 0, 20)   # None: before the sim
+        self.assertTrue(any(p['failure'] == 'not run (the sweep was interrupted)'
+                            for p in j['points']))
+        self.assertTrue(os.path.exists(os.path.join(self.r.outdir, 'stability_map.png')))
+
+
 class BadInputStartsNothing(unittest.TestCase):
     def run_bad(self, *args):
         r = run_sweep('sweep-bad', 'free_space', *args, '--workers', '2', timeout=60)

@@ -812,7 +812,16 @@ def _interrupt(client, futs, records):
     except Exception as e:  # noqa: BLE001  (the cluster may be gone already)
         print(f'sweep: could not stop the running points: {type(e).__name__}: {e}',
               file=sys.stderr)
-    for s in left:      # what an interrupted tools/run wrote, if it is here to read
+    for f, s in futs.items():
+        if s['index'] in records:
+            continue
+        if f.status == 'finished':      # done before the interrupt, not yet reported
+            try:
+                records[s['index']] = f.result(timeout=5)
+                continue
+            except Exception:  # noqa: BLE001
+                pass
+        # what an interrupted tools/run wrote, if it is here to read
         path = os.path.join(s['out_dir'], 'summary.json')
         summary = None
         try:
@@ -820,9 +829,15 @@ def _interrupt(client, futs, records):
                 summary = json.load(fh)
         except (OSError, ValueError):
             pass
-        why = '; '.join((summary or {}).get('failures') or [])
-        records[s['index']] = {
-            'ok': False, 'exit_code': None, 'summary': summary, 'out_dir': s['out_dir'],
-            'failure': ('stopped by the interrupt' + (f': {why}' if why else '')) if summary
-            else 'not run (the sweep was interrupted)',
-            'wall_seconds': None, 'stderr_tail': [], 'host': None}
+        rec = {'ok': False, 'exit_code': None, 'summary': summary, 'out_dir': s['out_dir'],
+               'wall_seconds': None, 'stderr_tail': [], 'host': None}
+        if summary is None:
+            started = os.path.exists(os.path.join(s['out_dir'], 'run.err'))
+            rec['failure'] = ('interrupted while tools/run was starting' if started
+                              else 'not run (the sweep was interrupted)')
+        elif summary.get('ok'):         # it went through just before the SIGINT
+            rec['ok'], rec['failure'] = True, None
+        else:
+            why = '; '.join(summary.get('failures') or [])
+            rec['failure'] = 'stopped by the interrupt' + (f': {why}' if why else '')
+        records[s['index']] = rec

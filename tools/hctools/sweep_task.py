@@ -45,6 +45,9 @@ def _child_setup():
             pass
         if os.getppid() != parent:     # the worker is already gone
             os._exit(1)
+        # the sweep's workers ignore SIGINT (the terminal's Ctrl-C is the sweep's); tools/run
+        # must not inherit that: it gets SIGINT from interrupt_points
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
     return fn
 
 
