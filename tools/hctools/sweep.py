@@ -509,7 +509,7 @@ HELP_EPILOG = f"""\
 varied keys (one or two; the other key=value arguments are fixed for every point):
   key=a:b:n        n values from a to b, evenly spaced (torque_noise=0:0.3:4 -> 0, 0.1, 0.2, 0.3)
   key=a:b:n:log    n values from a to b, geometric (a, b > 0); --log makes every range geometric
-  key=v1,v2,...    a list, for keys that take one number (int, float)
+  key=v1,v2,...    a list, for keys that take one number (torque_noise=0,0.1,0.3)
   key=v1/v2/...    a list, any numeric key; for a pair key the only list form:
                    kp=400,200/800,400 (kp=400,200 alone is a fixed pair, as in tools/run)
   kp=a1,b1:a2,b2:n a range of pairs, each component spaced the same way
@@ -522,8 +522,9 @@ every point:
       --out DIR/points/<index>-<key>=<value>[-<key>=<value>] --no-plot -q
   run as a subprocess by a Dask worker; its stdout/stderr go to run.out/run.err in that folder.
   A failed point (tools/run exit 1, a crash, no summary.json, a timeout) is reported with its
-  reason and does not stop the sweep. HC_SWEEP_FAIL_POINTS=i,j (in the workers' environment)
-  makes points i, j fail without running (for testing the failure path).
+  reason and does not stop the sweep. Ctrl-C (or SIGTERM): points not started are cancelled,
+  running ones get SIGINT (tools/run stops its run in order and writes its summary), then
+  sweep.json and the map are written with what there is; exit 1.
 
 validation, before anything starts:
   range syntax here; the values by the scenario's own validator (scenario.py --check, same
@@ -536,7 +537,9 @@ cluster:
   uses an existing Dask cluster instead: every worker machine needs this repository at the
   same path ({ROOT}), built (make: build/bin/sim, build/bin/firmware) with its .venv, and
   writes the point folders on its own disk (use a shared filesystem to have them in one
-  place; sweep.json and the map are written here from what the tasks return).
+  place; sweep.json and the map are written here from what the tasks return). The task
+  is shipped by value, so workers need no PYTHONPATH, but the same dask/distributed
+  versions (tools/requirements.txt). The sweep itself listens on no address then.
 
 output (default out/sweep-<scenario>-<YYYYmmdd-HHMMSS>/):
   sweep.json         scenario, varied keys and values, fixed overrides, metric, points
@@ -544,7 +547,8 @@ output (default out/sweep-<scenario>-<YYYYmmdd-HHMMSS>/):
                      finished, wall_seconds, workers
   stability_map.png  1-D: the metric over the varied key, markers by stability (contact_stable:
                      stable / oscillating; failed), the eq. (39) bound (summary h0_bound) as a
-                     vertical line when the x key is h0; 2-D: the metric as a grid image over
+                     vertical line when the x key is h0 (named h0, or its values are the
+                     summaries' h0); 2-D: the metric as a grid image over
                      the two keys (log colour scale when it spans two decades or more),
                      stability as marker shape, the bound line when the first key is h0
   points/            one tools/run output folder per point

@@ -16,9 +16,6 @@ import socket
 import subprocess
 import time
 
-# Failure injection for tests and for checking a cluster: HC_SWEEP_FAIL_POINTS=0,3 makes the
-# points with these indexes fail without running anything (reason "injected failure").
-FAIL_ENV = 'HC_SWEEP_FAIL_POINTS'
 # the process id of a point's tools/run while it runs (interrupt_points reads it)
 PID_FILE = 'run.pid'
 
@@ -70,10 +67,6 @@ def run_point(spec):
     rec = {'ok': False, 'failure': None, 'exit_code': None, 'summary': None,
            'out_dir': out_dir, 'wall_seconds': None, 'stderr_tail': [],
            'host': socket.gethostname()}
-    fail = {x.strip() for x in os.environ.get(FAIL_ENV, '').split(',') if x.strip()}
-    if str(spec['index']) in fail:
-        rec['failure'] = f'injected failure ({FAIL_ENV}); nothing was run'
-        return rec
     try:
         os.makedirs(out_dir, exist_ok=True)
     except OSError as e:
