@@ -451,7 +451,7 @@ def _outdir(name, given):
             n += 1
             d = os.path.join(ROOT, 'out', f'sweep-{name}-{stamp}-{n}')
     pts = os.path.join(d, 'points')
-    if os.path.isdir(pts):
+    if os.path.isdir(pts) and os.listdir(pts):
         if not os.path.exists(os.path.join(d, 'sweep.json')):
             raise SweepError(f"{pts} exists and is not from a sweep (no sweep.json beside it); "
                              f"choose another --out")
