@@ -89,17 +89,6 @@ class Varied:
         self.unit = scn.KEYS[key].unit
         self.is_pair = scn.KEYS[key].kind == 'pair'
 
-    def coords(self):
-        """One number per value for the plot axis (for a pair: the component that varies,
-        joint 1 unless it is constant), and a label suffix saying which."""
-        if not self.is_pair:
-            return [float(v) for v in self.values], ''
-        for j, name in ((0, 'joint 1'), (1, 'joint 3')):
-            c = [float(v[j]) for v in self.values]
-            if len(set(c)) == len(c):
-                return c, f', {name}'
-        return None, ''     # no component tells the points apart: plot over the index
-
     def as_json(self):
         return {'key': self.key, 'unit': self.unit, 'spec': self.spec, 'spacing': self.spacing,
                 'values': self.values}
@@ -290,7 +279,8 @@ def validate(scenario, fixed, varied, points):
         if rc != 0:
             msg = err or f'scenario check exited {rc}'
             what = 'first' if index == 0 else 'last'
-            raise SweepError(f"{msg}\n(scenario check of the {what} point: {' '.join(point_overrides(varied, idx))})")
+            ov = ' '.join(point_overrides(varied, idx))
+            raise SweepError(f"{msg}\n(scenario check of the {what} point: {ov})")
         for line in err.splitlines():
             line = line.strip()
             if line.startswith('warning: '):
@@ -549,7 +539,7 @@ output (default out/sweep-<scenario>-<YYYYmmdd-HHMMSS>/):
                      stable / oscillating; failed), the eq. (39) bound (summary h0_bound) as a
                      vertical line when the x key is h0 (named h0, or its values are the
                      summaries' h0); 2-D: the metric as a grid image over
-                     the two keys (log colour scale when it spans two decades or more),
+                     the two keys (log colour scale when it spans a decade or more),
                      stability as marker shape, the bound line when the first key is h0
   points/            one tools/run output folder per point
   --metric FIELD     a summary.json field (a.b for nested ones; a per-joint list counts as its

@@ -3,7 +3,7 @@
 1-D: x = the varied key, y = the metric, markers by stability (summary contact_stable:
 stable / oscillating; failed runs), the eq. (39) bound (summary h0_bound) as a vertical line
 when the x key is h0. 2-D: the metric as a grid image over the two keys (log colour scale
-when it spans two decades or more), stability as marker shape, the bound line when the
+when it spans a decade or more), stability as marker shape, the bound line when the
 first key is h0.
 """
 import math
@@ -19,7 +19,7 @@ STYLE = {   # stability -> (marker, colour, legend)
     'ok': ('o', 'tab:blue', 'run OK'),
     'failed': ('X', 'tab:red', 'failed run'),
 }
-DECADES_FOR_LOG = 2.0
+DECADES_FOR_LOG = 1.0   # log scale when max/min >= 10
 
 
 def _fmt(v):
