@@ -99,6 +99,7 @@ class OneKeySweep(CleanExit, unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.r = run_sweep('sweep-1d', 'free_space', 'torque_noise=0:0.3:4', 'duration=0.5',
+                          'expect=NO_SAFE_STOP',
                           '--workers', '2')
         print(f'\n    4-point sweep on 2 workers: {cls.r.wall:.1f} s wall', end=' ', flush=True)
 
@@ -131,7 +132,7 @@ class OneKeySweep(CleanExit, unittest.TestCase):
             self.assertAlmostEqual(float(p['summary']['scenario_values']['torque_noise']), w,
                                    places=12)
             self.assertEqual(p['summary']['scenario_values']['duration'], '0.5')
-        self.assertEqual(self.j['fixed'], {'duration': '0.5'})
+        self.assertEqual(self.j['fixed'], {'duration': '0.5', 'expect': 'NO_SAFE_STOP'})
 
     def test_each_point_in_its_own_folder_on_its_own_bus(self):
         names = sorted(os.listdir(os.path.join(self.r.outdir, 'points')))
@@ -180,7 +181,8 @@ class GridWithFailingPoints(CleanExit, unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.r = run_sweep('sweep-2d-fail', 'free_space', 'max_energy=1e-9:1000:2',
-                          'torque_noise=0,0.3', 'duration=0.5', '--workers', '2')
+                          'torque_noise=0,0.3', 'duration=0.5', 'expect=NO_SAFE_STOP',
+                          '--workers', '2')
 
     def setUp(self):
         self.assertIsNotNone(self.r.json, self.r.describe())

@@ -122,6 +122,37 @@ class WallExperiments(unittest.TestCase):
             self.assertGreater(os.path.getsize(path), 10000, p)
 
 
+class WallSweepOnDask(unittest.TestCase):
+    """tools/sweep of H0 over 4 points on a 2-worker Dask LocalCluster, on a shortened wall
+    path (0.5 s approach, 0.5 s press, 1 s slide, 1.5 s hold): below the bound and just above
+    it stable, far above it oscillating; the map carries the bound."""
+
+    def test_four_point_h0_sweep_draws_the_stability_map(self):
+        import json
+        import shutil
+        import subprocess
+        out = os.path.join(itutil.IT_DIR, 'wall_sweep')
+        shutil.rmtree(out, ignore_errors=True)
+        itutil.lo_route()
+        p = subprocess.run([itutil.PY, os.path.join(itutil.ROOT, 'tools', 'sweep'), 'wall',
+                            'h0=0.0003,0.0005,0.0015,0.002', 'expect=NO_SAFE_STOP',
+                            'approach_time=0.5', 'press_time=0.5', 'slide_time=1',
+                            'duration=3.5', '--workers', '2', '--out', out],
+                           cwd=itutil.ROOT, capture_output=True, text=True, timeout=300)
+        self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
+        with open(os.path.join(out, 'sweep.json')) as fh:
+            j = json.load(fh)
+        pts = sorted(j['points'], key=lambda q: q['index'])
+        self.assertEqual(len(pts), 4)
+        got = [(q['values']['h0'], q['summary']['contact_verdict'],
+                q['summary']['h0_satisfies_bound']) for q in pts]
+        self.assertEqual([g[1] for g in got], ['STABLE', 'STABLE', 'OSCILLATING', 'OSCILLATING'],
+                         got)
+        self.assertEqual([g[2] for g in got], [True, False, False, False], got)
+        with open(os.path.join(out, 'stability_map.png'), 'rb') as fh:
+            self.assertEqual(fh.read(8), b'\x89PNG\r\n\x1a\n')
+
+
 class WallPenetrationLimit(unittest.TestCase):
     def test_a_soft_wall_pushed_too_deep_stops_the_sim_with_the_reason(self):
         r = itutil.run('wall_soft', 'wall_h0_0.0003', 'wall_stiffness=500', 'push_depth=0.03',
