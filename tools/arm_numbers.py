@@ -118,7 +118,7 @@ def main():
             K = np.array([[kp[i], kv[i]]])
             rho = max(abs(np.linalg.eigvals(Ad - Bd @ K)))
             print(f"th3 {th3d:3d} joint {i + 1}: discrete PD closed-loop spectral radius {rho:.5f}")
-    # the wall-normal 1-DOF model of DESIGN.md 2.3 at the stiff direction of theta3 = 105 deg
+    # the wall-normal 1-DOF model of docs/arm.md §7 at the stiff direction of theta3 = 105 deg
     th3 = np.radians(105)
     J, M = jac(0, th3), mass(th3)
     Ji = np.linalg.inv(J)

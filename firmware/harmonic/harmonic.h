@@ -1,7 +1,7 @@
 /*
  * harmonic.h - the harmonic field over a configuration-space grid: a software
  * resistive grid (Connolly & Grupen 1992, sections 2, 3 and 5; Tarassenko &
- * Blake 1991). DESIGN.md section 2.2; the user-level description, figures and
+ * Blake 1991). The user-level description, figures and
  * measured numbers are in docs/harmonic.md.
  *
  * Grid. rows x cols cells, row-major, cell (r, c) has index r*cols + c. The
@@ -14,7 +14,7 @@
  * Potentials: hq30_t, signed Q1.30 in an int32_t (1.0 = 2^30, LSB = 9.3e-10).
  *   Why: every potential lies in [0, 1] (maximum principle), so one integer
  *   bit is all the range needed and the remaining 30 bits are all precision
- *   (DESIGN 2.2 asks for >= 30 fractional bits). int32 storage halves the RAM
+ *   (the design asks for >= 30 fractional bits). int32 storage halves the RAM
  *   of an int64 format (two 256 x 256 fields: 512 KiB instead of 1 MiB; two
  *   64 x 64 fields on the Cortex-M3: 32 KiB). Sums of the four neighbours and
  *   all products are formed in int64 (headroom >= 2^28, see harmonic.c).

@@ -3,7 +3,7 @@
 The rule (docs/scenarios.md, "Contact stability"), applied to the sensed normal force
 f_n = n . wrench (ARM_STATE, n the wall normal towards the arm, >= 0 when pushing),
 smoothed by a 5-sample (5 ms) moving average to take the sensor's white noise out
-(a contact oscillation of this arm is 5-30 Hz and passes it nearly unchanged):
+(the contact oscillation of wall_h0_0.0015 is a 6 Hz bounce with 20-30 ms impacts and passes it nearly unchanged):
 
   over the judgement window (the last judge_window seconds of the run) the contact is
   STABLE if the arm was in contact the whole window (every smoothed sample above the
