@@ -40,7 +40,7 @@ static const char k_usage[] =
     "    --wrench-noise        0.05 N                          0            ([0, 1000])\n"
     "    exact is the firmware's model; identified adds what an identified model misses\n"
     "  wall (only with --wall-x, m, the end point's x at contact; tool radius 0.02 m):\n"
-    "    stiffness 2e5 N/m (0, 1e8], damping 200 N s/m [0, 1e5], friction 0.2 [0, 2],\n"
+    "    stiffness 2e5 N/m (0, 1e8], damping 50 N s/m [0, 1e5], friction 0.2 [0, 2],\n"
     "    max-penetration 0.01 m (0, 0.1] (deeper: blow-up, exit 3)\n"
     "  exit: 0 done, 1 startup failure, 2 bad command line, 3 blow-up, 4 lockstep give-up\n";
 

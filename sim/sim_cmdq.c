@@ -5,6 +5,11 @@
 
 #include <string.h>
 
+void sim_cmdq_init(sim_cmdq_t *q)
+{
+    memset(q, 0, sizeof(*q));
+}
+
 void sim_cmdq_reset(sim_cmdq_t *q)
 {
     q->head = 0;

@@ -34,6 +34,8 @@ typedef struct {
     uint64_t dropped;                 /* entries lost to a full queue */
 } sim_cmdq_t;
 
+/* Empty queue, dropped counter 0 (call once before first use). */
+void sim_cmdq_init(sim_cmdq_t *q);
 void sim_cmdq_reset(sim_cmdq_t *q);  /* empty; the drop counter is kept */
 /* Append a command. Returns 0, or 1 if the queue was full and its oldest entry was dropped. */
 int sim_cmdq_push(sim_cmdq_t *q, int64_t state_seq, const double tau[2], double t_arrival);

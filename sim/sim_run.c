@@ -630,7 +630,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         sim_arm_destroy(&r.arm);
         return SIM_EXIT_STARTUP;
     }
-    sim_cmdq_reset(&r.cmdq); /* (r is zeroed: no drops yet) */
+    sim_cmdq_init(&r.cmdq);
     r.lcm = lcm_create(args->lcm_url);
     if (!r.lcm) {
         fprintf(stderr, "sim: cannot open LCM URL '%s'\n", args->lcm_url);

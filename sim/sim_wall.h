@@ -43,7 +43,7 @@
 
 #define SIM_TOOL_RADIUS 0.02              /* m: the tool tip, a sphere at the end point */
 #define SIM_WALL_STIFFNESS_DEFAULT 2.0e5  /* N/m */
-#define SIM_WALL_DAMPING_DEFAULT 200.0    /* N s/m */
+#define SIM_WALL_DAMPING_DEFAULT 50.0     /* N s/m (docs/arm.md §11-§12) */
 #define SIM_WALL_FRICTION_DEFAULT 0.2     /* Coulomb coefficient */
 #define SIM_WALL_MAX_PEN_DEFAULT 0.01     /* m */
 
@@ -74,7 +74,7 @@ typedef struct {
     uint64_t contact_steps;        /* steps with a contact joint since init */
 } sim_wall_t;
 
-/* Defaults: x 0 (not meaningful: give it), K 2e5 N/m, C 200 N s/m, mu 0.2, 0.01 m. */
+/* Defaults: x 0 (not meaningful: give it), K 2e5 N/m, C 50 N s/m, mu 0.2, 0.01 m. */
 void sim_wall_config_default(sim_wall_config_t *c);
 
 /* The implicit-Euler spring-damper as ODE soft-contact parameters for step h (s):

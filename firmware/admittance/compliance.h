@@ -26,7 +26,8 @@
  * delta[k] uses the state before this tick's force (one period of transport,
  * as a controller that filters the sample it has just used); its rate is not
  * fed forward (theta_dot_d comes from r alone): the rate would act as a
- * force-rate feedback of gain B_x H0 / T (1.3 to 6.6 for this arm).
+ * force-rate feedback of gain B_x H0 / T (0.8 to 4 with the wall scenarios' end-point
+ * damping B_x = 133 N s/m and H0 = 0.0003 to 0.0015).
  *
  * Contact: a hysteresis on the raw f_n: contact begins when f_n > force_on and
  * ends when f_n < force_off (force_off < force_on). The compensator itself is

@@ -87,7 +87,7 @@ uint32_t fix_isqrt_u64(uint64_t x);
  * zero-order-hold coefficients of first-order filters (exp(-P/T)). Domain:
  * 0 <= num < 2^31, 0 < den < 2^31, x <= 16 (else FIX_EDOMAIN, out unaltered).
  * Scaling and overflow: x is formed in Q32 (int64), halved k times until
- * x/2^k < 1/16 (k = 0 for x < 1/16, at most 8), exp(-x/2^k) summed as a
+ * x/2^k < 1/16 (k = 0 for x < 1/16, at most 9), exp(-x/2^k) summed as a
  * Taylor series in Q30 (terms < 2^30, products < 2^56: no overflow) and
  * squared back k times in Q30 (products < 2^60). Error: <= 2 LSB of Q30 for
  * x < 1/16, growing about 2x per squaring (tested: <= 2^(k+1) LSB). */

@@ -388,6 +388,16 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
                "end-point path)");
         return HAL_ARGS_BAD;
     }
+    if (seen[F_WP]) {
+        static const int path_only[] = { F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT };
+        for (size_t k = 0; k < sizeof path_only / sizeof path_only[0]; k++) {
+            if (seen[path_only[k]]) {
+                seterr(err, errlen, "%s applies to the end-point path only: give --path instead of "
+                       "--waypoints, or drop it", k_names[path_only[k]]);
+                return HAL_ARGS_BAD;
+            }
+        }
+    }
     if (!seen[F_WP] && !seen[F_PATH]) {
         seterr(err, errlen, "--waypoints or --path is required: %s; or %s", k_allowed[F_WP],
                k_allowed[F_PATH]);

@@ -429,12 +429,19 @@ int main(int argc, char **argv)
     if (!build_config(&fw->args, &cfg, &traj)) {
         return 2;
     }
+    if (cfg.path_mode && (int64_t)cfg.period_us > 16 * (int64_t)cfg.comp.t_us) {
+        fprintf(stderr, "firmware: --h-time-constant: bad value '%g'; expected at least 1/16 of the "
+                "control period (%d us at --rate-hz %d)\n", fw->args.h_time_constant,
+                (int)cfg.period_us, (int)fw->args.rate_hz);
+        return 2;
+    }
     if (loop_init(&fw->loop, &cfg, &traj) != FIX_OK) {
         if (cfg.path_mode) {
             fprintf(stderr, "firmware: the configuration was refused by loop_init: the --path must "
-                    "stay reachable and away from singular J (|det J| >= 0.01 m^2) with --elbow %d "
-                    "at every one of %d samples; check gains, timeout, --h-time-constant against "
-                    "the period\n", (int)cfg.elbow, LOOP_BOUND_SAMPLES);
+                    "stay reachable, away from singular J (|det J| >= 0.01 m^2), inside the joint "
+                    "ranges and without crossing theta1 = +-pi, with --elbow %d, at every one of "
+                    "%d samples (build/bin/hbound --path ... shows where it leaves the workspace); "
+                    "or check gains and timeout\n", (int)cfg.elbow, LOOP_BOUND_SAMPLES);
         } else {
             fprintf(stderr, "firmware: the configuration was refused by loop_init (check waypoints "
                     "against the joint ranges, gains and timeout)\n");

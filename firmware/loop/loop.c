@@ -32,7 +32,8 @@
  *   wrench of the newest valid state; theta_d = IK(e), theta_dot_d = J^-1 r_dot,
  *   theta_ddot_d = J^-1 (r_ddot - Jdot theta_dot_d) (admittance/cart_ref.h);
  *   then the tracking check and eq. (29) exactly as above. e out of reach or
- *   |det J| too small -> SAFE_STOP (TRACKING_ERROR, detail names the point).
+ *   |det J| too small -> SAFE_STOP (TRACKING_ERROR, detail names the point). theta1_d
+ *   is kept continuous with the previous reference (IK wraps at +-pi).
  * - CONTACT while the compensator's contact flag is set (normal force above
  *   force_on until it falls below force_off); otherwise TRACKING, and AT_GOAL
  *   once the path is finished and the goal test above holds. AT_GOAL and
@@ -254,7 +255,11 @@ static int path_ok(const loop_config_t *c, traj_t *path, comp_t *comp, arm_bound
                              &sat) != FIX_OK) {
         return 0;
     }
-    /* every sample must also map through cart_ref (reach and det J margin) */
+    /* every sample must also map through cart_ref (reach and det J margin), lie inside the
+     * accepted joint ranges, and follow the previous one without a 2 pi jump of theta1 (the
+     * IK's atan2 wraps at +-pi; the tick unwraps, but a path across the wrap would leave the
+     * range) */
+    q16_t prev1 = 0;
     for (int k = 0; k < LOOP_BOUND_SAMPLES; k++) {
         arm_ref_t cart, ref;
         int64_t t_us = (int64_t)path->total * 1000000 / 65536 * k / (LOOP_BOUND_SAMPLES - 1);
@@ -263,6 +268,15 @@ static int path_ok(const loop_config_t *c, traj_t *path, comp_t *comp, arm_bound
                               &sat) != FIX_OK) {
             return 0;
         }
+        for (int i = 0; i < ARM_DOF; i++) {
+            if (ref.theta[i] < c->theta_min[i] || ref.theta[i] > c->theta_max[i]) {
+                return 0;
+            }
+        }
+        if (k > 0 && q16_sabs(q16_ssub(ref.theta[0], prev1, &sat), &sat) > Q16_PI) {
+            return 0;
+        }
+        prev1 = ref.theta[0];
     }
     return 1;
 }
@@ -499,6 +513,15 @@ static void track_path(loop_t *l, q16_t tau[ARM_DOF])
             fmt_str(&f, ") m");
         }
         return;
+    }
+    /* theta1 from the IK is in (-pi, pi]: keep it continuous with the previous reference
+     * (the offset can only come from H(f) pushing e across the wrap: init refused paths
+     * that cross it) */
+    const q16_t jump = q16_ssub(ref.theta[0], l->ref.theta[0], &l->sat);
+    if (jump > Q16_PI) {
+        ref.theta[0] = q16_ssub(ref.theta[0], Q16_TWO_PI, &l->sat);
+    } else if (jump < -Q16_PI) {
+        ref.theta[0] = q16_sadd(ref.theta[0], Q16_TWO_PI, &l->sat);
     }
     l->ref = ref;
     int near;

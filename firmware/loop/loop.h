@@ -117,9 +117,10 @@ typedef struct {
  * traj is re-checked by traj_init, so a hand-built traj_t gets traj_init's limits),
  * stores them and clears state; mode IDLE until the first valid state.
  * With cfg->path_mode traj is not used (may be NULL); cfg->path is re-checked by
- * traj_init, the compensator by comp_init, and the path must be reachable and
- * away from singular J at every one of LOOP_BOUND_SAMPLES samples (its eq. (39)
- * bound is computed here), else FIX_EDOMAIN. */
+ * traj_init, the compensator by comp_init, and the path must be reachable, away
+ * from singular J, inside [theta_min, theta_max] and without a jump of theta1 across
+ * +-pi at every one of LOOP_BOUND_SAMPLES samples (its eq. (39) bound is computed
+ * here), else FIX_EDOMAIN. */
 fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj);
 void loop_config_default(loop_config_t *cfg);
 /* One tick at controller time l->t_us; advances t_us by period_us. The tick

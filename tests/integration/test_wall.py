@@ -90,6 +90,19 @@ class WallExperiments(unittest.TestCase):
         self.assertLess(abs(s['h0_bound'] - want) / want, 2e-3, f'{s["h0_bound"]} vs {want}')
         self.assertTrue(3e-4 < want < 5e-4)
 
+    def test_hbound_cli_gives_the_firmwares_bound_for_the_scenario(self):
+        import json
+        import subprocess
+        p = subprocess.run([os.path.join(itutil.ROOT, 'build', 'bin', 'hbound'), '--scenario',
+                            'wall_h0_0.0003', '--json'], cwd=itutil.ROOT, capture_output=True,
+                           text=True, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        j = json.loads(p.stdout)
+        s = self.r['0.0003'].summary
+        # the same function (arm_bound_along_path), the same 201 samples: the same q16 value
+        self.assertAlmostEqual(j['inf_sigma_min'], s['h0_bound'], delta=1e-9)
+        self.assertTrue(j['h0_satisfies_bound'])
+
     def test_stable_force_matches_the_static_prediction(self):
         # at rest against a stiff wall, eq. (37): f = (e - x0) / c_nn with e = r - H0 f, so
         # f = push / (c_nn + H0 + 1/k_wall), c_nn the arm's servo compliance along the normal
@@ -101,8 +114,8 @@ class WallExperiments(unittest.TestCase):
             v = r.summary['scenario_values']
             want = float(v['push_depth']) / (cnn + float(h) + 1 / float(v['wall_stiffness']))
             got = r.summary['normal_force_mean_N']
-            # 15 %: Coulomb joint friction (0.5, 0.2 N m) and wall friction hold part of it
-            self.assertLess(abs(got - want) / want, 0.15, f'H0 {h}: {got:.2f} N vs {want:.2f} N')
+            # 5 % (0.5 % measured): a lost or sign-flipped H would be off by 40-100 %
+            self.assertLess(abs(got - want) / want, 0.05, f'H0 {h}: {got:.2f} N vs {want:.2f} N')
         self.assertGreater(self.r['0.0003'].summary['normal_force_mean_N'],
                            self.r['0.0005'].summary['normal_force_mean_N'])
 

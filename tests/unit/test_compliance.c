@@ -29,7 +29,7 @@ static comp_config_t cfg_with(double h0, double nx, double ny)
 }
 
 /* A 10 N step pushing on a wall with normal -x (wrench +10 N in... the wall pushes
- * back along +normal): g follows 10 (1 - exp(-kP/T)) within 2e-6 N (Q24 state, Q22
+ * back along +normal): g follows 10 (1 - exp(-kP/T)) within 2e-6 N (Q24 state, Q30
  * coefficient, rounding dead band 1.5e-6 N) and delta = H0 g within 1 LSB. */
 static void step_response_matches_the_continuous_filter(void **state)
 {
@@ -62,7 +62,8 @@ static void step_response_matches_the_continuous_filter(void **state)
 }
 
 /* Random force against the same recursion in binary64 (a = exp(-P/T) exactly):
- * the fixed-point filter stays within 1e-4 N of it (f_n rounded to 0.5 LSB) over 5000 ticks. */
+ * the fixed-point filter stays within 1e-5 N of it over 5000 ticks (f_n is rounded to
+ * 0.5 LSB = 7.6e-6 N each tick, the filter averages it; plus the 1.5e-6 N dead band). */
 static void random_force_tracks_a_double_reference(void **state)
 {
     (void)state;
@@ -82,7 +83,7 @@ static void random_force_tracks_a_double_reference(void **state)
         comp_step(&c, w, off, &sat);
         const double fn = d(k.normal[0]) * d(w[0]) + d(k.normal[1]) * d(w[1]);  /* q16 normal */
         g = a * g + (1.0 - a) * fn;
-        assert_near((double)c.g / 16777216.0, g, 1e-4);
+        assert_near((double)c.g / 16777216.0, g, 1e-5);
     }
     assert_int_equal(sat.count, 0);
 }

@@ -284,6 +284,8 @@ static void closed_loop_large_h0_oscillates(void **state)
     run_wall(0.0015, 2e5, 200, 0.004, &mean, &pp, &cnn, &mode);
     print_message("H0 1.5e-3: mean %.3f N, p-p %.3f N\n", mean, pp);
     assert_true(pp > 0.5 * mean);
+    assert_true(mean > 1.0);                        /* it is still pushing on the wall ... */
+    assert_int_not_equal(mode, LOOP_MODE_SAFE_STOP);  /* ... and has not stopped */
 }
 
 int main(void)

@@ -60,7 +60,7 @@ static void test_defaults_match_interfaces_doc(void **state)
     assert_memory_equal(&f->a.plant, &id, sizeof(id));
     assert_int_equal(f->a.command_delay, 1);
     assert_false(f->a.wall_enabled);
-    assert_true(f->a.wall.stiffness == 2e5 && f->a.wall.damping == 200.0 &&
+    assert_true(f->a.wall.stiffness == 2e5 && f->a.wall.damping == 50.0 &&
                 f->a.wall.friction == 0.2 && f->a.wall.max_penetration == 0.01);
 }
 

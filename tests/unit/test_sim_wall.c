@@ -151,7 +151,7 @@ static void test_config_ranges(void **state)
     (void)state;
     sim_wall_config_t c;
     sim_wall_config_default(&c);
-    assert_true(c.stiffness == 2e5 && c.damping == 200.0 && c.friction == 0.2 &&
+    assert_true(c.stiffness == 2e5 && c.damping == 50.0 && c.friction == 0.2 &&
                 c.max_penetration == 0.01);
     assert_true(sim_wall_config_valid(&c));
     const sim_wall_config_t ok = c;
@@ -205,6 +205,7 @@ static void test_constant_push_settles_at_f_over_k_and_sensor_reads_minus_f(void
     static const double ks[] = {2e5, 1e6, 5e4};
     for (size_t k = 0; k < sizeof(ks) / sizeof(ks[0]); k++) {
         f->cfg.wall.stiffness = ks[k];
+        f->cfg.wall.damping = 200.0;   /* settles within the 1 s (the 50 N s/m default rings longer) */
         start(f);
         const double F = 20.0, K = ks[k];
         const sim_wall_t *w = push(f, F, 0.0, 10000);

@@ -50,7 +50,7 @@
 #define XY_MAX 100.0       /* m: parse range (reach is checked separately, exit 4) */
 #define KP_MIN 40.0        /* N m/rad: sigma_max <= (l1+l2)^2+l2^2 / Kp = 0.028 m/N < 0.0327 */
 #define KP_MAX 10000.0
-#define H0_MAX 0.0327      /* m/N: the um/N q16 range */
+#define H0_MAX 0.03        /* m/N: the firmware's --h0 range (within the um/N q16 range) */
 #define SAMPLES_MAX 100000
 #define PRINT_EVERY 10
 #define PARSE_HELP (-1)
@@ -83,7 +83,7 @@ static int usage(FILE *f)
             "  --kp a,b      joint position gains, N m/rad, each in [%g, %g] (default 400,200)\n"
             "  --elbow 1|-1  sign of theta3 of the inverse kinematics (default 1)\n"
             "  --samples N   instants along the path, integer in [2, %d] (default 201)\n"
-            "  --h0 X        environment compliance H0, m/N, in (0, %g]: checked against the bound\n"
+            "  --h0 X        the compensator gain H0 of H = H0/(Ts+1), m/N, in [0, %g]: checked against the bound\n"
             "  --json        one JSON object on stdout instead of the text\n"
             "  --png FILE    Fig. 11: sigma_min, sigma_max along the path (tools/plot_bound.py)\n"
             "Exit: 0 ok (whatever the H0 verdict), 2 bad input, 4 the path leaves the reachable workspace.\n",
@@ -317,8 +317,8 @@ static int parse_flags(int argc, char **argv, opts_t *o, int from_scenario)
             o->have_samples = 1;
         } else if (strcmp(a, "--h0") == 0) {
             const char *v = argv[++i];
-            if (!parse_double(v, &o->h0) || o->h0 <= 0 || o->h0 > H0_MAX) {
-                return bad_value(a, v, "a compliance in m/N in (0, 0.0327]");
+            if (!parse_double(v, &o->h0) || o->h0 < 0 || o->h0 > H0_MAX) {
+                return bad_value(a, v, "the compensator gain H0 in m/N, in [0, 0.03]");
             }
             o->have_h0 = 1;
         } else if (strcmp(a, "--png") == 0) {

@@ -39,7 +39,9 @@ def cpu_loop(n=CPU_LOOP_N):
 def one_run(name, duration, env_extra=None):
     out = os.path.join(OUT, name)
     env = dict(os.environ, **(env_extra or {}))
+    # expect=NO_SAFE_STOP: the reference responder never reaches free_space's goal
     p = subprocess.run([PY, RUN, 'free_space', 'clock=lockstep', f'duration={duration}',
+                        'expect=NO_SAFE_STOP',
                         '--out', out, '-q', '--no-plot'], cwd=ROOT, env=env,
                        capture_output=True, text=True, timeout=600)
     with open(os.path.join(out, 'summary.json')) as fh:

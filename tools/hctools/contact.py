@@ -11,8 +11,8 @@ smoothed by a 5-sample (5 ms) moving average to take the sensor's white noise ou
   peak-to-peak of the smoothed force is below 10 % of its mean; else OSCILLATING
   (or NO_CONTACT when the window never reached the on-threshold).
 
-contact_lost_count: CONTACT -> other mode transitions of the firmware (ARM_COMMAND.mode)
-after the first contact, over the whole run.
+contact_lost_count: CONTACT -> other mode transitions of the firmware (ARM_COMMAND.mode of the
+commands that answered a state, in the order of those states) over the whole run.
 """
 import numpy as np
 
@@ -49,12 +49,19 @@ def judge(rl, normal, window_s, force_on, force_off):
     if len(t) == 0:
         return out
     out['normal_force_max_N'] = float(np.max(f))
+    # the firmware's modes on the sim's clock: each command at the time of the state it
+    # answered (ARM_COMMAND.utime is the firmware's own tick time on the realtime clock)
     c = rl.command
-    modes = c['mode']
+    st_seq, st_first = np.unique(rl.state['seq'], return_index=True)
+    pos = np.searchsorted(st_seq, c['state_seq'])
+    pos = np.clip(pos, 0, max(len(st_seq) - 1, 0))
+    answers = (c['state_seq'] >= 0) & (len(st_seq) > 0) & (st_seq[pos] == c['state_seq'])
+    modes = c['mode'][answers]
+    c_t = rl.state['utime'][st_first[pos[answers]]] / 1e6
     in_contact = modes == MODE_CONTACT
     if in_contact.any():
         first = int(np.argmax(in_contact))
-        out['first_contact_s'] = float(c['utime'][first]) / 1e6
+        out['first_contact_s'] = float(c_t[first])
         exits = np.flatnonzero(in_contact[:-1] & ~in_contact[1:])
         out['contact_lost_count'] = int(len(exits))
     else:
@@ -70,7 +77,7 @@ def judge(rl, normal, window_s, force_on, force_off):
     w = fs[sel]
     mean, pp = float(np.mean(w)), float(np.max(w) - np.min(w))
     out['normal_force_mean_N'], out['normal_force_pp_N'] = mean, pp
-    cm_sel = (c['utime'] / 1e6 >= t0)
+    cm_sel = c_t >= t0
     exits_in_window = 0
     if cm_sel.any():
         m = in_contact[cm_sel]

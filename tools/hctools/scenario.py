@@ -583,6 +583,13 @@ def _cross_check(sc):
                       f"'{KEYS['contact_force'].format(v['contact_force'])}' is not allowed; "
                       f"expected on > off")
     if v['wall_position'] is not None:
+        errors += _check_wall_path(sc)
+        period = 1.0 / v['control_hz']
+        if v['h_time_constant'] < period / 16:
+            errors.append(f"{o['h_time_constant']}: key 'h_time_constant': value "
+                          f"'{KEYS['h_time_constant'].format(v['h_time_constant'])}' is not allowed "
+                          f"with control_hz = {v['control_hz']}; expected at least 1/16 of the "
+                          f"control period ({_fmt_num(period / 16)} s)")
         if o['waypoints'] != 'default':
             sc.warnings.append(f"waypoints ({o['waypoints']}) are not used: wall_position is set, "
                                f"the firmware follows the end-point path")
@@ -605,6 +612,60 @@ def _cross_check(sc):
     if total > v['duration']:
         sc.warnings.append(f"the waypoints take {_fmt_num(total)} s, longer than duration = "
                            f"{KEYS['duration'].format(v['duration'])} s")
+    return errors
+
+
+# What the firmware's loop_init demands of every sample of the end-point path
+# (firmware/loop/loop.c path_ok, firmware/admittance/cart_ref.h): checked here first so that
+# a bad wall scenario is refused with its keys named and nothing started.
+_DET_MIN = 0.01                      # m^2, CART_REF_DET_MIN
+_THETA3_MAX = 2.8 + 0.1              # rad, loop_config_default's accepted range
+
+
+def _check_wall_path(sc):
+    v, o = sc.values, sc.origin
+    errors = []
+    t1, t3 = v['theta0']
+    x0 = ARM_L1 * math.cos(t1) + ARM_L2 * math.cos(t1 + t3)
+    if x0 >= v['wall_position']:
+        errors.append(f"{o['theta0']}: key 'theta0': value '{KEYS['theta0'].format(v['theta0'])}' "
+                      f"puts the end point at x = {x0:.4f} m, at or beyond the wall "
+                      f"(wall_position = {KEYS['wall_position'].format(v['wall_position'])}, "
+                      f"{o['wall_position']}); expected a start on the x < wall_position side")
+        return errors
+    pts = sc.end_point_path()
+    names = ['theta0 (start)', 'approach (approach_gap, wall_path y start)',
+             'press (push_depth, wall_path y start)', 'slide end (push_depth, wall_path y end)']
+    prev = None
+    for k in range(1, len(pts)):
+        (xa, ya, _), (xb, yb, _) = pts[k - 1], pts[k]
+        for i in range(0, 51):
+            u = i / 50.0
+            x, y = xa + u * (xb - xa), ya + u * (yb - ya)
+            where = (f"the end-point path between {names[k - 1]} and {names[k]}, at "
+                     f"({x:.4f}, {y:.4f}) m")
+            r2 = x * x + y * y
+            c3 = (r2 - ARM_L1 ** 2 - ARM_L2 ** 2) / (2 * ARM_L1 * ARM_L2)
+            if not -1.0 <= c3 <= 1.0:
+                errors.append(f"{o['wall_position']}: {where} is out of reach (distance "
+                              f"{math.sqrt(r2):.4f} m from the shoulder; reach "
+                              f"[{abs(ARM_L1 - ARM_L2):g}, {ARM_L1 + ARM_L2:g}] m): change "
+                              f"wall_position, wall_path, push_depth or theta0")
+                return errors
+            th3 = math.acos(c3)
+            if ARM_L1 * ARM_L2 * math.sin(th3) < _DET_MIN or th3 > _THETA3_MAX:
+                errors.append(f"{o['wall_position']}: {where} needs theta3 = {th3:.3f} rad, too "
+                              f"close to a singular J (|det J| < {_DET_MIN} m^2) or beyond the "
+                              f"joint range {_THETA3_MAX:g} rad: change wall_position, wall_path, "
+                              f"push_depth or theta0")
+                return errors
+            th1 = math.atan2(y, x) - math.atan2(ARM_L2 * math.sin(th3), ARM_L1 + ARM_L2 * c3)
+            th1 = math.remainder(th1, 2 * math.pi)
+            if prev is not None and abs(th1 - prev) > math.pi:
+                errors.append(f"{o['wall_position']}: {where} crosses theta1 = +-pi (the "
+                              f"inverse kinematics wraps there): change the wall or theta0")
+                return errors
+            prev = th1
     return errors
 
 
