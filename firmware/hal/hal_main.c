@@ -82,26 +82,41 @@ static int to_q16(double x, q16_t *out, const char *what)
     return 1;
 }
 
-/* Path mode: the end-point path and the compensator (H0 goes to um/N, T to us). */
-static int build_path(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
+/* Waypoints (a, b, T) of --waypoints or --path -> traj_t; flag names the option and
+ * c1, c2 the coordinates in messages. 0 after printing the reason. */
+static int waypoints_to_traj(const double (*w)[3], int n, const char *flag, const char *c1,
+                             const char *c2, traj_t *out)
 {
     traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS];
     memset(wp, 0, sizeof wp);
-    for (int k = 0; k < a->n_path; k++) {
-        if (!to_q16(a->path[k][0], &wp[k].theta[0], "path x") ||
-            !to_q16(a->path[k][1], &wp[k].theta[1], "path y") ||
-            !to_q16(k > 0 ? a->path[k][2] : 1.0, &wp[k].duration, "path T")) {
+    char what[3][48];
+    snprintf(what[0], sizeof what[0], "%s %s", flag, c1);
+    snprintf(what[1], sizeof what[1], "%s %s", flag, c2);
+    snprintf(what[2], sizeof what[2], "%s T", flag);
+    for (int k = 0; k < n; k++) {
+        if (!to_q16(w[k][0], &wp[k].theta[0], what[0]) ||
+            !to_q16(w[k][1], &wp[k].theta[1], what[1]) ||
+            !to_q16(k > 0 ? w[k][2] : 1.0, &wp[k].duration, what[2])) {
             return 0;
         }
         if (k > 0 && wp[k].duration <= 0) {
-            fprintf(stderr, "firmware: --path: waypoint %d: T = %g s rounds to 0 in Q15.16\n", k + 1,
-                    a->path[k][2]);
+            fprintf(stderr, "firmware: %s: waypoint %d: T = %g s rounds to 0 in Q15.16\n", flag,
+                    k + 1, w[k][2]);
             return 0;
         }
     }
-    if (traj_init(&cfg->path, wp, a->n_path) != FIX_OK) {
-        fprintf(stderr, "firmware: --path: refused by traj_init (a segment too short for its "
-                "distance)\n");
+    if (traj_init(out, wp, n) != FIX_OK) {
+        fprintf(stderr, "firmware: %s: refused by traj_init (a segment too short for its "
+                "distance: peak speed or acceleration beyond the Q15.16 range)\n", flag);
+        return 0;
+    }
+    return 1;
+}
+
+/* Path mode: the end-point path and the compensator (H0 goes to um/N, T to us). */
+static int build_path(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
+{
+    if (!waypoints_to_traj(a->path, a->n_path, "--path", "x", "y", &cfg->path)) {
         return 0;
     }
     *traj = cfg->path;
@@ -137,26 +152,7 @@ static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
     if (a->n_path > 0) {
         return build_path(a, cfg, traj);
     }
-    traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS];
-    memset(wp, 0, sizeof wp);
-    for (int k = 0; k < a->n_wp; k++) {
-        if (!to_q16(a->wp[k][0], &wp[k].theta[0], "waypoint q1") ||
-            !to_q16(a->wp[k][1], &wp[k].theta[1], "waypoint q3") ||
-            !to_q16(k > 0 ? a->wp[k][2] : 1.0, &wp[k].duration, "waypoint T")) {
-            return 0;
-        }
-        if (k > 0 && wp[k].duration <= 0) {
-            fprintf(stderr, "firmware: --waypoints: waypoint %d: T = %g s rounds to 0 in Q15.16\n",
-                    k + 1, a->wp[k][2]);
-            return 0;
-        }
-    }
-    if (traj_init(traj, wp, a->n_wp) != FIX_OK) {
-        fprintf(stderr, "firmware: --waypoints: refused by traj_init (a segment too short for its "
-                "distance: peak speed or acceleration beyond the Q15.16 range)\n");
-        return 0;
-    }
-    return 1;
+    return waypoints_to_traj(a->wp, a->n_wp, "--waypoints", "q1", "q3", traj);
 }
 
 /* ---- one tick ------------------------------------------------------------- */
