@@ -166,6 +166,58 @@ class WallSweepOnDask(unittest.TestCase):
             self.assertEqual(fh.read(8), b'\x89PNG\r\n\x1a\n')
 
 
+class FirmwarePathFlags(unittest.TestCase):
+    """build/bin/firmware refuses bad path-mode input with exit 2 and a reason, before it
+    opens the bus."""
+    FW = os.environ.get('HC_FIRMWARE_BIN') or os.path.join(itutil.ROOT, 'build', 'bin', 'firmware')
+    GOOD = '0.40,-0.20,0;0.46,-0.20,1'
+
+    def fw(self, *args):
+        import subprocess
+        return subprocess.run([self.FW, '--lcm-url', 'udpm://239.255.76.67:17999?ttl=0', *args],
+                              capture_output=True, text=True, timeout=20)
+
+    def test_bad_path_mode_input_exits_2_with_the_reason(self):
+        cases = [
+            (['--waypoints', '0,1.2,0', '--h0', '0.001'], '--h0 applies to the end-point path only'),
+            (['--path', self.GOOD, '--h0', '0.05'], '--h0: bad value'),
+            (['--path', self.GOOD, '--wall-normal', '1,1'], '--wall-normal: bad value'),
+            (['--path', self.GOOD, '--contact-force', '1,2'], '--contact-force: bad value'),
+            (['--path', '0.9,0.9,0;0.95,0.9,1'], 'refused by loop_init'),
+            (['--path', '0.12,0,0;0.12,0.01,1'], 'inside the joint'),
+            (['--path', self.GOOD, '--rate-hz', '100', '--h-time-constant', '0.0005'],
+             '--h-time-constant: bad value'),
+            (['--path', self.GOOD, '--waypoints', '0,1.2,0'], 'both given'),
+        ]
+        for args, want in cases:
+            p = self.fw(*args)
+            self.assertEqual(p.returncode, 2, f'{args}: {p.stderr}')
+            self.assertIn(want, p.stderr, args)
+
+
+class WallScenarioInput(unittest.TestCase):
+    """Wall scenarios that cannot run are refused by tools/run (exit 2, nothing started)."""
+
+    def test_impossible_wall_scenarios_are_refused_before_anything_starts(self):
+        import subprocess
+        cases = [
+            (['wall_position=0.3'], "puts the end point at x = 0.4000 m, at or beyond the wall"),
+            (['wall_path=-0.9,-0.9'], 'is out of reach'),
+            (['wall_position=0.95'], 'is out of reach'),
+            (['control_hz=100', 'h_time_constant=0.0005'], "key 'h_time_constant'"),
+            (['command_delay=0'], "key 'command_delay': value '0' is not allowed with clock = realtime"),
+            (['wall_position=off', 'expect=CONTACT_STABLE'], 'is not allowed without a wall'),
+            (['contact_force=1,2'], 'expected on > off'),
+        ]
+        for args, want in cases:
+            out = os.path.join(itutil.IT_DIR, 'wall_bad')
+            p = subprocess.run([itutil.PY, itutil.RUN, 'wall', *args, '--out', out, '-q'],
+                               cwd=itutil.ROOT, capture_output=True, text=True, timeout=60)
+            self.assertEqual(p.returncode, 2, f'{args}: {p.stdout} {p.stderr}')
+            self.assertIn(want, p.stderr, args)
+            self.assertIn('nothing started', p.stderr, args)
+
+
 class WallPenetrationLimit(unittest.TestCase):
     def test_a_soft_wall_pushed_too_deep_stops_the_sim_with_the_reason(self):
         r = itutil.run('wall_soft', 'wall_h0_0.0003', 'wall_stiffness=500', 'push_depth=0.03',
