@@ -472,7 +472,7 @@ def print_table(sw):
                     for i, k in enumerate(keys)] + ['ok', metric, 'stable']
     has_bound = any((p['summary'] or {}).get('h0_satisfies_bound') is not None for p in pts)
     if has_bound:
-        cols.append('h0 <= bound')
+        cols.append('h0 < bound')
     rows = []
     for p in pts:
         s = p['summary'] or {}
