@@ -41,7 +41,7 @@
  * The rounding leaves a dead band of 0.5 / (1 - a) LSB of Q24 around f
  * (1.5e-6 N at P/T = 0.02). delta = H0 g formed as
  * (Q16 um/N) * (Q16 N) < 2^62, divided by 1e6 * 2^16 with rounding, then
- * clamped to +-delta_max (counted in clamps). No floating point, no malloc.
+ * clamped to +-delta_max (counted in clamps). No floating point, no heap.
  */
 #ifndef HC_COMPLIANCE_H
 #define HC_COMPLIANCE_H

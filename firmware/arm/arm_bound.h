@@ -28,7 +28,7 @@
  * (a + c + D) / 2 rounded, D = floor(sqrt((a - c)^2 + 4 b^2)) (< 2^31.2, so
  * lambda_max < 2^31.1 and lambda_max * 10^6 < 2^51: no overflow), then
  * Q30 m/N -> Q16 um/N as x * 10^6 / 2^14 rounded. No cancellation: sigma_max
- * is well conditioned everywhere, also at singular J. Error vs double on the
+ * is well conditioned everywhere, also at singular J. Error vs binary64 on the
  * same q16 angles: from the q16 Jacobian (<= 2 LSB per entry), relative
  * <= 2e-4 for the default arm and gains (tested over theta3 in [-pi, pi],
  * singular configurations included; 6.2e-5 measured).
