@@ -36,6 +36,7 @@ CORE_SRC  := $(filter-out firmware/hal/%,$(wildcard firmware/*/*.c))
 HAL_SRC   := $(wildcard firmware/hal/*.c)
 SIM_SRC   := $(filter-out sim/sim_main.c,$(wildcard sim/*.c))
 CLI_SRC   := $(wildcard tools/cli/*.c)
+CLI_LIB_SRC := $(wildcard tools/cli/lib/*.c)
 UNIT_SRC  := $(wildcard tests/unit/test_*.c)
 
 obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
@@ -91,7 +92,7 @@ $(FIRMWARE): $(call obj,$(HAL_SRC)) $(CORE_LIB) $(GEN_LIB)
 $(SIMBIN): $(call obj,sim/sim_main.c) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
-$(B)/bin/%: $(B)/obj/tools/cli/%.o $(CORE_LIB)
+$(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -lm -o $@
 

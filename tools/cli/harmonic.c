@@ -29,12 +29,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "harmonic/harmonic.h"
 #include "harmonic/harmonic_cspace.h"
+#include "lib/cli_util.h"
 
 #define EXIT_NOPATH 4
 #define EXIT_BADINPUT 2
@@ -81,18 +81,6 @@ static int bad_value(const char *flag, const char *val, const char *allowed)
 {
     fprintf(stderr, "harmonic: bad value '%s' for %s (allowed: %s)\n", val, flag, allowed);
     return EXIT_BADINPUT;
-}
-
-static int parse_double(const char *s, double *out)
-{
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno != 0 || end == s || *end != '\0' || !isfinite(v)) {
-        return 0;
-    }
-    *out = v;
-    return 1;
 }
 
 /* A JSON string literal of s (quotes, backslashes and control bytes escaped). */
@@ -316,35 +304,6 @@ static int write_csv(const char *path, const harmonic_t *h)
     return 0;
 }
 
-/* Find tools/plot_field.py next to the executable's repository
- * (build/bin/harmonic or build/san/bin/harmonic) or the working directory. */
-static int find_repo(char *out, size_t cap)
-{
-    char exe[4096];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n > 0) {
-        exe[n] = '\0';
-        for (int up = 0; up < 5; up++) {
-            char *s = strrchr(exe, '/');
-            if (s == NULL) {
-                break;
-            }
-            *s = '\0';
-            char probe[4200];
-            snprintf(probe, sizeof probe, "%s/tools/plot_field.py", exe);
-            if (access(probe, R_OK) == 0) {
-                snprintf(out, cap, "%s", exe);
-                return 1;
-            }
-        }
-    }
-    if (access("tools/plot_field.py", R_OK) == 0) {
-        snprintf(out, cap, ".");
-        return 1;
-    }
-    return 0;
-}
-
 static void json_path_pts(FILE *f, const harmonic_path_t *p)
 {
     int n = p->n_pts < p->pts_cap ? p->n_pts : p->pts_cap;
@@ -359,7 +318,7 @@ static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, 
                      harmonic_status_t pst, double clearance)
 {
     char repo[4096];
-    if (!find_repo(repo, sizeof repo)) {
+    if (!cli_find_repo("tools/plot_field.py", repo, sizeof repo)) {
         fprintf(stderr, "harmonic: --png needs tools/plot_field.py (not found next to the binary)\n");
         return EXIT_BADINPUT;
     }
@@ -421,20 +380,10 @@ static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, 
     char py[4200], script[4200];
     snprintf(py, sizeof py, "%s/.venv/bin/python", repo);
     snprintf(script, sizeof script, "%s/tools/plot_field.py", repo);
-    int status = -1;
-    fflush(NULL);
-    pid_t pid = fork();
-    if (pid == 0) {
-        char *const args[] = { py, script, tmpl, (char *)o->png, NULL };
-        execv(py, args);
-        _exit(127);
-    }
-    if (pid > 0) {
-        while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-        }
-    }
+    char *const args[] = { py, script, tmpl, (char *)o->png, NULL };
+    int rc = cli_run("harmonic", args, NULL, 0, NULL);
     unlink(tmpl);
-    if (pid < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    if (rc != 0) {
         fprintf(stderr, "harmonic: plotting failed (%s %s %s %s)\n", py, script, tmpl, o->png);
         return EXIT_BADINPUT;
     }
@@ -473,7 +422,7 @@ static int cmd_solve(int argc, char **argv)
             return EXIT_BADINPUT;
         } else if (strcmp(a, "--k") == 0) {
             const char *v = argv[++i];
-            if (!parse_double(v, &o.k) || o.k < 0 || o.k > 1) {
+            if (!cli_parse_double(v, &o.k) || o.k < 0 || o.k > 1) {
                 return bad_value(a, v, "a number in [0, 1]");
             }
         } else if (strcmp(a, "--solver") == 0) {
@@ -489,7 +438,7 @@ static int cmd_solve(int argc, char **argv)
             }
         } else if (strcmp(a, "--tol") == 0) {
             const char *v = argv[++i];
-            if (!parse_double(v, &o.tol) || o.tol < 1.0 / Q30 || o.tol > 1) {
+            if (!cli_parse_double(v, &o.tol) || o.tol < 1.0 / Q30 || o.tol > 1) {
                 return bad_value(a, v, "a number in [9.4e-10, 1] (>= one Q1.30 LSB)");
             }
         } else if (strcmp(a, "--periodic") == 0) {
@@ -509,18 +458,18 @@ static int cmd_solve(int argc, char **argv)
             o.png = argv[++i];
         } else if (strcmp(a, "--max-sweeps") == 0) {
             const char *v = argv[++i];
-            if (!parse_double(v, &o.max_sweeps) || o.max_sweeps < 1 || o.max_sweeps > 1e12) {
+            if (!cli_parse_double(v, &o.max_sweeps) || o.max_sweeps < 1 || o.max_sweeps > 1e12) {
                 return bad_value(a, v, "a number of sweep equivalents in [1, 1e12]");
             }
         } else if (strcmp(a, "--omega") == 0) {
             const char *v = argv[++i];
-            if (!parse_double(v, &o.omega) || o.omega < 1 || o.omega >= 2) {
+            if (!cli_parse_double(v, &o.omega) || o.omega < 1 || o.omega >= 2) {
                 return bad_value(a, v, "an SOR relaxation factor in [1, 2)");
             }
         } else if (strcmp(a, "--seeds") == 0) {
             const char *v = argv[++i];
             double s;
-            if (!parse_double(v, &s) || s < 0 || s > 64 || s != floor(s)) {
+            if (!cli_parse_double(v, &s) || s < 0 || s > 64 || s != floor(s)) {
                 return bad_value(a, v, "an integer in [0, 64] (streamline seeds per side in the PNG)");
             }
             o.seeds = (int)s;

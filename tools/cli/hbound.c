@@ -39,10 +39,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "arm/arm_bound.h"
+#include "lib/cli_util.h"
 
 #define EXIT_BADINPUT 2
 #define EXIT_UNREACHABLE 4
@@ -95,25 +95,6 @@ static int bad_value(const char *flag, const char *val, const char *allowed)
 {
     fprintf(stderr, "hbound: %s%s: '%s' (allowed: %s)\n", g_ctx, flag, val, allowed);
     return EXIT_BADINPUT;
-}
-
-/* Whole-string finite double; leading and trailing blanks allowed. */
-static int parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (end == s) {
-        return 0;
-    }
-    while (*end == ' ' || *end == '\t') {
-        end++;
-    }
-    if (*end != '\0' || errno == ERANGE || !isfinite(v)) {
-        return 0;
-    }
-    *out = v;
-    return 1;
 }
 
 /* s without leading/trailing blanks, into buf (for messages). */
@@ -194,7 +175,7 @@ static int parse_path(const char *s, opts_t *o)
         }
         double v[3];
         for (int j = 0; j < 3; j++) {
-            if (!parse_double(f[j], &v[j])) {
+            if (!cli_parse_double(f[j], &v[j])) {
                 return path_error("waypoint %d: %s = '%s' is not a number", k + 1, names[j],
                                   trimmed(f[j], shown, sizeof shown));
             }
@@ -237,7 +218,7 @@ static int parse_pair(const char *s, double lo, double hi, double out[2])
     }
     *comma = '\0';
     double v[2];
-    if (!parse_double(buf, &v[0]) || !parse_double(comma + 1, &v[1])) {
+    if (!cli_parse_double(buf, &v[0]) || !cli_parse_double(comma + 1, &v[1])) {
         return 0;
     }
     for (int i = 0; i < 2; i++) {
@@ -317,7 +298,7 @@ static int parse_flags(int argc, char **argv, opts_t *o, int from_scenario)
             o->have_samples = 1;
         } else if (strcmp(a, "--h0") == 0) {
             const char *v = argv[++i];
-            if (!parse_double(v, &o->h0) || o->h0 < 0 || o->h0 > H0_MAX) {
+            if (!cli_parse_double(v, &o->h0) || o->h0 < 0 || o->h0 > H0_MAX) {
                 return bad_value(a, v, "the compensator gain H0 in m/N, in [0, 0.03]");
             }
             o->have_h0 = 1;
@@ -345,93 +326,6 @@ static int parse_flags(int argc, char **argv, opts_t *o, int from_scenario)
 }
 
 /* --- repository, child processes ------------------------------------------- */
-
-/* The repository holding tools/plot_bound.py: next to the executable
- * (build/bin/hbound or build/san/bin/hbound), else the working directory. */
-static int find_repo(char *out, size_t cap)
-{
-    char exe[4096];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n > 0) {
-        exe[n] = '\0';
-        for (int up = 0; up < 5; up++) {
-            char *s = strrchr(exe, '/');
-            if (s == NULL) {
-                break;
-            }
-            *s = '\0';
-            char probe[4200];
-            snprintf(probe, sizeof probe, "%s/tools/plot_bound.py", exe);
-            if (access(probe, R_OK) == 0) {
-                snprintf(out, cap, "%s", exe);
-                return 1;
-            }
-        }
-    }
-    if (access("tools/plot_bound.py", R_OK) == 0) {
-        snprintf(out, cap, ".");
-        return 1;
-    }
-    return 0;
-}
-
-/* Run argv[0] (exec, no shell); with cap > 0 capture stdout into out (NUL
- * terminated, truncated flag set if longer). stderr is inherited. Returns the
- * exit status, or -1 if it could not be started / was killed. */
-static int run_child(char *const argv[], char *out, size_t cap, int *truncated)
-{
-    int fds[2] = { -1, -1 };
-    if (cap > 0 && pipe(fds) != 0) {
-        return -1;
-    }
-    fflush(NULL);
-    pid_t pid = fork();
-    if (pid == 0) {
-        if (cap > 0) {
-            dup2(fds[1], 1);
-            close(fds[0]);
-            close(fds[1]);
-        }
-        execv(argv[0], argv);
-        fprintf(stderr, "hbound: cannot run %s: %s\n", argv[0], strerror(errno));
-        _exit(127);
-    }
-    size_t len = 0;
-    if (cap > 0) {
-        close(fds[1]);
-        if (pid > 0) {
-            char tmp[4096];
-            for (;;) {
-                ssize_t r = read(fds[0], tmp, sizeof tmp);
-                if (r < 0 && errno == EINTR) {
-                    continue;
-                }
-                if (r <= 0) {
-                    break;
-                }
-                size_t take = (size_t)r;
-                if (len + take > cap - 1) {
-                    take = cap - 1 - len;
-                    *truncated = 1;
-                }
-                memcpy(out + len, tmp, take);
-                len += take;
-            }
-        }
-        close(fds[0]);
-        out[len] = '\0';
-    }
-    if (pid < 0) {
-        return -1;
-    }
-    int status = 0;
-    while (waitpid(pid, &status, 0) < 0) {
-        if (errno != EINTR) {
-            return -1;
-        }
-    }
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
 
 /* Split a line into words like a POSIX shell (blanks separate; '...' literal;
  * "..." with \" \\ \$ \` escapes; \x outside quotes), in place into buf.
@@ -516,7 +410,7 @@ static int load_scenario(opts_t *o, const char *repo)
     argv[k] = NULL;
     static char line[16384];
     int trunc = 0;
-    int rc = run_child(argv, line, sizeof line, &trunc);
+    int rc = cli_run("hbound", argv, line, sizeof line, &trunc);
     free(argv);
     if (rc == 2) {
         return EXIT_BADINPUT;   /* scenario.py said why on stderr */
@@ -727,7 +621,7 @@ static int write_png(const opts_t *o, const char *repo, const arm_params_t *p, c
     snprintf(py, sizeof py, "%s/.venv/bin/python", repo);
     snprintf(script, sizeof script, "%s/tools/plot_bound.py", repo);
     char *const argv[] = { py, script, tmpl, (char *)o->png, NULL };
-    int rc = run_child(argv, NULL, 0, NULL);
+    int rc = cli_run("hbound", argv, NULL, 0, NULL);
     unlink(tmpl);
     if (rc != 0) {
         fprintf(stderr, "hbound: plotting failed (%s %s JSON %s: %s %d)\n", py, script, o->png,
@@ -757,7 +651,7 @@ static int run(int argc, char **argv, opts_t *op, arm_bound_sample_t **samples)
         return EXIT_BADINPUT;
     }
     char repo[4096];
-    int have_repo = find_repo(repo, sizeof repo);
+    int have_repo = cli_find_repo("tools/plot_bound.py", repo, sizeof repo);
     if (o.scenario != NULL) {
         if (o.have_path || o.have_kp || o.have_elbow || o.have_h0) {
             fprintf(stderr, "hbound: --scenario: %s cannot be combined with it (the scenario gives --path, --kp, "
