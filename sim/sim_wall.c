@@ -103,6 +103,22 @@ void sim_wall_before_step(sim_wall_t *w)
     dJointSetFeedback(w->contact, &w->fb);
 }
 
+/* Out of contact: no force. */
+static void no_contact(sim_wall_t *w)
+{
+    w->normal_force = 0.0;
+    w->friction_force = 0.0;
+    w->in_contact = 0;
+}
+
+/* The depth (and its maximum) from the tool's position. */
+static void track_depth(sim_wall_t *w)
+{
+    w->depth = tool_depth(w);
+    if (w->depth > w->max_depth)
+        w->max_depth = w->depth;
+}
+
 void sim_wall_after_step(sim_wall_t *w)
 {
     if (w->contact) {
@@ -113,23 +129,15 @@ void sim_wall_after_step(sim_wall_t *w)
         w->in_contact = 1;
         w->contact_steps++;
     } else {
-        w->normal_force = 0.0;
-        w->friction_force = 0.0;
-        w->in_contact = 0;
+        no_contact(w);
     }
-    w->depth = tool_depth(w);
-    if (w->depth > w->max_depth)
-        w->max_depth = w->depth;
+    track_depth(w);
 }
 
 void sim_wall_reset(sim_wall_t *w)
 {
     dJointGroupEmpty(w->group);
     w->contact = 0;
-    w->normal_force = 0.0;
-    w->friction_force = 0.0;
-    w->in_contact = 0;
-    w->depth = tool_depth(w);
-    if (w->depth > w->max_depth)
-        w->max_depth = w->depth;
+    no_contact(w);
+    track_depth(w);
 }

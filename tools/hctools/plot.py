@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import logread  # noqa: E402
+from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402  m, the firmware's links
 
-L1, L2 = 0.50, 0.45   # m, docs/interfaces.md
 JOINTS = ('joint 1 ($\\theta_1$)', 'joint 3 ($\\theta_3$)')
 MODE_COLORS = {5: '#d62728', 0: '#7f7f7f'}
 

@@ -17,8 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import contact  # noqa: E402
-
-L1, L2 = 0.50, 0.45
+from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402
 
 
 def _save(fig, path):
@@ -47,7 +46,7 @@ def plot_contact(outdir, rl, summary, title):
     if vals.get('wall_position', 'off') == 'off':
         return []
     xw = float(vals['wall_position'])
-    normal = (-1.0, 0.0)
+    normal = tuple(summary.get('wall_normal') or (-1.0, 0.0))
     on, off = (float(x) for x in vals['contact_force'].split(','))
     kp = [float(x) for x in vals['kp'].split(',')]
     h0 = summary.get('h0')

@@ -596,11 +596,12 @@ def _compliance_figures(s, sc, rl, last_c, last_s):
         s['sigma_min_inf_ticks'] = last_c.sigma_min_inf or None
         s['contact_entries'] = last_c.contact_entries
     if last_s is not None:
-        s['max_penetration_m'] = getattr(last_s, 'max_penetration', None)
-        s['contact_steps'] = getattr(last_s, 'contact_steps', None)
+        s['max_penetration_m'] = last_s.max_penetration
+        s['contact_steps'] = last_s.contact_steps
     if sc['wall_position'] is None or rl is None:
         return
     from . import contact
+    s['wall_normal'] = list(sc.wall_normal())
     s.update(contact.judge(rl, sc.wall_normal(), sc['judge_window'], sc['contact_force'][0],
                            sc['contact_force'][1]))
 

@@ -116,9 +116,9 @@ class Key:
         k = self.kind
         if self.preset and t == 'preset':
             return None
-        if k == 'vec6':
+        if k in ('pair', 'vec6'):
             parts = t.split(',')
-            if len(parts) != 6:
+            if len(parts) != (2 if k == 'pair' else 6):
                 raise ValueError
             v = [_num(p) for p in parts]
             for x in v:
@@ -152,14 +152,6 @@ class Key:
                 return None
             v = _num(t)
             self._check(v)
-            return v
-        if k == 'pair':
-            parts = t.split(',')
-            if len(parts) != 2:
-                raise ValueError
-            v = [_num(p) for p in parts]
-            for x in v:
-                self._check(x)
             return v
         if k == 'waypoints':
             segs = [s for s in t.split(';')]
