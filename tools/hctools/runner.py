@@ -566,10 +566,9 @@ def build_summary(r, sc):
 def _expectation(s, expect):
     """(met, why not) for the scenario's `expect` key."""
     mode, reason = s.get('mode_final'), s.get('stop_reason')
+    stopped = f"the run ended in a safe stop ({reason}: {s.get('stop_detail')})"
     if expect == 'NO_SAFE_STOP':
-        if s.get('safe_stops'):
-            return False, f"the run ended in a safe stop ({reason}: {s.get('stop_detail')})"
-        return True, ''
+        return not s.get('safe_stops'), stopped
     if expect in ('AT_GOAL', 'CONTACT'):
         return mode == expect, f'final mode {mode}' + (f' ({reason}: {s.get("stop_detail")})'
                                                        if mode == 'SAFE_STOP' else '')
@@ -578,9 +577,9 @@ def _expectation(s, expect):
         return (mode == 'SAFE_STOP' and reason == want,
                 f'final mode {mode}, stop reason {reason}')
     if expect in ('CONTACT_STABLE', 'CONTACT_OSCILLATING'):
-        v = s.get('contact_verdict')
         if s.get('safe_stops'):
-            return False, f"the run ended in a safe stop ({reason}: {s.get('stop_detail')})"
+            return False, stopped
+        v = s.get('contact_verdict')
         return v == expect.split('_', 1)[1], f'the contact was judged {v}'
     return False, f'unknown expectation {expect}'
 
