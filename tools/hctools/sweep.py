@@ -380,6 +380,9 @@ def _start(args):
         nw = len(client.scheduler_info().get('workers', {}))
         return client, None, nw
     n = args.workers or os.cpu_count() or 1
+    # silence_logs=CRITICAL: a worker's own log lines (heartbeat errors when an interrupt
+    # closes the scheduler under a busy worker) are not the sweep's news; a point whose worker
+    # dies still fails with the exception, and the sweep reports it per point.
     # The workers ignore SIGINT (a disposition they inherit): a Ctrl-C at the terminal reaches
     # the whole process group, and the sweep, not each worker, decides what stops (each
     # point's tools/run runs in a session of its own and gets SIGINT from the sweep).
@@ -394,7 +397,7 @@ def _start(args):
                                    host='127.0.0.1', dashboard_address=None,
                                    worker_dashboard_address=None,
                                    scheduler_kwargs={'dashboard_address': '127.0.0.1:0'},
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.CRITICAL)
     finally:
         signal.signal(signal.SIGINT, old_int)
     client = Client(cluster)
