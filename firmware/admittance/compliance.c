@@ -16,15 +16,6 @@ static void sat_inc(uint32_t *n)
     }
 }
 
-/* round(b x / 2^30) for 0 <= b <= 2^30 and |x| <= 2^41, in two partial products
- * (b = hi 2^15 + lo): hi x < 2^56, lo x < 2^56; no int128 (Cortex-M3). */
-static int64_t mul_q30(int64_t b, int64_t x)
-{
-    const int64_t hi = b >> 15, lo = b & 0x7FFF;
-    const int64_t t = hi * x + fix_rshift_round_s64(lo * x, 15);   /* Q(30 - 15) scaled */
-    return fix_rshift_round_s64(t, 15);
-}
-
 void comp_config_default(comp_config_t *c)
 {
     c->h0_um_per_n = 0;
@@ -88,7 +79,7 @@ void comp_step(comp_t *c, const q16_t wrench_xy[2], q16_t offset[2], fix_sat_t *
     /* this tick's normal force, then the ZOH-exact filter update */
     c->f_n = q16_smac2(k->normal[0], wrench_xy[0], k->normal[1], wrench_xy[1], sat);
     const int64_t f = (int64_t)c->f_n * ((int64_t)1 << (G_FRAC - Q16_FRAC_BITS));
-    c->g += mul_q30(c->one_minus_a, f - c->g);
+    c->g += fix_mul_q30_s64(c->one_minus_a, f - c->g);
 
     if (!c->contact && c->f_n > k->force_on) {
         c->contact = 1;

@@ -343,3 +343,10 @@ fix_err_t fix_exp_neg_ratio_q30(int64_t num, int64_t den, int64_t *out)
     *out = sum;
     return FIX_OK;
 }
+
+int64_t fix_mul_q30_s64(int64_t b, int64_t x)
+{
+    const int64_t hi = b >> 15, lo = b & 0x7FFF;
+    const int64_t t = hi * x + fix_rshift_round_s64(lo * x, 15);   /* Q(30 - 15) scaled */
+    return fix_rshift_round_s64(t, 15);
+}

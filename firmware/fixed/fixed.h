@@ -93,6 +93,11 @@ uint32_t fix_isqrt_u64(uint64_t x);
  * x < 1/16, growing about 2x per squaring (tested: <= 2^(k+1) LSB). */
 fix_err_t fix_exp_neg_ratio_q30(int64_t num, int64_t den, int64_t *out);
 
+/* round(b x / 2^30) for 0 <= b <= 2^30 (a Q30 coefficient such as 1 - exp(-P/T))
+ * and |x| <= 2^41, in two partial products < 2^56 (no int128 on a Cortex-M3):
+ * the update of an exact-ZOH first-order filter, g += (1 - a)(x - g). */
+int64_t fix_mul_q30_s64(int64_t b, int64_t x);
+
 /* Trigonometry (fixed/fixed_trig.c). Angles in radians, any q16 value.
  * Max error is documented there and tested (LSB = 2^-16). */
 q16_t q16_sin(q16_t rad);

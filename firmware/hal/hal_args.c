@@ -4,6 +4,8 @@
  */
 #include "hal/hal_args.h"
 
+#include "harmonic/harmonic.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -22,7 +24,8 @@
 static const char *const k_flags =
     "--lcm-url --clock --rate-hz --waypoints --path --elbow --wall-normal --h0 "
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
-    "--track-err-max --status-hz --help";
+    "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
+    "--link-radius --field-cells --field-k --relax-budget --admittance --speed --field-hz --help";
 
 void hal_args_usage(FILE *f)
 {
@@ -48,9 +51,24 @@ void hal_args_usage(FILE *f)
         "  --state-timeout-ms N     watchdog, integer ms in [1, 10000], >= one period (default 20)\n"
         "  --track-err-max RAD      tracking error limit, rad, in (0, 3.14] (default 0.35)\n"
         "  --status-hz N            CONTROLLER_STATUS rate, integer in [1, 1000] (default 50)\n"
+        "Field mode (harmonic velocity control; instead of --waypoints / --path):\n"
+        "  --goal 'q1,q3;...'       1..4 joint-space goals, rad (q1 in [-pi, pi], q3 in [-2.8, 2.8])\n"
+        "  --goal-ws x,y            or one workspace goal, m (both elbow branches reach it)\n"
+        "  --goal-radius R          goal region: rad for --goal (default 0.1), m for --goal-ws\n"
+        "                           (default 0.05); in (0, 1]\n"
+        "  --field-start q1,q3      start configuration, rad: the Neumann source (required)\n"
+        "  --obstacles 'x0,y0,x1,y1;...'  0..16 workspace boxes the map knows, m (|x|, |y| <= 5)\n"
+        "  --link-radius r1,r2      link half thickness in the map, m, in [0, 0.2] (default 0.03,0.03)\n"
+        "  --field-cells N          grid N x N over (theta1, theta3), integer in [8, %d] (default 64)\n"
+        "  --field-k K              blend weight of the Dirichlet field, in [0, 1] (default 0.98)\n"
+        "  --relax-budget N         relaxation cell visits per tick, integer in [0, 10000000] (default 4096)\n"
+        "  --admittance a11,a12,a22 accommodation A, rad/(s*N*m), symmetric positive semidefinite,\n"
+        "                           entries in [-100, 100] (default 0.05,0,0.05)\n"
+        "  --speed V                streamline speed, rad/s, in (0, 5] (default 0.5)\n"
+        "  --field-hz N             HARMONIC_FIELD rate, integer in [1, 50] (default 2)\n"
         "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
         "Exit status 2 on a bad command line (nothing is published).\n",
-        TRAJ_MAX_WAYPOINTS, WP_T_MAX, TRAJ_MAX_WAYPOINTS);
+        TRAJ_MAX_WAYPOINTS, WP_T_MAX, TRAJ_MAX_WAYPOINTS, HARMONIC_MAX_DIM);
 }
 
 static void seterr(char *err, size_t n, const char *fmt, ...)
@@ -130,6 +148,79 @@ static int parse_pair(const char *s, double lo, int lo_open, double hi, double o
         }
         out[i] = v[i];
     }
+    return 1;
+}
+
+/* "a,b,...;a,b,...;..." : 1..max_items (0 allowed if min_items = 0) items of exactly `per`
+ * numbers each, every |number| <= lim. */
+static int parse_list(const char *s, int per, int min_items, int max_items, double lim, double *out,
+                      int *n_items, char *why, size_t n)
+{
+    char buf[2048];
+    if (strlen(s) >= sizeof buf) {
+        seterr(why, n, "too long");
+        return 0;
+    }
+    strcpy(buf, s);
+    int k = 0;
+    char *item = buf;
+    if (strspn(buf, " \t") == strlen(buf)) {
+        *n_items = 0;
+        if (min_items > 0) {
+            seterr(why, n, "empty");
+            return 0;
+        }
+        return 1;
+    }
+    for (;;) {
+        char *semi = strchr(item, ';');
+        if (semi != NULL) {
+            *semi = '\0';
+        }
+        if (semi == NULL && k > 0 && strspn(item, " \t") == strlen(item)) {
+            break;
+        }
+        if (k == max_items) {
+            seterr(why, n, "more than %d items", max_items);
+            return 0;
+        }
+        int nf = 0;
+        char *p = item;
+        for (;;) {
+            char *c = strchr(p, ',');
+            if (c != NULL) {
+                *c = '\0';
+            }
+            double v;
+            if (nf == per || !parse_double(p, &v)) {
+                seterr(why, n, "item %d is not %d numbers", k + 1, per);
+                return 0;
+            }
+            if (v < -lim || v > lim) {
+                seterr(why, n, "item %d: %g is beyond +-%g", k + 1, v, lim);
+                return 0;
+            }
+            out[k * per + nf++] = v;
+            if (c == NULL) {
+                break;
+            }
+            p = c + 1;
+        }
+        if (nf != per) {
+            seterr(why, n, "item %d is not %d numbers", k + 1, per);
+            return 0;
+        }
+        k++;
+        if (semi == NULL) {
+            break;
+        }
+        item = semi + 1;
+    }
+    if (k < min_items) {
+        seterr(why, n, "fewer than %d items", min_items);
+        return 0;
+    }
+    *n_items = k;
     return 1;
 }
 
@@ -227,14 +318,27 @@ static void defaults(hal_args_t *a)
     a->h_time_constant = 0.05;
     a->contact_force[0] = 2.0;
     a->contact_force[1] = 0.5;
+    a->goal_radius = 0.1;
+    a->link_radius[0] = a->link_radius[1] = 0.03;
+    a->field_cells = 64;
+    a->field_k = 0.98;
+    a->relax_budget = 4096;
+    a->admittance[0] = 0.05;
+    a->admittance[1] = 0.0;
+    a->admittance[2] = 0.05;
+    a->speed = 0.5;
+    a->field_hz = 2;
 }
 
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
-       F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_N };
+       F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
+       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_ADM, F_SPEED, F_FIELD_HZ, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
-    "--h0", "--h-time-constant", "--contact-force"
+    "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
+    "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
+    "--admittance", "--speed", "--field-hz"
 };
 static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
@@ -252,7 +356,20 @@ static const char *const k_allowed[F_N] = {
     "two numbers nx,ny forming a unit vector (|n| within 1e-3 of 1)",
     "a number of m/N in [0, 0.03]",
     "a number of seconds in [0.0005, 10]",
-    "two numbers on,off in N with 0 <= off < on <= 1000"
+    "two numbers on,off in N with 0 <= off < on <= 1000",
+    "1..4 joint goals q1,q3 separated by ';' (rad; q1 in [-pi, pi], q3 in [-2.8, 2.8])",
+    "one workspace point x,y in m, |x|, |y| <= 2",
+    "a number in (0, 1] (rad for --goal, m for --goal-ws)",
+    "two numbers q1,q3 in rad, q1 in [-pi, pi], q3 in [-2.8, 2.8]",
+    "0..16 boxes x0,y0,x1,y1 separated by ';' (m, |coordinate| <= 5, x0 < x1, y0 < y1)",
+    "two numbers r1,r2 in [0, 0.2] m",
+    "an integer grid side in [8, HARMONIC_MAX_DIM of this build]",
+    "a number in [0, 1]",
+    "an integer number of cell visits per tick in [0, 10000000]",
+    "three numbers a11,a12,a22 in [-100, 100] rad/(s*N*m) forming a symmetric positive "
+    "semidefinite matrix (a11, a22 >= 0, a11*a22 >= a12^2)",
+    "a number of rad/s in (0, 5]",
+    "an integer in [1, 50] Hz"
 };
 
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
@@ -368,6 +485,72 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         case F_STATUS:
             ok = parse_int(val, 1, 1000, &a->status_hz);
             break;
+        case F_GOAL:
+            ok = parse_list(val, 2, 1, HAL_MAX_GOALS, 2.8, &a->goal[0][0], &a->n_goals, why,
+                            sizeof why);
+            for (int g = 0; ok && g < a->n_goals; g++) {
+                if (fabs(a->goal[g][0]) > Q1_LIM) {
+                    seterr(why, sizeof why, "goal %d: q1 = %g outside [-pi, pi]", g + 1, a->goal[g][0]);
+                    ok = 0;
+                }
+            }
+            a->field_mode = 1;
+            break;
+        case F_GOAL_WS:
+            ok = parse_pair(val, -2.0, 0, 2.0, a->goal[0]);
+            a->n_goals = 1;
+            a->goal_ws = 1;
+            a->field_mode = 1;
+            break;
+        case F_GOAL_R:
+            ok = parse_double(val, &a->goal_radius) && a->goal_radius > 0.0 && a->goal_radius <= 1.0;
+            a->have_goal_radius = 1;
+            break;
+        case F_START:
+            ok = parse_pair(val, -Q1_LIM, 0, Q1_LIM, a->field_start) && fabs(a->field_start[1]) <= Q3_LIM;
+            break;
+        case F_OBST:
+            ok = parse_list(val, 4, 0, HAL_MAX_BOXES, 5.0, &a->obstacles[0][0], &a->n_obstacles, why,
+                            sizeof why);
+            for (int b = 0; ok && b < a->n_obstacles; b++) {
+                if (!(a->obstacles[b][0] < a->obstacles[b][2] && a->obstacles[b][1] < a->obstacles[b][3])) {
+                    seterr(why, sizeof why, "box %d: needs x0 < x1 and y0 < y1", b + 1);
+                    ok = 0;
+                }
+            }
+            break;
+        case F_LINK_R:
+            ok = parse_pair(val, 0.0, 0, 0.2, a->link_radius);
+            break;
+        case F_CELLS:
+            ok = parse_int(val, 8, HARMONIC_MAX_DIM, &a->field_cells);
+            if (!ok) {
+                seterr(why, sizeof why, "this build holds at most %d x %d cells", HARMONIC_MAX_DIM,
+                       HARMONIC_MAX_DIM);
+            }
+            break;
+        case F_K:
+            ok = parse_double(val, &a->field_k) && a->field_k >= 0.0 && a->field_k <= 1.0;
+            break;
+        case F_BUDGET:
+            ok = parse_int(val, 0, 10000000, &a->relax_budget);
+            break;
+        case F_ADM: {
+            int n3 = 0;
+            ok = parse_list(val, 3, 1, 1, 100.0, a->admittance, &n3, why, sizeof why);
+            if (ok && (a->admittance[0] < 0.0 || a->admittance[2] < 0.0 ||
+                       a->admittance[0] * a->admittance[2] < a->admittance[1] * a->admittance[1])) {
+                seterr(why, sizeof why, "not positive semidefinite");
+                ok = 0;
+            }
+            break;
+        }
+        case F_SPEED:
+            ok = parse_double(val, &a->speed) && a->speed > 0.0 && a->speed <= 5.0;
+            break;
+        case F_FIELD_HZ:
+            ok = parse_int(val, 1, 50, &a->field_hz);
+            break;
         default:
             ok = 0;
             break;
@@ -382,6 +565,33 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             }
             return HAL_ARGS_BAD;
         }
+    }
+    if (seen[F_GOAL] && seen[F_GOAL_WS]) {
+        seterr(err, errlen, "--goal and --goal-ws both given; give one (joint goals or a workspace goal)");
+        return HAL_ARGS_BAD;
+    }
+    if (a->field_mode && (seen[F_WP] || seen[F_PATH])) {
+        seterr(err, errlen, "%s and %s both given; give one (field mode, or a trajectory)",
+               seen[F_GOAL] ? "--goal" : "--goal-ws", seen[F_WP] ? "--waypoints" : "--path");
+        return HAL_ARGS_BAD;
+    }
+    if (a->field_mode && !seen[F_START]) {
+        seterr(err, errlen, "field mode needs --field-start: %s", k_allowed[F_START]);
+        return HAL_ARGS_BAD;
+    }
+    if (!a->field_mode) {
+        static const int field_only[] = { F_GOAL_R, F_START, F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET,
+                                          F_ADM, F_SPEED, F_FIELD_HZ };
+        for (size_t k = 0; k < sizeof field_only / sizeof field_only[0]; k++) {
+            if (seen[field_only[k]]) {
+                seterr(err, errlen, "%s applies to the field mode only: give --goal or --goal-ws, or "
+                       "drop it", k_names[field_only[k]]);
+                return HAL_ARGS_BAD;
+            }
+        }
+    }
+    if (a->goal_ws && !a->have_goal_radius) {
+        a->goal_radius = 0.05;
     }
     if (seen[F_WP] && seen[F_PATH]) {
         seterr(err, errlen, "--waypoints and --path both given; give one (joint waypoints or an "
@@ -398,9 +608,9 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             }
         }
     }
-    if (!seen[F_WP] && !seen[F_PATH]) {
-        seterr(err, errlen, "--waypoints or --path is required: %s; or %s", k_allowed[F_WP],
-               k_allowed[F_PATH]);
+    if (!seen[F_WP] && !seen[F_PATH] && !a->field_mode) {
+        seterr(err, errlen, "--waypoints, --path or --goal is required: %s; or %s; or %s", k_allowed[F_WP],
+               k_allowed[F_PATH], k_allowed[F_GOAL]);
         return HAL_ARGS_BAD;
     }
     if ((int64_t)a->state_timeout_ms * 1000 < 1000000 / a->rate_hz) {

@@ -13,6 +13,8 @@
 #include "arm/traj.h"
 
 #define HAL_URL_MAX 256
+#define HAL_MAX_GOALS 4
+#define HAL_MAX_BOXES 16
 #define HAL_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 
 typedef struct {
@@ -36,6 +38,23 @@ typedef struct {
     double  h0;                       /* m/N: H0 (default 0) */
     double  h_time_constant;          /* s: T (default 0.05) */
     double  contact_force[2];         /* N: on, off thresholds (default 2, 0.5) */
+    /* Field mode (harmonic velocity control): --goal or --goal-ws instead of --waypoints */
+    int     field_mode;               /* 1 when --goal or --goal-ws is given */
+    int     goal_ws;                  /* 1: --goal-ws x,y (m); 0: --goal q1,q3;... (rad) */
+    int     n_goals;                  /* 1..HAL_MAX_GOALS */
+    double  goal[HAL_MAX_GOALS][2];   /* rad or m */
+    double  goal_radius;              /* rad (joint goals) or m (--goal-ws); default 0.1 / 0.05 */
+    int     have_goal_radius;
+    double  field_start[2];           /* rad: start configuration (the Neumann source) */
+    int     n_obstacles;
+    double  obstacles[HAL_MAX_BOXES][4]; /* m: x0,y0,x1,y1 workspace boxes of the map */
+    double  link_radius[2];           /* m: link half thickness used by the map (default 0.03) */
+    int32_t field_cells;              /* grid side (default 64) */
+    double  field_k;                  /* blend weight of phi_D (default 0.98) */
+    int32_t relax_budget;             /* cell visits per tick (default 4096) */
+    double  admittance[3];            /* A11, A12, A22 in rad/(s N m) (default 0.05, 0, 0.05) */
+    double  speed;                    /* rad/s (default 0.5) */
+    int32_t field_hz;                 /* HARMONIC_FIELD rate, Hz (default 2) */
 } hal_args_t;
 
 typedef enum { HAL_ARGS_OK = 0, HAL_ARGS_HELP = 1, HAL_ARGS_BAD = 2 } hal_args_rc_t;

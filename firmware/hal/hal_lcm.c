@@ -10,7 +10,7 @@
 #include <string.h>
 #include <sys/select.h>
 
-static const char *const k_pub_channels[HAL_PUB_N] = { HAL_CH_COMMAND, HAL_CH_STATUS };
+static const char *const k_pub_channels[HAL_PUB_N] = { HAL_CH_COMMAND, HAL_CH_STATUS, HAL_CH_FIELD };
 
 fix_err_t hal_q16_from_double(double x, q16_t *out)
 {
@@ -34,13 +34,13 @@ void hal_state_to_input(const hc_arm_state_t *s, loop_input_t *in)
     in->seq = s->seq;
     in->utime = s->utime;
     in->conv_err = FIX_OK;
-    const double *src[10] = { &s->theta[0], &s->theta[1], &s->theta_dot[0], &s->theta_dot[1],
+    const double *src[12] = { &s->theta[0], &s->theta[1], &s->theta_dot[0], &s->theta_dot[1],
                               &s->wrench[0], &s->wrench[1], &s->wrench[2], &s->wrench[3],
-                              &s->wrench[4], &s->wrench[5] };
-    q16_t *dst[10] = { &in->theta[0], &in->theta[1], &in->theta_dot[0], &in->theta_dot[1],
+                              &s->wrench[4], &s->wrench[5], &s->tau_ext[0], &s->tau_ext[1] };
+    q16_t *dst[12] = { &in->theta[0], &in->theta[1], &in->theta_dot[0], &in->theta_dot[1],
                        &in->wrench[0], &in->wrench[1], &in->wrench[2], &in->wrench[3],
-                       &in->wrench[4], &in->wrench[5] };
-    for (int k = 0; k < 10; k++) {
+                       &in->wrench[4], &in->wrench[5], &in->tau_ext[0], &in->tau_ext[1] };
+    for (int k = 0; k < 12; k++) {
         fix_err_t e = hal_q16_from_double(*src[k], dst[k]);
         if (e != FIX_OK && in->conv_err == FIX_OK) {
             in->conv_err = e;
@@ -154,6 +154,16 @@ int hal_lcm_publish_command(hal_lcm_t *h, const hc_arm_command_t *c)
 {
     h->published[HAL_PUB_COMMAND]++;
     int rc = hc_arm_command_t_publish(h->lcm, HAL_CH_COMMAND, c);
+    if (rc != 0) {
+        h->publish_errors++;
+    }
+    return rc;
+}
+
+int hal_lcm_publish_field(hal_lcm_t *h, const hc_harmonic_field_t *m)
+{
+    h->published[HAL_PUB_FIELD]++;
+    int rc = hc_harmonic_field_t_publish(h->lcm, HAL_CH_FIELD, m);
     if (rc != 0) {
         h->publish_errors++;
     }

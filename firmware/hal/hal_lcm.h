@@ -14,13 +14,15 @@
 #include "hc_arm_command_t.h"
 #include "hc_arm_state_t.h"
 #include "hc_controller_status_t.h"
+#include "hc_harmonic_field_t.h"
 #include "loop/loop.h"
 
 #define HAL_CH_STATE   "ARM_STATE"
 #define HAL_CH_COMMAND "ARM_COMMAND"
 #define HAL_CH_STATUS  "CONTROLLER_STATUS"
+#define HAL_CH_FIELD   "HARMONIC_FIELD"
 
-enum { HAL_PUB_COMMAND = 0, HAL_PUB_STATUS = 1, HAL_PUB_N = 2 };
+enum { HAL_PUB_COMMAND = 0, HAL_PUB_STATUS = 1, HAL_PUB_FIELD = 2, HAL_PUB_N = 3 };
 
 typedef struct {
     lcm_t *lcm;
@@ -49,6 +51,7 @@ int hal_lcm_take_state(hal_lcm_t *h, hc_arm_state_t *s);
 int hal_lcm_publish_command(hal_lcm_t *h, const hc_arm_command_t *c);
 /* Fills the publish-counter arrays of *st (counting this message itself) and publishes. */
 int hal_lcm_publish_status(hal_lcm_t *h, hc_controller_status_t *st);
+int hal_lcm_publish_field(hal_lcm_t *h, const hc_harmonic_field_t *m);
 
 /* Wire -> loop input: q16_from_f64_bits on every field; the first failure sets
  * conv_err and conv_field. present = 1, wait_tick = 0. */

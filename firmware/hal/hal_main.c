@@ -60,9 +60,15 @@ typedef struct {
     int64_t sum_tick_ns;
     int64_t next_status_ns, status_period_ns;
     loop_mode_t prev_mode;
+    int64_t next_field_ns, field_period_ns, field_seq;
 } fw_t;
 
 static fw_t g_fw;   /* one instance, static storage */
+static harmonic_t g_field;   /* field mode: the harmonic field (1.3 MB at 256 x 256) */
+/* HARMONIC_FIELD message buffers */
+static int8_t g_cells[HARMONIC_MAX_CELLS];
+static float g_phi[HARMONIC_MAX_CELLS];
+static int32_t g_learned[HNAV_MAX_LEARNED];
 
 static int32_t ns_to_us32(int64_t ns)
 {
@@ -133,6 +139,50 @@ static int build_path(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
     return 1;
 }
 
+/* Field mode: the map, goals and control parameters (SI -> q16 / Q1.30). */
+static int build_field(const hal_args_t *a, loop_config_t *cfg)
+{
+    hnav_config_t *n = &cfg->nav;
+    cfg->field_mode = 1;
+    cfg->field = &g_field;
+    n->rows = n->cols = a->field_cells;
+    n->cs.n_boxes = a->n_obstacles;
+    for (int b = 0; b < a->n_obstacles; b++) {
+        if (!to_q16(a->obstacles[b][0], &n->cs.boxes[b].x_min, "--obstacles") ||
+            !to_q16(a->obstacles[b][1], &n->cs.boxes[b].y_min, "--obstacles") ||
+            !to_q16(a->obstacles[b][2], &n->cs.boxes[b].x_max, "--obstacles") ||
+            !to_q16(a->obstacles[b][3], &n->cs.boxes[b].y_max, "--obstacles")) {
+            return 0;
+        }
+    }
+    for (int i = 0; i < 2; i++) {
+        if (!to_q16(a->link_radius[i], &n->cs.link_radius[i], "--link-radius") ||
+            !to_q16(a->field_start[i], &cfg->field_start[i], "--field-start")) {
+            return 0;
+        }
+    }
+    n->goal_ws = a->goal_ws;
+    n->n_goals = a->n_goals;
+    for (int g = 0; g < a->n_goals; g++) {
+        if (!to_q16(a->goal[g][0], &n->goal[g][0], a->goal_ws ? "--goal-ws" : "--goal") ||
+            !to_q16(a->goal[g][1], &n->goal[g][1], a->goal_ws ? "--goal-ws" : "--goal")) {
+            return 0;
+        }
+    }
+    if (!to_q16(a->goal_radius, &n->goal_radius, "--goal-radius") ||
+        !to_q16(a->speed, &n->speed, "--speed")) {
+        return 0;
+    }
+    n->k = (hq30_t)(a->field_k * (double)HQ30_ONE + 0.5);
+    n->tick_budget = a->relax_budget;
+    for (int i = 0; i < 3; i++) {
+        if (!to_q16(a->admittance[i], &cfg->accommodation.a[i], "--admittance")) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
 {
     loop_config_default(cfg);
@@ -149,6 +199,11 @@ static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
         return 0;
     }
     cfg->comp.period_us = cfg->period_us;
+    if (a->field_mode) {
+        traj->n = 0;
+        traj->total = 0;
+        return build_field(a, cfg);
+    }
     if (a->n_path > 0) {
         return build_path(a, cfg, traj);
     }
@@ -262,12 +317,82 @@ static void publish_status(fw_t *fw, int is_final)
     st.compensator_offset = hal_q16_to_double(l->comp.delta);
     st.contact_entries = (int32_t)(l->comp.entries > INT32_MAX ? INT32_MAX : l->comp.entries);
     st.contact_exits = (int32_t)(l->comp.exits > INT32_MAX ? INT32_MAX : l->comp.exits);
+    st.field_mode = (int8_t)l->cfg.field_mode;
+    if (l->cfg.field_mode) {
+        st.field_status = (int8_t)l->field_status;
+        st.phi = (double)l->phi / (double)HQ30_ONE;
+        for (int i = 0; i < ARM_DOF; i++) {
+            st.v_psi[i] = hal_q16_to_double(l->v_psi[i]);
+            st.v_phi[i] = hal_q16_to_double(l->v_phi[i]);
+            st.v_cmd[i] = hal_q16_to_double(l->v_cmd[i]);
+            st.f_ext[i] = hal_q16_to_double(l->f_ext[i]);
+        }
+        st.contact = (int8_t)l->contact;
+        st.contacts = (int32_t)(l->contacts > INT32_MAX ? INT32_MAX : l->contacts);
+        st.equipotential_ticks = l->equipotential_ticks;
+        st.singular_ticks = l->singular_ticks;
+        st.learned_cells = l->nav.n_learned;
+        st.field_residual = (double)l->nav.h->residual / (double)HQ30_ONE;
+        st.relax_work_max = (int32_t)(l->nav.tick_work_max > INT32_MAX ? INT32_MAX : l->nav.tick_work_max);
+        st.relax_budget = (int32_t)l->cfg.nav.tick_budget;
+    }
     st.is_final = (int8_t)is_final;
     hal_lcm_publish_status(&fw->io, &st);
 }
 
+/* HARMONIC_FIELD: the grid, cell types (learned and no-path cells marked), phi. */
+static void publish_field(fw_t *fw, int is_final)
+{
+    const loop_t *l = &fw->loop;
+    const harmonic_t *h = l->nav.h;
+    if (!l->cfg.field_mode || h == NULL) {
+        return;
+    }
+    hc_harmonic_field_t m;
+    memset(&m, 0, sizeof m);
+    m.utime = l->t_us;
+    m.seq = fw->field_seq++;
+    m.rows = h->rows;
+    m.cols = h->cols;
+    for (int a = 0; a < 2; a++) {
+        m.theta_lo[a] = hal_q16_to_double(l->cfg.nav.cs.lo[a]);
+        m.theta_hi[a] = hal_q16_to_double(l->cfg.nav.cs.hi[a]);
+        m.start[a] = hal_q16_to_double(l->cfg.field_start[a]);
+        m.theta[a] = hal_q16_to_double(l->theta[a]);
+    }
+    m.k = (double)h->k / (double)HQ30_ONE;
+    m.residual = (double)h->residual / (double)HQ30_ONE;
+    m.converged = (int8_t)h->converged;
+    m.sweeps = h->sweeps;
+    m.vcycles = h->vcycles;
+    m.work = h->work;
+    m.n_cells = h->rows * h->cols;
+    for (int32_t i = 0; i < m.n_cells; i++) {
+        const int t = h->cell[i] & 3;
+        g_cells[i] = (int8_t)(t == HARMONIC_FREE && harmonic_cell_no_path(h, i) ? 4 : t);
+        g_phi[i] = (float)((double)harmonic_cell_phi(h, i) / (double)HQ30_ONE);
+    }
+    for (int32_t k = 0; k < l->nav.n_learned; k++) {
+        g_learned[k] = (int32_t)l->nav.learned[k];
+        g_cells[l->nav.learned[k]] = 3;
+    }
+    m.cell = g_cells;
+    m.phi = g_phi;
+    m.n_learned = l->nav.n_learned;
+    m.learned = g_learned;
+    m.is_final = (int8_t)is_final;
+    hal_lcm_publish_field(&fw->io, &m);
+}
+
 static void status_if_due(fw_t *fw, int64_t now)
 {
+    if (fw->loop.cfg.field_mode && now >= fw->next_field_ns) {
+        publish_field(fw, 0);
+        fw->next_field_ns += fw->field_period_ns;
+        if (fw->next_field_ns <= now) {
+            fw->next_field_ns = now + fw->field_period_ns;
+        }
+    }
     if (now < fw->next_status_ns) {
         return;
     }
@@ -438,11 +563,32 @@ int main(int argc, char **argv)
                     "ranges and without crossing theta1 = +-pi, with --elbow %d, at every one of "
                     "%d samples (build/bin/hbound --path ... shows where it leaves the workspace); "
                     "or check gains and timeout\n", (int)cfg.elbow, LOOP_BOUND_SAMPLES);
+        } else if (cfg.field_mode) {
+            fprintf(stderr, "firmware: the field-mode configuration was refused: %s\n",
+                    fw->loop.detail[0] != '\0' ? fw->loop.detail : "check gains and timeout");
         } else {
             fprintf(stderr, "firmware: the configuration was refused by loop_init (check waypoints "
                     "against the joint ranges, gains and timeout)\n");
         }
         return 2;
+    }
+    if (cfg.field_mode) {
+        const hnav_t *n = &fw->loop.nav;
+        fprintf(stderr, "firmware: field mode: %d x %d cells over theta1, theta3 in [-pi, pi), "
+                "%d known box(es), %d obstacle cells, %d goal cells, k = %.4g; start (%.4g, %.4g) "
+                "rad: relaxed to residual %.3g in %lld cell visits (%s), %lld V-cycles; %s; "
+                "%lld cell visits per tick; speed %.4g rad/s, A = [%.4g %.4g; %.4g %.4g] rad/(s N m)\n",
+                (int)n->h->rows, (int)n->h->cols, (int)cfg.nav.cs.n_boxes, (int)n->obstacle_cells,
+                (int)n->goal_cells, (double)cfg.nav.k / (double)HQ30_ONE,
+                hal_q16_to_double(cfg.field_start[0]), hal_q16_to_double(cfg.field_start[1]),
+                (double)n->h->residual / (double)HQ30_ONE, (long long)n->start_work,
+                n->start_converged ? "converged" : "NOT converged: budget spent",
+                (long long)n->h->vcycles,
+                harmonic_cell_no_path(n->h, n->start_cell) ? "the start has NO PATH to a goal"
+                                                           : "the start has a path to a goal",
+                (long long)cfg.nav.tick_budget, hal_q16_to_double(cfg.nav.speed),
+                hal_q16_to_double(cfg.accommodation.a[0]), hal_q16_to_double(cfg.accommodation.a[1]),
+                hal_q16_to_double(cfg.accommodation.a[1]), hal_q16_to_double(cfg.accommodation.a[2]));
     }
     if (cfg.path_mode) {
         const loop_t *l = &fw->loop;
@@ -475,6 +621,8 @@ int main(int argc, char **argv)
     fw->status_period_ns = HAL_NS_PER_S / fw->args.status_hz;
     fw->start_ns = hal_now_ns();
     fw->next_status_ns = fw->start_ns + fw->status_period_ns;
+    fw->field_period_ns = HAL_NS_PER_S / fw->args.field_hz;
+    fw->next_field_ns = fw->start_ns;
     fw->prev_mode = LOOP_MODE_IDLE;
     fw->answered_seq = -1;
 
@@ -496,6 +644,7 @@ int main(int argc, char **argv)
     }
 
     hal_lcm_drain(&fw->io);
+    publish_field(fw, 1);
     publish_status(fw, 1);
     const loop_t *l = &fw->loop;
     fprintf(stderr, "firmware: exit: mode %s, %lld ticks (%lld wait), states %lld accepted %lld "

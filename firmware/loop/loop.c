@@ -45,15 +45,11 @@
 #include "loop/loop.h"
 
 #include "admittance/cart_ref.h"
+#include "loop/loop_internal.h"
 
 /* ---- tiny formatter into a fixed buffer (always NUL-terminated) -------- */
 
-typedef struct {
-    char  *buf;
-    size_t len, cap;   /* cap includes the terminating NUL */
-} fmt_t;
-
-static void fmt_begin(fmt_t *f, char *buf, size_t cap)
+void fmt_begin(fmt_t *f, char *buf, size_t cap)
 {
     f->buf = buf;
     f->cap = cap;
@@ -61,7 +57,7 @@ static void fmt_begin(fmt_t *f, char *buf, size_t cap)
     buf[0] = '\0';
 }
 
-static void fmt_str(fmt_t *f, const char *s)
+void fmt_str(fmt_t *f, const char *s)
 {
     while (*s != '\0' && f->len + 1 < f->cap) {
         f->buf[f->len++] = *s++;
@@ -69,7 +65,7 @@ static void fmt_str(fmt_t *f, const char *s)
     f->buf[f->len] = '\0';
 }
 
-static void fmt_u64(fmt_t *f, uint64_t v)
+void fmt_u64(fmt_t *f, uint64_t v)
 {
     char tmp[21];
     int n = 0;
@@ -86,7 +82,7 @@ static void fmt_u64(fmt_t *f, uint64_t v)
     fmt_str(f, out);
 }
 
-static void fmt_i64(fmt_t *f, int64_t v)
+void fmt_i64(fmt_t *f, int64_t v)
 {
     if (v < 0) {
         fmt_str(f, "-");
@@ -97,7 +93,7 @@ static void fmt_i64(fmt_t *f, int64_t v)
 }
 
 /* q16 as a decimal with 3 digits after the point, rounded to nearest. */
-static void fmt_q16(fmt_t *f, q16_t x)
+void fmt_q16(fmt_t *f, q16_t x)
 {
     int64_t a = x;
     if (a < 0) {
@@ -118,7 +114,7 @@ static void fmt_q16(fmt_t *f, q16_t x)
 }
 
 /* microseconds as milliseconds, "21 ms" or "20.5 ms" (trailing zeros dropped). */
-static void fmt_ms(fmt_t *f, int64_t us)
+void fmt_ms(fmt_t *f, int64_t us)
 {
     if (us < 0) {
         fmt_str(f, "-");
@@ -167,9 +163,10 @@ const char *loop_stop_name(loop_stop_t r)
 }
 
 /* Names of the loop_input_t fields by conv_field number (1-based). */
-static const char *const field_name[11] = {
+static const char *const field_name[13] = {
     "a field", "theta[0]", "theta[1]", "theta_dot[0]", "theta_dot[1]",
-    "wrench[0]", "wrench[1]", "wrench[2]", "wrench[3]", "wrench[4]", "wrench[5]"
+    "wrench[0]", "wrench[1]", "wrench[2]", "wrench[3]", "wrench[4]", "wrench[5]",
+    "tau_ext[0]", "tau_ext[1]"
 };
 
 /* ---- configuration --------------------------------------------------------- */
@@ -195,6 +192,21 @@ void loop_config_default(loop_config_t *cfg)
     cfg->elbow = 1;
     comp_config_default(&cfg->comp);
     cfg->comp.period_us = cfg->period_us;
+    cfg->field_mode = 0;
+    cfg->field = NULL;
+    hnav_config_default(&cfg->nav);
+    cfg->field_start[0] = 0;
+    cfg->field_start[1] = Q16_RATIO(12, 10);
+    cfg->accommodation.a[0] = Q16_RATIO(5, 100);   /* rad/(s N m) */
+    cfg->accommodation.a[1] = 0;
+    cfg->accommodation.a[2] = Q16_RATIO(5, 100);
+    cfg->tau_filter_us = 20000;
+    cfg->contact_on = Q16_INT(2);
+    cfg->contact_off = Q16_INT(1);
+    cfg->release_us = 150000;
+    cfg->learn_us = 200000;
+    cfg->leash = Q16_RATIO(5, 100);
+    cfg->accel_max = Q16_INT(2);
 }
 
 static int config_ok(const loop_config_t *c)
@@ -291,8 +303,18 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
     if (l == NULL || cfg == NULL || !config_ok(cfg)) {
         return FIX_EDOMAIN;
     }
+    if (cfg->path_mode && cfg->field_mode) {
+        return FIX_EDOMAIN;
+    }
     if (cfg->path_mode) {
         if (!path_ok(cfg, &path, &comp, &bound)) {
+            return FIX_EDOMAIN;
+        }
+    } else if (cfg->field_mode) {
+        comp_config_t cc;
+        comp_config_default(&cc);
+        cc.period_us = cfg->period_us;
+        if (cfg->field == NULL || comp_init(&comp, &cc) != FIX_OK) {
             return FIX_EDOMAIN;
         }
     } else {
@@ -332,6 +354,11 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
                                 &l->ref, &l->sat);
         l->x_path[0] = l->x_cmd[0] = cart.theta[0];
         l->x_path[1] = l->x_cmd[1] = cart.theta[1];
+    } else if (cfg->field_mode) {
+        if (field_init(l, cfg) != FIX_OK) {
+            l->stop_detail = l->detail;     /* why (loop_field.c wrote it) */
+            return FIX_EDOMAIN;
+        }
     } else {
         l->traj = checked;
         l->ref.theta[0] = traj->wp[0].theta[0];
@@ -347,7 +374,7 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
 
 /* Enters SAFE_STOP; returns 1 if this call made the transition (the caller
  * then writes the detail), 0 if the loop was already stopped. */
-static int stop_begin(loop_t *l, loop_stop_t reason, fmt_t *f)
+int stop_begin(loop_t *l, loop_stop_t reason, fmt_t *f)
 {
     if (l->mode == LOOP_MODE_SAFE_STOP) {
         return 0;
@@ -374,7 +401,7 @@ static int state_accept(loop_t *l, const loop_input_t *in)
     const loop_config_t *c = &l->cfg;
     if (in->conv_err != FIX_OK) {
         if (stop_begin(l, LOOP_STOP_STATE_INVALID, &f)) {
-            int k = (in->conv_field >= 1 && in->conv_field <= 10) ? in->conv_field : 0;
+            int k = (in->conv_field >= 1 && in->conv_field <= 12) ? in->conv_field : 0;
             fmt_str(&f, "ARM_STATE ");
             fmt_str(&f, field_name[k]);
             if (in->conv_err == FIX_ENAN) {
@@ -434,7 +461,6 @@ static q16_t clamp_count(q16_t x, q16_t lim, uint32_t *clamps)
     return x;
 }
 
-static int check_tracking(loop_t *l, int *near);
 
 /* Reference, tracking check and eq. (29) for TRACKING / AT_GOAL. */
 static void track(loop_t *l, q16_t tau[ARM_DOF])
@@ -459,7 +485,7 @@ static void track(loop_t *l, q16_t tau[ARM_DOF])
 
 /* Tracking check on l->ref against the newest state; 1 if within the limit
  * (near = the goal test), 0 after entering SAFE_STOP. */
-static int check_tracking(loop_t *l, int *near)
+int check_tracking(loop_t *l, int *near)
 {
     const loop_config_t *c = &l->cfg;
     *near = 1;
@@ -570,6 +596,7 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
                 l->theta[i] = in->theta[i];
                 l->theta_dot[i] = in->theta_dot[i];
                 l->wrench[i] = in->wrench[i];
+                l->tau_ext[i] = in->tau_ext[i];
             }
             l->last_seq = in->seq;
             l->last_state_t_us = now;
@@ -593,10 +620,19 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
     if (l->mode == LOOP_MODE_IDLE && fresh) {
         l->mode = LOOP_MODE_TRACKING;
         l->traj_t_us = 0;
+        if (c->field_mode) {
+            field_start(l);
+        }
     }
 
     q16_t tau[ARM_DOF] = { 0, 0 };
     switch (l->mode) {
+    case LOOP_MODE_NO_PATH:
+        if (!c->field_mode) {
+            break;
+        }
+        /* the field mode holds the arm where NO_PATH was found */
+        /* fall through */
     case LOOP_MODE_TRACKING:
     case LOOP_MODE_AT_GOAL:
     case LOOP_MODE_CONTACT:
@@ -604,7 +640,9 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
             tau[0] = l->tau[0];
             tau[1] = l->tau[1];
         } else {
-            if (c->path_mode) {
+            if (c->field_mode) {
+                field_tick(l, tau);
+            } else if (c->path_mode) {
                 track_path(l, tau);
             } else {
                 track(l, tau);
@@ -613,7 +651,6 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
         }
         break;
     case LOOP_MODE_IDLE:
-    case LOOP_MODE_NO_PATH:
     case LOOP_MODE_SAFE_STOP:
         break;
     }

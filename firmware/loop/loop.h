@@ -8,10 +8,12 @@
 #ifndef HC_LOOP_H
 #define HC_LOOP_H
 
+#include "admittance/accommodation.h"
 #include "admittance/compliance.h"
 #include "arm/arm.h"
 #include "arm/arm_bound.h"
 #include "arm/traj.h"
+#include "harmonic/harmonic_nav.h"
 
 typedef enum {
     LOOP_MODE_IDLE = 0, LOOP_MODE_TRACKING = 1, LOOP_MODE_CONTACT = 2,
@@ -42,6 +44,21 @@ typedef struct {
     traj_t   path;                  /* path mode: waypoints' theta[0..1] hold end point x, y (m) */
     int      elbow;                 /* path mode: IK branch, +1 (theta3 > 0) or -1 */
     comp_config_t comp;             /* the compensator (also active for H0 = 0: contact flag) */
+    /* Field mode (harmonic velocity control, Connolly & Grupen 1992 sections 5-8; the rules
+     * are listed in loop_field.c): the reference integrates V = V0 + A F, V0 the streamline
+     * velocity of the harmonic field or, on contact, the equipotential velocity of eq. 1. */
+    int      field_mode;            /* 1: field mode (traj not used, may be NULL) */
+    harmonic_t *field;              /* field mode: the field's storage (the caller's, static) */
+    hnav_config_t nav;              /* the field: grid, known obstacles, goals, k, budgets, speed */
+    q16_t    field_start[ARM_DOF];  /* rad: start configuration (the Neumann source) */
+    acc_matrix_t accommodation;     /* A, rad/(s N m): symmetric positive semidefinite */
+    int32_t  tau_filter_us;         /* us: time constant of the external-torque low-pass */
+    q16_t    contact_on;            /* N m: contact begins when |F| exceeds this ... */
+    q16_t    contact_off;           /* N m: ... and ends when |F| stays below this ... */
+    int32_t  release_us;            /* us: ... for this long (equipotential following kept) */
+    int32_t  learn_us;              /* us: contact this long in one cell -> learn a cell */
+    q16_t    leash;                 /* rad: |theta_d - theta| is kept within this per joint */
+    q16_t    accel_max;             /* rad/s^2: rate limit of the commanded velocity */
 } loop_config_t;
 
 /* Samples of the planned path for the eq. (39) infimum at loop_init. */
@@ -55,8 +72,9 @@ typedef struct {
     int64_t  seq;                   /* its sequence number */
     int64_t  utime;                 /* its time stamp, microseconds */
     fix_err_t conv_err;             /* wire conversion result */
-    int      conv_field;            /* with conv_err: which field failed, 1..10 =
-                                       theta[0..1], theta_dot[0..1], wrench[0..5]; 0 = not said */
+    int      conv_field;            /* with conv_err: which field failed, 1..12 =
+                                       theta[0..1], theta_dot[0..1], wrench[0..5],
+                                       11..12 = tau_ext[0..1]; 0 = not said */
     int      wait_tick;             /* lockstep only: 1 = watchdog tick while the HAL waits for the
                                        plant (present must be 0): the watchdog runs and controller
                                        time advances, the trajectory clock does not, the previous
@@ -64,6 +82,7 @@ typedef struct {
     q16_t    theta[ARM_DOF];        /* rad */
     q16_t    theta_dot[ARM_DOF];    /* rad/s */
     q16_t    wrench[6];             /* N, N*m: by the environment on the arm, world frame */
+    q16_t    tau_ext[ARM_DOF];      /* N*m: sensed external joint torques (whole-arm sensing) */
 } loop_input_t;
 
 typedef struct {
@@ -111,6 +130,28 @@ typedef struct {
     int      h0_ok;                 /* path mode: H0 < bound.inf_sigma_min_um */
     q16_t    sigma_now_um;          /* um/N: sigma_min(J Kp^-1 J^T) at the measured theta, last tick */
     q16_t    sigma_inf_um;          /* um/N: its infimum over the ticks so far (Q16_MAX before any) */
+    /* field mode (loop_field.c) */
+    hnav_t   nav;                   /* the field and what was built and learned */
+    acc_filter_t tau_filter;        /* external-torque low-pass */
+    q16_t    tau_ext[ARM_DOF];      /* N m: external torques of the last valid state */
+    q16_t    f_ext[ARM_DOF];        /* N m: F, filtered, last tick */
+    int64_t  theta_ref_q32[ARM_DOF];/* rad, Q32: the integrated reference (sub-LSB increments) */
+    q16_t    v_cmd[ARM_DOF];        /* rad/s: commanded velocity after the rate limit */
+    q16_t    v_psi[ARM_DOF];        /* rad/s: streamline velocity of the last tick */
+    q16_t    v_phi[ARM_DOF];        /* rad/s: equipotential velocity (0 out of contact) */
+    hq30_t   phi;                   /* Q1.30: potential at the measured configuration */
+    harmonic_status_t field_status; /* lookup status at the measured configuration */
+    int      contact;               /* 1 while following the equipotential */
+    int      eq_side;               /* the side of the last regular projection (+1/-1) */
+    int64_t  below_off_us;          /* us: how long |F| has been below contact_off */
+    int64_t  contact_us;            /* us: contact time in the current cell */
+    int32_t  contact_cell;          /* cell of the arm while in contact (-1 none) */
+    uint32_t contacts;              /* contact episodes (saturating) */
+    int64_t  equipotential_ticks;   /* ticks following the equipotential */
+    int64_t  singular_ticks;        /* of those, singular (the documented rule applied) */
+    int64_t  leash_ticks;           /* ticks where the leash held the reference back */
+    int64_t  field_lost_ticks;      /* ticks without a field lookup (arm in an obstacle cell) */
+    int64_t  relax_work;            /* cell visits spent in the last tick */
 } loop_t;
 
 /* Validates cfg and traj (FIX_EDOMAIN on nonsense: period <= 0, min >= max, ...;

@@ -569,7 +569,7 @@ def _expectation(s, expect):
     stopped = f"the run ended in a safe stop ({reason}: {s.get('stop_detail')})"
     if expect == 'NO_SAFE_STOP':
         return not s.get('safe_stops'), stopped
-    if expect in ('AT_GOAL', 'CONTACT'):
+    if expect in ('AT_GOAL', 'NO_PATH', 'CONTACT'):
         return mode == expect, f'final mode {mode}' + (f' ({reason}: {s.get("stop_detail")})'
                                                        if mode == 'SAFE_STOP' else '')
     if expect.startswith('SAFE_STOP:'):

@@ -64,7 +64,7 @@ class Key:
 
     def __init__(self, name, kind, default, meaning, maps_to, unit='', lo=None, hi=None,
                  lo_open=False, hi_open=False, choices=None, lo3=None, hi3=None, preset=False,
-                 pair_names=None):
+                 pair_names=None, per=None, max_items=None, item_names=None):
         self.name, self.kind, self.default = name, kind, default
         self.preset = preset            # default None = the value of the `plant` preset (the sim's)
         self.pair_names = pair_names
@@ -72,6 +72,7 @@ class Key:
         self.meaning, self.maps_to, self.unit = meaning, maps_to, unit
         self.lo, self.hi, self.lo_open, self.hi_open = lo, hi, lo_open, hi_open
         self.choices = choices
+        self.per, self.max_items, self.item_names = per, max_items, item_names   # kind 'list'
 
     # what a valid value looks like, for error messages and the doc
     def allowed(self):
@@ -98,6 +99,10 @@ class Key:
             return f"six numbers '{self.pair_names}', each in {rng}{u}"
         if self.kind == 'bits':
             return f"0 (exact) or an integer in {rng}{u}"
+        if self.kind == 'list':
+            n = f"exactly one item" if self.max_items == 1 else f"0 to {self.max_items} items"
+            return (f"{n} '{self.item_names}' separated by ';', each number in {rng}{u} "
+                    f"(empty: none)")
         if self.kind == 'text':
             return "any text on one line"
         if self.kind == 'waypoints':
@@ -133,6 +138,22 @@ class Key:
             return v
         if k == 'text':
             return t
+        if k == 'list':
+            segs = [x for x in t.split(';')]
+            if segs and segs[-1].strip() == '':
+                segs = segs[:-1]
+            if len(segs) > self.max_items:
+                raise ValueError
+            out = []
+            for seg in segs:
+                parts = seg.split(',')
+                if len(parts) != self.per:
+                    raise ValueError
+                item = [_num(x) for x in parts]
+                for x in item:
+                    self._check(x)
+                out.append(item)
+            return out
         if k == 'choice':
             if t not in self.choices:
                 raise ValueError
@@ -182,6 +203,8 @@ class Key:
             return 'preset' if self.preset else 'off'
         if self.kind in ('pair', 'vec6'):
             return ','.join(_fmt_num(x) for x in v)
+        if self.kind == 'list':
+            return ';'.join(','.join(_fmt_num(x) for x in item) for item in v)
         if self.kind == 'waypoints':
             return ';'.join(','.join(_fmt_num(x) for x in w) for w in v)
         if isinstance(v, float):
@@ -201,10 +224,11 @@ SCHEMA = [
         'tools/run only'),
     Key('expect', 'choice', 'NO_SAFE_STOP', 'the outcome the scenario expects; the run is OK only '
         'if the processes ran to the end cleanly AND it happened: NO_SAFE_STOP = no safe stop '
-        'at all; AT_GOAL, CONTACT = the final mode; '
+        'at all; AT_GOAL, NO_PATH, CONTACT = the final mode; '
         'CONTACT_STABLE / CONTACT_OSCILLATING = the contact judgement; SAFE_STOP:<reason> = a '
         'safe stop with that reason', 'tools/run only (verdict)',
-        choices=['NO_SAFE_STOP', 'AT_GOAL', 'CONTACT', 'CONTACT_STABLE', 'CONTACT_OSCILLATING',
+        choices=['NO_SAFE_STOP', 'AT_GOAL', 'NO_PATH', 'CONTACT', 'CONTACT_STABLE',
+                 'CONTACT_OSCILLATING',
                  'SAFE_STOP:STATE_TIMEOUT', 'SAFE_STOP:STATE_INVALID',
                  'SAFE_STOP:TRACKING_ERROR', 'SAFE_STOP:OPERATOR']),
     Key('clock', 'choice', 'realtime',
@@ -326,6 +350,37 @@ SCHEMA = [
     Key('judge_window', 'float', 1.0, 'contact stability is judged over the last this many '
         'seconds of the run (docs/scenarios.md, "Contact stability")', 'tools/run only',
         unit='s', lo=0.05, hi=600.0),
+    # --- harmonic velocity control (Connolly & Grupen 1992) ---
+    Key('goal', 'list', [], "joint-space goals of the harmonic field, each a box of half-width "
+        "goal_radius. Set (or goal_ws): the firmware drives the arm along the field from theta0 "
+        "(waypoints are not used)", 'firmware --goal', unit='rad', lo=-PI, hi=PI, per=2,
+        max_items=4, item_names='q1,q3'),
+    Key('goal_ws', 'list', [], 'instead of goal: one workspace goal point; every configuration '
+        'whose end point lies within goal_radius of it is a goal (both elbow branches)',
+        'firmware --goal-ws', unit='m', lo=-2.0, hi=2.0, per=2, max_items=1, item_names='x,y'),
+    Key('goal_radius', 'optfloat', None, "goal region size: rad for goal, m for goal_ws; 'off' = "
+        "the firmware's default (0.1 rad, 0.05 m)", 'firmware --goal-radius', lo=0.0, hi=1.0,
+        lo_open=True),
+    Key('obstacles', 'list', [], 'workspace boxes known to the firmware\'s map and present in '
+        'the sim', 'firmware --obstacles; sim --obstacles', unit='m', lo=-5.0, hi=5.0, per=4,
+        max_items=16, item_names='x0,y0,x1,y1'),
+    Key('k', 'float', 0.98, 'blend weight of the field: phi = k phi_D + (1 - k) phi_N (the paper '
+        'uses 0.98); 1 = repel far from obstacles, 0 = graze them', 'firmware --field-k',
+        lo=0.0, hi=1.0),
+    Key('field_cells', 'int', 64, 'the c-space grid is field_cells x field_cells over theta1, '
+        'theta3 in [-pi, pi) (the Cortex-M3 build holds 64)', 'firmware --field-cells',
+        unit='cells', lo=8, hi=256),
+    Key('relax_budget', 'int', 4096, 'relaxation work inside each tick (cell visits; 4096 = one '
+        'sweep of 64 x 64): the field keeps converging and learned cells propagate while the '
+        'arm moves', 'firmware --relax-budget', unit='cell visits', lo=0, hi=10000000),
+    Key('admittance', 'list', [[0.05, 0.0, 0.05]], 'the accommodation matrix A of V = V0 + A F '
+        '(symmetric positive semidefinite: A11, A12 = A21, A22)', 'firmware --admittance',
+        unit='rad/(s N m)', lo=-100.0, hi=100.0, per=3, max_items=1, item_names='a11,a12,a22'),
+    Key('speed', 'float', 0.5, 'joint-space speed along the streamline and the equipotential '
+        '(slowing within 0.3 rad of the goal)', 'firmware --speed', unit='rad/s', lo=0.0,
+        hi=5.0, lo_open=True),
+    Key('field_hz', 'int', 2, 'HARMONIC_FIELD publication rate (wall time)', 'firmware --field-hz',
+        unit='Hz', lo=1, hi=50),
     Key('resend_ms', 'float', 500.0, 'lockstep: the sim re-publishes a state not answered '
         'within this wall time', 'sim --resend-ms', unit='ms', lo=1.0, hi=60000.0),
     Key('give_up_s', 'float', 10.0, 'lockstep: the sim gives up (status ERROR, exit 4) after '
@@ -399,11 +454,28 @@ class Scenario:
         argv = [binary, '--lcm-url', url, '--clock', v['clock'], '--rate-hz', f('control_hz')]
         if v['wall_position'] is not None:
             argv += self.path_args()
+        elif self.field_mode():
+            argv += self.field_args()
         else:
             argv += ['--waypoints', f('waypoints')]
         return argv + ['--kp', f('kp'), '--kv', f('kv'),
                        '--tau-max', f('tau_max'), '--state-timeout-ms', self.state_timeout_arg(),
                        '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz')]
+
+    def field_mode(self):
+        return bool(self.values['goal'] or self.values['goal_ws'])
+
+    def field_args(self):
+        v, f = self.values, lambda key: KEYS[key].format(self.values[key])
+        argv = (['--goal', f('goal')] if v['goal'] else ['--goal-ws', f('goal_ws')])
+        if v['goal_radius'] is not None:
+            argv += ['--goal-radius', f('goal_radius')]
+        argv += ['--field-start', f('theta0')]
+        if v['obstacles']:
+            argv += ['--obstacles', f('obstacles')]
+        return argv + ['--field-k', f('k'), '--field-cells', f('field_cells'),
+                       '--relax-budget', f('relax_budget'), '--admittance', f('admittance'),
+                       '--speed', f('speed'), '--field-hz', f('field_hz')]
 
     def wall_normal(self):
         """Unit wall normal, from the wall towards the arm (the sim's wall is x = const)."""
@@ -574,6 +646,7 @@ def _cross_check(sc):
         errors.append(f"{o['contact_force']}: key 'contact_force': value "
                       f"'{KEYS['contact_force'].format(v['contact_force'])}' is not allowed; "
                       f"expected on > off")
+    errors += _check_field(sc)
     if v['wall_position'] is not None:
         errors += _check_wall_path(sc)
         period = 1.0 / v['control_hz']
@@ -592,6 +665,11 @@ def _cross_check(sc):
                                f"judge_window = {KEYS['judge_window'].format(v['judge_window'])} s "
                                f"of the run is not all after the slide")
         return errors
+    if sc.field_mode():
+        return errors
+    if v['expect'] == 'NO_PATH':
+        errors.append(f"{o['expect']}: key 'expect': value 'NO_PATH' is not allowed without the "
+                      f"harmonic field; expected another outcome (or set goal / goal_ws)")
     if v['expect'] in ('CONTACT_STABLE', 'CONTACT_OSCILLATING', 'CONTACT'):
         errors.append(f"{o['expect']}: key 'expect': value '{v['expect']}' is not allowed without "
                       f"a wall; expected NO_SAFE_STOP, AT_GOAL or SAFE_STOP:<reason> (or set wall_position)")
@@ -604,6 +682,38 @@ def _cross_check(sc):
     if total > v['duration']:
         sc.warnings.append(f"the waypoints take {_fmt_num(total)} s, longer than duration = "
                            f"{KEYS['duration'].format(v['duration'])} s")
+    return errors
+
+
+def _check_field(sc):
+    """The field keys among themselves and against the other modes."""
+    v, o, errors = sc.values, sc.origin, []
+    if v['goal'] and v['goal_ws']:
+        errors.append(f"{o['goal_ws']}: key 'goal_ws' is not allowed with goal ({o['goal']}); "
+                      f"expected one of them")
+    for g in v['goal']:
+        if abs(g[1]) > 2.8:
+            errors.append(f"{o['goal']}: key 'goal': value '{KEYS['goal'].format(v['goal'])}' is "
+                          f"not allowed; expected q3 in [-2.8, 2.8] rad (the joint limit)")
+    for b in v['obstacles']:
+        if not (b[0] < b[2] and b[1] < b[3]):
+            errors.append(f"{o['obstacles']}: key 'obstacles': box "
+                          f"'{','.join(_fmt_num(x) for x in b)}' is not allowed; expected "
+                          f"x0 < x1 and y0 < y1")
+    a = v['admittance'][0] if v['admittance'] else None
+    if a is None or a[0] < 0 or a[2] < 0 or a[0] * a[2] < a[1] * a[1]:
+        errors.append(f"{o['admittance']}: key 'admittance': value "
+                      f"'{KEYS['admittance'].format(v['admittance'])}' is not allowed; expected "
+                      f"a symmetric positive semidefinite A: a11 >= 0, a22 >= 0, "
+                      f"a11 a22 >= a12^2")
+    if sc.field_mode() and v['wall_position'] is not None:
+        errors.append(f"{o['wall_position']}: key 'wall_position' is not allowed with the "
+                      f"harmonic field ({o['goal'] if v['goal'] else o['goal_ws']}); expected one "
+                      f"of the two experiments")
+    if sc.field_mode() and v['expect'] in ('CONTACT_STABLE', 'CONTACT_OSCILLATING'):
+        errors.append(f"{o['expect']}: key 'expect': value '{v['expect']}' is not allowed with "
+                      f"the harmonic field; expected AT_GOAL, NO_PATH, NO_SAFE_STOP or "
+                      f"SAFE_STOP:<reason>")
     return errors
 
 

@@ -1,0 +1,254 @@
+/*
+ * harmonic_nav.c - the field in the controller: build, relax per tick,
+ * streamline velocity, goal distance, learning. See harmonic_nav.h.
+ */
+#include "harmonic/harmonic_nav.h"
+
+void hnav_config_default(hnav_config_t *c)
+{
+    c->rows = 64;
+    c->cols = 64;
+    hcs_config_default(&c->cs);
+    c->cs.limit_lo[1] = -Q16_RATIO(28, 10);
+    c->cs.limit_hi[1] = Q16_RATIO(28, 10);
+    /* |det J| = l1 l2 |sin theta3| below l1 l2 sin(0.1): the virtual obstacle */
+    c->cs.det_min = q16_smul(q16_smul(c->cs.l1, c->cs.l2, NULL), q16_sin(Q16_RATIO(1, 10)), NULL);
+    c->goal_ws = 0;
+    c->n_goals = 1;
+    c->goal[0][0] = 0;
+    c->goal[0][1] = Q16_RATIO(12, 10);
+    c->goal_radius = Q16_RATIO(1, 10);
+    c->k = HQ30_RATIO(98, 100);
+    c->tol = HQ30_RATIO(1, 1000000);
+    c->start_budget = 200000000;
+    c->tick_budget = 4096;
+    c->speed = Q16_HALF;
+    c->slow_radius = Q16_RATIO(3, 10);
+}
+
+const char *hnav_err_name(hnav_err_t e)
+{
+    switch (e) {
+    case HNAV_OK:            return "ok";
+    case HNAV_BAD_CONFIG:    return "a field parameter is out of range";
+    case HNAV_BAD_MAP:       return "the c-space mapping was refused";
+    case HNAV_NO_GOAL_CELL:  return "no goal cell: every goal lies in an obstacle";
+    case HNAV_START_BLOCKED: return "the start configuration lies in an obstacle cell of the map";
+    }
+    return "unknown";
+}
+
+int32_t hnav_cell_of(const hnav_t *n, const q16_t theta[2])
+{
+    q16_t y, x;
+    const harmonic_t *h = n->h;
+    if (hcs_theta_to_cell(&n->cfg.cs, h->rows, h->cols, theta, &y, &x) != FIX_OK) {
+        return -1;
+    }
+    int32_t r = (y + Q16_HALF) >> Q16_FRAC_BITS, c = (x + Q16_HALF) >> Q16_FRAC_BITS;
+    r = r < 0 ? r + h->rows : (r >= h->rows ? r - h->rows : r);
+    c = c < 0 ? c + h->cols : (c >= h->cols ? c - h->cols : c);
+    if (r < 0 || r >= h->rows || c < 0 || c >= h->cols) {
+        return -1;
+    }
+    return r * h->cols + c;
+}
+
+static int config_ok(const hnav_config_t *c)
+{
+    if (c->rows < 4 || c->cols < 4 || c->rows > HARMONIC_MAX_DIM || c->cols > HARMONIC_MAX_DIM) {
+        return 0;
+    }
+    if (c->n_goals < 1 || c->n_goals > HNAV_MAX_GOALS || (c->goal_ws && c->n_goals != 1)) {
+        return 0;
+    }
+    if (c->goal_radius <= 0 || c->k < 0 || c->k > HQ30_ONE || c->tol <= 0 || c->start_budget <= 0 ||
+        c->tick_budget < 0 || c->speed <= 0 || c->slow_radius <= 0) {
+        return 0;
+    }
+    return 1;
+}
+
+hnav_err_t hnav_build(hnav_t *n, harmonic_t *h, const hnav_config_t *cfg, const q16_t theta0[2],
+                      fix_sat_t *sat)
+{
+    n->h = h;
+    n->n_learned = 0;
+    n->tick_work_max = 0;
+    n->start_converged = 0;
+    n->start_work = 0;
+    n->goal_cells = 0;
+    n->n_goal_theta = 0;
+    if (!config_ok(cfg)) {
+        return HNAV_BAD_CONFIG;
+    }
+    n->cfg = *cfg;
+    if (harmonic_init(h, cfg->rows, cfg->cols, cfg->cs.wrap) != FIX_OK) {
+        return HNAV_BAD_CONFIG;
+    }
+    n->obstacle_cells = hcs_build(h, &cfg->cs, sat);
+    if (n->obstacle_cells < 0) {
+        return HNAV_BAD_MAP;
+    }
+    if (cfg->goal_ws) {
+        n->goal_cells = hcs_goal_workspace(h, &cfg->cs, cfg->goal[0][0], cfg->goal[0][1],
+                                           cfg->goal_radius, sat);
+        arm_params_t p;
+        arm_params_default(&p);
+        p.l1 = cfg->cs.l1;
+        p.l2 = cfg->cs.l2;
+        for (int e = 1; e >= -1; e -= 2) {
+            if (arm_ik(&p, cfg->goal[0], e, n->goal_theta[n->n_goal_theta], sat) == FIX_OK) {
+                n->n_goal_theta++;
+            }
+        }
+    } else {
+        for (int32_t g = 0; g < cfg->n_goals; g++) {
+            const q16_t lo[2] = { q16_ssub(cfg->goal[g][0], cfg->goal_radius, sat),
+                                  q16_ssub(cfg->goal[g][1], cfg->goal_radius, sat) };
+            const q16_t hi[2] = { q16_sadd(cfg->goal[g][0], cfg->goal_radius, sat),
+                                  q16_sadd(cfg->goal[g][1], cfg->goal_radius, sat) };
+            int32_t set = hcs_goal_joint(h, &cfg->cs, lo, hi);
+            if (set == 0) {
+                /* a region smaller than a cell: the goal point's own cell */
+                const int32_t i = hnav_cell_of(n, cfg->goal[g]);
+                if (i >= 0 && harmonic_get_cell(h, i / h->cols, i % h->cols) == HARMONIC_FREE) {
+                    harmonic_set_cell(h, i / h->cols, i % h->cols, HARMONIC_GOAL);
+                    set = 1;
+                }
+            }
+            n->goal_cells += set;
+            n->goal_theta[n->n_goal_theta][0] = cfg->goal[g][0];
+            n->goal_theta[n->n_goal_theta][1] = cfg->goal[g][1];
+            n->n_goal_theta++;
+        }
+    }
+    if (n->goal_cells == 0) {
+        return HNAV_NO_GOAL_CELL;
+    }
+    n->start_cell = hnav_cell_of(n, theta0);
+    if (n->start_cell < 0 ||
+        harmonic_get_cell(h, n->start_cell / h->cols, n->start_cell % h->cols) == HARMONIC_OBSTACLE) {
+        return HNAV_START_BLOCKED;
+    }
+    if (harmonic_get_cell(h, n->start_cell / h->cols, n->start_cell % h->cols) == HARMONIC_FREE) {
+        (void)harmonic_set_source(h, n->start_cell / h->cols, n->start_cell % h->cols);
+    }
+    (void)harmonic_set_k(h, cfg->k);
+    (void)harmonic_set_tol(h, cfg->tol);
+#if HARMONIC_WITH_MULTIGRID
+    (void)harmonic_set_solver(h, HARMONIC_MULTIGRID);
+#endif
+    harmonic_report_t rep;
+    n->start_converged = harmonic_relax(h, cfg->start_budget, &rep);
+    n->start_work = rep.work;
+    return HNAV_OK;
+}
+
+int64_t hnav_relax_tick(hnav_t *n)
+{
+    if (n->cfg.tick_budget <= 0 || (n->h->converged && !n->h->topo_dirty)) {
+        return 0;
+    }
+    harmonic_report_t rep;
+    (void)harmonic_relax(n->h, n->cfg.tick_budget, &rep);
+    if (rep.work > n->tick_work_max) {
+        n->tick_work_max = rep.work;
+    }
+    return rep.work;
+}
+
+/* |a - b| on axis 0 wrapped to [-pi, pi), as a Q16 difference vector. */
+static void diff_wrapped(const q16_t a[2], const q16_t b[2], q16_t d[2], fix_sat_t *sat)
+{
+    d[0] = q16_wrap_pi(q16_ssub(a[0], b[0], sat));
+    d[1] = q16_ssub(a[1], b[1], sat);
+}
+
+q16_t hnav_goal_distance(const hnav_t *n, const q16_t theta[2], fix_sat_t *sat)
+{
+    q16_t best = Q16_MAX;
+    for (int32_t g = 0; g < n->n_goal_theta; g++) {
+        q16_t d[2];
+        diff_wrapped(theta, n->goal_theta[g], d, sat);
+        const int64_t s = (int64_t)d[0] * d[0] + (int64_t)d[1] * d[1];
+        const int64_t r = (int64_t)fix_isqrt_u64((uint64_t)s);
+        if (r < best) {
+            best = (q16_t)r;
+        }
+    }
+    return best;
+}
+
+harmonic_status_t hnav_velocity(hnav_t *n, const q16_t theta[2], hq30_t *phi, q16_t v_psi[2],
+                                fix_sat_t *sat)
+{
+    const harmonic_t *h = n->h;
+    q16_t y, x;
+    hq30_t g[2];
+    v_psi[0] = v_psi[1] = 0;
+    *phi = HQ30_ONE;
+    if (hcs_theta_to_cell(&n->cfg.cs, h->rows, h->cols, theta, &y, &x) != FIX_OK) {
+        return HARMONIC_OUTSIDE;
+    }
+    const harmonic_status_t st = harmonic_sample(h, y, x, phi, g);
+    if (st != HARMONIC_OK) {
+        return st;
+    }
+    /* grad per radian ~ (g_col cols / span1, g_row rows / span3); both spans are 2 pi here but
+     * the general ratio is kept: direction d = -(g_col cols span3, g_row rows span1) */
+    const int64_t s1 = (int64_t)n->cfg.cs.hi[0] - n->cfg.cs.lo[0];
+    const int64_t s3 = (int64_t)n->cfg.cs.hi[1] - n->cfg.cs.lo[1];
+    /* |g| <= 2^30, cols <= 2^8, span < 2^20 (16 rad): products < 2^58 */
+    int64_t d0 = -(int64_t)g[1] * h->cols * s3, d1 = -(int64_t)g[0] * h->rows * s1;
+    /* normalise: shift both until the larger is below 2^30 */
+    while (d0 > (1 << 30) || d0 < -(1 << 30) || d1 > (1 << 30) || d1 < -(1 << 30)) {
+        d0 /= 2;
+        d1 /= 2;
+    }
+    const uint64_t m2 = (uint64_t)(d0 * d0) + (uint64_t)(d1 * d1);
+    const int64_t m = (int64_t)fix_isqrt_u64(m2);
+    if (m == 0) {
+        return HARMONIC_OK;              /* a flat point (saddle): no direction, v_psi = 0 */
+    }
+    /* speed scaled by min(1, distance / slow_radius) */
+    const q16_t dist = hnav_goal_distance(n, theta, sat);
+    q16_t sp = n->cfg.speed;
+    if (dist < n->cfg.slow_radius) {
+        sp = (q16_t)((int64_t)sp * dist / n->cfg.slow_radius);
+    }
+    v_psi[0] = (q16_t)((int64_t)sp * d0 / m);
+    v_psi[1] = (q16_t)((int64_t)sp * d1 / m);
+    return HARMONIC_OK;
+}
+
+int32_t hnav_learn(hnav_t *n, const q16_t theta[2], const q16_t f[2], fix_sat_t *sat)
+{
+    (void)sat;
+    harmonic_t *h = n->h;
+    if (n->n_learned >= HNAV_MAX_LEARNED || (f[0] == 0 && f[1] == 0)) {
+        return -1;
+    }
+    const int32_t own = hnav_cell_of(n, theta);
+    if (own < 0) {
+        return -1;
+    }
+    /* -f rounded to one of the 8 neighbours: a component counts when it is at least
+     * tan(22.5 deg) ~ 0.414 of the larger one (in cells: theta1 is the column axis) */
+    const int64_t a0 = f[0] < 0 ? -(int64_t)f[0] : f[0], a1 = f[1] < 0 ? -(int64_t)f[1] : f[1];
+    const int64_t big = a0 > a1 ? a0 : a1;
+    const int32_t dc = (a0 * 1000 >= big * 414) ? (f[0] > 0 ? -1 : 1) : 0;
+    const int32_t dr = (a1 * 1000 >= big * 414) ? (f[1] > 0 ? -1 : 1) : 0;
+    int32_t r = own / h->cols + dr, c = own % h->cols + dc;
+    r = r < 0 ? r + h->rows : (r >= h->rows ? r - h->rows : r);
+    c = c < 0 ? c + h->cols : (c >= h->cols ? c - h->cols : c);
+    const int32_t i = r * h->cols + c;
+    if (i == own || harmonic_get_cell(h, r, c) != HARMONIC_FREE) {
+        return -1;
+    }
+    if (harmonic_set_cell(h, r, c, HARMONIC_OBSTACLE) != FIX_OK) {
+        return -1;
+    }
+    n->learned[n->n_learned++] = (uint32_t)i;
+    return i;
+}

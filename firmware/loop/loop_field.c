@@ -1,0 +1,231 @@
+/*
+ * loop_field.c - the field mode of the tick: harmonic velocity control
+ * (Connolly & Grupen 1992, sections 3.4, 5-8) on the feedforward torque
+ * controller of eq. (29) (Kazerooni et al. 1990).
+ *
+ * Every tick that has a valid state (not on wait ticks):
+ *  1. The field relaxes for cfg.nav.tick_budget cell visits (anytime: learned
+ *     cells propagate while the arm moves; hnav_relax_tick).
+ *  2. F = low-pass (T = tau_filter_us, exact ZOH) of the sensed external joint
+ *     torques (whole-arm force sensing: contacts on any link show here).
+ *  3. Contact: begins when |F| > contact_on; ends when |F| has stayed below
+ *     contact_off for release_us (the arm keeps following the equipotential
+ *     a little past the point where the force went away).
+ *  4. v_psi = the streamline velocity of the field at the MEASURED
+ *     configuration (hnav_velocity: -grad phi normalised, speed-limited,
+ *     slowing near the goal). NO_PATH there -> mode NO_PATH (latched; the
+ *     arm is held where it is). IN_OBSTACLE or OUTSIDE (the arm is in an
+ *     obstacle cell: a learned one or a coarse map) -> the previous v_psi is
+ *     kept (counted in field_lost_ticks).
+ *  5. V0 = v_psi, or on contact v_phi of eq. 1 (acc_equipotential; singular
+ *     cases resolved by its documented rule, counted).
+ *  6. V = V0 + A F (the accommodation law, acc_law).
+ *  7. The commanded velocity moves toward V by at most accel_max * P per tick;
+ *     theta_d += v_cmd * P (integrated in Q32 rad, so slow speeds are not
+ *     lost to the Q16 LSB); theta_dot_d = v_cmd, theta_ddot_d = its change
+ *     per period.
+ *  8. Leash: |theta_d - theta| is kept within leash per joint (the reference
+ *     never runs away from an arm held by an obstacle; theta_dot_d and
+ *     theta_ddot_d of a leashed joint are 0). The push on an obstacle is thus
+ *     at most about Kp * leash per joint.
+ *  9. Tracking check and eq. (29) as in the other modes.
+ * 10. Learning: contact that lasts learn_us while the arm stays in one cell
+ *     marks the neighbouring cell on the -F side as an obstacle (hnav_learn),
+ *     then the timer restarts.
+ * 11. Modes: CONTACT while in contact; AT_GOAL once the measured
+ *     configuration's cell is a goal cell, every |theta_dot| <= goal_rate_tol
+ *     and no contact (AT_GOAL then holds the reference still); TRACKING
+ *     otherwise. NO_PATH: from the first tick if the start has no path (the
+ *     arm never moves), or when learning closes the last passage.
+ */
+#include "loop/loop_internal.h"
+
+fix_err_t field_init(loop_t *l, const loop_config_t *cfg)
+{
+    fmt_t f;
+    fmt_begin(&f, l->detail, sizeof l->detail);
+    const acc_check_t ac = acc_check(&cfg->accommodation);
+    if (ac != ACC_OK) {
+        fmt_str(&f, "accommodation matrix refused: ");
+        fmt_str(&f, acc_check_name(ac));
+        return FIX_EDOMAIN;
+    }
+    if (cfg->contact_off < 0 || cfg->contact_on <= cfg->contact_off || cfg->release_us < 0 ||
+        cfg->learn_us <= 0 || cfg->leash <= 0 || cfg->accel_max <= 0 ||
+        acc_filter_init(&l->tau_filter, cfg->period_us, cfg->tau_filter_us) != FIX_OK) {
+        fmt_str(&f, "a field-mode limit is out of range (contact thresholds, times, leash, "
+                    "acceleration, torque filter)");
+        return FIX_EDOMAIN;
+    }
+    const hnav_err_t e = hnav_build(&l->nav, cfg->field, &cfg->nav, cfg->field_start, &l->sat);
+    if (e != HNAV_OK) {
+        fmt_str(&f, "harmonic field: ");
+        fmt_str(&f, hnav_err_name(e));
+        return FIX_EDOMAIN;
+    }
+    l->eq_side = 1;
+    l->contact_cell = -1;
+    l->phi = HQ30_ONE;
+    l->ref.theta[0] = cfg->field_start[0];
+    l->ref.theta[1] = cfg->field_start[1];
+    arm_fk(&cfg->arm, l->ref.theta, l->x_cmd, &l->sat);
+    l->x_path[0] = l->x_cmd[0];
+    l->x_path[1] = l->x_cmd[1];
+    l->detail[0] = '\0';
+    return FIX_OK;
+}
+
+void field_start(loop_t *l)
+{
+    for (int i = 0; i < ARM_DOF; i++) {
+        l->theta_ref_q32[i] = (int64_t)l->theta[i] << 16;
+        l->ref.theta[i] = l->theta[i];
+        l->ref.theta_dot[i] = 0;
+        l->ref.theta_ddot[i] = 0;
+        l->v_cmd[i] = 0;
+    }
+}
+
+/* Steps 2-3: filtered external torques and the contact hysteresis. */
+static void contact_update(loop_t *l)
+{
+    const loop_config_t *c = &l->cfg;
+    acc_filter_step(&l->tau_filter, l->tau_ext, l->f_ext);
+    const q16_t mag = acc_norm2(l->f_ext);
+    if (mag > c->contact_on) {
+        if (!l->contact) {
+            l->contact = 1;
+            l->contacts = l->contacts == UINT32_MAX ? UINT32_MAX : l->contacts + 1;
+            l->contact_us = 0;
+            l->contact_cell = hnav_cell_of(&l->nav, l->theta);
+        }
+        l->below_off_us = 0;
+    } else if (l->contact && mag < c->contact_off) {
+        l->below_off_us += c->period_us;
+        if (l->below_off_us >= c->release_us) {
+            l->contact = 0;
+            l->contact_cell = -1;
+        }
+    } else {
+        l->below_off_us = 0;
+    }
+}
+
+/* Step 10. */
+static void learn_update(loop_t *l)
+{
+    if (!l->contact || l->mode == LOOP_MODE_NO_PATH) {
+        return;
+    }
+    const int32_t cell = hnav_cell_of(&l->nav, l->theta);
+    if (cell != l->contact_cell) {
+        l->contact_cell = cell;
+        l->contact_us = 0;
+        return;
+    }
+    l->contact_us += l->cfg.period_us;
+    if (l->contact_us >= l->cfg.learn_us) {
+        (void)hnav_learn(&l->nav, l->theta, l->f_ext, &l->sat);
+        l->contact_us = 0;
+    }
+}
+
+/* Steps 7-8: one joint's reference. */
+static void integrate(loop_t *l, int i, q16_t v)
+{
+    const loop_config_t *c = &l->cfg;
+    /* rate limit: |dv| <= accel_max P (Q16 rad/s) */
+    const q16_t dv_max = (q16_t)(((int64_t)c->accel_max * c->period_us + 500000) / 1000000);
+    q16_t dv = q16_ssub(v, l->v_cmd[i], &l->sat);
+    dv = dv > dv_max ? dv_max : (dv < -dv_max ? -dv_max : dv);
+    const q16_t vc = q16_sadd(l->v_cmd[i], dv, &l->sat);
+    /* theta_d += v P, Q32 rad: v (Q16 rad/s) * P (us) * 2^16 / 1e6 */
+    l->theta_ref_q32[i] += ((int64_t)vc * c->period_us * 65536) / 1000000;
+    /* leash around the measured angle */
+    const int64_t th = (int64_t)l->theta[i] << 16, lim = (int64_t)c->leash << 16;
+    int leashed = 0;
+    if (l->theta_ref_q32[i] > th + lim) {
+        l->theta_ref_q32[i] = th + lim;
+        leashed = 1;
+    } else if (l->theta_ref_q32[i] < th - lim) {
+        l->theta_ref_q32[i] = th - lim;
+        leashed = 1;
+    }
+    l->ref.theta[i] = (q16_t)fix_rshift_round_s64(l->theta_ref_q32[i], 16);
+    if (leashed) {
+        l->ref.theta_dot[i] = 0;
+        l->ref.theta_ddot[i] = 0;
+        l->leash_ticks++;
+    } else {
+        l->ref.theta_dot[i] = vc;
+        /* (dv / P): Q16 rad/s per us * 1e6 */
+        l->ref.theta_ddot[i] = (q16_t)((int64_t)dv * 1000000 / c->period_us);
+    }
+    l->v_cmd[i] = vc;
+}
+
+void field_tick(loop_t *l, q16_t tau[ARM_DOF])
+{
+    const loop_config_t *c = &l->cfg;
+    l->relax_work = hnav_relax_tick(&l->nav);
+    contact_update(l);
+
+    q16_t v_psi[2];
+    l->field_status = hnav_velocity(&l->nav, l->theta, &l->phi, v_psi, &l->sat);
+    switch (l->field_status) {
+    case HARMONIC_NO_PATH:
+        l->mode = LOOP_MODE_NO_PATH;
+        break;
+    case HARMONIC_IN_OBSTACLE:
+    case HARMONIC_OUTSIDE:
+        v_psi[0] = l->v_psi[0];
+        v_psi[1] = l->v_psi[1];
+        l->field_lost_ticks++;
+        break;
+    default:
+        break;
+    }
+    l->v_psi[0] = v_psi[0];
+    l->v_psi[1] = v_psi[1];
+
+    q16_t v0[2] = { v_psi[0], v_psi[1] };
+    l->v_phi[0] = l->v_phi[1] = 0;
+    if (l->contact && l->mode != LOOP_MODE_NO_PATH) {
+        if (acc_equipotential(v_psi, l->f_ext, c->nav.speed, &l->eq_side, l->v_phi, &l->sat)) {
+            l->singular_ticks++;
+        }
+        v0[0] = l->v_phi[0];
+        v0[1] = l->v_phi[1];
+        l->equipotential_ticks++;
+    }
+    q16_t v[2];
+    acc_law(&c->accommodation, v0, l->f_ext, v, &l->sat);
+    if (l->mode == LOOP_MODE_NO_PATH || l->mode == LOOP_MODE_AT_GOAL) {
+        v[0] = v[1] = 0;              /* hold: the reference decelerates and stays */
+    }
+    integrate(l, 0, v[0]);
+    integrate(l, 1, v[1]);
+    l->traj_t_us += c->period_us;
+    arm_fk(&c->arm, l->ref.theta, l->x_cmd, &l->sat);
+    l->x_path[0] = l->x_cmd[0];
+    l->x_path[1] = l->x_cmd[1];
+
+    int near;
+    if (!check_tracking(l, &near)) {
+        return;
+    }
+    arm_torque_eq29(&c->arm, &c->gains, &l->ref, l->theta, l->theta_dot, tau, &l->torque_clamps,
+                    &l->sat);
+    learn_update(l);
+
+    if (l->mode == LOOP_MODE_NO_PATH || l->mode == LOOP_MODE_AT_GOAL) {
+        return;
+    }
+    const int slow = q16_sabs(l->theta_dot[0], &l->sat) <= c->goal_rate_tol &&
+                     q16_sabs(l->theta_dot[1], &l->sat) <= c->goal_rate_tol;
+    if (l->field_status == HARMONIC_AT_GOAL && slow && !l->contact) {
+        l->mode = LOOP_MODE_AT_GOAL;
+    } else {
+        l->mode = l->contact ? LOOP_MODE_CONTACT : LOOP_MODE_TRACKING;
+    }
+}
