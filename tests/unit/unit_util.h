@@ -42,4 +42,10 @@ static inline uint64_t rng_next(rng_t *r)
     return r->s * 2685821657736338717ull;
 }
 
+/* uniform in [lo, hi) */
+static inline double rng_uniform(rng_t *r, double lo, double hi)
+{
+    return lo + (hi - lo) * (double)(rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
+}
+
 #endif

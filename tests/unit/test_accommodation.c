@@ -1,0 +1,172 @@
+/*
+ * test_accommodation.c - firmware/admittance/accommodation: the PSD test of A,
+ * V = V0 + A F against binary64, equation 1 of Connolly & Grupen (1992)
+ * against its binary64 form c (f |v|^2 - v (v . f)) (direction within 1e-4
+ * rad, magnitude within 1e-3 of the speed, orthogonal to v_psi within 2e-4 of
+ * the speed), its singular case, and the exact-ZOH low-pass against
+ * 1 - exp(-kP/T).
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include "unit_util.h"
+
+#include "admittance/accommodation.h"
+
+static acc_matrix_t mat(double a11, double a12, double a22)
+{
+    acc_matrix_t m = { { q(a11), q(a12), q(a22) } };
+    return m;
+}
+
+static void test_psd_check(void **state)
+{
+    (void)state;
+    acc_matrix_t m = mat(0.05, 0.0, 0.05);
+    assert_int_equal(acc_check(&m), ACC_OK);
+    m = mat(0.0, 0.0, 0.0);                     /* semidefinite: zero is allowed */
+    assert_int_equal(acc_check(&m), ACC_OK);
+    m = mat(1.0, 1.0, 1.0);                     /* det 0: an eigenvalue 0 */
+    assert_int_equal(acc_check(&m), ACC_OK);
+    m = mat(1.0, 1.01, 1.0);
+    assert_int_equal(acc_check(&m), ACC_NOT_PSD);
+    m = mat(-0.1, 0.0, 1.0);
+    assert_int_equal(acc_check(&m), ACC_NEGATIVE_DIAGONAL);
+    m = mat(101.0, 0.0, 1.0);
+    assert_int_equal(acc_check(&m), ACC_TOO_LARGE);
+    assert_string_equal(acc_check_name(ACC_NOT_PSD), "not positive semidefinite (A11 A22 < A12^2)");
+}
+
+static void test_law_matches_binary64(void **state)
+{
+    (void)state;
+    rng_t r = { 0x9E3779B97F4A7C15ull };
+    for (int k = 0; k < 1000; k++) {
+        const double a11 = rng_uniform(&r, 0.0, 0.5), a22 = rng_uniform(&r, 0.0, 0.5);
+        const double a12 = rng_uniform(&r, -1.0, 1.0) * sqrt(a11 * a22);
+        const acc_matrix_t m = mat(a11, a12, a22);
+        assert_int_equal(acc_check(&m), ACC_OK);
+        const q16_t v0[2] = { q(rng_uniform(&r, -1, 1)), q(rng_uniform(&r, -1, 1)) };
+        const q16_t f[2] = { q(rng_uniform(&r, -20, 20)), q(rng_uniform(&r, -20, 20)) };
+        q16_t v[2];
+        fix_sat_t sat = { 0 };
+        acc_law(&m, v0, f, v, &sat);
+        const double A[3] = { d(m.a[0]), d(m.a[1]), d(m.a[2]) };
+        assert_near(d(v[0]), d(v0[0]) + A[0] * d(f[0]) + A[1] * d(f[1]), 3 * LSB);
+        assert_near(d(v[1]), d(v0[1]) + A[1] * d(f[0]) + A[2] * d(f[1]), 3 * LSB);
+        assert_int_equal(sat.count, 0);
+    }
+}
+
+static void test_equipotential_matches_eq1(void **state)
+{
+    (void)state;
+    rng_t r = { 12345 };
+    const double speed = 0.5;
+    int side = 1;
+    for (int k = 0; k < 2000; k++) {
+        const double vp[2] = { rng_uniform(&r, -1, 1), rng_uniform(&r, -1, 1) };
+        const double f[2] = { rng_uniform(&r, -30, 30), rng_uniform(&r, -30, 30) };
+        const q16_t qv[2] = { q(vp[0]), q(vp[1]) }, qf[2] = { q(f[0]), q(f[1]) };
+        /* binary64 eq. 1 from the quantised inputs */
+        const double v[2] = { d(qv[0]), d(qv[1]) }, ff[2] = { d(qf[0]), d(qf[1]) };
+        const double vv = v[0] * v[0] + v[1] * v[1], vf = v[0] * ff[0] + v[1] * ff[1];
+        const double e[2] = { ff[0] * vv - v[0] * vf, ff[1] * vv - v[1] * vf };
+        const double ne = hypot(e[0], e[1]), nf = hypot(ff[0], ff[1]);
+        if (vv < 1e-4 || ne <= 0.06 * nf * vv) {
+            continue;                                  /* near-singular: tested below */
+        }
+        q16_t out[2];
+        fix_sat_t sat = { 0 };
+        assert_int_equal(acc_equipotential(qv, qf, q(speed), &side, out, &sat), 0);
+        const double o[2] = { d(out[0]), d(out[1]) };
+        assert_near(hypot(o[0], o[1]), speed, 1e-3);
+        /* same direction as eq. 1 */
+        const double ang = atan2(o[0] * e[1] - o[1] * e[0], o[0] * e[0] + o[1] * e[1]);
+        assert_near(ang, 0.0, 1e-4);
+        /* on the equipotential: orthogonal to the streamline */
+        assert_near((o[0] * v[0] + o[1] * v[1]) / sqrt(vv), 0.0, 2e-4 * speed);
+    }
+}
+
+static void test_singular_case_moves_along_the_last_side(void **state)
+{
+    (void)state;
+    const q16_t v[2] = { q(0.5), 0 };
+    int side = 1;
+    q16_t out[2];
+    /* f exactly against the streamline: singular, turned +90 degrees on the default side */
+    const q16_t f_against[2] = { q(-10.0), 0 };
+    assert_int_equal(acc_equipotential(v, f_against, q(0.5), &side, out, NULL), 1);
+    assert_near(d(out[0]), 0.0, 2 * LSB);
+    assert_near(d(out[1]), 0.5, 2 * LSB);
+    /* a regular case on the other side sets side = -1 ... */
+    const q16_t f_down[2] = { q(-10.0), q(-5.0) };
+    assert_int_equal(acc_equipotential(v, f_down, q(0.5), &side, out, NULL), 0);
+    assert_int_equal(side, -1);
+    assert_true(d(out[1]) < -0.49);
+    /* ... which the next singular case keeps: never a stall */
+    assert_int_equal(acc_equipotential(v, f_against, q(0.5), &side, out, NULL), 1);
+    assert_near(d(out[1]), -0.5, 2 * LSB);
+    /* within 3 degrees of the streamline is singular too */
+    const q16_t f_close[2] = { q(-10.0), q(-10.0 * tan(2.0 * PI_D / 180.0)) };
+    assert_int_equal(acc_equipotential(v, f_close, q(0.5), &side, out, NULL), 1);
+    /* no force: singular, still moving */
+    const q16_t f0[2] = { 0, 0 };
+    assert_int_equal(acc_equipotential(v, f0, q(0.5), &side, out, NULL), 1);
+    assert_near(hypot(d(out[0]), d(out[1])), 0.5, 2 * LSB);
+    /* no streamline: along f; nothing at all: zero */
+    const q16_t v0[2] = { 0, 0 };
+    assert_int_equal(acc_equipotential(v0, f_down, q(0.5), &side, out, NULL), 0);
+    assert_near(d(out[0]), -0.5 * 2 / sqrt(5.0), 1e-4);
+    assert_int_equal(acc_equipotential(v0, f0, q(0.5), &side, out, NULL), 1);
+    assert_int_equal(out[0], 0);
+    assert_int_equal(out[1], 0);
+}
+
+static void test_norm_never_overflows(void **state)
+{
+    (void)state;
+    const q16_t big[2] = { Q16_MIN, Q16_MIN };
+    assert_int_equal(acc_norm2(big), Q16_MAX);
+    const q16_t v[2] = { q(3.0), q(4.0) };
+    assert_near(d(acc_norm2(v)), 5.0, LSB);
+    const q16_t w[2] = { q(-20000.0), q(10.0) };
+    assert_near(d(acc_norm2(w)), hypot(20000.0, 10.0), 4 * LSB);
+}
+
+static void test_filter_step_response(void **state)
+{
+    (void)state;
+    acc_filter_t f;
+    assert_int_equal(acc_filter_init(&f, 1000, 20000), FIX_OK);
+    const q16_t x[2] = { q(10.0), q(-4.0) };
+    q16_t out[2];
+    for (int k = 1; k <= 200; k++) {
+        acc_filter_step(&f, x, out);
+        const double want = 1.0 - exp(-(double)k * 0.001 / 0.02);
+        assert_near(d(out[0]), 10.0 * want, 2e-4);
+        assert_near(d(out[1]), -4.0 * want, 2e-4);
+    }
+    assert_int_equal(acc_filter_init(&f, 0, 20000), FIX_EDOMAIN);
+    assert_int_equal(acc_filter_init(&f, 1000, 0), FIX_EDOMAIN);
+    assert_int_equal(acc_filter_init(&f, 1000000, 1000), FIX_EDOMAIN);   /* P/T > 16 */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_psd_check),
+        cmocka_unit_test(test_law_matches_binary64),
+        cmocka_unit_test(test_equipotential_matches_eq1),
+        cmocka_unit_test(test_singular_case_moves_along_the_last_side),
+        cmocka_unit_test(test_norm_never_overflows),
+        cmocka_unit_test(test_filter_step_response),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

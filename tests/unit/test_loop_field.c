@@ -1,0 +1,210 @@
+/*
+ * test_loop_field.c - the tick in field mode (firmware/loop/loop_field.c):
+ * against a kinematic plant (the arm is where the previous tick's reference
+ * was, or held by a simulated obstacle), the streamline reaches AT_GOAL; a
+ * sensed external torque enters CONTACT and the commanded velocity follows
+ * the equipotential (orthogonal to v_psi); the force going away leaves it
+ * after release_us; persistent contact in one cell learns a cell; the leash
+ * keeps the reference within its bound of a blocked arm; a start without a
+ * path is NO_PATH and the arm is not moved; the relaxation budget holds in
+ * every tick; a non-PSD A is refused with the reason.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "unit_util.h"
+
+#include "loop/loop.h"
+
+static harmonic_t g_field;
+
+typedef struct {
+    loop_config_t cfg;
+    loop_t l;
+    loop_input_t in;
+    loop_output_t out;
+    int64_t seq;
+} fixture_t;
+
+static fixture_t g_fx;
+
+static void setup_field(fixture_t *fx, double g1, double g3)
+{
+    memset(fx, 0, sizeof *fx);
+    loop_config_default(&fx->cfg);
+    fx->cfg.field_mode = 1;
+    fx->cfg.field = &g_field;
+    fx->cfg.nav.rows = fx->cfg.nav.cols = 32;
+    fx->cfg.nav.goal[0][0] = q(g1);
+    fx->cfg.nav.goal[0][1] = q(g3);
+    fx->cfg.field_start[0] = 0;
+    fx->cfg.field_start[1] = q(1.2);
+    fx->in.theta[0] = 0;
+    fx->in.theta[1] = q(1.2);
+}
+
+/* One tick with the state in fx->in (fresh seq), then the kinematic plant:
+ * the arm moves to the reference unless held. */
+static void tick(fixture_t *fx, int held)
+{
+    fx->in.present = 1;
+    fx->in.seq = fx->seq++;
+    fx->in.conv_err = FIX_OK;
+    loop_step(&fx->l, &fx->in, &fx->out);
+    if (!held) {
+        for (int i = 0; i < 2; i++) {
+            fx->in.theta_dot[i] = fx->out.ref.theta_dot[i];
+            fx->in.theta[i] = fx->out.ref.theta[i];
+        }
+    } else {
+        fx->in.theta_dot[0] = fx->in.theta_dot[1] = 0;
+    }
+}
+
+static void test_streamline_reaches_the_goal(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    int k;
+    for (k = 0; k < 20000 && fx->out.mode != LOOP_MODE_AT_GOAL; k++) {
+        tick(fx, 0);
+        assert_true(fx->out.mode == LOOP_MODE_TRACKING || fx->out.mode == LOOP_MODE_AT_GOAL);
+        assert_true(fx->l.relax_work <= fx->cfg.nav.tick_budget);
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_AT_GOAL);
+    /* about 1.5 rad at 0.5 rad/s plus the slowing: 3 to 8 s */
+    assert_true(k > 3000 && k < 8000);
+    assert_near(d(fx->in.theta[0]), 1.5, 0.2);
+    assert_near(d(fx->in.theta[1]), 1.0, 0.2);
+    /* AT_GOAL holds */
+    const q16_t th0 = fx->in.theta[0];
+    for (int j = 0; j < 500; j++) {
+        tick(fx, 0);
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_AT_GOAL);
+    assert_near(d(fx->in.theta[0]), d(th0), 1e-3);
+    assert_int_equal(fx->l.equipotential_ticks, 0);
+}
+
+static void test_contact_follows_the_equipotential_and_releases(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    for (int k = 0; k < 500; k++) {
+        tick(fx, 0);
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_TRACKING);
+    /* an obstacle against the motion, a little off the streamline */
+    fx->in.tau_ext[0] = q(-6.0);
+    fx->in.tau_ext[1] = q(-2.0);
+    for (int k = 0; k < 300; k++) {
+        tick(fx, 0);
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
+    assert_true(fx->l.equipotential_ticks > 200);
+    assert_int_equal(fx->l.contacts, 1);
+    /* v_phi on the equipotential: orthogonal to v_psi, at the speed */
+    const double vp[2] = { d(fx->l.v_psi[0]), d(fx->l.v_psi[1]) };
+    const double ve[2] = { d(fx->l.v_phi[0]), d(fx->l.v_phi[1]) };
+    assert_near((vp[0] * ve[0] + vp[1] * ve[1]) / hypot(vp[0], vp[1]), 0.0, 1e-3);
+    assert_near(hypot(ve[0], ve[1]), 0.5, 1e-3);
+    /* and on the side of the force's tangential part: f . v_phi > 0 */
+    assert_true(-6.0 * ve[0] - 2.0 * ve[1] > 0);
+    /* the force goes away: CONTACT is kept for release_us, then TRACKING */
+    fx->in.tau_ext[0] = fx->in.tau_ext[1] = 0;
+    int k;
+    for (k = 0; k < 2000 && fx->out.mode == LOOP_MODE_CONTACT; k++) {
+        tick(fx, 0);
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_TRACKING);
+    /* filter decay from ~6.3 N m below 1 N m (about 37 ms at T = 20 ms) + 150 ms release */
+    assert_true(k > 150 && k < 260);
+}
+
+static void test_persistent_contact_learns_and_the_leash_holds(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.accommodation.a[0] = fx->cfg.accommodation.a[2] = 0;  /* no back-off: pure push */
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    tick(fx, 0);
+    /* the arm blocked where it is, a force against +theta1 */
+    fx->in.tau_ext[0] = q(-8.0);
+    fx->in.tau_ext[1] = q(-0.3);
+    for (int k = 0; k < 1000; k++) {
+        tick(fx, 1);
+        for (int i = 0; i < 2; i++) {
+            assert_true(abs(fx->out.ref.theta[i] - fx->in.theta[i]) <= fx->cfg.leash + 1);
+        }
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
+    assert_true(fx->l.leash_ticks > 0);
+    /* 1 s in one cell at learn_us = 0.2 s: learned, each a distinct cell on the -f side */
+    assert_true(fx->l.nav.n_learned >= 1);
+    const int32_t own = (int32_t)(fx->l.nav.learned[0]);
+    q16_t y, x;
+    assert_int_equal(hcs_theta_to_cell(&fx->cfg.nav.cs, 32, 32, fx->in.theta, &y, &x), FIX_OK);
+    const int32_t col = (x + Q16_HALF) >> 16;
+    assert_int_equal(own % 32, col + 1);           /* -f points to +theta1: the next column */
+    assert_int_equal(harmonic_get_cell(&g_field, own / 32, own % 32), HARMONIC_OBSTACLE);
+    assert_true(fx->l.tick > 0);
+}
+
+static void test_no_path_does_not_move(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    /* the start in the theta3 < 0 half, the goal in theta3 > 0: the singular bands at
+     * theta3 = 0 and +-pi and the joint limits +-2.8 separate them */
+    fx->cfg.field_start[1] = q(-1.2);
+    fx->in.theta[1] = q(-1.2);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    for (int k = 0; k < 2000; k++) {
+        tick(fx, 0);
+        assert_int_equal(fx->out.mode, LOOP_MODE_NO_PATH);
+        assert_int_equal(fx->out.ref.theta[0], 0);
+        assert_int_equal(fx->out.ref.theta[1], q(-1.2));
+    }
+    assert_int_equal(fx->in.theta[0], 0);
+}
+
+static void test_bad_accommodation_is_refused_with_the_reason(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.accommodation.a[1] = q(1.0);           /* 0.05 * 0.05 < 1 */
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_EDOMAIN);
+    assert_non_null(strstr(fx->l.detail, "positive semidefinite"));
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.field = NULL;
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_EDOMAIN);
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.path_mode = 1;                          /* one mode at a time */
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_EDOMAIN);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_streamline_reaches_the_goal),
+        cmocka_unit_test(test_contact_follows_the_equipotential_and_releases),
+        cmocka_unit_test(test_persistent_contact_learns_and_the_leash_holds),
+        cmocka_unit_test(test_no_path_does_not_move),
+        cmocka_unit_test(test_bad_accommodation_is_refused_with_the_reason),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
