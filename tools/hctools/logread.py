@@ -29,6 +29,7 @@ class RunLog:
         #                      x_path, x_cmd, t_log
         self.ctrl_status = []   # hc.controller_status_t in log order
         self.ctrl_status_t_log = []   # their log time stamps, microseconds (wall)
+        self.field = []         # hc.harmonic_field_t in log order (field mode)
         self.sim_status = []    # hc.sim_status_t in log order
         self.sim_status_t_log = []
         self.raw = collections.defaultdict(list)   # channel -> payload bytes (ARM_* only)
@@ -38,13 +39,18 @@ class RunLog:
         fin = [s for s in self.ctrl_status if s.is_final]
         return fin[-1] if fin else None
 
+    def final_field(self):
+        """The last HARMONIC_FIELD (the final one when the firmware exited cleanly)."""
+        return self.field[-1] if self.field else None
+
     def final_sim_status(self):
         fin = [s for s in self.sim_status if s.is_final]
         return fin[-1] if fin else None
 
 
 # Fields of the per-tick messages kept as columns (plus t_log, the recorder's time stamp).
-STATE_FIELDS = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint')
+STATE_FIELDS = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint',
+                'tau_ext')
 COMMAND_FIELDS = ('seq', 'state_seq', 'utime', 'tau', 'theta_d', 'theta_dot_d', 'mode',
                   'tick_us', 'x_path', 'x_cmd')
 
@@ -72,6 +78,8 @@ def read_log(path, keep_raw=False):
             elif ch == 'CONTROLLER_STATUS':
                 out.ctrl_status.append(hc.controller_status_t.decode(ev.data))
                 out.ctrl_status_t_log.append(ev.timestamp)
+            elif ch == 'HARMONIC_FIELD':
+                out.field.append(hc.harmonic_field_t.decode(ev.data))
             elif ch == 'SIM_STATUS':
                 out.sim_status.append(hc.sim_status_t.decode(ev.data))
                 out.sim_status_t_log.append(ev.timestamp)
@@ -83,11 +91,11 @@ def read_log(path, keep_raw=False):
         if keep_raw and ch in ('ARM_STATE', 'ARM_COMMAND'):
             out.raw[ch].append(bytes(ev.data))
     log.close()
-    shapes = {'theta': 2, 'theta_dot': 2, 'wrench': 6, 'tau_applied': 2, 'endpoint': 2,
+    shapes = {'theta': 2, 'theta_dot': 2, 'wrench': 6, 'tau_applied': 2, 'endpoint': 2, 'tau_ext': 2,
               'tau': 2, 'theta_d': 2, 'theta_dot_d': 2, 'x_path': 2, 'x_cmd': 2}
     for src, dst in ((st, out.state), (cm, out.command)):
         keys = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint',
-                't_log') if src is st else ('seq', 'state_seq', 'utime', 'tau', 'theta_d',
+                'tau_ext', 't_log') if src is st else ('seq', 'state_seq', 'utime', 'tau', 'theta_d',
                                            'theta_dot_d', 'mode', 'tick_us', 'x_path',
                                            'x_cmd', 't_log')
         for k in keys:

@@ -7,6 +7,8 @@ timing.png          tick_us histogram and over time, cumulative deadline misses
 workspace.png       end-point path (actual and commanded) with the arm drawn at a few instants
 contact_force.png, wall_path.png, bound.png   wall runs only (plot_contact.py; needs the
                     run's summary.json next to the log)
+harmonic.png, harmonic.gif   field runs only (plot_harmonic.py: workspace and c-space with the
+                    firmware's field, the paper's two-pane figure, and its animation)
 """
 import os
 
@@ -199,6 +201,9 @@ def plot_run(outdir, rl=None, title=None):
         with open(summary_path) as fh:
             summary = json.load(fh)
         files += plot_contact.plot_contact(outdir, rl, summary, title)
+        if rl.field:
+            from . import plot_harmonic
+            files += plot_harmonic.plot_harmonic(outdir, rl, summary, title)
     return files
 
 

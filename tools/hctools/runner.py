@@ -544,6 +544,7 @@ def build_summary(r, sc):
                              f'recorder {r.logger_kind})')
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
     _compliance_figures(s, sc, rl, last_c, last_s)
+    _field_figures(s, sc, rl, last_c)
     # verdict
     ec = s['exit_codes']
     for n in ('sim', 'firmware', 'logger'):
@@ -605,6 +606,48 @@ def _compliance_figures(s, sc, rl, last_c, last_s):
                            sc['contact_force'][1]))
 
 
+def _field_figures(s, sc, rl, last_c):
+    """Field runs (harmonic velocity control): goal, path, contact, learning, the field."""
+    if not sc.field_mode():
+        return
+    import numpy as np
+    from . import logread
+    s['reached_goal'] = s.get('mode_final') == 'AT_GOAL'
+    s['no_path'] = s.get('mode_final') == 'NO_PATH'
+    s['time_to_goal_s'] = None
+    s['path_length_rad'] = None
+    if rl is not None and len(rl.command['mode']):
+        at = np.flatnonzero(rl.command['mode'] == 3)
+        if len(at):
+            s['time_to_goal_s'] = round(float(rl.command['utime'][at[0]]) / 1e6, 4)
+        th = rl.state['theta']
+        ok = np.isfinite(th).all(axis=1)
+        if ok.sum() > 1:
+            s['path_length_rad'] = round(float(np.sum(np.linalg.norm(np.diff(th[ok], axis=0),
+                                                                     axis=1))), 4)
+        te = rl.state['tau_ext']
+        if len(te):
+            s['max_tau_ext_Nm'] = round(float(np.nanmax(np.linalg.norm(te, axis=1))), 4)
+    if last_c is not None and last_c.field_mode:
+        s['final_phi'] = last_c.phi
+        s['field_status_final'] = {0: 'OK', 1: 'NO_PATH', 2: 'IN_OBSTACLE', 3: 'AT_GOAL',
+                                   4: 'OUTSIDE'}.get(last_c.field_status, str(last_c.field_status))
+        s['contacts_sensed'] = last_c.contacts
+        s['equipotential_ticks'] = last_c.equipotential_ticks
+        s['singular_ticks'] = last_c.singular_ticks
+        s['learned_cells'] = last_c.learned_cells
+        s['field_residual'] = last_c.field_residual
+        s['relax_budget'] = last_c.relax_budget
+        s['relax_work_max'] = last_c.relax_work_max
+        if last_c.relax_work_max > last_c.relax_budget:
+            s['failures'].append(f'a tick spent {last_c.relax_work_max} cell visits on the field, '
+                                 f'more than relax_budget = {last_c.relax_budget}')
+    f = rl.final_field() if rl is not None else None
+    if f is not None:
+        s['field_cells'] = [f.rows, f.cols]
+        s['learned_cells_logged'] = f.n_learned
+
+
 def _fmt_pair(v, fmt='{:.4f}'):
     return 'n/a' if v is None else ', '.join(fmt.format(x) if x is not None else 'nan' for x in v)
 
@@ -647,6 +690,20 @@ def print_summary(s):
               + f"; lost {s.get('contact_lost_count')} time(s), max penetration "
               + (f"{s['max_penetration_m'] * 1e3:.3f} mm" if s.get('max_penetration_m') is not None
                  else 'n/a'))
+    if 'reached_goal' in s:
+        ttg = s.get('time_to_goal_s')
+        print(f"field           {'reached the goal' if s['reached_goal'] else 'NO PATH' if s['no_path'] else 'goal not reached'}"
+              + (f" at t = {ttg:.2f} s" if ttg is not None else '')
+              + f", path {s.get('path_length_rad') or 0:.3f} rad, final phi {s.get('final_phi', 0):.3g}; "
+              f"contact sensed {s.get('contacts_sensed', 0)} time(s), equipotential "
+              f"{s.get('equipotential_ticks', 0)} ticks ({s.get('singular_ticks', 0)} singular), "
+              f"{s.get('learned_cells', 0)} learned cell(s); relaxation at most "
+              f"{s.get('relax_work_max', 0)} of {s.get('relax_budget', 0)} cell visits per tick")
+        if s.get('min_clearance_m') is not None:
+            print(f"obstacles       min clearance {s['min_clearance_m'] * 1e3:.1f} mm, "
+                  f"{s.get('contacts', 0)} contact(s) in the sim, max contact force "
+                  f"{s.get('max_contact_force_N') or 0:.2f} N, links touched "
+                  f"{s.get('links_touched')}, hidden touched {s.get('hidden_touched')}")
     print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
     for f in s['failures']:

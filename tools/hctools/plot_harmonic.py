@@ -1,0 +1,268 @@
+"""Field runs (harmonic velocity control): the two-pane figure of Connolly & Grupen (1992),
+Figs. 15-19, and an animation of the run, from the run's LCM log.
+
+harmonic.png   left: the workspace with the obstacles (the map's grey, hidden ones red and
+               hatched: the controller's map lacks them), the goal, the arm at intervals and
+               the end-point path (blue streamline following, orange equipotential following);
+               right: the c-space of (theta1, theta3) in rad with the firmware's field as it was
+               at the end of the run (from the last HARMONIC_FIELD): obstacle cells grey, goal
+               cells black, cells learned from contact red with a circle (Fig. 19), free cells
+               without a path dark; equipotentials as contours, streamlines of -grad phi thin,
+               the joint path thick.
+harmonic.gif   the same two panes over time (one frame per 0.25 s of simulated time, at most
+               40 frames), the field as last published before each frame.
+"""
+import os
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
+from matplotlib.patches import Circle, Rectangle  # noqa: E402
+
+from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402
+
+CELL_COLORS = ['white', '#b0b0b0', 'black', '#d62728', '#505050']   # free obstacle goal learned no-path
+
+
+def _boxes(text):
+    out = []
+    for item in (text or '').split(';'):
+        item = item.strip()
+        if item:
+            out.append([float(x) for x in item.split(',')])
+    return out
+
+
+def _arm_points(t1, t3):
+    e = np.array([L1 * np.cos(t1), L1 * np.sin(t1)])
+    p = e + np.array([L2 * np.cos(t1 + t3), L2 * np.sin(t1 + t3)])
+    return e, p
+
+
+def _field_arrays(f):
+    cells = np.array(f.cell, dtype=int).reshape(f.rows, f.cols)
+    phi = np.array(f.phi, dtype=float).reshape(f.rows, f.cols)
+    return cells, phi
+
+
+def _axes_c(f):
+    lo, hi = f.theta_lo, f.theta_hi
+    x = lo[0] + (np.arange(f.cols) + 0.5) * (hi[0] - lo[0]) / f.cols
+    y = lo[1] + (np.arange(f.rows) + 0.5) * (hi[1] - lo[1]) / f.rows
+    return x, y
+
+
+def _break_wraps(a):
+    """NaN between samples that jump by more than pi (theta1 across +-pi)."""
+    a = np.array(a, dtype=float)
+    if len(a) < 2:
+        return a
+    jump = np.flatnonzero(np.abs(np.diff(a[:, 0])) > np.pi) + 1
+    return np.insert(a, jump, np.nan, axis=0)
+
+
+def _draw_cspace(ax, f, th, mode, upto=None, streams=True):
+    cells, phi = _field_arrays(f)
+    x, y = _axes_c(f)
+    lo, hi = f.theta_lo, f.theta_hi
+    ext = (lo[0], hi[0], lo[1], hi[1])
+    ax.imshow(cells, origin='lower', extent=ext, cmap=ListedColormap(CELL_COLORS), vmin=0,
+              vmax=4, interpolation='nearest', aspect='auto')
+    free = cells == 0
+    if free.sum() > 4:
+        vals = phi[free]
+        levels = np.unique(np.quantile(vals, np.linspace(0.05, 0.95, 12)))
+        if len(levels) > 1:
+            ax.contour(x, y, np.where(free | (cells == 2), phi, np.nan), levels=levels,
+                       colors='#2ca02c', linewidths=0.6, alpha=0.8)
+        if streams:
+            gy, gx = np.gradient(np.where(free | (cells == 2), phi, 1.0))
+            n = np.hypot(gx, gy)
+            n[n == 0] = 1
+            u, v = -gx / n, -gy / n
+            u[~free] = np.nan
+            v[~free] = np.nan
+            try:
+                ax.streamplot(x, y, u, v, density=0.7, color='#1f77b4', linewidth=0.4,
+                              arrowsize=0.5)
+            except ValueError:
+                pass
+    for i in f.learned:
+        r, c = divmod(int(i), f.cols)
+        ax.add_patch(Circle((x[c], y[r]), radius=0.9 * (hi[0] - lo[0]) / f.cols, fill=False,
+                            color='#d62728', lw=1.0))
+    k = len(th) if upto is None else upto
+    if k > 1:
+        p = _break_wraps(th[:k])
+        ax.plot(p[:, 0], p[:, 1], color='#ff7f0e', lw=2.0, label='joint path')
+        ct = np.flatnonzero(mode[:k] == 2)
+        if len(ct):
+            ax.plot(th[ct, 0], th[ct, 1], '.', color='#d62728', ms=2, label='equipotential following')
+    if len(th):
+        ax.plot(th[0, 0], th[0, 1], 'o', color='#ff7f0e', mec='k', ms=7, label='start')
+        ax.plot(th[k - 1, 0], th[k - 1, 1], 's', color='yellow', mec='k', ms=6)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_xlabel(r'$\theta_1$ [rad]')
+    ax.set_ylabel(r'$\theta_3$ [rad]')
+    sec = ax.secondary_xaxis('top', functions=(lambda t: (t - lo[0]) / (hi[0] - lo[0]) * f.cols,
+                                               lambda c: lo[0] + c / f.cols * (hi[0] - lo[0])))
+    sec.set_xlabel('cell', fontsize=7)
+    sec.tick_params(labelsize=6)
+
+
+def _draw_workspace(ax, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode, upto=None):
+    for b in known:
+        ax.add_patch(Rectangle((b[0], b[1]), b[2] - b[0], b[3] - b[1], color='#b0b0b0',
+                               label='obstacle in the map' if b is known[0] else None))
+    for b in hidden:
+        ax.add_patch(Rectangle((b[0], b[1]), b[2] - b[0], b[3] - b[1], facecolor='#f4b6b6',
+                               edgecolor='#d62728', hatch='//', lw=1.0,
+                               label='obstacle NOT in the map' if b is hidden[0] else None))
+    for g in goal_ws:
+        ax.add_patch(Circle((g[0], g[1]), goal_r, color='black', label='goal'))
+    for n, g in enumerate(goal_joint):
+        _, p = _arm_points(g[0], g[1])
+        ax.plot(p[0], p[1], '*', color='black', ms=12, label='goal' if n == 0 else None)
+        e, _ = _arm_points(g[0], g[1])
+        ax.plot([0, e[0], p[0]], [0, e[1], p[1]], '-', color='black', lw=1, alpha=0.35)
+    k = len(th) if upto is None else upto
+    if k > 1:
+        pe = ep[:k]
+        tr = np.where(mode[:k, None] == 2, np.nan, pe)
+        co = np.where(mode[:k, None] == 2, pe, np.nan)
+        ax.plot(tr[:, 0], tr[:, 1], color='#1f77b4', lw=1.4, label='end point: streamline')
+        ax.plot(co[:, 0], co[:, 1], color='#ff7f0e', lw=2.0, label='end point: equipotential')
+    if upto is None:
+        idx = np.linspace(0, max(0, len(th) - 1), 7).astype(int) if len(th) else []
+    else:
+        idx = [max(0, k - 1)] if len(th) else []
+    cmap = plt.get_cmap('viridis')
+    for n, i in enumerate(idx):
+        e, p = _arm_points(th[i, 0], th[i, 1])
+        c = cmap(n / max(1, len(idx) - 1)) if upto is None else '#333333'
+        ax.plot([0, e[0], p[0]], [0, e[1], p[1]], '-o', color=c, lw=3, ms=4, alpha=0.85)
+    ax.plot([0], [0], 'ks', ms=7)
+    reach = L1 + L2
+    circ = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(reach * np.cos(circ), reach * np.sin(circ), ':', color='grey', lw=0.7)
+    ax.set_xlim(-1.0, 1.0)
+    ax.set_ylim(-1.0, 1.0)
+    ax.set_aspect('equal')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.grid(alpha=0.25)
+
+
+def _inputs(rl, summary):
+    sv = summary.get('scenario_values', {})
+    known, hidden = _boxes(sv.get('obstacles')), _boxes(sv.get('hidden_obstacles'))
+    goal_ws, goal_joint = _boxes(sv.get('goal_ws')), _boxes(sv.get('goal'))
+    gr = sv.get('goal_radius', 'off')
+    goal_r = float(gr) if gr not in ('off', None, '') else (0.05 if goal_ws else 0.1)
+    st = rl.state
+    ok = np.isfinite(st['theta']).all(axis=1)
+    th = st['theta'][ok]
+    t = st['utime'][ok] / 1e6
+    ep = np.array([_arm_points(a, b)[1] for a, b in th]) if len(th) else np.zeros((0, 2))
+    # mode per state: the command that answered it
+    from . import logread
+    ci, si = logread.match_commands(rl)
+    mode = np.zeros(len(st['theta']), dtype=int)
+    if len(ci):
+        mode[si] = rl.command['mode'][ci]
+    mode = mode[ok]
+    return known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode
+
+
+def plot_harmonic(outdir, rl, summary, title, gif=True):
+    f = rl.final_field()
+    if f is None:
+        return []
+    known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode = _inputs(rl, summary)
+    files = []
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 6.2))
+    _draw_workspace(a1, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode)
+    a1.set_title('workspace')
+    a1.legend(loc='lower left', fontsize=7)
+    _draw_cspace(a2, f, th, mode)
+    a2.set_title(f'c-space: field {f.rows}x{f.cols}, k = {f.k:.3g}, residual {f.residual:.2g}, '
+                 f'{f.n_learned} learned cell(s)', fontsize=9)
+    a2.legend(loc='lower left', fontsize=7)
+    verdict = ('reached the goal' if summary.get('reached_goal') else
+               'NO PATH' if summary.get('no_path') else 'goal not reached')
+    fig.suptitle(f"{title}: {verdict}; {summary.get('contacts_sensed', 0)} contact(s) sensed, "
+                 f"{summary.get('equipotential_ticks', 0)} ticks on the equipotential")
+    fig.tight_layout()
+    p = os.path.join(outdir, 'harmonic.png')
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    files.append(p)
+    if gif and len(th) > 1:
+        files += _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode,
+                          title)
+    return files
+
+
+def _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode, title):
+    """Static backgrounds drawn once; per frame only the arm, the paths and (when a newer
+    HARMONIC_FIELD was published) the cell image and the learned-cell circles change."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    step = max(0.25, (t[-1] - t[0]) / 40.0)
+    frames = sorted(set(min(int(i), len(t) - 1) for i in
+                        np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, step))) | {len(t) - 1})
+    fields = rl.field
+    fut = np.array([m.utime for m in fields]) / 1e6
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.8))
+    _draw_workspace(a1, known, hidden, goal_ws, goal_joint, goal_r, th[:1], ep[:1], mode[:1], upto=1)
+    arm, = a1.plot([], [], '-o', color='#333333', lw=3, ms=4)
+    path_ws, = a1.plot([], [], color='#1f77b4', lw=1.4)
+    f0 = fields[0]
+    cells0, _ = _field_arrays(f0)
+    lo, hi = f0.theta_lo, f0.theta_hi
+    img = a2.imshow(cells0, origin='lower', extent=(lo[0], hi[0], lo[1], hi[1]),
+                    cmap=ListedColormap(CELL_COLORS), vmin=0, vmax=4, interpolation='nearest',
+                    aspect='auto')
+    path_c, = a2.plot([], [], color='#ff7f0e', lw=2.0)
+    cont_c, = a2.plot([], [], '.', color='#d62728', ms=2)
+    a2.plot(th[0, 0], th[0, 1], 'o', color='#ff7f0e', mec='k', ms=7)
+    now_c, = a2.plot([], [], 's', color='yellow', mec='k', ms=6)
+    a2.set_xlim(lo[0], hi[0])
+    a2.set_ylim(lo[1], hi[1])
+    a2.set_xlabel(r'$\theta_1$ [rad]')
+    a2.set_ylabel(r'$\theta_3$ [rad]')
+    x, y = _axes_c(f0)
+    circles = []
+    shown = [-1]
+
+    def draw(i):
+        e, p = _arm_points(th[i, 0], th[i, 1])
+        arm.set_data([0, e[0], p[0]], [0, e[1], p[1]])
+        path_ws.set_data(ep[:i + 1, 0], ep[:i + 1, 1])
+        pc = _break_wraps(th[:i + 1])
+        path_c.set_data(pc[:, 0], pc[:, 1])
+        ct = np.flatnonzero(mode[:i + 1] == 2)
+        cont_c.set_data(th[ct, 0], th[ct, 1])
+        now_c.set_data([th[i, 0]], [th[i, 1]])
+        j = max(0, int(np.searchsorted(fut, t[i], side='right')) - 1)
+        if j != shown[0]:
+            shown[0] = j
+            img.set_data(_field_arrays(fields[j])[0])
+            for c in circles:
+                c.remove()
+            circles.clear()
+            for k in fields[j].learned:
+                r, c = divmod(int(k), fields[j].cols)
+                circles.append(a2.add_patch(Circle((x[c], y[r]), radius=0.9 * (hi[0] - lo[0]) /
+                                                   fields[j].cols, fill=False, color='#d62728')))
+            a2.set_title(f'c-space, {fields[j].n_learned} learned cell(s)', fontsize=9)
+        a1.set_title(f'{title}  t = {t[i]:.2f} s', fontsize=9)
+        return []
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    p = os.path.join(outdir, 'harmonic.gif')
+    anim.save(p, writer=PillowWriter(fps=8), dpi=60)
+    plt.close(fig)
+    return [p]
