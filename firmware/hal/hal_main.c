@@ -574,7 +574,7 @@ int main(int argc, char **argv)
     }
     if (cfg.field_mode) {
         const hnav_t *n = &fw->loop.nav;
-        fprintf(stderr, "firmware: field mode: %d x %d cells over theta1, theta3 in [-pi, pi), "
+        fprintf(stderr, "firmware: field mode: %d x %d cells over theta1 in [-pi, pi] (bounded), theta3 in [-pi, pi) (periodic), "
                 "%d known box(es), %d obstacle cells, %d goal cells, k = %.4g; start (%.4g, %.4g) "
                 "rad: relaxed to residual %.3g in %lld cell visits (%s), %lld V-cycles; %s; "
                 "%lld cell visits per tick; speed %.4g rad/s, A = [%.4g %.4g; %.4g %.4g] rad/(s N m)\n",

@@ -9,6 +9,9 @@ void hnav_config_default(hnav_config_t *c)
     c->rows = 64;
     c->cols = 64;
     hcs_config_default(&c->cs);
+    /* theta1 bounded at +-pi (the loop accepts theta1 within +-(pi + 0.1): the arm does not
+     * turn through the wrap), theta3 periodic with its joint limits +-2.8 as obstacle cells */
+    c->cs.wrap = HARMONIC_WRAP_Y;
     c->cs.limit_lo[1] = -Q16_RATIO(28, 10);
     c->cs.limit_hi[1] = Q16_RATIO(28, 10);
     /* |det J| = l1 l2 |sin theta3| below l1 l2 sin(0.1): the virtual obstacle */

@@ -5,8 +5,9 @@
  * streamline velocity at the measured configuration, goals, no-path, and
  * obstacle cells learned from persistent contact.
  *
- * Field. A rows x cols grid over theta1 (columns, [-pi, pi), periodic) and
- * theta3 (rows, [-pi, pi), periodic) built by harmonic_cspace.c from the
+ * Field. A rows x cols grid over theta1 (columns, [-pi, pi], bounded: the
+ * arm does not turn through the wrap, and the loop's state check accepts
+ * theta1 within +-(pi + 0.1) only) and theta3 (rows, [-pi, pi), periodic) built by harmonic_cspace.c from the
  * workspace boxes the controller knows (links thickened by their radius), the
  * joint limits of theta3 and the virtual-obstacle band around the elbow
  * singularities (|det J| < det_min). Goals: joint-space points with a radius

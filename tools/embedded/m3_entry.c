@@ -36,12 +36,15 @@ typedef struct {
     volatile int32_t present;
     volatile int32_t tau[ARM_DOF];
     volatile int32_t mode;
+    volatile int32_t tau_ext[ARM_DOF];
+    volatile int32_t field_mode;   /* 1: the harmonic field mode (links the field and its solvers) */
 } mailbox_t;
 
 static mailbox_t mbox;
 static loop_t loop_state;
 static loop_config_t loop_cfg;
 static traj_t traj;
+static harmonic_t field;   /* the 64 x 64 field of the Cortex-M build (harmonic.h) */
 
 int main(void);
 void reset_handler(void);
@@ -63,6 +66,9 @@ static void read_input(loop_input_t *in, int64_t seq)
     for (i = 0; i < 6; i++) {
         in->wrench[i] = mbox.wrench[i];
     }
+    for (i = 0; i < ARM_DOF; i++) {
+        in->tau_ext[i] = mbox.tau_ext[i];
+    }
 }
 
 static void run_loop(void)
@@ -75,6 +81,17 @@ static void run_loop(void)
     loop_output_t out;
     int64_t seq = 0;
     loop_config_default(&loop_cfg);
+    if (mbox.field_mode) {
+        /* the field mode: a 64 x 64 c-space field built from one workspace box at init and
+         * relaxed inside every tick (tools/firmware-size reports its RAM) */
+        loop_cfg.field_mode = 1;
+        loop_cfg.field = &field;
+        loop_cfg.nav.cs.n_boxes = 1;
+        loop_cfg.nav.cs.boxes[0].x_min = Q16_RATIO(55, 100);
+        loop_cfg.nav.cs.boxes[0].y_min = -Q16_RATIO(1, 10);
+        loop_cfg.nav.cs.boxes[0].x_max = Q16_RATIO(95, 100);
+        loop_cfg.nav.cs.boxes[0].y_max = Q16_RATIO(2, 10);
+    }
     if (traj_init(&traj, wp, 2) != FIX_OK || loop_init(&loop_state, &loop_cfg, &traj) != FIX_OK) {
         for (;;) {
         }

@@ -737,6 +737,16 @@ def main(argv=None):
         return EXIT_BAD_INPUT
     for w in sc.warnings:
         print(f'run: warning: {w}', file=sys.stderr)
+    if sc['sweep']:
+        # the scenario is a family of runs (e.g. k_sweep): tools/sweep runs them
+        argv = [sys.executable, os.path.join(ROOT, 'tools', 'sweep'), a.scenario,
+                *sc['sweep'].split(), *a.overrides]
+        if sc['sweep_metric']:
+            argv += ['--metric', sc['sweep_metric']]
+        if a.out:
+            argv += ['--out', a.out]
+        print(f"run: {sc.name} is a sweep ({sc['sweep']}): {' '.join(argv[1:])}", flush=True)
+        return subprocess.call(argv)
     if a.logger == 'auto':
         a.logger = 'lcm-logger' if sc['clock'] == 'realtime' else 'buslog'
     need = [SIM_BIN, FW_BIN] + ([LOGGER_BIN] if a.logger == 'lcm-logger' else [])

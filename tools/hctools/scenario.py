@@ -381,6 +381,11 @@ SCHEMA = [
         hi=5.0, lo_open=True),
     Key('field_hz', 'int', 2, 'HARMONIC_FIELD publication rate (wall time)', 'firmware --field-hz',
         unit='Hz', lo=1, hi=50),
+    Key('sweep', 'text', '', "a family of runs: when set, tools/run hands the scenario to "
+        "tools/sweep with these ranges (e.g. 'k=0.99,0.5,0.01'); each point is a lockstep run",
+        'tools/run only'),
+    Key('sweep_metric', 'text', '', 'the summary field the sweep draws (tools/sweep --metric)',
+        'tools/run only'),
     Key('resend_ms', 'float', 500.0, 'lockstep: the sim re-publishes a state not answered '
         'within this wall time', 'sim --resend-ms', unit='ms', lo=1.0, hi=60000.0),
     Key('give_up_s', 'float', 10.0, 'lockstep: the sim gives up (status ERROR, exit 4) after '
@@ -685,6 +690,32 @@ def _cross_check(sc):
     return errors
 
 
+def _seg_box_dist(a, b, box):
+    """Distance (m) from segment a-b to an axis-aligned box (0 when they meet), sampled
+    densely enough for a pre-flight check (1 mm along 1 m)."""
+    best = float('inf')
+    for i in range(1001):
+        t = i / 1000.0
+        x, y = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+        dx = max(box[0] - x, 0.0, x - box[2])
+        dy = max(box[1] - y, 0.0, y - box[3])
+        best = min(best, math.hypot(dx, dy))
+    return best
+
+
+def start_overlaps(sc, boxes, radius=0.03):
+    """(link, box index) of the first link that meets a box at theta0 (links thickened by
+    radius, the firmware's default link radius), else None."""
+    t1, t3 = sc.values['theta0']
+    e = (ARM_L1 * math.cos(t1), ARM_L1 * math.sin(t1))
+    p = (e[0] + ARM_L2 * math.cos(t1 + t3), e[1] + ARM_L2 * math.sin(t1 + t3))
+    for bi, box in enumerate(boxes):
+        for li, (a, b) in enumerate((((0.0, 0.0), e), (e, p))):
+            if _seg_box_dist(a, b, box) <= radius:
+                return li + 1, bi
+    return None
+
+
 def _check_field(sc):
     """The field keys among themselves and against the other modes."""
     v, o, errors = sc.values, sc.origin, []
@@ -700,6 +731,14 @@ def _check_field(sc):
             errors.append(f"{o['obstacles']}: key 'obstacles': box "
                           f"'{','.join(_fmt_num(x) for x in b)}' is not allowed; expected "
                           f"x0 < x1 and y0 < y1")
+    hit = start_overlaps(sc, v['obstacles']) if sc.field_mode() else None
+    if hit is not None:
+        b = v['obstacles'][hit[1]]
+        errors.append(f"{o['obstacles']}: key 'obstacles': box {hit[1] + 1} "
+                      f"'{','.join(_fmt_num(x) for x in b)}' is not allowed with theta0 = "
+                      f"{KEYS['theta0'].format(v['theta0'])} ({o['theta0']}): link {hit[0]} "
+                      f"starts inside it (links 0.03 m thick); expected boxes clear of the "
+                      f"start configuration")
     a = v['admittance'][0] if v['admittance'] else None
     if a is None or a[0] < 0 or a[2] < 0 or a[0] * a[2] < a[1] * a[1]:
         errors.append(f"{o['admittance']}: key 'admittance': value "

@@ -629,7 +629,7 @@ def main(argv=None):
         d = os.path.join(outdir, 'points', point_dirname(index, npts, varied, idx))
         specs.append({'index': index, 'cwd': ROOT, 'out_dir': d,
                       'timeout': tmo + TASK_TIMEOUT_MARGIN_S,
-                      'argv': [PY, RUN, scen_arg, *fixed, 'clock=lockstep',
+                      'argv': [PY, RUN, scen_arg, *fixed, 'clock=lockstep', 'sweep=',
                                *point_overrides(varied, idx), '--out', d, '--no-plot', '-q']})
     records = {}
     started = datetime.datetime.now().astimezone()
