@@ -79,7 +79,7 @@ int acc_equipotential(const q16_t v_psi[2], const q16_t f[2], q16_t speed, int *
         return 0;
     }
     /* u = v_psi / |v_psi| in Q30 (|u_i| <= 2^30) */
-    const int64_t u0 = ((int64_t)v_psi[0] << 30) / nv, u1 = ((int64_t)v_psi[1] << 30) / nv;
+    const int64_t u0 = (int64_t)v_psi[0] * (1 << 30) / nv, u1 = (int64_t)v_psi[1] * (1 << 30) / nv;
     /* p = f - u (u . f), Q16 N m: in two dimensions p = (u_perp . f) u_perp, u_perp = (-u1, u0),
      * formed that way (one product per component, no cancellation of two large terms) */
     const int64_t dperp = (-u1 * f[0] + u0 * f[1]) >> 30;          /* u_perp . f, Q16 */

@@ -576,17 +576,19 @@ int main(int argc, char **argv)
         const hnav_t *n = &fw->loop.nav;
         fprintf(stderr, "firmware: field mode: %d x %d cells over theta1 in [-pi, pi] (bounded), theta3 in [-pi, pi) (periodic), "
                 "%d known box(es), %d obstacle cells, %d goal cells, k = %.4g; start (%.4g, %.4g) "
-                "rad: relaxed to residual %.3g in %lld cell visits (%s), %lld V-cycles; %s; "
-                "%lld cell visits per tick; speed %.4g rad/s, A = [%.4g %.4g; %.4g %.4g] rad/(s N m)\n",
+                "rad: relaxed at start to residual %.3g (start quality %.3g) in %lld cell visits (%s), "
+                "%lld V-cycles, then inside the ticks to %.3g at %lld cell visits per tick; %s; speed %.4g rad/s, A = [%.4g %.4g; %.4g %.4g] rad/(s N m)\n",
                 (int)n->h->rows, (int)n->h->cols, (int)cfg.nav.cs.n_boxes, (int)n->obstacle_cells,
                 (int)n->goal_cells, (double)cfg.nav.k / (double)HQ30_ONE,
                 hal_q16_to_double(cfg.field_start[0]), hal_q16_to_double(cfg.field_start[1]),
-                (double)n->h->residual / (double)HQ30_ONE, (long long)n->start_work,
+                (double)n->start_residual / (double)HQ30_ONE,
+                (double)cfg.nav.start_tol / (double)HQ30_ONE, (long long)n->start_work,
                 n->start_converged ? "converged" : "NOT converged: budget spent",
-                (long long)n->h->vcycles,
+                (long long)n->h->vcycles, (double)cfg.nav.tol / (double)HQ30_ONE,
+                (long long)cfg.nav.tick_budget,
                 harmonic_cell_no_path(n->h, n->start_cell) ? "the start has NO PATH to a goal"
                                                            : "the start has a path to a goal",
-                (long long)cfg.nav.tick_budget, hal_q16_to_double(cfg.nav.speed),
+                hal_q16_to_double(cfg.nav.speed),
                 hal_q16_to_double(cfg.accommodation.a[0]), hal_q16_to_double(cfg.accommodation.a[1]),
                 hal_q16_to_double(cfg.accommodation.a[1]), hal_q16_to_double(cfg.accommodation.a[2]));
     }

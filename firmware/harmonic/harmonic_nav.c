@@ -22,7 +22,8 @@ void hnav_config_default(hnav_config_t *c)
     c->goal[0][1] = Q16_RATIO(12, 10);
     c->goal_radius = Q16_RATIO(1, 10);
     c->k = HQ30_RATIO(98, 100);
-    c->tol = HQ30_RATIO(1, 1000000);
+    c->start_tol = HQ30_RATIO(1, 100000);
+    c->tol = HQ30_RATIO(1, 10000000);
     c->start_budget = 200000000;
     c->tick_budget = 4096;
     c->speed = Q16_HALF;
@@ -65,7 +66,8 @@ static int config_ok(const hnav_config_t *c)
     if (c->n_goals < 1 || c->n_goals > HNAV_MAX_GOALS || (c->goal_ws && c->n_goals != 1)) {
         return 0;
     }
-    if (c->goal_radius <= 0 || c->k < 0 || c->k > HQ30_ONE || c->tol <= 0 || c->start_budget <= 0 ||
+    if (c->goal_radius <= 0 || c->k < 0 || c->k > HQ30_ONE || c->tol <= 0 || c->start_tol < c->tol ||
+        c->start_budget <= 0 ||
         c->tick_budget < 0 || c->speed <= 0 || c->slow_radius <= 0) {
         return 0;
     }
@@ -138,13 +140,15 @@ hnav_err_t hnav_build(hnav_t *n, harmonic_t *h, const hnav_config_t *cfg, const 
         (void)harmonic_set_source(h, n->start_cell / h->cols, n->start_cell % h->cols);
     }
     (void)harmonic_set_k(h, cfg->k);
-    (void)harmonic_set_tol(h, cfg->tol);
+    (void)harmonic_set_tol(h, cfg->start_tol);
 #if HARMONIC_WITH_MULTIGRID
     (void)harmonic_set_solver(h, HARMONIC_MULTIGRID);
 #endif
     harmonic_report_t rep;
     n->start_converged = harmonic_relax(h, cfg->start_budget, &rep);
     n->start_work = rep.work;
+    n->start_residual = h->residual;
+    (void)harmonic_set_tol(h, cfg->tol);          /* the ticks take it on from here */
     return HNAV_OK;
 }
 

@@ -16,10 +16,10 @@
  * branches). If a goal region holds no cell centre, the cell containing the
  * goal point is the goal. The Neumann source is the start cell.
  *
- * Start quality (documented in docs/harmonic.md): hnav_build relaxes with the
- * multigrid solver until the residual is <= tol (default 1e-6, as the CLI) or
- * start_budget cell visits are spent; the tick then continues with the same
- * solver at tick_budget visits per tick (a V-cycle that does not fit the
+ * Start quality (documented in docs/harmonic_control.md): hnav_build relaxes
+ * with the multigrid solver until the residual is <= start_tol (default 1e-5)
+ * or start_budget cell visits are spent; the ticks then continue with the same
+ * solver down to tol (default 1e-7) at tick_budget visits per tick (a V-cycle that does not fit the
  * budget is replaced by red-black SOR visits, see harmonic.h). Learned cells
  * make the topology dirty: the next tick re-labels (not counted in the
  * budget: at most a few sweep-times, measured in docs/harmonic.md).
@@ -59,7 +59,8 @@ typedef struct {
     q16_t    goal[HNAV_MAX_GOALS][2]; /* rad (theta1, theta3), or m (x, y) for goal_ws */
     q16_t    goal_radius;           /* rad (joint) or m (workspace), > 0 */
     hq30_t   k;                     /* blend weight of phi_D, [0, 1] */
-    hq30_t   tol;                   /* start quality: residual <= tol */
+    hq30_t   start_tol;             /* start quality: relaxed at start until residual <= this */
+    hq30_t   tol;                   /* then relaxed inside the ticks until residual <= this */
     int64_t  start_budget;          /* cell visits at most at start (> 0) */
     int64_t  tick_budget;           /* cell visits per tick (>= 0; 0 = no relaxation in the tick) */
     q16_t    speed;                 /* rad/s: |v_psi| far from the goal (> 0) */
@@ -85,13 +86,15 @@ typedef struct {
     int32_t start_cell;             /* cell index of the start */
     int    start_converged;         /* 1 if the start relaxation met tol */
     int64_t start_work;             /* cell visits spent at start */
+    hq30_t  start_residual;         /* Q1.30: residual after the start relaxation */
     uint32_t learned[HNAV_MAX_LEARNED]; /* cell indices learned, in order */
     int32_t n_learned;
     int64_t tick_work_max;          /* largest cell visits spent in one tick */
 } hnav_t;
 
 /* Defaults: 64 x 64, hcs defaults with theta3 limits [-2.8, 2.8] and the band
- * |sin theta3| < 0.1, joint goal (0, 1.2) radius 0.1 rad, k 0.98, tol 1e-6,
+ * |sin theta3| < 0.1, joint goal (0, 1.2) radius 0.1 rad, k 0.98, start_tol
+ * 1e-5, tol 1e-7,
  * start budget 2e8 visits, tick budget 4096 (one sweep of 64 x 64), speed
  * 0.5 rad/s, slow radius 0.3 rad. */
 void hnav_config_default(hnav_config_t *c);

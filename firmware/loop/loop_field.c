@@ -78,7 +78,7 @@ fix_err_t field_init(loop_t *l, const loop_config_t *cfg)
 void field_start(loop_t *l)
 {
     for (int i = 0; i < ARM_DOF; i++) {
-        l->theta_ref_q32[i] = (int64_t)l->theta[i] << 16;
+        l->theta_ref_q32[i] = (int64_t)l->theta[i] * 65536;
         l->ref.theta[i] = l->theta[i];
         l->ref.theta_dot[i] = 0;
         l->ref.theta_ddot[i] = 0;
@@ -142,7 +142,7 @@ static void integrate(loop_t *l, int i, q16_t v)
     /* theta_d += v P, Q32 rad: v (Q16 rad/s) * P (us) * 2^16 / 1e6 */
     l->theta_ref_q32[i] += ((int64_t)vc * c->period_us * 65536) / 1000000;
     /* leash around the measured angle */
-    const int64_t th = (int64_t)l->theta[i] << 16, lim = (int64_t)c->leash << 16;
+    const int64_t th = (int64_t)l->theta[i] * 65536, lim = (int64_t)c->leash * 65536;
     int leashed = 0;
     if (l->theta_ref_q32[i] > th + lim) {
         l->theta_ref_q32[i] = th + lim;

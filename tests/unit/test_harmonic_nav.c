@@ -39,7 +39,8 @@ static void test_build_free_map(void **state)
     const q16_t start[2] = { 0, q(1.2) };
     assert_int_equal(hnav_build(&g_n, &g_h, &c, start, NULL), HNAV_OK);
     assert_true(g_n.start_converged);
-    assert_true(g_h.residual <= c.tol);
+    assert_true(g_n.start_residual <= c.start_tol);
+    assert_int_equal(g_h.tol, c.tol);               /* the ticks refine from here */
     assert_true(g_n.goal_cells >= 1);
     assert_true(g_n.obstacle_cells > 0);          /* theta3 limits and the singular band */
     assert_false(harmonic_cell_no_path(&g_h, g_n.start_cell));
@@ -57,6 +58,7 @@ static void test_direction_matches_the_field(void **state)
 {
     (void)state;
     hnav_config_t c = small_config();
+    c.start_tol = c.tol;
     const q16_t start[2] = { 0, q(1.2) };
     assert_int_equal(hnav_build(&g_n, &g_h, &c, start, NULL), HNAV_OK);
     const int n = 32;
@@ -218,7 +220,15 @@ static void test_tick_budget_is_never_exceeded(void **state)
     c.tick_budget = 300;
     const q16_t start[2] = { 0, q(1.2) };
     assert_int_equal(hnav_build(&g_n, &g_h, &c, start, NULL), HNAV_OK);
-    assert_int_equal(hnav_relax_tick(&g_n), 0);      /* converged: nothing to do */
+    /* the ticks refine from start_tol to tol, then have nothing to do */
+    int refine = 0;
+    while (!(g_h.converged && !g_h.topo_dirty) && refine < 100000) {
+        assert_true(hnav_relax_tick(&g_n) <= 300);
+        refine++;
+    }
+    assert_true(refine > 1);
+    assert_true(g_h.residual <= c.tol);
+    assert_int_equal(hnav_relax_tick(&g_n), 0);
     const q16_t th[2] = { q(1.0), q(1.1) };
     const q16_t f[2] = { q(-5.0), 0 };
     assert_true(hnav_learn(&g_n, th, f, NULL) >= 0);
