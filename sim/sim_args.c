@@ -21,6 +21,9 @@ static const char k_usage[] =
     "           [--wrench-bias fx,fy] [--wrench-noise N]\n"
     "           [--wall-x X] [--wall-stiffness K] [--wall-damping C] [--wall-friction MU]\n"
     "           [--wall-max-penetration D]\n"
+    "           [--obstacles BOXES] [--hidden-obstacles BOXES] [--link-radius r1,r2]\n"
+    "           [--obstacle-stiffness K] [--obstacle-damping C] [--obstacle-friction MU]\n"
+    "           [--obstacle-max-penetration D] [--tau-ext-noise NM]\n"
     "           [--fault-silence-at S] [--fault-nan-at S] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
     "  defaults: udpm://239.255.76.67:7667?ttl=0, realtime, 10 s, 10000 Hz, 1000 Hz,\n"
@@ -42,6 +45,12 @@ static const char k_usage[] =
     "  wall (only with --wall-x, m, the end point's x at contact; tool radius 0.02 m):\n"
     "    stiffness 2e5 N/m (0, 1e8], damping 50 N s/m [0, 1e5], friction 0.2 [0, 2],\n"
     "    max-penetration 0.01 m (0, 0.1] (deeper: blow-up, exit 3)\n"
+    "  obstacles: BOXES = \"x0,y0,x1,y1;...\" (m, x0<x1, y0<y1, |c| <= 5, at most 16 per flag);\n"
+    "    --obstacles are in the firmware's map too, --hidden-obstacles only here (identical\n"
+    "    physics); link capsule radii 0.03,0.03 m [0.001, 0.2], stiffness 5e4 N/m (0, 1e8],\n"
+    "    damping 100 N s/m [0, 1e5], friction 0.2 [0, 2], max-penetration 0.02 m (0, 0.1]\n"
+    "    (deeper: blow-up, exit 3); a start (--theta0) inside a box exits 2\n"
+    "  --tau-ext-noise: std dev of the noise on ARM_STATE.tau_ext, 0.02 N m [0, 100]\n"
     "  exit: 0 done, 1 startup failure, 2 bad command line, 3 blow-up, 4 lockstep give-up\n";
 
 const char *sim_args_usage(void)
@@ -74,6 +83,8 @@ void sim_args_default(sim_args_t *a)
     a->command_delay = 1;
     a->wall_enabled = 0;
     sim_wall_config_default(&a->wall);
+    sim_obstacles_config_default(&a->obstacles);
+    a->tau_ext_noise = 0.02;
 }
 
 /* Strict number: the whole string, finite. */
@@ -284,6 +295,33 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--wall-max-penetration") == 0) {
         if (parse_open_closed(val, 0.0, 0.1, &a->wall.max_penetration) != 0)
             BAD("a depth in m in (0, 0.1]");
+    } else if (strcmp(flag, "--obstacles") == 0) {
+        if (sim_obstacles_parse(flag, val, a->obstacles.known, &a->obstacles.n_known, err,
+                                errlen) != 0)
+            return -1;
+    } else if (strcmp(flag, "--hidden-obstacles") == 0) {
+        if (sim_obstacles_parse(flag, val, a->obstacles.hidden, &a->obstacles.n_hidden, err,
+                                errlen) != 0)
+            return -1;
+    } else if (strcmp(flag, "--link-radius") == 0) {
+        if (parse_pair(val, SIM_LINK_RADIUS_MIN, SIM_LINK_RADIUS_MAX, 0,
+                       a->obstacles.link_radius) != 0)
+            BAD("two capsule radii r1,r2 in m, each in [0.001, 0.2]");
+    } else if (strcmp(flag, "--obstacle-stiffness") == 0) {
+        if (parse_open_closed(val, 0.0, 1e8, &a->obstacles.stiffness) != 0)
+            BAD("a stiffness in N/m in (0, 1e8]");
+    } else if (strcmp(flag, "--obstacle-damping") == 0) {
+        if (parse_range(val, 0.0, 1e5, &a->obstacles.damping) != 0)
+            BAD("a damping in N s/m in [0, 1e5]");
+    } else if (strcmp(flag, "--obstacle-friction") == 0) {
+        if (parse_range(val, 0.0, 2.0, &a->obstacles.friction) != 0)
+            BAD("a Coulomb friction coefficient in [0, 2]");
+    } else if (strcmp(flag, "--obstacle-max-penetration") == 0) {
+        if (parse_open_closed(val, 0.0, 0.1, &a->obstacles.max_penetration) != 0)
+            BAD("a depth in m in (0, 0.1]");
+    } else if (strcmp(flag, "--tau-ext-noise") == 0) {
+        if (parse_range(val, 0.0, 100.0, &a->tau_ext_noise) != 0)
+            BAD("a standard deviation in N m in [0, 100]");
     } else if (strcmp(flag, "--fault-silence-at") == 0) {
         if (parse_range(val, 0.0, 1e7, &a->fault_silence_at) != 0)
             BAD("a sim time in seconds in [0, 1e7]");
@@ -310,7 +348,9 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
                  "--plant-scale --tool-mass --joint-damping --coulomb-friction --encoder-bits "
                  "--velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise --wall-x "
                  "--wall-stiffness --wall-damping --wall-friction --wall-max-penetration "
-                 "--fault-silence-at --fault-nan-at --seed --max-energy --resend-ms --give-up-s "
+                 "--obstacles --hidden-obstacles --link-radius --obstacle-stiffness "
+                 "--obstacle-damping --obstacle-friction --obstacle-max-penetration "
+                 "--tau-ext-noise --fault-silence-at --fault-nan-at --seed --max-energy --resend-ms --give-up-s "
                  "--help",
                  flag);
         return -1;

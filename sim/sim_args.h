@@ -11,7 +11,8 @@
  * explicitly; explicit ones win whatever their order on the line. The result is in a->plant
  * after sim_args_parse. --command-delay and --torque-noise are not part of a preset.
  * Wall settings (sim_wall.h) are accepted without --wall-x (then there is no wall and they
- * are unused), so a caller may always pass them.
+ * are unused), so a caller may always pass them. Obstacle settings (sim_obstacles.h) likewise
+ * without any box; --obstacles "" and --hidden-obstacles "" mean no boxes.
  * Cross-checks after all flags: physics rate a multiple of the control rate; realtime refuses
  * --command-delay 0; a --plant-scale whose centre of mass falls outside its link is refused.
  */
@@ -21,6 +22,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "sim_obstacles.h"
 #include "sim_plant.h"
 #include "sim_wall.h"
 
@@ -50,6 +52,9 @@ typedef struct {
     int32_t command_delay;    /* control periods between a state and its torque, [0, 10] */
     int wall_enabled;         /* --wall-x given */
     sim_wall_config_t wall;   /* x, stiffness, damping, friction, max penetration */
+    sim_obstacles_config_t obstacles; /* --obstacles, --hidden-obstacles, --link-radius,
+                               * --obstacle-stiffness/-damping/-friction/-max-penetration */
+    double tau_ext_noise;     /* N m: std dev of the noise on ARM_STATE.tau_ext */
 } sim_args_t;
 
 /* Bits of sim_args_t.plant_set. */
@@ -63,7 +68,8 @@ typedef struct {
 #define SIM_ARGS_SET_BIAS (1u << 7)
 #define SIM_ARGS_SET_NOISE (1u << 8)
 
-/* Defaults of docs/interfaces.md: the identified plant, command delay 1, no wall. */
+/* Defaults of docs/interfaces.md: the identified plant, command delay 1, no wall, no
+ * obstacles, tau_ext noise 0.02 N m. */
 void sim_args_default(sim_args_t *a);
 
 /* Parse argv[1..argc-1] over the defaults. Returns 0 on success, 1 if --help/-h was given

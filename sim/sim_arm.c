@@ -94,6 +94,8 @@ static int config_valid(const sim_arm_config_t *c)
         return 0;
     if (c->wall_enabled && !sim_wall_config_valid(&c->wall))
         return 0;
+    if (c->obstacles_enabled && !sim_obstacles_config_valid(&c->obstacles))
+        return 0;
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         if (!isfinite(c->theta0[i]) || !isfinite(c->theta_dot0[i]))
             return 0;
@@ -221,6 +223,20 @@ int sim_arm_init(sim_arm_t *a, const sim_arm_config_t *cfg)
         }
         a->has_wall = 1;
     }
+    if (cfg->obstacles_enabled) {
+        if (sim_obstacles_init(&a->obstacles, &cfg->obstacles, a->world, a->link1, p->l1, p->lc1,
+                               a->link2, p->l2, a->lcb2, a->tool, a->h) != 0) {
+            if (a->has_wall) {
+                sim_wall_destroy(&a->wall);
+                a->has_wall = 0;
+            }
+            dWorldDestroy(a->world);
+            a->world = 0;
+            ode_release();
+            return -1;
+        }
+        a->has_obstacles = 1;
+    }
     sim_arm_reset(a);
     return 0;
 }
@@ -230,6 +246,10 @@ void sim_arm_destroy(sim_arm_t *a)
     if (a->has_wall) {
         sim_wall_destroy(&a->wall); /* before the world: its geom is attached to the tool */
         a->has_wall = 0;
+    }
+    if (a->has_obstacles) {
+        sim_obstacles_destroy(&a->obstacles); /* before the world: geoms on the bodies */
+        a->has_obstacles = 0;
     }
     if (a->world) {
         dWorldDestroy(a->world); /* also destroys the bodies and joints */
@@ -250,8 +270,11 @@ void sim_arm_reset(sim_arm_t *a)
         sim_lag_set(&a->current[i], 0.0);
     }
     a->f_ext[0] = a->f_ext[1] = a->f_ext[2] = 0.0;
+    a->tau_ext[0] = a->tau_ext[1] = 0.0;
     if (a->has_wall)
         sim_wall_reset(&a->wall);
+    if (a->has_obstacles)
+        sim_obstacles_reset(&a->obstacles);
 }
 
 int sim_arm_torque_valid(const double tau[SIM_ARM_DOF])
@@ -311,13 +334,34 @@ void sim_arm_step(sim_arm_t *a)
         sim_lag_step(&a->current[i], a->tau_cmd[i], &motor); /* mean over this step */
         dJointAddHingeTorque(j[i], motor + a->tau_noise[i] - a->cfg.damping[i] * rate);
     }
-    if (a->f_ext[0] != 0.0 || a->f_ext[1] != 0.0 || a->f_ext[2] != 0.0)
+    /* the points where forces act, at the start of the step (J_p^T F below) */
+    dVector3 elbow3;
+    dJointGetHingeAnchor(a->hinge2, elbow3);
+    const double elbow[2] = {elbow3[0], elbow3[1]};
+    const dReal *pt = dBodyGetPosition(a->tool);
+    const double tool_p[2] = {pt[0], pt[1]};
+    const int pushed = a->f_ext[0] != 0.0 || a->f_ext[1] != 0.0 || a->f_ext[2] != 0.0;
+    if (pushed)
         dBodyAddForce(a->tool, a->f_ext[0], a->f_ext[1], a->f_ext[2]);
     if (a->has_wall)
         sim_wall_before_step(&a->wall);
+    if (a->has_obstacles)
+        sim_obstacles_before_step(&a->obstacles);
     dWorldStep(a->world, a->h);
-    if (a->has_wall)
+    double tau[SIM_ARM_DOF] = {0.0, 0.0};
+    if (a->has_wall) {
         sim_wall_after_step(&a->wall);
+        if (a->wall.contact) {
+            const double f[2] = {a->wall.fb.f1[0], a->wall.fb.f1[1]};
+            sim_tau_ext_add(a->wall.pos, f, elbow, 1, tau);
+        }
+    }
+    if (a->has_obstacles)
+        sim_obstacles_after_step(&a->obstacles, elbow, tau);
+    if (pushed)
+        sim_tau_ext_add(tool_p, a->f_ext, elbow, 1, tau);
+    a->tau_ext[0] = tau[0];
+    a->tau_ext[1] = tau[1];
     a->steps++;
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         /* hinge angles are wrapped to (-pi, pi]: follow them continuously (|step| << pi) */
@@ -345,6 +389,8 @@ void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r)
     const dReal *pe = dBodyGetPosition(a->tool);
     r->endpoint[0] = pe[0];
     r->endpoint[1] = pe[1];
+    r->tau_ext[0] = a->tau_ext[0];
+    r->tau_ext[1] = a->tau_ext[1];
 }
 
 void sim_arm_joint_rates(const sim_arm_t *a, double rate[SIM_ARM_DOF])
@@ -398,6 +444,11 @@ int sim_arm_state_finite(const sim_arm_t *a)
 const sim_wall_t *sim_arm_wall(const sim_arm_t *a)
 {
     return a->has_wall ? &a->wall : NULL;
+}
+
+const sim_obstacles_t *sim_arm_obstacles(const sim_arm_t *a)
+{
+    return a->has_obstacles ? &a->obstacles : NULL;
 }
 
 void sim_arm_model_endpoint(const sim_arm_params_t *p, const double theta[SIM_ARM_DOF],

@@ -53,6 +53,13 @@
  * bounded LCP row, so a joint sticks while the torque needed to hold it is below coulomb[i] and
  * slides against exactly -coulomb[i] sign(rate) otherwise. Being part of the implicit constraint
  * solve it is stable at any step (no tanh(rate/eps) stiffness, no creep at rest); 0 adds no row.
+ * Obstacles (cfg.obstacles_enabled, sim_obstacles.h): boxes in the workspace, capsule geoms on
+ * the links, soft contact joints rebuilt before every dWorldStep like the wall's.
+ * External joint torques (sim_arm_reading_t.tau_ext): after every step, J_p^T F of every
+ * contact on the arm (each obstacle contact joint's feedback at its contact point, the wall
+ * contact at its point) plus the external test force f_ext at the end point, with p and the
+ * elbow taken at the start of the step (where the contacts were found). Ground truth, no noise:
+ * the sensing model adds that (sim_run). Like the wrench it is the value of the last step.
  * Storage: sim_arm_t is caller-owned; sim_arm_init allocates the ODE world inside it and
  * sim_arm_destroy frees it.
  */
@@ -64,6 +71,7 @@
 #include <ode/ode.h>
 
 #include "sim_lag.h"
+#include "sim_obstacles.h"
 #include "sim_wall.h"
 
 #define SIM_ARM_DOF 2
@@ -97,6 +105,8 @@ typedef struct {
     double current_lag_s;               /* s: current-loop time constant, [0, 0.02] */
     int wall_enabled;                   /* 1: a wall (cfg.wall) is in the world */
     sim_wall_config_t wall;
+    int obstacles_enabled;              /* 1: cfg.obstacles (at least one box) are in the world */
+    sim_obstacles_config_t obstacles;
 } sim_arm_config_t;
 
 typedef struct {
@@ -106,6 +116,8 @@ typedef struct {
     double tau_applied[SIM_ARM_DOF]; /* N m: actual motor torque (limited command after the
                                       * current lag) at the end of the last step */
     double endpoint[2];              /* m: end point x, y (tool body position) */
+    double tau_ext[SIM_ARM_DOF];     /* N m: external joint torques J_p^T F of the last step's
+                                      * contacts (obstacles, wall) and f_ext, ground truth */
 } sim_arm_reading_t;
 
 typedef struct {
@@ -121,6 +133,9 @@ typedef struct {
     sim_lag_t current[SIM_ARM_DOF];  /* current loops: output = actual motor torque, N m */
     int has_wall;
     sim_wall_t wall;                 /* valid if has_wall */
+    int has_obstacles;
+    sim_obstacles_t obstacles;       /* valid if has_obstacles */
+    double tau_ext[SIM_ARM_DOF];     /* N m: J_p^T F of the last step's contacts and f_ext */
     double tau_noise[SIM_ARM_DOF];   /* N m: additive torque disturbance (noise), not limited */
     double f_ext[3];                 /* N: external force on the tool at the end point, world */
     double theta[SIM_ARM_DOF];       /* rad: unwrapped joint angles, updated every step */
@@ -142,7 +157,8 @@ double sim_arm_max_damping(const sim_arm_config_t *cfg);
 /* Build the world. Returns 0, or -1 if the config is invalid (non-positive masses/lengths,
  * lc outside the link, physics_hz outside [100, 1e6], damping negative or too stiff for the
  * explicit step, tau_max <= 0, coulomb, tool_mass or current_lag_s outside their ranges, an
- * invalid wall config); nothing is allocated then. */
+ * invalid wall or obstacles config); nothing is allocated then. An arm that starts inside an
+ * obstacle is not refused here (sim_obstacles_overlap; sim_run refuses it). */
 int sim_arm_init(sim_arm_t *a, const sim_arm_config_t *cfg);
 void sim_arm_destroy(sim_arm_t *a);
 /* Back to cfg.theta0 / cfg.theta_dot0 with zero motor torque (command and current loops);
@@ -175,6 +191,8 @@ double sim_arm_kinetic_energy(const sim_arm_t *a);
 int sim_arm_state_finite(const sim_arm_t *a);
 /* The wall and its ground truth (depth, forces), or NULL without a wall. */
 const sim_wall_t *sim_arm_wall(const sim_arm_t *a);
+/* The obstacles and their ground truth, or NULL without obstacles. */
+const sim_obstacles_t *sim_arm_obstacles(const sim_arm_t *a);
 
 /* Analytic model of docs/interfaces.md (double), for tests and reference. */
 void sim_arm_model_inertia(const sim_arm_params_t *p, const double theta[SIM_ARM_DOF], double m[4]);

@@ -35,6 +35,8 @@ typedef struct {
     sim_sensor_t sensor;        /* encoders, rate sensing, force sensor bias/noise */
     sim_cmdq_t cmdq;            /* commands in flight (--command-delay) */
     sim_rng_t rng;
+    sim_rng_t rng_tau_ext;      /* tau_ext noise: its own stream (from --seed), so the other
+                                 * noise sequences are those of a run without it */
     int steps_per_period;       /* physics_hz / control_hz */
     int64_t periods_total;      /* control periods in --duration */
     int64_t seq;                /* seq of the next ARM_STATE = control periods completed */
@@ -62,7 +64,7 @@ typedef struct {
     int silenced;
     double silence_wall;             /* s, monotonic: when ARM_STATE stopped */
     int8_t status;
-    char detail[200];
+    char detail[300];
 } run_t;
 
 static double now_s(void)
@@ -208,6 +210,15 @@ static void publish_status(run_t *r, int is_final)
     s.max_penetration = w ? w->max_depth : 0.0;
     s.contact_force = w ? w->normal_force : 0.0;
     s.contact_steps = w ? (int64_t)w->contact_steps : 0;
+    const sim_obstacles_t *o = sim_arm_obstacles(&r->arm);
+    s.min_clearance = o ? o->min_clearance : SIM_OBST_NO_CLEARANCE;
+    s.obstacle_force = o ? o->force : 0.0;
+    s.max_obstacle_force = o ? o->max_force : 0.0;
+    s.obstacle_contact_steps = o ? (int64_t)o->contact_steps : 0;
+    s.obstacle_contacts = o ? o->contacts : 0;
+    s.link_touched[0] = o ? o->link_touched[0] : 0;
+    s.link_touched[1] = o ? o->link_touched[1] : 0;
+    s.hidden_touched = o ? o->hidden_touched : 0;
     s.status = r->status;
     s.detail = r->detail;
     if (!is_final && r->status == HC_SIM_STATUS_T_STATUS_RUNNING)
@@ -248,6 +259,11 @@ static void prepare_state(run_t *r)
     }
     for (int i = 0; i < 6; i++)
         m->wrench[i] = rd.wrench[i];
+    /* the joint-torque sensors: the contacts' J_p^T F of the period's last step, + noise */
+    for (int i = 0; i < 2; i++)
+        m->tau_ext[i] = rd.tau_ext[i] + (r->a->tau_ext_noise > 0.0
+                                             ? r->a->tau_ext_noise * sim_rng_gauss(&r->rng_tau_ext)
+                                             : 0.0);
     if (r->a->fault_nan_at >= 0.0 && sim_time(r) >= r->a->fault_nan_at)
         m->theta[0] = NAN;
 }
@@ -283,7 +299,8 @@ static int period(run_t *r, const double tau[2])
         sim_arm_set_disturbance(&r->arm, d);
     }
     const sim_wall_t *w = sim_arm_wall(&r->arm);
-    char msg[200];
+    const sim_obstacles_t *o = sim_arm_obstacles(&r->arm);
+    char msg[300];
     for (int k = 0; k < r->steps_per_period; k++) {
         sim_arm_step(&r->arm);
         double rate[2];
@@ -294,6 +311,20 @@ static int period(run_t *r, const double tau[2])
                      "wall penetration %.6g m beyond --wall-max-penetration %g m at t=%.4f s: "
                      "the controller pushes too hard or the wall is too soft",
                      w->depth, w->cfg.max_penetration, sim_time(r));
+            r->seq++;
+            r->ke = sim_arm_kinetic_energy(&r->arm);
+            blowup(r, msg);
+            return -1;
+        }
+        if (o && o->depth > o->cfg.max_penetration) {
+            char box[120];
+            sim_obstacles_box_name(&o->cfg, o->depth_box, box, sizeof(box));
+            snprintf(msg, sizeof(msg),
+                     "obstacle penetration %.6g m of %s into %s beyond "
+                     "--obstacle-max-penetration %g m at t=%.4f s: the controller pushes too "
+                     "hard or the obstacle is too soft",
+                     o->depth, sim_obstacles_geom_name(o->depth_geom), box,
+                     o->cfg.max_penetration, sim_time(r));
             r->seq++;
             r->ke = sim_arm_kinetic_energy(&r->arm);
             blowup(r, msg);
@@ -540,6 +571,49 @@ static int run_realtime(run_t *r)
 
 /* --- entry -------------------------------------------------------------------------------- */
 
+/* "x0,y0,x1,y1; ..." of n boxes, appended at buf + *used. */
+static void append_boxes(const sim_box_t *b, int n, char *buf, size_t len, size_t *used)
+{
+    for (int i = 0; i < n && *used < len; i++) {
+        const int k = snprintf(buf + *used, len - *used, "%s%g,%g,%g,%g", i ? "; " : "", b[i].x0,
+                               b[i].y0, b[i].x1, b[i].y1);
+        if (k < 0)
+            return;
+        *used += (size_t)k;
+    }
+}
+
+/* The obstacles line of the banner: every box of both kinds, the contact, the tau_ext noise. */
+static void describe_obstacles(const sim_args_t *a, char *buf, size_t n)
+{
+    const sim_obstacles_config_t *c = &a->obstacles;
+    size_t used = 0;
+    int k;
+    if (sim_obstacles_count(c) == 0) {
+        k = snprintf(buf, n, "no obstacles");
+    } else {
+        double erp = 0.0, cfm = 0.0;
+        sim_contact_erp_cfm(c->stiffness, c->damping, 1.0 / a->physics_hz, &erp, &cfm);
+        k = snprintf(buf, n, "obstacles: %d known [", c->n_known);
+        if (k < 0 || (size_t)k >= n)
+            return;
+        used = (size_t)k;
+        append_boxes(c->known, c->n_known, buf, n, &used);
+        if (used < n)
+            used += (size_t)snprintf(buf + used, n - used, "], %d hidden [", c->n_hidden);
+        append_boxes(c->hidden, c->n_hidden, buf, n, &used);
+        if (used < n)
+            snprintf(buf + used, n - used,
+                     "], link radius %g,%g m, stiffness %g N/m, damping %g N s/m (ERP %.4g, CFM "
+                     "%.4g m/(N s)), friction %g, max penetration %g m",
+                     c->link_radius[0], c->link_radius[1], c->stiffness, c->damping, erp, cfm,
+                     c->friction, c->max_penetration);
+        k = (int)strlen(buf);
+    }
+    if (k >= 0 && (size_t)k < n)
+        snprintf(buf + k, n - (size_t)k, "; tau_ext noise %g N m", a->tau_ext_noise);
+}
+
 /* The resolved plant, every value, for the banner (so every sim.log records it). */
 static void describe_plant(const sim_args_t *a, const sim_arm_params_t *pp, char *buf, size_t n)
 {
@@ -557,19 +631,21 @@ static void describe_plant(const sim_args_t *a, const sim_arm_params_t *pp, char
     } else {
         snprintf(wall, sizeof(wall), "no wall");
     }
+    char obst[1400];
+    describe_obstacles(a, obst, sizeof(obst));
     snprintf(buf, n,
              "plant %s: scale m1,m2,lc1,lc2,i1,i2 %g,%g,%g,%g,%g,%g (m1 %.6g kg, m2 %.6g kg, "
              "lc1 %.6g m, lc2 %.6g m, i1 %.6g kg m^2, i2 %.6g kg m^2, l1 %g m, l2 %g m), tool "
              "mass +%g kg, joint damping %g,%g N m s/rad, coulomb friction %g,%g N m, encoder "
              "%d bit%s, velocity lag %g ms, current lag %g ms, wrench bias %g,%g N, wrench noise "
-             "%g N, torque noise %g N m; command delay %d period%s; %s",
+             "%g N, torque noise %g N m; command delay %d period%s; %s; %s",
              sim_plant_preset_name(a->plant_preset), p->scale[0], p->scale[1], p->scale[2],
              p->scale[3], p->scale[4], p->scale[5], pp->m1, pp->m2, pp->lc1, pp->lc2, pp->i1,
              pp->i2, pp->l1, pp->l2, p->tool_mass, p->joint_damping[0], p->joint_damping[1],
              p->coulomb[0], p->coulomb[1], (int)p->encoder_bits,
              p->encoder_bits ? "s" : "s (exact angles)", p->velocity_lag_ms, p->current_lag_ms,
              p->wrench_bias[0], p->wrench_bias[1], p->wrench_noise, a->torque_noise,
-             (int)a->command_delay, a->command_delay == 1 ? "" : "s", wall);
+             (int)a->command_delay, a->command_delay == 1 ? "" : "s", wall, obst);
 }
 
 int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
@@ -585,6 +661,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     if (r.periods_total < 1)
         r.periods_total = 1;
     sim_rng_seed(&r.rng, args->seed);
+    sim_rng_seed(&r.rng_tau_ext, args->seed ^ SIM_RUN_TAU_EXT_STREAM);
 
     sim_arm_config_t cfg;
     sim_arm_config_default(&cfg);
@@ -621,6 +698,25 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
             return SIM_EXIT_USAGE;
         }
     }
+    if (sim_obstacles_count(&args->obstacles) > 0) {
+        cfg.obstacles_enabled = 1;
+        cfg.obstacles = args->obstacles;
+        int g, b;
+        double cl;
+        if (sim_obstacles_overlap(&args->obstacles, cfg.p.l1, cfg.p.l2, cfg.theta0, &g, &b,
+                                  &cl)) {
+            char box[120];
+            sim_obstacles_box_name(&args->obstacles, b, box, sizeof(box));
+            fprintf(stderr,
+                    "sim: bad value '%g,%g' for --theta0 with --%sobstacles: %s starts inside "
+                    "%s (penetration %.4g m, link radius %g,%g m); allowed a start where no link "
+                    "overlaps a box\n",
+                    args->theta0[0], args->theta0[1],
+                    b >= args->obstacles.n_known ? "hidden-" : "", sim_obstacles_geom_name(g),
+                    box, -cl, args->obstacles.link_radius[0], args->obstacles.link_radius[1]);
+            return SIM_EXIT_USAGE;
+        }
+    }
     if (sim_arm_init(&r.arm, &cfg) != 0) {
         fprintf(stderr, "sim: cannot build the ODE arm with this configuration\n");
         return SIM_EXIT_STARTUP;
@@ -650,7 +746,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         return SIM_EXIT_STARTUP;
     }
 
-    char plant[1400];
+    char plant[2900];
     describe_plant(args, &cfg.p, plant, sizeof(plant));
     printf("sim: %s clock, physics %d Hz, control %d Hz, duration %g s, theta0 (%g, %g) rad, "
            "tau_max (%g, %g) N m, lcm %s; %s\n",
@@ -668,13 +764,25 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     static const char *const k_names[] = {"RUNNING", "DONE", "BLOWUP", "ERROR"};
     const double wall = now_s() - r.wall_start;
     const sim_wall_t *w = sim_arm_wall(&r.arm);
-    char contact[240] = "";
+    char contact[600] = "";
     int used = 0;
     if (w)
         used = snprintf(contact, sizeof(contact),
                         ", wall: max penetration %.4g m, %llu contact steps, last normal force "
                         "%.4g N",
                         w->max_depth, (unsigned long long)w->contact_steps, w->normal_force);
+    const sim_obstacles_t *ob = sim_arm_obstacles(&r.arm);
+    if (ob && used >= 0 && (size_t)used < sizeof(contact)) {
+        const int k = snprintf(contact + used, sizeof(contact) - (size_t)used,
+                               ", obstacles: min clearance %.4g m, %d contact%s (%llu steps), "
+                               "max force %.4g N, last force %.4g N, links touched %d,%d, hidden "
+                               "touched %d%s",
+                               ob->min_clearance, (int)ob->contacts, ob->contacts == 1 ? "" : "s",
+                               (unsigned long long)ob->contact_steps, ob->max_force, ob->force,
+                               ob->link_touched[0], ob->link_touched[1], ob->hidden_touched,
+                               ob->dropped_contacts ? " (contacts dropped: too many)" : "");
+        used = k < 0 ? -1 : used + k;
+    }
     if (r.cmdq.dropped > 0 && used >= 0 && (size_t)used < sizeof(contact))
         snprintf(contact + used, sizeof(contact) - (size_t)used,
                  ", %llu commands dropped from a full delay queue",

@@ -60,6 +60,9 @@
 #define SIM_RUN_STATUS_PERIOD 0.1  /* s of wall time between SIM_STATUS messages */
 #define SIM_RUN_SILENCE_TAIL 1.0   /* s of wall time after --fault-silence-at before exit */
 #define SIM_RUN_MAX_LAG 0.1        /* s: realtime backlog beyond this is dropped */
+/* The tau_ext noise generator is seeded with --seed XOR this ("tau_ext" in ASCII): a stream of
+ * its own, so the wrench and torque noise of a run are the same with and without it. */
+#define SIM_RUN_TAU_EXT_STREAM 0x7461755f657874ULL
 
 /* Run one scenario. *stop is polled (set it from a signal handler to end the run cleanly).
  * Returns a SIM_EXIT_* code. */

@@ -93,8 +93,10 @@ void sim_wall_before_step(sim_wall_t *w)
     c.fdir1[0] = 0.0;
     c.fdir1[1] = 1.0;
     c.fdir1[2] = 0.0;
-    for (int i = 0; i < 3; i++)
+    for (int i = 0; i < 3; i++) {
         w->normal[i] = cg.normal[i];
+        w->pos[i] = cg.pos[i];
+    }
     w->contact = dJointCreateContact(w->world, w->group, &c);
     /* geom 1 is the sphere (the tool), geom 2 the static plane: body1 = tool, body2 = world;
      * the normal points into body 1 and the feedback f1 is the force on the tool */

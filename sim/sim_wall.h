@@ -65,6 +65,7 @@ typedef struct {
     dJointID contact;              /* the contact joint of the current step, 0 if none */
     dJointFeedback fb;             /* filled by ODE for the contact joint */
     double normal[3];              /* contact normal of the current step (into the tool) */
+    double pos[3];                 /* m: contact point of the current step, world */
     double erp, cfm;               /* soft_erp (1), soft_cfm (m/(N s)) of the contact */
     double depth;                  /* m: penetration after the last step (>= 0) */
     double max_depth;              /* m: deepest penetration since init */
