@@ -544,6 +544,7 @@ def build_summary(r, sc):
                              f'recorder {r.logger_kind})')
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
     _compliance_figures(s, sc, rl, last_c, last_s)
+    _obstacle_figures(s, sc, last_s)
     # verdict
     ec = s['exit_codes']
     for n in ('sim', 'firmware', 'logger'):
@@ -605,6 +606,24 @@ def _compliance_figures(s, sc, rl, last_c, last_s):
                            sc['contact_force'][1]))
 
 
+OBSTACLE_FIELDS = ('min_clearance_m', 'contacts', 'max_contact_force_N', 'links_touched',
+                   'hidden_touched')
+
+
+def _obstacle_figures(s, sc, last_s):
+    """Obstacle ground truth from the last SIM_STATUS (the final one when there is one):
+    always present, null when the scenario has no obstacles (or no SIM_STATUS arrived)."""
+    for k in OBSTACLE_FIELDS:
+        s[k] = None
+    if not sc.has_obstacles() or last_s is None:
+        return
+    s['min_clearance_m'] = last_s.min_clearance
+    s['contacts'] = last_s.obstacle_contacts
+    s['max_contact_force_N'] = last_s.max_obstacle_force
+    s['links_touched'] = [bool(x) for x in last_s.link_touched]
+    s['hidden_touched'] = bool(last_s.hidden_touched)
+
+
 def _fmt_pair(v, fmt='{:.4f}'):
     return 'n/a' if v is None else ', '.join(fmt.format(x) if x is not None else 'nan' for x in v)
 
@@ -647,6 +666,12 @@ def print_summary(s):
               + f"; lost {s.get('contact_lost_count')} time(s), max penetration "
               + (f"{s['max_penetration_m'] * 1e3:.3f} mm" if s.get('max_penetration_m') is not None
                  else 'n/a'))
+    if s.get('min_clearance_m') is not None:
+        lt = s['links_touched']
+        print(f"obstacles       min clearance {s['min_clearance_m'] * 1e3:.2f} mm, "
+              f"{s['contacts']} contact(s), max force {s['max_contact_force_N']:.2f} N, "
+              f"touched: link 1 {'yes' if lt[0] else 'no'}, link 2 {'yes' if lt[1] else 'no'}, "
+              f"hidden box {'yes' if s['hidden_touched'] else 'no'}")
     print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
     for f in s['failures']:

@@ -16,6 +16,8 @@ import sys
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 SCENARIO_DIR = os.path.join(ROOT, 'scenarios')
 MAX_WAYPOINTS = 16  # firmware/arm/traj.h TRAJ_MAX_WAYPOINTS
+MAX_BOXES = 16      # sim/sim_obstacles.h SIM_OBST_MAX (per key)
+BOX_COORD_MAX = 5.0  # m, SIM_OBST_COORD_MAX
 
 
 class ScenarioError(Exception):
@@ -100,6 +102,10 @@ class Key:
             return f"0 (exact) or an integer in {rng}{u}"
         if self.kind == 'text':
             return "any text on one line"
+        if self.kind == 'boxes':
+            return (f"empty (no boxes) or 1 to {MAX_BOXES} boxes 'x0,y0,x1,y1; x0,y0,x1,y1; ...' "
+                    f"(m, axis-aligned in the x-y plane) with x0 < x1, y0 < y1, each coordinate "
+                    f"in [-{_fmt_num(BOX_COORD_MAX)}, {_fmt_num(BOX_COORD_MAX)}]")
         if self.kind == 'waypoints':
             return (f"1 to {MAX_WAYPOINTS} waypoints 'q1,q3,T; q1,q3,T; ...' with q1 in "
                     f"{rng} rad, q3 in {_interval(self.lo3, self.hi3)} rad and T in (0, 600] s "
@@ -133,6 +139,8 @@ class Key:
             return v
         if k == 'text':
             return t
+        if k == 'boxes':
+            return _parse_boxes(t)
         if k == 'choice':
             if t not in self.choices:
                 raise ValueError
@@ -184,9 +192,40 @@ class Key:
             return ','.join(_fmt_num(x) for x in v)
         if self.kind == 'waypoints':
             return ';'.join(','.join(_fmt_num(x) for x in w) for w in v)
+        if self.kind == 'boxes':
+            return ';'.join(','.join(_fmt_num(x) for x in b) for b in v)
         if isinstance(v, float):
             return _fmt_num(v)
         return str(v)
+
+
+def _parse_boxes(t):
+    """[[x0, y0, x1, y1], ...] from 'x0,y0,x1,y1; ...' ('' = none); ValueError(reason)."""
+    if t == '':
+        return []
+    segs = t.split(';')
+    if segs[-1].strip() == '':
+        segs = segs[:-1]           # a trailing ';' is fine
+    if len(segs) > MAX_BOXES:
+        raise ValueError(f'{len(segs)} boxes, at most {MAX_BOXES}')
+    out = []
+    for i, seg in enumerate(segs, 1):
+        parts = seg.split(',')
+        if len(parts) != 4:
+            raise ValueError(f"box {i} ('{seg.strip()}') does not have 4 numbers")
+        try:
+            b = [_num(p) for p in parts]
+        except ValueError:
+            raise ValueError(f"box {i} ('{seg.strip()}') has a part that is not a number") from None
+        if any(abs(c) > BOX_COORD_MAX for c in b):
+            raise ValueError(f"box {i} ('{seg.strip()}') has a coordinate beyond "
+                             f"{_fmt_num(BOX_COORD_MAX)} m")
+        if not b[0] < b[2]:
+            raise ValueError(f"box {i} ('{seg.strip()}'): x0 is not below x1")
+        if not b[1] < b[3]:
+            raise ValueError(f"box {i} ('{seg.strip()}'): y0 is not below y1")
+        out.append(b)
+    return out
 
 
 PI = math.pi
@@ -326,6 +365,31 @@ SCHEMA = [
     Key('judge_window', 'float', 1.0, 'contact stability is judged over the last this many '
         'seconds of the run (docs/scenarios.md, "Contact stability")', 'tools/run only',
         unit='s', lo=0.05, hi=600.0),
+    # --- workspace obstacles and whole-arm force sensing (Connolly & Grupen 1992, §7) ---
+    Key('obstacles', 'boxes', [], 'axis-aligned boxes in the workspace that the firmware\'s map '
+        'knows too (docs/arm.md, "Obstacles and whole-arm force sensing"); static, tall enough '
+        'to meet the links; a start (theta0) where a link overlaps one is refused by the sim',
+        'sim --obstacles', unit='m'),
+    Key('hidden_obstacles', 'boxes', [], 'boxes physically identical to obstacles but only in '
+        'the sim: the controller\'s map lacks them (it can only feel them, ARM_STATE.tau_ext)',
+        'sim --hidden-obstacles', unit='m'),
+    Key('link_radius', 'pair', [0.03, 0.03], 'radii of the collision capsules along link 1 '
+        '(base to elbow) and link 2 (elbow to end point, the tool included)',
+        'sim --link-radius', unit='m', lo=0.001, hi=0.2, pair_names='link 1, link 2'),
+    Key('obstacle_stiffness', 'float', 5e4, 'contact stiffness of every box (link shell and '
+        'box in series), converted to ERP/CFM for the physics step', 'sim --obstacle-stiffness',
+        unit='N/m', lo=0.0, hi=1e8, lo_open=True),
+    Key('obstacle_damping', 'float', 100.0, 'contact damping of every box',
+        'sim --obstacle-damping', unit='N s/m', lo=0.0, hi=1e5),
+    Key('obstacle_friction', 'float', 0.2, 'Coulomb friction coefficient link-box',
+        'sim --obstacle-friction', lo=0.0, hi=2.0),
+    Key('obstacle_max_penetration', 'float', 0.02, 'a link penetrating a box deeper than this '
+        'stops the sim (BLOWUP)', 'sim --obstacle-max-penetration', unit='m', lo=0.0, hi=0.1,
+        lo_open=True),
+    Key('tau_ext_noise', 'float', 0.02, 'standard deviation of Gaussian noise on the sensed '
+        'external joint torques ARM_STATE.tau_ext (0 = exact); a noise stream of its own, so '
+        'the other noise is the same whatever its value', 'sim --tau-ext-noise', unit='N m',
+        lo=0.0, hi=100.0),
     Key('resend_ms', 'float', 500.0, 'lockstep: the sim re-publishes a state not answered '
         'within this wall time', 'sim --resend-ms', unit='ms', lo=1.0, hi=60000.0),
     Key('give_up_s', 'float', 10.0, 'lockstep: the sim gives up (status ERROR, exit 4) after '
@@ -388,6 +452,16 @@ class Scenario:
             argv += ['--wall-x', f('wall_position'), '--wall-stiffness', f('wall_stiffness'),
                      '--wall-damping', f('wall_damping'), '--wall-friction', f('wall_friction'),
                      '--wall-max-penetration', f('wall_max_penetration')]
+        if v['obstacles'] or v['hidden_obstacles']:
+            for key in ('obstacles', 'hidden_obstacles'):
+                if v[key]:
+                    argv += ['--' + key.replace('_', '-'), f(key)]
+            argv += ['--link-radius', f('link_radius'),
+                     '--obstacle-stiffness', f('obstacle_stiffness'),
+                     '--obstacle-damping', f('obstacle_damping'),
+                     '--obstacle-friction', f('obstacle_friction'),
+                     '--obstacle-max-penetration', f('obstacle_max_penetration')]
+        argv += ['--tau-ext-noise', f('tau_ext_noise')]
         if v['fault_silence_at'] is not None:
             argv += ['--fault-silence-at', f('fault_silence_at')]
         if v['fault_nan_at'] is not None:
@@ -404,6 +478,16 @@ class Scenario:
         return argv + ['--kp', f('kp'), '--kv', f('kv'),
                        '--tau-max', f('tau_max'), '--state-timeout-ms', self.state_timeout_arg(),
                        '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz')]
+
+    def obstacle_boxes(self, key='obstacles'):
+        """The boxes of key 'obstacles' or 'hidden_obstacles' as [(x0, y0, x1, y1), ...] (m),
+        e.g. for plots."""
+        if key not in ('obstacles', 'hidden_obstacles'):
+            raise KeyError(f"{key!r}: expected 'obstacles' or 'hidden_obstacles'")
+        return [tuple(b) for b in self.values[key]]
+
+    def has_obstacles(self):
+        return bool(self.values['obstacles'] or self.values['hidden_obstacles'])
 
     def wall_normal(self):
         """Unit wall normal, from the wall towards the arm (the sim's wall is x = const)."""
@@ -449,8 +533,10 @@ def _copy(v):
     return [list(x) if isinstance(x, list) else x for x in v] if isinstance(v, list) else v
 
 
-def _bad_value(where, key, text):
-    return f"{where}: key '{key.name}': value '{text}' is not allowed; expected {key.allowed()}"
+def _bad_value(where, key, text, reason=''):
+    why = f' ({reason})' if reason else ''
+    return (f"{where}: key '{key.name}': value '{text}' is not allowed{why}; expected "
+            f"{key.allowed()}")
 
 
 def _unknown(where, name):
@@ -543,8 +629,8 @@ def _set(sc, k, val, where, seen, lineno, errors):
     key = KEYS[k]
     try:
         sc.values[k] = key.parse(val)
-    except ValueError:
-        errors.append(_bad_value(where, key, val))
+    except ValueError as e:
+        errors.append(_bad_value(where, key, val, str(e)))
         return
     sc.origin[k] = where
 
@@ -574,6 +660,7 @@ def _cross_check(sc):
         errors.append(f"{o['contact_force']}: key 'contact_force': value "
                       f"'{KEYS['contact_force'].format(v['contact_force'])}' is not allowed; "
                       f"expected on > off")
+    errors += _check_start_clear(sc)
     if v['wall_position'] is not None:
         errors += _check_wall_path(sc)
         period = 1.0 / v['control_hz']
@@ -604,6 +691,63 @@ def _cross_check(sc):
     if total > v['duration']:
         sc.warnings.append(f"the waypoints take {_fmt_num(total)} s, longer than duration = "
                            f"{KEYS['duration'].format(v['duration'])} s")
+    return errors
+
+
+def box_segment_distance(box, a, c):
+    """Signed distance (m) in the x-y plane from the segment a-c to the box (x0, y0, x1, y1):
+    apart > 0, else minus the depth of the segment's deepest point; sim_box_segment_distance."""
+    x0, y0, x1, y1 = box
+
+    def depths(p):
+        return [p[0] - x0, x1 - p[0], p[1] - y0, y1 - p[1]]
+    f0, f1 = depths(a), depths(c)
+    best = max(min(f0), min(f1))
+    for i in range(4):
+        for j in range(i + 1, 4):
+            den = (f1[j] - f0[j]) - (f1[i] - f0[i])
+            if den != 0.0:
+                t = (f0[i] - f0[j]) / den
+                if 0.0 < t < 1.0:
+                    best = max(best, min(f0[k] + t * (f1[k] - f0[k]) for k in range(4)))
+    if best >= 0.0:
+        return -best
+
+    def pt_box(p):
+        return math.hypot(max(x0 - p[0], 0.0, p[0] - x1), max(y0 - p[1], 0.0, p[1] - y1))
+
+    def pt_seg(p):
+        ux, uy = c[0] - a[0], c[1] - a[1]
+        n2 = ux * ux + uy * uy
+        t = 0.0 if n2 == 0.0 else min(1.0, max(0.0, ((p[0] - a[0]) * ux + (p[1] - a[1]) * uy) / n2))
+        return math.hypot(p[0] - a[0] - t * ux, p[1] - a[1] - t * uy)
+    return min([pt_box(a), pt_box(c)] + [pt_seg(q) for q in ((x0, y0), (x1, y0), (x0, y1), (x1, y1))])
+
+
+TOOL_RADIUS = 0.02   # m, sim/sim_wall.h SIM_TOOL_RADIUS
+
+
+def _check_start_clear(sc):
+    """The sim refuses a start where a link overlaps a box: say so first, with the keys."""
+    v, o = sc.values, sc.origin
+    t1, t3 = v['theta0']
+    e = (ARM_L1 * math.cos(t1), ARM_L1 * math.sin(t1))
+    p = (e[0] + ARM_L2 * math.cos(t1 + t3), e[1] + ARM_L2 * math.sin(t1 + t3))
+    geoms = [('link 1', (0.0, 0.0), e, v['link_radius'][0]), ('link 2', e, p, v['link_radius'][1]),
+             ('the tool', p, p, TOOL_RADIUS)]
+    errors = []
+    for key in ('obstacles', 'hidden_obstacles'):
+        for i, b in enumerate(v[key], 1):
+            for name, a, c, r in geoms:
+                cl = box_segment_distance(b, a, c) - r
+                if cl < 0.0:
+                    errors.append(f"{o['theta0']}: key 'theta0': value "
+                                  f"'{KEYS['theta0'].format(v['theta0'])}' puts {name} inside box "
+                                  f"{i} of {key} ({o[key]}: {KEYS[key].format([b])}; penetration "
+                                  f"{-cl:.4f} m with link_radius = "
+                                  f"{KEYS['link_radius'].format(v['link_radius'])}); expected a "
+                                  f"start where no link overlaps a box")
+                    break
     return errors
 
 
@@ -665,7 +809,8 @@ def doc_table():
     """Markdown table of every key (the one in docs/scenarios.md)."""
     rows = ['| key | default | allowed | meaning | goes to |', '|---|---|---|---|---|']
     for k in SCHEMA:
-        d = KEYS[k.name].format(k.default) if k.default != '' else '(empty)'
+        d = KEYS[k.name].format(k.default) if k.default != '' else ''
+        d = d if d != '' else '(empty)'
         rows.append(f"| `{k.name}` | `{d}` | {k.allowed()} | {k.meaning} | {k.maps_to} |")
     return '\n'.join(rows) + '\n'
 
