@@ -350,6 +350,48 @@ static void test_rng_deterministic_and_normal(void **state)
     assert_true(fabs(var - 1.0) < 0.023);
 }
 
+static void test_obstacle_flags(void **state)
+{
+    fixture_t *f = *state;
+    const sim_obstacles_config_t *o = &f->a.obstacles;
+    /* defaults: no boxes, 0.03 m capsules, 5e4 N/m, 100 N s/m, 0.2, 0.02 m, tau_ext noise 0.02 */
+    assert_int_equal(o->n_known + o->n_hidden, 0);
+    assert_true(o->link_radius[0] == 0.03 && o->link_radius[1] == 0.03);
+    assert_true(o->stiffness == 5e4 && o->damping == 100.0 && o->friction == 0.2 &&
+                o->max_penetration == 0.02 && f->a.tau_ext_noise == 0.02);
+    assert_int_equal(PARSE(f, "--obstacles", "0.1,0.2,0.3,0.4;1,1,2,2",
+                           "--hidden-obstacles=-1,-1,0,0",
+                           "--link-radius", "0.02,0.05", "--obstacle-stiffness=1e5",
+                           "--obstacle-damping", "0", "--obstacle-friction=0.5",
+                           "--obstacle-max-penetration", "0.01", "--tau-ext-noise=0"),
+                     0);
+    assert_int_equal(o->n_known, 2);
+    assert_int_equal(o->n_hidden, 1);
+    assert_true(o->known[1].x0 == 1.0 && o->known[1].y1 == 2.0 && o->hidden[0].x0 == -1.0);
+    assert_true(o->link_radius[0] == 0.02 && o->link_radius[1] == 0.05);
+    assert_true(o->stiffness == 1e5 && o->damping == 0.0 && o->friction == 0.5 &&
+                o->max_penetration == 0.01 && f->a.tau_ext_noise == 0.0);
+    assert_int_equal(PARSE(f, "--obstacles", ""), 0); /* empty: no boxes */
+    assert_int_equal(o->n_known, 0);
+    assert_int_equal(PARSE(f, "--obstacles", "0.1,0.2,0.3"), -1);
+    assert_non_null(strstr(f->err, "--obstacles"));
+    assert_non_null(strstr(f->err, "box 1"));
+    static char *const bad[][2] = {{"--link-radius", "0"},
+                                   {"--link-radius", "0.03"},
+                                   {"--obstacle-stiffness", "0"},
+                                   {"--obstacle-damping", "-1"},
+                                   {"--obstacle-friction", "3"},
+                                   {"--obstacle-max-penetration", "0"},
+                                   {"--tau-ext-noise", "-0.1"}};
+    for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+        assert_int_equal(PARSE(f, bad[k][0], bad[k][1]), -1);
+        char want[120];
+        snprintf(want, sizeof(want), "bad value '%s' for %s: allowed", bad[k][1], bad[k][0]);
+        if (!strstr(f->err, want))
+            fail_msg("%s: %s", want, f->err);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -365,6 +407,7 @@ int main(void)
         cmocka_unit_test_setup(test_missing_value_and_positional_refused, setup),
         cmocka_unit_test_setup(test_physics_rate_must_be_multiple_of_control_rate, setup),
         cmocka_unit_test_setup(test_help_returns_usage, setup),
+        cmocka_unit_test_setup(test_obstacle_flags, setup),
         cmocka_unit_test(test_rng_deterministic_and_normal),
     };
     return cmocka_run_group_tests_name("sim_args", tests, NULL, NULL);
