@@ -367,7 +367,18 @@ static void geom_segment(const sim_obstacles_t *o, int g, double a[2], double c[
     c[1] = p[1] + hl * R[6];
 }
 
-/* Clearances from the current positions; min_clearance and the current depth with them. */
+/* A lower bound (m) of the distance between the segment a-c and the box: the larger gap
+ * between their bounding boxes along x and y (<= 0 when these overlap). */
+static double aabb_gap(const sim_box_t *b, const double a[2], const double c[2])
+{
+    const double gx = fmax(b->x0 - fmax(a[0], c[0]), fmin(a[0], c[0]) - b->x1);
+    const double gy = fmax(b->y0 - fmax(a[1], c[1]), fmin(a[1], c[1]) - b->y1);
+    return fmax(gx, gy);
+}
+
+/* Clearances from the current positions; min_clearance and the current depth with them. A pair
+ * whose bounding-box gap already exceeds both the contact gate and min_clearance can neither
+ * touch nor lower the minimum: its lower bound stands in for the exact distance. */
 static void track_clearance(sim_obstacles_t *o)
 {
     o->depth = 0.0;
@@ -376,6 +387,11 @@ static void track_clearance(sim_obstacles_t *o)
         double a[2], c[2];
         geom_segment(o, g, a, c);
         for (int i = 0; i < o->nbox; i++) {
+            const double lb = aabb_gap(&o->box[i].b, a, c) - o->radius[g];
+            if (lb > SIM_OBST_GATE && lb >= o->min_clearance) {
+                o->clearance[g][i] = lb;
+                continue;
+            }
             const double cl = sim_box_segment_distance(&o->box[i].b, a, c) - o->radius[g];
             o->clearance[g][i] = cl;
             if (cl < o->min_clearance)

@@ -37,7 +37,9 @@
  * sphere's centre) and a box in the x-y plane: the Euclidean distance when apart, minus the
  * depth of the segment's deepest point inside the box otherwise (depth = distance to the
  * nearest side). A geom's clearance = signed distance - its radius (< 0: penetration). It is
- * exact (closed form), the same after every step for every geom and box.
+ * exact (closed form). After every step it is evaluated for every geom and box unless the gap
+ * between their bounding boxes already exceeds both SIM_OBST_GATE and min_clearance (then the
+ * pair can neither touch nor lower the minimum, and that gap stands in for it).
  *
  * Ground truth after each step (and at reset): min_clearance (smallest clearance since init, all
  * geoms, all boxes; SIM_OBST_NO_CLEARANCE without boxes), depth/depth_geom/depth_box (deepest
@@ -117,7 +119,9 @@ typedef struct {
     double erp, cfm;                  /* of every contact */
     sim_obst_contact_t contact[SIM_OBST_CONTACTS_MAX];
     int ncontact;                     /* contact joints of the current step */
-    double clearance[SIM_OBST_GEOMS][2 * SIM_OBST_MAX]; /* m: per geom and box, current */
+    double clearance[SIM_OBST_GEOMS][2 * SIM_OBST_MAX]; /* m: per geom and box, current; exact
+                                      * when <= SIM_OBST_GATE or <= min_clearance, else a lower
+                                      * bound (bounding-box gap - radius: no contact possible) */
     /* ground truth */
     double min_clearance;             /* m: smallest clearance since init */
     double depth;                     /* m: deepest current penetration (>= 0) */
