@@ -4,8 +4,12 @@
  * Per control period n (both clocks): publish ARM_STATE seq n (the state at utime n * period,
  * as the plant's sensors report it: sim_plant.h), then integrate physics_hz/control_hz ODE steps
  * with the motor torque command chosen for the period, then check for blow-up (NaN state,
- * kinetic energy above --max-energy; a wall penetration beyond --wall-max-penetration is checked
- * after every physics step and stops the run at that step).
+ * kinetic energy above --max-energy; a wall penetration beyond --wall-max-penetration and an
+ * obstacle penetration beyond --obstacle-max-penetration are checked after every physics step
+ * and stop the run at that step).
+ * ARM_STATE.tau_ext: the arm's external joint torques of the period's last physics step
+ * (sim_arm.h) plus N(0, --tau-ext-noise^2) per component, drawn from rng_tau_ext (seeded with
+ * --seed ^ SIM_RUN_TAU_EXT_STREAM) so the other noise sequences do not depend on it.
  * Sample and hold, N = --command-delay: the torque computed from state n acts from the start of
  * period n + N (sim_cmdq.h), on both clocks.
  *  - lockstep: the sim waits for the ARM_COMMAND with state_seq == n, then runs period n with
@@ -33,14 +37,16 @@
  * SIGINT/SIGTERM end the same way (detail "signal").
  * SIM_STATUS: every 100 ms of wall time, and once more with is_final = 1 before exit;
  * published_count includes the message that carries it; max_penetration, contact_force and
- * contact_steps are the wall's ground truth (sim_wall.h; 0 without a wall).
+ * contact_steps are the wall's ground truth (sim_wall.h; 0 without a wall); min_clearance,
+ * obstacle_force, max_obstacle_force, obstacle_contact_steps, obstacle_contacts, link_touched,
+ * hidden_touched the obstacles' (sim_obstacles.h; 1e9 / 0 without boxes).
  * Faults: --fault-silence-at S: from sim time S no ARM_STATE; realtime keeps the physics
  * running, lockstep stops stepping (nothing to step against); after 1 s of wall time the run
  * ends normally (DONE, exit 0). --fault-nan-at S: theta[0] published as NaN from S on.
  * Output: one banner line on stdout at start (with the resolved plant: every value, the
  * command delay, the wall), one summary line at the end; errors on stderr; nothing per tick.
- * Start-up refuses (exit 2) joint damping too stiff for the explicit step and a wall that the
- * end point starts inside of.
+ * Start-up refuses (exit 2) joint damping too stiff for the explicit step, a wall that the
+ * end point starts inside of and a start where a link (or the tool) overlaps a box.
  */
 #ifndef HC_SIM_RUN_H
 #define HC_SIM_RUN_H
