@@ -15,6 +15,7 @@ from test_sim_plant_wall import SIM, LockstepSim
 
 sys.path.insert(0, os.path.join(itutil.ROOT, 'build', 'gen', 'python'))
 from hc import sim_status_t  # noqa: E402
+from hctools import scenario as scn  # noqa: E402
 
 # Link 2 at theta3 = 1.2 rad runs from the elbow (0.5, 0) at 1.2 rad; the box is 0.07 m to its
 # left (counter-clockwise): turning theta3 towards 1.6 rad brings link 2 (not the end point)
@@ -140,6 +141,50 @@ class Limits(unittest.TestCase):
         self.assertEqual(p.returncode, 2)
         self.assertIn("bad value '0,0,1,1;0.5,0.2,0.4,0.3' for --hidden-obstacles: box 2 "
                       "('0.5,0.2,0.4,0.3'): x0 is not below x1; allowed", p.stderr)
+
+
+class ScenarioKeys(unittest.TestCase):
+    def write(self, name, text):
+        os.makedirs(itutil.IT_DIR, exist_ok=True)
+        path = os.path.join(itutil.IT_DIR, name + '.scn')
+        with open(path, 'w') as fh:
+            fh.write(text)
+        return path
+
+    def test_bad_box_named_with_file_line_and_reason(self):
+        path = self.write('obst_bad', 'duration = 1\n# a comment\nhidden_obstacles = '
+                          '0.45,0.25,0.52,0.35; 0.5,0.2,0.4,0.3\n')
+        with self.assertRaises(scn.ScenarioError) as e:
+            scn.load(path)
+        msg = str(e.exception)
+        self.assertIn("obst_bad.scn:3: key 'hidden_obstacles'", msg)
+        self.assertIn("box 2 ('0.5,0.2,0.4,0.3'): x0 is not below x1", msg)
+        self.assertIn('x0 < x1, y0 < y1', msg)
+
+    def test_start_inside_a_box_refused_before_anything_starts(self):
+        with self.assertRaises(scn.ScenarioError) as e:
+            scn.load('free_space', ['obstacles=0.2,-0.1,0.3,0.1'])
+        self.assertIn("key 'theta0'", str(e.exception))
+        self.assertIn('puts link 1 inside box 1 of obstacles', str(e.exception))
+
+    def test_sim_argv_and_boxes(self):
+        plain = scn.load('free_space').sim_argv('sim', 'url')
+        self.assertNotIn('--link-radius', plain)           # no boxes: no obstacle flags
+        self.assertEqual(plain[-2:], ['--tau-ext-noise', '0.02'])
+        sc = scn.load('free_space', [f'hidden_obstacles={BOX};', 'link_radius=0.02,0.04',
+                                     'tau_ext_noise=0'])
+        argv = sc.sim_argv('sim', 'url')
+        self.assertEqual(argv[argv.index('--hidden-obstacles') + 1], BOX)
+        self.assertNotIn('--obstacles', argv)
+        self.assertEqual(argv[argv.index('--link-radius') + 1], '0.02,0.04')
+        self.assertEqual(argv[argv.index('--tau-ext-noise') + 1], '0')
+        self.assertEqual(sc.obstacle_boxes('hidden_obstacles'), [(0.45, 0.25, 0.52, 0.35)])
+        self.assertEqual(sc.obstacle_boxes(), [])
+        # the Python distance is the sim's (docs/arm.md §14)
+        self.assertAlmostEqual(scn.box_segment_distance((1, 1, 2, 3), (2.5, 0), (3, 0.5)),
+                               0.75 * math.sqrt(2), places=12)
+        self.assertAlmostEqual(scn.box_segment_distance((1, 1, 2, 3), (0, 4), (4, 0)), -0.5,
+                               places=12)
 
 
 class FirmwareThroughToolsRun(unittest.TestCase):
