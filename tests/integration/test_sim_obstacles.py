@@ -88,6 +88,18 @@ class HiddenBoxOnLink2(unittest.TestCase):
         self.assertIn('links touched 0,1, hidden touched 1', self.sim.text)
 
 
+class Deterministic(unittest.TestCase):
+    def test_two_runs_with_a_hidden_box_are_bit_identical(self):
+        runs = []
+        for i in (1, 2):
+            sim = LockstepSim(f'obstacles_det_{i}', ['--duration', '0.5', '--hidden-obstacles',
+                                                      BOX], pd_to(1.6))
+            self.assertEqual(sim.run(), 0, sim.text)
+            runs.append([s.encode() for s in sim.states])
+        self.assertEqual(len(runs[0]), 500)
+        self.assertEqual(runs[0], runs[1])
+
+
 class NoObstacles(unittest.TestCase):
     def test_tau_ext_is_only_noise(self):
         sim = LockstepSim('obstacles_none', ['--duration', '1.0'], pd_to(1.6))
