@@ -7,7 +7,7 @@ CSTD    ?= -std=c11 -D_POSIX_C_SOURCE=200809L
 WARN    ?= -Wall -Wextra -Werror -Wsign-compare -Wdouble-promotion -Wshadow -Wstrict-prototypes -Wvla
 OPT     ?= -O2 -g
 SAN     ?=
-SCENARIO ?= free_space
+SCENARIO ?= unmodelled
 SET     ?=
 PY      := .venv/bin/python
 LCM     := .venv/lcm

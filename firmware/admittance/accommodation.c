@@ -101,6 +101,19 @@ int acc_equipotential(const q16_t v_psi[2], const q16_t f[2], q16_t speed, int *
     return 0;
 }
 
+void acc_equipotential_side(const q16_t v_psi[2], q16_t speed, int side, q16_t v_phi[2])
+{
+    const q16_t nv = acc_norm2(v_psi);
+    if (nv == 0) {
+        v_phi[0] = v_phi[1] = 0;
+        return;
+    }
+    const int64_t u0 = (int64_t)v_psi[0] * (1 << 30) / nv, u1 = (int64_t)v_psi[1] * (1 << 30) / nv;
+    const int s = side < 0 ? -1 : 1;
+    const int64_t p[2] = { -u1 * s, u0 * s };
+    scale_to(p, (int64_t)1 << 30, speed, v_phi);
+}
+
 fix_err_t acc_filter_init(acc_filter_t *f, int32_t period_us, int32_t t_us)
 {
     int64_t a;

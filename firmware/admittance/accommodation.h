@@ -73,6 +73,10 @@ void acc_law(const acc_matrix_t *a, const q16_t v0[2], const q16_t f[2], q16_t v
  * returns 0; f = 0 as well: v_phi = 0, returns 1. */
 int acc_equipotential(const q16_t v_psi[2], const q16_t f[2], q16_t speed, int *side, q16_t v_phi[2],
                       fix_sat_t *sat);
+/* The same equipotential direction on a given side (+1/-1, as *side above), whatever f:
+ * speed * side * u_perp. The caller's rule when the projection's own side makes no progress
+ * (loop_field.c: blocked on one side -> the other). v_psi = 0 gives 0. */
+void acc_equipotential_side(const q16_t v_psi[2], q16_t speed, int side, q16_t v_phi[2]);
 
 /* First-order low-pass of the external joint torques, exact zero-order hold:
  * g[k+1] = a g[k] + (1 - a) F[k], a = exp(-P/T). */

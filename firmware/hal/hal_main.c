@@ -331,6 +331,8 @@ static void publish_status(fw_t *fw, int is_final)
         st.contacts = (int32_t)(l->contacts > INT32_MAX ? INT32_MAX : l->contacts);
         st.equipotential_ticks = l->equipotential_ticks;
         st.singular_ticks = l->singular_ticks;
+        st.side_flips = (int32_t)(l->side_flips > INT32_MAX ? INT32_MAX : l->side_flips);
+        st.virtual_blocks = l->virtual_blocks;
         st.learned_cells = l->nav.n_learned;
         st.field_residual = (double)l->nav.h->residual / (double)HQ30_ONE;
         st.relax_work_max = (int32_t)(l->nav.tick_work_max > INT32_MAX ? INT32_MAX : l->nav.tick_work_max);

@@ -58,6 +58,16 @@ int32_t hnav_cell_of(const hnav_t *n, const q16_t theta[2])
     return r * h->cols + c;
 }
 
+int hnav_blocked(const hnav_t *n, const q16_t theta[2])
+{
+    const int32_t i = hnav_cell_of(n, theta);
+    if (i < 0) {
+        return 1;
+    }
+    const harmonic_t *h = n->h;
+    return (h->cell[i] & 3) == HARMONIC_OBSTACLE || harmonic_cell_no_path(h, i);
+}
+
 static int config_ok(const hnav_config_t *c)
 {
     if (c->rows < 4 || c->cols < 4 || c->rows > HARMONIC_MAX_DIM || c->cols > HARMONIC_MAX_DIM) {

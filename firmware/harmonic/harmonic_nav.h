@@ -121,6 +121,10 @@ q16_t hnav_goal_distance(const hnav_t *n, const q16_t theta[2], fix_sat_t *sat);
  * index marked, or -1 (f = 0, the neighbour is not FREE, the list is full). */
 int32_t hnav_learn(hnav_t *n, const q16_t theta[2], const q16_t f[2], fix_sat_t *sat);
 
+/* 1 if theta's cell is an obstacle (map, band, limit or learned), a free cell without a
+ * path to a goal, or outside the grid: where the reference must not go. */
+int hnav_blocked(const hnav_t *n, const q16_t theta[2]);
+
 /* Cell index of theta (nearest cell centre), -1 if outside. */
 int32_t hnav_cell_of(const hnav_t *n, const q16_t theta[2]);
 

@@ -207,6 +207,8 @@ void loop_config_default(loop_config_t *cfg)
     cfg->learn_us = 200000;
     cfg->leash = Q16_RATIO(5, 100);
     cfg->accel_max = Q16_INT(2);
+    cfg->stuck_us = 500000;
+    cfg->stuck_dist = Q16_RATIO(2, 100);
 }
 
 static int config_ok(const loop_config_t *c)

@@ -59,6 +59,9 @@ typedef struct {
     int32_t  learn_us;              /* us: contact this long in one cell -> learn a cell */
     q16_t    leash;                 /* rad: |theta_d - theta| is kept within this per joint */
     q16_t    accel_max;             /* rad/s^2: rate limit of the commanded velocity */
+    int32_t  stuck_us;              /* us: equipotential following that moves the arm less than
+                                       stuck_dist in this long turns to the other side */
+    q16_t    stuck_dist;            /* rad */
 } loop_config_t;
 
 /* Samples of the planned path for the eq. (39) infimum at loop_init. */
@@ -150,6 +153,11 @@ typedef struct {
     int64_t  equipotential_ticks;   /* ticks following the equipotential */
     int64_t  singular_ticks;        /* of those, singular (the documented rule applied) */
     int64_t  leash_ticks;           /* ticks where the leash held the reference back */
+    int      eq_forced;             /* 1: the side was turned by the stuck rule (until contact ends) */
+    int64_t  stuck_t_us;            /* us: time since the arm last moved stuck_dist in contact */
+    q16_t    stuck_anchor[ARM_DOF]; /* rad: where it was then */
+    uint32_t side_flips;            /* stuck rule applications (saturating) */
+    int64_t  virtual_blocks;        /* ticks where the look-ahead found v_phi's way blocked */
     int64_t  field_lost_ticks;      /* ticks without a field lookup (arm in an obstacle cell) */
     int64_t  relax_work;            /* cell visits spent in the last tick */
 } loop_t;

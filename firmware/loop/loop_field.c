@@ -18,7 +18,14 @@
  *     obstacle cell: a learned one or a coarse map) -> the previous v_psi is
  *     kept (counted in field_lost_ticks).
  *  5. V0 = v_psi, or on contact v_phi of eq. 1 (acc_equipotential; singular
- *     cases resolved by its documented rule, counted).
+ *     cases resolved by its documented rule, counted). Stuck rule: if the
+ *     arm, following the equipotential, moves less than stuck_dist (joint
+ *     space, rad) in stuck_us, the equipotential is followed on the other
+ *     side (acc_equipotential_side) until the contact ends (counted in
+ *     side_flips): a link wrapped on an obstacle corner (the projection
+ *     points into a concave corner, or f is along the streamline) never
+ *     stalls. Look-ahead rule: v_phi never leads the arm into a blocked cell
+ *     (lookahead_check below).
  *  6. V = V0 + A F (the accommodation law, acc_law).
  *  7. The commanded velocity moves toward V by at most accel_max * P per tick;
  *     theta_d += v_cmd * P (integrated in Q32 rad, so slow speeds are not
@@ -51,6 +58,7 @@ fix_err_t field_init(loop_t *l, const loop_config_t *cfg)
         return FIX_EDOMAIN;
     }
     if (cfg->contact_off < 0 || cfg->contact_on <= cfg->contact_off || cfg->release_us < 0 ||
+        cfg->stuck_us <= 0 || cfg->stuck_dist <= 0 ||
         cfg->learn_us <= 0 || cfg->leash <= 0 || cfg->accel_max <= 0 ||
         acc_filter_init(&l->tau_filter, cfg->period_us, cfg->tau_filter_us) != FIX_OK) {
         fmt_str(&f, "a field-mode limit is out of range (contact thresholds, times, leash, "
@@ -98,6 +106,9 @@ static void contact_update(loop_t *l)
             l->contacts = l->contacts == UINT32_MAX ? UINT32_MAX : l->contacts + 1;
             l->contact_us = 0;
             l->contact_cell = hnav_cell_of(&l->nav, l->theta);
+            l->stuck_t_us = 0;
+            l->stuck_anchor[0] = l->theta[0];
+            l->stuck_anchor[1] = l->theta[1];
         }
         l->below_off_us = 0;
     } else if (l->contact && mag < c->contact_off) {
@@ -105,10 +116,58 @@ static void contact_update(loop_t *l)
         if (l->below_off_us >= c->release_us) {
             l->contact = 0;
             l->contact_cell = -1;
+            l->eq_forced = 0;
         }
     } else {
         l->below_off_us = 0;
     }
+}
+
+/* Step 5's stuck rule: progress along the equipotential, else the other side. */
+static void stuck_update(loop_t *l)
+{
+    const q16_t d[2] = { q16_ssub(l->theta[0], l->stuck_anchor[0], &l->sat),
+                         q16_ssub(l->theta[1], l->stuck_anchor[1], &l->sat) };
+    if (acc_norm2(d) >= l->cfg.stuck_dist) {
+        l->stuck_t_us = 0;
+        l->stuck_anchor[0] = l->theta[0];
+        l->stuck_anchor[1] = l->theta[1];
+        return;
+    }
+    l->stuck_t_us += l->cfg.period_us;
+    if (l->stuck_t_us >= l->cfg.stuck_us) {
+        l->eq_side = -l->eq_side;
+        l->eq_forced = 1;
+        l->side_flips = l->side_flips == UINT32_MAX ? UINT32_MAX : l->side_flips + 1;
+        l->stuck_t_us = 0;
+    }
+}
+
+/* Step 5's look-ahead: the equipotential of the blend can run into an obstacle cell of
+ * the map (the Neumann part meets boundaries at right angles), e.g. the virtual obstacle
+ * at the elbow singularity, behind which no path exists. If theta + v_phi * LOOKAHEAD_US
+ * is blocked, the other side is taken (forced, as the stuck rule); if that is blocked
+ * too, v_phi = 0 (only A F acts). Counted in virtual_blocks. */
+#define LOOKAHEAD_US 100000
+static void lookahead_check(loop_t *l, const q16_t v_psi[2])
+{
+    for (int attempt = 0; attempt < 2; attempt++) {
+        q16_t ahead[2];
+        for (int i = 0; i < 2; i++) {
+            ahead[i] = q16_sadd(l->theta[i], (q16_t)((int64_t)l->v_phi[i] * LOOKAHEAD_US / 1000000),
+                                &l->sat);
+        }
+        if (!hnav_blocked(&l->nav, ahead)) {
+            return;
+        }
+        l->virtual_blocks++;
+        if (attempt == 0) {
+            l->eq_side = -l->eq_side;
+            l->eq_forced = 1;
+            acc_equipotential_side(v_psi, l->cfg.nav.speed, l->eq_side, l->v_phi);
+        }
+    }
+    l->v_phi[0] = l->v_phi[1] = 0;
 }
 
 /* Step 10. */
@@ -191,9 +250,13 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
     q16_t v0[2] = { v_psi[0], v_psi[1] };
     l->v_phi[0] = l->v_phi[1] = 0;
     if (l->contact && l->mode != LOOP_MODE_NO_PATH) {
-        if (acc_equipotential(v_psi, l->f_ext, c->nav.speed, &l->eq_side, l->v_phi, &l->sat)) {
+        stuck_update(l);
+        if (l->eq_forced) {
+            acc_equipotential_side(v_psi, c->nav.speed, l->eq_side, l->v_phi);
+        } else if (acc_equipotential(v_psi, l->f_ext, c->nav.speed, &l->eq_side, l->v_phi, &l->sat)) {
             l->singular_ticks++;
         }
+        lookahead_check(l, v_psi);
         v0[0] = l->v_phi[0];
         v0[1] = l->v_phi[1];
         l->equipotential_ticks++;

@@ -275,7 +275,16 @@ class Runner:
 
     def _early_exit(self, who):
         c = self.children[who]
-        self.failures.append(f'{who} exited early ({c.exit_desc()})')
+        why = ''
+        try:                                  # the process's own last words (its refusal)
+            with open(c.log_path, 'rb') as fh:
+                lines = [ln for ln in fh.read().decode(errors='replace').splitlines()
+                         if ln.strip() and not ln.startswith('$ ')]
+            if lines:
+                why = f': {lines[-1].strip()}'
+        except OSError:
+            pass
+        self.failures.append(f'{who} exited early ({c.exit_desc()}){why}')
         return False
 
     # -- the run ---------------------------------------------------------------------------
@@ -629,6 +638,23 @@ def _field_figures(s, sc, rl, last_c):
         te = rl.state['tau_ext']
         if len(te):
             s['max_tau_ext_Nm'] = round(float(np.nanmax(np.linalg.norm(te, axis=1))), 4)
+            # where the contacts were: the end point's distance to the nearest box while the
+            # sensed external torque is above the contact threshold (2 N m); more than the
+            # tool radius (0.02 m) means a link body, not the end point, touched
+            boxes = list(sc['obstacles']) + list(sc['hidden_obstacles'])
+            inc = (np.linalg.norm(te, axis=1) > 2.0) & ok
+            s['end_point_clearance_in_contact_m'] = None
+            if boxes and inc.any():
+                from .scenario import ARM_L1, ARM_L2
+                t = th[inc]
+                tip = np.stack([ARM_L1 * np.cos(t[:, 0]) + ARM_L2 * np.cos(t[:, 0] + t[:, 1]),
+                                ARM_L1 * np.sin(t[:, 0]) + ARM_L2 * np.sin(t[:, 0] + t[:, 1])], 1)
+                dmin = np.full(len(tip), np.inf)
+                for b in boxes:
+                    dx = np.maximum(np.maximum(b[0] - tip[:, 0], 0.0), tip[:, 0] - b[2])
+                    dy = np.maximum(np.maximum(b[1] - tip[:, 1], 0.0), tip[:, 1] - b[3])
+                    dmin = np.minimum(dmin, np.hypot(dx, dy))
+                s['end_point_clearance_in_contact_m'] = round(float(dmin.min()), 4)
     if last_c is not None and last_c.field_mode:
         s['final_phi'] = last_c.phi
         s['field_status_final'] = {0: 'OK', 1: 'NO_PATH', 2: 'IN_OBSTACLE', 3: 'AT_GOAL',
@@ -636,6 +662,8 @@ def _field_figures(s, sc, rl, last_c):
         s['contacts_sensed'] = last_c.contacts
         s['equipotential_ticks'] = last_c.equipotential_ticks
         s['singular_ticks'] = last_c.singular_ticks
+        s['side_flips'] = last_c.side_flips
+        s['virtual_blocks'] = last_c.virtual_blocks
         s['learned_cells'] = last_c.learned_cells
         s['field_residual'] = last_c.field_residual
         s['relax_budget'] = last_c.relax_budget
@@ -716,11 +744,6 @@ def print_summary(s):
               f"{s.get('equipotential_ticks', 0)} ticks ({s.get('singular_ticks', 0)} singular), "
               f"{s.get('learned_cells', 0)} learned cell(s); relaxation at most "
               f"{s.get('relax_work_max', 0)} of {s.get('relax_budget', 0)} cell visits per tick")
-        if s.get('min_clearance_m') is not None:
-            print(f"obstacles       min clearance {s['min_clearance_m'] * 1e3:.1f} mm, "
-                  f"{s.get('contacts', 0)} contact(s) in the sim, max contact force "
-                  f"{s.get('max_contact_force_N') or 0:.2f} N, links touched "
-                  f"{s.get('links_touched')}, hidden touched {s.get('hidden_touched')}")
     if s.get('min_clearance_m') is not None:
         lt = s['links_touched']
         print(f"obstacles       min clearance {s['min_clearance_m'] * 1e3:.2f} mm, "
