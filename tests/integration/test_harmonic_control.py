@@ -1,0 +1,154 @@
+"""Harmonic velocity control in the closed loop (Connolly & Grupen 1992, sections 5-8), run
+by the physics: the real sim (identified plant, ODE boxes, whole-arm torque sensing), the
+firmware in field mode (the c-space field built and relaxed in it, V = V0 + A F integrated
+into the eq. (29) reference) and the recorder over LCM, lockstep.
+
+Each outcome is read from what ran (the final CONTROLLER_STATUS, SIM_STATUS's ground truth,
+the logged states and HARMONIC_FIELD), not from the scenario: the modes are entered by the
+physics.
+"""
+import concurrent.futures
+import unittest
+
+import numpy as np
+
+import itutil
+
+RUNS = {
+    # name: (scenario, overrides)
+    'reach': ('reach', ('duration=9',)),
+    'unmodelled': ('unmodelled', ('duration=17',)),
+    'chair': ('chair', ('duration=13',)),
+    'no_path': ('no_path', ('duration=1.5',)),
+    'two_goal': ('two_goal', ('duration=6',)),
+    'k_high': ('reach', ('duration=9', 'k=0.99')),
+    'k_low': ('reach', ('duration=9', 'k=0.01')),
+}
+_results = {}
+
+
+def result(name):
+    """The runs go two at a time (2 cores); each test waits for the one it reads."""
+    if not _results:
+        pool = concurrent.futures.ThreadPoolExecutor(max_workers=2)
+        for n, (scn, ov) in RUNS.items():
+            _results[n] = pool.submit(itutil.run, f'field_{n}', scn, *ov, timeout=300)
+        pool.shutdown(wait=False)
+    return _results[name].result()
+
+
+class FieldRun(unittest.TestCase):
+    def ok(self, name):
+        r = result(name)
+        self.assertIsNotNone(r.summary, r.describe())
+        return r, r.summary
+
+
+class Reach(FieldRun):
+    def test_arrives_without_touching(self):
+        r, s = self.ok('reach')
+        self.assertEqual(r.rc, 0, r.describe())
+        self.assertTrue(s['reached_goal'], s['failures'])
+        self.assertEqual(s['contacts'], 0)
+        self.assertGreater(s['min_clearance_m'], 0.0)
+        self.assertEqual(s['learned_cells'], 0)
+        self.assertLess(s['time_to_goal_s'], 9.0)
+        itutil.assert_published_equals_logged(self, r)
+
+    def test_the_field_is_on_the_bus_and_the_budget_holds(self):
+        r, s = self.ok('reach')
+        log = r.log()
+        self.assertGreater(log.counts['HARMONIC_FIELD'], 0)
+        f = log.final_field()
+        self.assertEqual((f.rows, f.cols), (64, 64))
+        self.assertEqual(f.n_cells, 64 * 64)
+        self.assertTrue(f.is_final)
+        cells = np.array(f.cell)
+        self.assertGreater((cells == 1).sum(), 0)            # the box, limits and band
+        self.assertGreater((cells == 2).sum(), 0)            # the goal
+        phi = np.array(f.phi)
+        self.assertTrue(((phi >= 0) & (phi <= 1)).all())
+        self.assertLessEqual(s['relax_work_max'], s['relax_budget'])
+        self.assertGreater(s['relax_work_max'], 0)           # the tick relaxed (1e-5 -> 1e-7)
+        self.assertLessEqual(f.residual, 1e-7 * 1.01)
+
+
+class Unmodelled(FieldRun):
+    def test_touches_follows_the_equipotential_learns_and_arrives(self):
+        r, s = self.ok('unmodelled')
+        self.assertEqual(r.rc, 0, r.describe())
+        self.assertTrue(s['hidden_touched'])
+        self.assertGreaterEqual(s['contacts_sensed'], 1)
+        self.assertGreater(s['equipotential_ticks'], 100)
+        self.assertGreaterEqual(s['learned_cells'], 1)
+        self.assertTrue(s['reached_goal'], s['failures'])
+        self.assertEqual(s['safe_stops'], 0)
+
+    def test_learned_cells_are_in_the_published_field(self):
+        r, s = self.ok('unmodelled')
+        f = r.log().final_field()
+        self.assertEqual(f.n_learned, s['learned_cells'])
+        cells = np.array(f.cell)
+        self.assertEqual(sorted(np.flatnonzero(cells == 3).tolist()), sorted(f.learned))
+        # learned where the hidden box is in c-space: every learned cell is within two cells
+        # of a configuration the arm was in while in contact
+        th = r.log().state['theta']
+        cm = r.log().command
+        ci, si = itutil.logread.match_commands(r.log())
+        contact = th[si[cm['mode'][ci] == 2]]
+        lo, hi = np.array(f.theta_lo), np.array(f.theta_hi)
+        size = (hi - lo) / np.array([f.cols, f.rows])
+        for i in f.learned:
+            rr, cc = divmod(i, f.cols)
+            centre = lo + (np.array([cc, rr]) + 0.5) * size
+            d = np.min(np.max(np.abs(contact - centre) / size, axis=1))
+            self.assertLessEqual(d, 2.0, f'learned cell {i} is {d:.1f} cells from any contact')
+
+
+class Chair(FieldRun):
+    def test_a_link_not_the_end_point_is_deflected(self):
+        r, s = self.ok('chair')
+        self.assertEqual(r.rc, 0, r.describe())
+        self.assertTrue(s['hidden_touched'])
+        self.assertEqual(s['links_touched'], [False, True])
+        # the end point stayed clear of the post while the link pressed on it
+        self.assertGreater(s['end_point_clearance_in_contact_m'], 0.02)
+        self.assertGreater(s['equipotential_ticks'], 0)
+        self.assertTrue(s['reached_goal'], s['failures'])
+
+
+class NoPath(FieldRun):
+    def test_reports_no_path_and_does_not_move(self):
+        r, s = self.ok('no_path')
+        self.assertEqual(r.rc, 0, r.describe())
+        self.assertTrue(s['no_path'])
+        self.assertEqual(s['mode_final'], 'NO_PATH')
+        modes = set(r.log().command['mode'].tolist())
+        self.assertEqual(modes, {4}, f'modes seen {modes}: NO_PATH from the first tick')
+        th = r.log().state['theta']
+        self.assertLess(np.abs(th - th[0]).max(), 2e-3)      # a few encoder counts of settling
+        self.assertEqual(s['final_phi'], 1.0)
+
+
+class TwoGoal(FieldRun):
+    def test_one_of_the_goals(self):
+        r, s = self.ok('two_goal')
+        self.assertEqual(r.rc, 0, r.describe())
+        self.assertTrue(s['reached_goal'], s['failures'])
+        th = r.log().state['theta'][-1]
+        goals = np.array([[1.6, 1.2], [-1.6, 1.2]])
+        self.assertLess(np.min(np.linalg.norm(goals - th, axis=1)), 0.25)
+
+
+class KOrdering(FieldRun):
+    def test_clearance_grows_with_k(self):
+        _, hi = self.ok('k_high')
+        _, lo = self.ok('k_low')
+        self.assertTrue(hi['reached_goal'] and lo['reached_goal'])
+        # Dirichlet-heavy fields repel from the box, Neumann-heavy ones graze it
+        self.assertGreater(hi['min_clearance_m'], lo['min_clearance_m'] + 0.01,
+                           f"k = 0.99: {hi['min_clearance_m']}, k = 0.01: {lo['min_clearance_m']}")
+
+
+if __name__ == '__main__':
+    unittest.main()
