@@ -56,6 +56,9 @@ typedef struct {
     int64_t releases_skipped;
     int32_t last_tick_us, max_tick_us;
     uint32_t hist[HIST_BINS];     /* timed ticks per duration in us */
+    uint32_t hist_relax[HIST_BINS]; /* field mode: the same for the ticks that relaxed the field */
+    int64_t relax_ticks;          /* field mode: ticks that spent relaxation work */
+    int32_t max_tick_relax_us;
     int64_t timed_ticks;
     int64_t sum_tick_ns;
     int64_t next_status_ns, status_period_ns;
@@ -257,6 +260,26 @@ static void note_tick_time(fw_t *fw, int64_t dt_ns)
     fw->hist[fw->last_tick_us < HIST_BINS - 1 ? fw->last_tick_us : HIST_BINS - 1]++;
     fw->timed_ticks++;
     fw->sum_tick_ns += dt_ns;
+    if (fw->loop.cfg.field_mode && fw->loop.relax_work > 0) {
+        fw->hist_relax[fw->last_tick_us < HIST_BINS - 1 ? fw->last_tick_us : HIST_BINS - 1]++;
+        fw->relax_ticks++;
+        if (fw->last_tick_us > fw->max_tick_relax_us) {
+            fw->max_tick_relax_us = fw->last_tick_us;
+        }
+    }
+}
+
+/* The same percentile over the ticks that relaxed the field. */
+static int relax_percentile(const fw_t *fw, int frac_permille)
+{
+    int64_t need = (fw->relax_ticks * frac_permille + 999) / 1000, acc = 0;
+    for (int k = 0; k < HIST_BINS; k++) {
+        acc += fw->hist_relax[k];
+        if (acc >= need && acc > 0) {
+            return k;
+        }
+    }
+    return 0;
 }
 
 /* Smallest duration (us) that at least frac_permille/1000 of the timed ticks do not exceed. */
@@ -337,6 +360,8 @@ static void publish_status(fw_t *fw, int is_final)
         st.field_residual = (double)l->nav.h->residual / (double)HQ30_ONE;
         st.relax_work_max = (int32_t)(l->nav.tick_work_max > INT32_MAX ? INT32_MAX : l->nav.tick_work_max);
         st.relax_budget = (int32_t)l->cfg.nav.tick_budget;
+        st.relax_ticks = fw->relax_ticks;
+        st.max_tick_relax_us = fw->max_tick_relax_us;
     }
     st.is_final = (int8_t)is_final;
     hal_lcm_publish_status(&fw->io, &st);
@@ -662,6 +687,14 @@ int main(int argc, char **argv)
             tick_percentile(fw, 500), tick_percentile(fw, 990), (int)fw->max_tick_us,
             (long long)fw->timed_ticks, (long long)fw->resends_answered, (unsigned long)l->sat.count,
             (unsigned long)l->torque_clamps);
+    if (l->cfg.field_mode) {
+        fprintf(stderr, "firmware: field: %lld of %lld timed ticks relaxed the field (at most %d of "
+                "%lld cell visits each): tick us p50 %d p99 %d max %d; %d learned cell(s), residual "
+                "%.3g\n", (long long)fw->relax_ticks, (long long)fw->timed_ticks,
+                (int)l->nav.tick_work_max, (long long)l->cfg.nav.tick_budget,
+                relax_percentile(fw, 500), relax_percentile(fw, 990), (int)fw->max_tick_relax_us,
+                (int)l->nav.n_learned, (double)l->nav.h->residual / (double)HQ30_ONE);
+    }
     hal_lcm_close(&fw->io);
     return 0;
 }

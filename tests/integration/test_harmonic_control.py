@@ -83,6 +83,7 @@ class Unmodelled(FieldRun):
         self.assertGreaterEqual(s['learned_cells'], 1)
         self.assertTrue(s['reached_goal'], s['failures'])
         self.assertEqual(s['safe_stops'], 0)
+        self.assertLess(s['end_point_clearance_in_contact_m'], 0.04)     # the end point touched
 
     def test_learned_cells_are_in_the_published_field(self):
         r, s = self.ok('unmodelled')
@@ -111,8 +112,10 @@ class Chair(FieldRun):
         self.assertEqual(r.rc, 0, r.describe())
         self.assertTrue(s['hidden_touched'])
         self.assertEqual(s['links_touched'], [False, True])
-        # the end point stayed clear of the post while the link pressed on it
-        self.assertGreater(s['end_point_clearance_in_contact_m'], 0.02)
+        # the end point stayed clear of the post while the link pressed on it: the median
+        # distance in contact is several cm (an end-point contact keeps it within the 0.03 m
+        # link radius, as in unmodelled)
+        self.assertGreater(s['end_point_clearance_in_contact_m'], 0.05)
         self.assertGreater(s['equipotential_ticks'], 0)
         self.assertTrue(s['reached_goal'], s['failures'])
 

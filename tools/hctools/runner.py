@@ -639,8 +639,10 @@ def _field_figures(s, sc, rl, last_c):
         if len(te):
             s['max_tau_ext_Nm'] = round(float(np.nanmax(np.linalg.norm(te, axis=1))), 4)
             # where the contacts were: the end point's distance to the nearest box while the
-            # sensed external torque is above the contact threshold (2 N m); more than the
-            # tool radius (0.02 m) means a link body, not the end point, touched
+            # sensed external torque is above the contact threshold (2 N m), the median over
+            # those samples. A contact at the end point keeps it within about the link radius
+            # (0.03 m: link 2's capsule covers the 0.02 m tool sphere); several centimetres
+            # mean a link body touched
             boxes = list(sc['obstacles']) + list(sc['hidden_obstacles'])
             inc = (np.linalg.norm(te, axis=1) > 2.0) & ok
             s['end_point_clearance_in_contact_m'] = None
@@ -654,7 +656,7 @@ def _field_figures(s, sc, rl, last_c):
                     dx = np.maximum(np.maximum(b[0] - tip[:, 0], 0.0), tip[:, 0] - b[2])
                     dy = np.maximum(np.maximum(b[1] - tip[:, 1], 0.0), tip[:, 1] - b[3])
                     dmin = np.minimum(dmin, np.hypot(dx, dy))
-                s['end_point_clearance_in_contact_m'] = round(float(dmin.min()), 4)
+                s['end_point_clearance_in_contact_m'] = round(float(np.median(dmin)), 4)
     if last_c is not None and last_c.field_mode:
         s['final_phi'] = last_c.phi
         s['field_status_final'] = {0: 'OK', 1: 'NO_PATH', 2: 'IN_OBSTACLE', 3: 'AT_GOAL',
@@ -668,6 +670,8 @@ def _field_figures(s, sc, rl, last_c):
         s['field_residual'] = last_c.field_residual
         s['relax_budget'] = last_c.relax_budget
         s['relax_work_max'] = last_c.relax_work_max
+        s['relax_ticks'] = last_c.relax_ticks
+        s['max_tick_relax_us'] = last_c.max_tick_relax_us
         if last_c.relax_work_max > last_c.relax_budget:
             s['failures'].append(f'a tick spent {last_c.relax_work_max} cell visits on the field, '
                                  f'more than relax_budget = {last_c.relax_budget}')
