@@ -1,0 +1,114 @@
+/*
+ * sim_wrist.h - the passive hydraulic Stewart wrist (Goswami & Peshkin, IJRR 1999, Fig. 2) as an
+ * ODE body on a base body (double precision).
+ *
+ * Mechanics: a platform body (mass SIM_WRIST_MASS, solid-disc inertia, its origin {p} at its
+ * centre of mass) on six massless prismatic legs with ball ends: leg i from base attachment b_i
+ * (fixed in the base body) to platform attachment p_i (fixed in the platform). The legs carry
+ * only axial forces F_i (N, positive = pushing the platform away from the base), so the platform
+ * receives the wrench J^T F at {p} (J the leg Jacobian, row i = [l_i^T, (r_i x l_i)^T], world
+ * frame, l_i the unit leg direction, r_i = p_i - {p}) and the base the opposite forces at the b_i.
+ * The legs are coupled by the 66-damper network (sim_damper_net.h): F = -D qdot, D = A_j^-1,
+ * qdot = J v_p - u the leg rates (v_p = platform twist [v; w] at {p}, u_i = l_i . velocity of
+ * the base at b_i). Beyond +-SIM_WRIST_STROKE of the nominal leg length an end stop adds
+ * -SIM_WRIST_K_STOP (excess) to F_i. The platform's weight is not carried by the dampers (they
+ * would let it sink): its gravity is off (a counterbalance spring, not modelled, in the real
+ * wrist); everything else in the world acts on it (contacts with the wall).
+ *
+ * Stiff damping, implicit: before every dWorldStep sim_wrist_pre_step solves the linearly
+ * implicit (backward Euler) platform velocity
+ *     (M + h J^T D J) v+ = M v + h (w_ext + J^T F_stop) + h J^T D u
+ * (M = diag(m I, R I_body R^T), h the physics step, w_ext the applied push) and applies the damper
+ * forces F_d = -D (J v+ - u) it implies, as ordinary forces (equal and opposite on the base). With
+ * the base held and nothing else on the platform this is exactly backward Euler for the damper:
+ * v+ = (M + hC)^-1 (M v + h w), C = J^T D J >= 0, whose velocity map has all eigenvalues in
+ * (0, 1]: unconditionally stable and never overshooting, for any damping (D up to 1/SIM_NET_A_MIN
+ * = 1e6 N s/m) at any step. Explicit damping would need h lambda_max(M^-1 C) < 2: for this
+ * platform (0.1 kg, 8e-5 kg m^2) and a leg damping of 1000 N s/m that is h < 1e-4 s already,
+ * and the synthesis routinely asks for near-zero accommodations (rigid directions). Contact and
+ * base motion act on the platform within the same step through ODE's solver; the damper force
+ * uses their start-of-step values (the base's velocity) or none (contact): first order, like the
+ * rest of the step. The end stop is explicit (k h^2 / m = 2e-4: far inside the stability limit 4).
+ *
+ * Storage: caller-owned sim_wrist_t; the platform body lives in the caller's world and is
+ * destroyed with it (or by sim_wrist_destroy).
+ */
+#ifndef HC_SIM_WRIST_H
+#define HC_SIM_WRIST_H
+
+#include <stdint.h>
+
+#include <ode/ode.h>
+
+#include "sim_damper_net.h"
+
+#define SIM_WRIST_LEGS 6
+#define SIM_WRIST_MASS 0.1            /* kg: platform + tool */
+#define SIM_WRIST_RADIUS_B 0.06       /* m: base attachment circle */
+#define SIM_WRIST_RADIUS_P 0.04       /* m: platform attachment circle */
+#define SIM_WRIST_HEIGHT 0.05         /* m: platform above the base plane, nominal */
+#define SIM_WRIST_STROKE 0.01         /* m: free leg travel either side of nominal */
+#define SIM_WRIST_K_STOP 2.0e4        /* N/m: end-stop stiffness beyond the stroke */
+
+typedef struct {
+    dWorldID world;
+    dBodyID base;                          /* not owned */
+    dBodyID plat;                          /* owned (created in world) */
+    double mount[3];                       /* m: {p} at nominal, in the base body frame */
+    double b[SIM_WRIST_LEGS][3];           /* m: base attachments, base body frame */
+    double p[SIM_WRIST_LEGS][3];           /* m: platform attachments, platform frame ({p} origin) */
+    double q0[SIM_WRIST_LEGS];             /* m: nominal leg lengths */
+    double h;                              /* s: physics step */
+    sim_net_t net;                         /* damper values in force */
+    double aj[36];                         /* m/(N s): the network's port accommodation */
+    double dmp[36];                        /* N s/m: D = (A_j + A_MIN I)^-1 */
+    double w_ext[6];                       /* N, N m: push on the platform at {p}, world frame */
+    double len[SIM_WRIST_LEGS];            /* m: leg lengths at the last pre-step */
+    double rate[SIM_WRIST_LEGS];           /* m/s: leg rates implied by the implicit step */
+    double force[SIM_WRIST_LEGS];          /* N: leg forces applied in the last step */
+    uint64_t stops;                        /* steps with a leg on its end stop */
+} sim_wrist_t;
+
+/* The project's nominal Stewart geometry (the firmware's wrist_stewart_nominal in binary64):
+ * relative to {p}, base points at radius 0.06 m, z = -0.05 m, at 120 k + 10 s degrees, platform
+ * points at radius 0.04 m, z = 0, at 120 k + 50 s degrees (leg 2k + (s+1)/2, s = -1, +1). */
+void sim_wrist_nominal(double b[SIM_WRIST_LEGS][3], double p[SIM_WRIST_LEGS][3]);
+
+/* Create the platform in `world` on `base`, {p} at base-frame point mount (its axes parallel to
+ * the base body's), at rest relative to the base, with net (validated: sim_net_valid) in force.
+ * h = the physics step (s). Returns 0, or -1 (invalid net, h <= 0; nothing created). */
+int sim_wrist_init(sim_wrist_t *w, dWorldID world, dBodyID base, const double mount[3], const sim_net_t *net,
+                   double h);
+void sim_wrist_destroy(sim_wrist_t *w);
+
+/* New damper values (from wrist_config_t). Returns 0, or -1 (invalid; the old values stay). */
+int sim_wrist_set_net(sim_wrist_t *w, const sim_net_t *net);
+
+/* Back to the nominal pose relative to the base, at the base's velocity; push cleared. */
+void sim_wrist_reset(sim_wrist_t *w);
+
+/* The push (wrench at {p}, world frame, N and N m) applied on every following step. */
+void sim_wrist_set_push(sim_wrist_t *w, const double wrench[6]);
+
+/* Call right before each dWorldStep: leg kinematics, the implicit damper forces, end stops,
+ * the push; adds the forces to platform and base. */
+void sim_wrist_pre_step(sim_wrist_t *w);
+
+/* Leg Jacobian (6 x 6, row-major, world frame, twist at {p}) at the current pose. */
+void sim_wrist_jacobian(const sim_wrist_t *w, double jac[36]);
+
+/* Platform twist relative to the base (world frame): [v_p - v_base(p); w_p - w_base]. */
+void sim_wrist_relative_twist(const sim_wrist_t *w, double tw[6]);
+
+/* Platform pose relative to its nominal pose in the base frame: position (m) and the rotation
+ * vector (rad, small-angle: the axis-angle of R_nominal^T R), base frame. */
+void sim_wrist_pose(const sim_wrist_t *w, double pose[6]);
+
+/* The task-space accommodation the network realises at the current pose, task frame at t (m,
+ * relative to {p}, world axes): A_t = K^-1 A_j K^-T, K = J J_off(t). Returns 0 or -1 (J singular). */
+int sim_wrist_realised_at(const sim_wrist_t *w, const double t[3], double at[36]);
+
+/* The 6 x 6 task-frame offset of eq. (18) in binary64: v_p = v_t + t x w. */
+void sim_wrist_task_offset(const double t[3], double off[36]);
+
+#endif
