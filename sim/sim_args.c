@@ -23,6 +23,7 @@ static const char k_usage[] =
     "           [--wall-max-penetration D]\n"
     "           [--fault-silence-at S] [--fault-nan-at S] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
+    "           [--wrist rigid|passive] [--wrist-center tx,ty,tz] [--wrist-identify 0|1]\n"
     "  defaults: udpm://239.255.76.67:7667?ttl=0, realtime, 10 s, 10000 Hz, 1000 Hz,\n"
     "            theta0 0,1.2 rad, tau-max 150,50 N m, torque noise 0, command delay 1\n"
     "            control period (the torque computed from state n acts from period n+N;\n"
@@ -42,6 +43,9 @@ static const char k_usage[] =
     "  wall (only with --wall-x, m, the end point's x at contact; tool radius 0.02 m):\n"
     "    stiffness 2e5 N/m (0, 1e8], damping 50 N s/m [0, 1e5], friction 0.2 [0, 2],\n"
     "    max-penetration 0.01 m (0, 0.1] (deeper: blow-up, exit 3)\n"
+    "  wrist (docs/wrist.md): rigid (default, no wrist body) or passive (the hydraulic Stewart\n"
+    "    wrist on the end point, damper values from WRIST_CONFIG); --wrist-center m, each\n"
+    "    [-1, 1] (default 0,0,0.001); --wrist-identify 1 pushes the platform and measures A_t\n"
     "  exit: 0 done, 1 startup failure, 2 bad command line, 3 blow-up, 4 lockstep give-up\n";
 
 const char *sim_args_usage(void)
@@ -74,6 +78,10 @@ void sim_args_default(sim_args_t *a)
     a->command_delay = 1;
     a->wall_enabled = 0;
     sim_wall_config_default(&a->wall);
+    a->wrist_passive = 0;
+    a->wrist_center[0] = a->wrist_center[1] = 0.0;
+    a->wrist_center[2] = 0.001;
+    a->wrist_identify = 0;
 }
 
 /* Strict number: the whole string, finite. */
@@ -303,6 +311,20 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--give-up-s") == 0) {
         if (parse_range(val, 0.01, 3600.0, &a->give_up_s) != 0)
             BAD("seconds in [0.01, 3600]");
+    } else if (strcmp(flag, "--wrist") == 0) {
+        if (strcmp(val, "rigid") == 0)
+            a->wrist_passive = 0;
+        else if (strcmp(val, "passive") == 0)
+            a->wrist_passive = 1;
+        else
+            BAD("rigid or passive");
+    } else if (strcmp(flag, "--wrist-center") == 0) {
+        if (parse_list(val, 3, -1.0, 1.0, a->wrist_center) != 0)
+            BAD("three coordinates tx,ty,tz in m, each in [-1, 1]");
+    } else if (strcmp(flag, "--wrist-identify") == 0) {
+        if (parse_int(val, 0, 1, &iv) != 0)
+            BAD("0 or 1");
+        a->wrist_identify = (int)iv;
     } else {
         snprintf(err, errlen,
                  "sim: unknown flag '%s': allowed --lcm-url --clock --duration --physics-hz "
@@ -311,7 +333,7 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
                  "--velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise --wall-x "
                  "--wall-stiffness --wall-damping --wall-friction --wall-max-penetration "
                  "--fault-silence-at --fault-nan-at --seed --max-energy --resend-ms --give-up-s "
-                 "--help",
+                 "--wrist --wrist-center --wrist-identify --help",
                  flag);
         return -1;
     }

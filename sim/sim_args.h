@@ -50,6 +50,10 @@ typedef struct {
     int32_t command_delay;    /* control periods between a state and its torque, [0, 10] */
     int wall_enabled;         /* --wall-x given */
     sim_wall_config_t wall;   /* x, stiffness, damping, friction, max penetration */
+    /* --- the passive wrist (sim_wrist_run.h); wrist_passive 0 = rigid: today's plant --- */
+    int wrist_passive;        /* --wrist rigid|passive */
+    double wrist_center[3];   /* m: --wrist-center, task frame of the identification */
+    int wrist_identify;       /* --wrist-identify 0|1: push and measure A_t */
 } sim_args_t;
 
 /* Bits of sim_args_t.plant_set. */

@@ -315,6 +315,10 @@ void sim_arm_step(sim_arm_t *a)
         dBodyAddForce(a->tool, a->f_ext[0], a->f_ext[1], a->f_ext[2]);
     if (a->has_wall)
         sim_wall_before_step(&a->wall);
+    /* --- wrist hook (sim_wrist_run.h): forces of bodies added to this world --- */
+    if (a->pre_step != NULL)
+        a->pre_step(a->pre_step_ctx);
+    /* --- end wrist hook --- */
     dWorldStep(a->world, a->h);
     if (a->has_wall)
         sim_wall_after_step(&a->wall);

@@ -126,6 +126,10 @@ typedef struct {
     double theta[SIM_ARM_DOF];       /* rad: unwrapped joint angles, updated every step */
     uint64_t steps;                  /* physics steps since init (reset keeps counting) */
     uint64_t clamps;                 /* torque components clamped to tau_max */
+    /* --- wrist hook: called right before every dWorldStep when set (NULL after init), so a
+     * module owning extra bodies in this world (sim_wrist_run.h) adds its forces --- */
+    void (*pre_step)(void *ctx);
+    void *pre_step_ctx;
 } sim_arm_t;
 
 /* Defaults of docs/interfaces.md: l1 0.50, l2 0.45, m1 7.0, lc1 0.20, I1 0.37,

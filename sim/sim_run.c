@@ -21,6 +21,7 @@
 #include "sim_cmdq.h"
 #include "sim_plant.h"
 #include "sim_rng.h"
+#include "sim_wrist_run.h"   /* --- wrist (passive only) --- */
 
 #define CH_STATE "ARM_STATE"
 #define CH_COMMAND "ARM_COMMAND"
@@ -63,6 +64,9 @@ typedef struct {
     double silence_wall;             /* s, monotonic: when ARM_STATE stopped */
     int8_t status;
     char detail[200];
+    /* --- wrist: --wrist passive only (sim_wrist_run.h) --- */
+    int has_wrist;
+    sim_wrist_run_t wrist;
 } run_t;
 
 static double now_s(void)
@@ -187,9 +191,9 @@ static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 
 static void publish_status(run_t *r, int is_final)
 {
-    static char ch_state[] = CH_STATE, ch_status[] = CH_STATUS;
-    char *names[2] = {ch_state, ch_status};
-    int64_t counts[2] = {r->n_state, r->n_status + 1};
+    static char ch_state[] = CH_STATE, ch_status[] = CH_STATUS, ch_wrist[] = "WRIST_STATE";
+    char *names[3] = {ch_state, ch_status, ch_wrist};
+    int64_t counts[3] = {r->n_state, r->n_status + 1, r->has_wrist ? r->wrist.published : 0};
     const double wall = now_s() - r->wall_start;
     hc_sim_status_t s;
     memset(&s, 0, sizeof(s));
@@ -212,7 +216,7 @@ static void publish_status(run_t *r, int is_final)
     s.detail = r->detail;
     if (!is_final && r->status == HC_SIM_STATUS_T_STATUS_RUNNING)
         s.detail = r->paused ? "paused" : (r->silenced ? "fault: ARM_STATE silenced" : "");
-    s.num_published = 2;
+    s.num_published = r->has_wrist ? 3 : 2;
     s.published_channel = names;
     s.published_count = counts;
     s.is_final = (int8_t)(is_final != 0);
@@ -302,6 +306,12 @@ static int period(run_t *r, const double tau[2])
     }
     r->seq++;
     r->ke = sim_arm_kinetic_energy(&r->arm);
+    /* --- wrist --- */
+    if (r->has_wrist && sim_wrist_run_period(&r->wrist, sim_time(r), sim_utime(r), r->seq) != 0) {
+        snprintf(msg, sizeof(msg), "NaN/Inf in the wrist platform state at t=%.4f s", sim_time(r));
+        blowup(r, msg);
+        return -1;
+    }
     if (!sim_arm_state_finite(&r->arm) || !isfinite(r->ke)) {
         snprintf(msg, sizeof(msg), "NaN/Inf in the ODE state at t=%.4f s", sim_time(r));
     } else if (r->ke > r->a->max_energy) {
@@ -325,6 +335,8 @@ static void do_reset(run_t *r)
     r->held = 0;
     r->held_tau[0] = r->held_tau[1] = 0.0;
     r->ke = sim_arm_kinetic_energy(&r->arm);
+    if (r->has_wrist)
+        sim_wrist_run_reset(&r->wrist);   /* --- wrist --- */
 }
 
 /* Ends of a run that are not errors. Returns 1 (with status DONE) when the run is over. */
@@ -650,6 +662,29 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         return SIM_EXIT_STARTUP;
     }
 
+    /* --- wrist: --wrist passive builds the platform (sim_wrist_run.h) --- */
+    if (args->wrist_identify && !args->wrist_passive) {
+        fprintf(stderr, "sim: bad value '1' for --wrist-identify: allowed only with --wrist passive\n");
+        lcm_unsubscribe(r.lcm, sub_cmd);
+        lcm_unsubscribe(r.lcm, sub_ctl);
+        lcm_destroy(r.lcm);
+        sim_arm_destroy(&r.arm);
+        return SIM_EXIT_USAGE;
+    }
+    if (args->wrist_passive) {
+        if (sim_wrist_run_init(&r.wrist, &r.arm, r.lcm, args) != 0) {
+            lcm_unsubscribe(r.lcm, sub_cmd);
+            lcm_unsubscribe(r.lcm, sub_ctl);
+            lcm_destroy(r.lcm);
+            sim_arm_destroy(&r.arm);
+            return SIM_EXIT_STARTUP;
+        }
+        r.has_wrist = 1;
+        printf("sim: wrist passive: Stewart platform %g kg on 6 legs, 66-damper network, task frame "
+               "(%g, %g, %g) m, identification %s\n", SIM_WRIST_MASS, args->wrist_center[0],
+               args->wrist_center[1], args->wrist_center[2], args->wrist_identify ? "on" : "off");
+    }
+    /* --- end wrist --- */
     char plant[1400];
     describe_plant(args, &cfg.p, plant, sizeof(plant));
     printf("sim: %s clock, physics %d Hz, control %d Hz, duration %g s, theta0 (%g, %g) rad, "
@@ -663,6 +698,8 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     r.next_status = r.wall_start;
     r.status = HC_SIM_STATUS_T_STATUS_RUNNING;
     const int rc = args->clock == SIM_CLOCK_LOCKSTEP ? run_lockstep(&r) : run_realtime(&r);
+    if (r.has_wrist)
+        sim_wrist_run_final(&r.wrist, sim_utime(&r));   /* --- wrist --- */
     publish_status(&r, 1);
 
     static const char *const k_names[] = {"RUNNING", "DONE", "BLOWUP", "ERROR"};
@@ -687,6 +724,8 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
            (long long)r.commands_malformed,
            (long long)r.command_timeouts, (long long)r.overruns, contact);
     fflush(stdout);
+    if (r.has_wrist)
+        sim_wrist_run_destroy(&r.wrist);   /* --- wrist --- */
     lcm_unsubscribe(r.lcm, sub_cmd);
     lcm_unsubscribe(r.lcm, sub_ctl);
     lcm_destroy(r.lcm);

@@ -22,7 +22,7 @@
 static const char *const k_flags =
     "--lcm-url --clock --rate-hz --waypoints --path --elbow --wall-normal --h0 "
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
-    "--track-err-max --status-hz --help";
+    "--track-err-max --status-hz --wrist-task --wrist-center --help";
 
 void hal_args_usage(FILE *f)
 {
@@ -48,6 +48,12 @@ void hal_args_usage(FILE *f)
         "  --state-timeout-ms N     watchdog, integer ms in [1, 10000], >= one period (default 20)\n"
         "  --track-err-max RAD      tracking error limit, rad, in (0, 3.14] (default 0.35)\n"
         "  --status-hz N            CONTROLLER_STATUS rate, integer in [1, 1000] (default 50)\n"
+        "  --wrist-task d1,...,d6   passive wrist: the diagonal of the task-space accommodation A_t\n"
+        "                           (m/(N s) x3, rad/(N m s) x3), each in [0, 1000]; the firmware\n"
+        "                           synthesizes the 66 damper values and publishes WRIST_CONFIG, or\n"
+        "                           refuses a non-dominant A_j (reason on stderr, nothing published)\n"
+        "  --wrist-center tx,ty,tz  task-frame origin in the wrist's platform frame, m, each in\n"
+        "                           [-1, 1] (default 0,0,0.001)\n"
         "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
         "Exit status 2 on a bad command line (nothing is published).\n",
         TRAJ_MAX_WAYPOINTS, WP_T_MAX, TRAJ_MAX_WAYPOINTS);
@@ -227,14 +233,39 @@ static void defaults(hal_args_t *a)
     a->h_time_constant = 0.05;
     a->contact_force[0] = 2.0;
     a->contact_force[1] = 0.5;
+    a->wrist_center[2] = 0.001;
+}
+
+/* n comma-separated numbers, each in [lo, hi] */
+static int parse_n(const char *s, int n, double lo, double hi, double *out)
+{
+    char buf[512];
+    if (strlen(s) >= sizeof buf) {
+        return 0;
+    }
+    strcpy(buf, s);
+    int k = 0;
+    char *save = NULL;
+    for (char *t = strtok_r(buf, ",", &save); t != NULL; t = strtok_r(NULL, ",", &save)) {
+        double v;
+        if (k == n || !parse_double(t, &v) || v < lo || v > hi) {
+            return 0;
+        }
+        out[k++] = v;
+    }
+    int commas = 0;
+    for (const char *c = s; *c; c++) {
+        commas += *c == ',';
+    }
+    return k == n && commas == n - 1;
 }
 
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
-       F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_N };
+       F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_WTASK, F_WCENTER, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
-    "--h0", "--h-time-constant", "--contact-force"
+    "--h0", "--h-time-constant", "--contact-force", "--wrist-task", "--wrist-center"
 };
 static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
@@ -252,7 +283,9 @@ static const char *const k_allowed[F_N] = {
     "two numbers nx,ny forming a unit vector (|n| within 1e-3 of 1)",
     "a number of m/N in [0, 0.03]",
     "a number of seconds in [0.0005, 10]",
-    "two numbers on,off in N with 0 <= off < on <= 1000"
+    "two numbers on,off in N with 0 <= off < on <= 1000",
+    "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",
+    "three numbers tx,ty,tz in m, each in [-1, 1]"
 };
 
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
@@ -368,6 +401,13 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         case F_STATUS:
             ok = parse_int(val, 1, 1000, &a->status_hz);
             break;
+        case F_WTASK:
+            ok = parse_n(val, 6, 0.0, 1000.0, a->wrist_task);
+            a->have_wrist = 1;
+            break;
+        case F_WCENTER:
+            ok = parse_n(val, 3, -1.0, 1.0, a->wrist_center);
+            break;
         default:
             ok = 0;
             break;
@@ -407,6 +447,10 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         seterr(err, errlen, "--state-timeout-ms: bad value '%d'; expected at least one control period "
                "(%d us at --rate-hz %d)", (int)a->state_timeout_ms, (int)(1000000 / a->rate_hz),
                (int)a->rate_hz);
+        return HAL_ARGS_BAD;
+    }
+    if (seen[F_WCENTER] && !seen[F_WTASK]) {
+        seterr(err, errlen, "--wrist-center needs --wrist-task (the accommodation to place there)");
         return HAL_ARGS_BAD;
     }
     if (a->status_hz > a->rate_hz) {

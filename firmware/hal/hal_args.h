@@ -36,6 +36,10 @@ typedef struct {
     double  h0;                       /* m/N: H0 (default 0) */
     double  h_time_constant;          /* s: T (default 0.05) */
     double  contact_force[2];         /* N: on, off thresholds (default 2, 0.5) */
+    /* the passive wrist (hal_wrist.h) */
+    int     have_wrist;               /* --wrist-task given */
+    double  wrist_task[6];            /* diagonal of A_t: m/(N s) x3, rad/(N m s) x3 */
+    double  wrist_center[3];          /* m: task-frame origin, platform frame (default 0,0,0.001) */
 } hal_args_t;
 
 typedef enum { HAL_ARGS_OK = 0, HAL_ARGS_HELP = 1, HAL_ARGS_BAD = 2 } hal_args_rc_t;

@@ -26,6 +26,7 @@
 #include "hal/hal_args.h"
 #include "hal/hal_clock.h"
 #include "hal/hal_lcm.h"
+#include "hal/hal_wrist.h"
 
 /* Margin before a deadline where select() hands over to clock_nanosleep(). */
 #define WAKE_MARGIN_NS 200000
@@ -63,6 +64,7 @@ typedef struct {
 } fw_t;
 
 static fw_t g_fw;   /* one instance, static storage */
+static hal_wrist_t g_wrist;   /* --- wrist: WRIST_CONFIG (hal_wrist.h) --- */
 
 static int32_t ns_to_us32(int64_t ns)
 {
@@ -264,6 +266,7 @@ static void publish_status(fw_t *fw, int is_final)
     st.contact_exits = (int32_t)(l->comp.exits > INT32_MAX ? INT32_MAX : l->comp.exits);
     st.is_final = (int8_t)is_final;
     hal_lcm_publish_status(&fw->io, &st);
+    hal_wrist_publish(&g_wrist, fw->io.lcm, l->t_us);   /* --- wrist --- */
 }
 
 static void status_if_due(fw_t *fw, int64_t now)
@@ -457,6 +460,10 @@ int main(int argc, char **argv)
                 hal_q16_to_double(l->bound.inf_sigma_min_um) * 1e-6, hal_q16_to_double(l->bound.t_inf),
                 hal_q16_to_double(l->bound.sup_sigma_max_um) * 1e-6,
                 l->h0_ok ? "satisfies" : "violates");
+    }
+
+    if (hal_wrist_setup(&g_wrist, &fw->args) == 2) {   /* --- wrist (a refusal is not fatal) --- */
+        return 2;
     }
 
     struct sigaction sa;

@@ -32,6 +32,8 @@ class RunLog:
         self.sim_status = []    # hc.sim_status_t in log order
         self.sim_status_t_log = []
         self.raw = collections.defaultdict(list)   # channel -> payload bytes (ARM_* only)
+        self.wrist_config = None   # the last hc.wrist_config_t (passive wrist runs)
+        self.wrist_state = []      # hc.wrist_state_t in log order
         self.decode_errors = collections.Counter()
 
     def final_ctrl_status(self):
@@ -75,6 +77,10 @@ def read_log(path, keep_raw=False):
             elif ch == 'SIM_STATUS':
                 out.sim_status.append(hc.sim_status_t.decode(ev.data))
                 out.sim_status_t_log.append(ev.timestamp)
+            elif ch == 'WRIST_CONFIG':
+                out.wrist_config = hc.wrist_config_t.decode(ev.data)
+            elif ch == 'WRIST_STATE':
+                out.wrist_state.append(hc.wrist_state_t.decode(ev.data))
             else:
                 continue
         except ValueError:

@@ -544,6 +544,7 @@ def build_summary(r, sc):
                              f'recorder {r.logger_kind})')
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
     _compliance_figures(s, sc, rl, last_c, last_s)
+    _wrist_figures(s, sc, rl)
     # verdict
     ec = s['exit_codes']
     for n in ('sim', 'firmware', 'logger'):
@@ -576,6 +577,12 @@ def _expectation(s, expect):
         want = expect.split(':', 1)[1]
         return (mode == 'SAFE_STOP' and reason == want,
                 f'final mode {mode}, stop reason {reason}')
+    if expect == 'WRIST_IDENTIFIED':
+        e = s.get('wrist_At_rel_err')
+        if e is None:
+            return False, s.get('wrist_identify_detail', 'no identification in the log')
+        return e <= s['wrist_tolerance'], (f"wrist_At_rel_err {e:.3g} > wrist_tolerance "
+                                           f"{s['wrist_tolerance']:g}")
     if expect in ('CONTACT_STABLE', 'CONTACT_OSCILLATING'):
         if s.get('safe_stops'):
             return False, stopped
@@ -603,6 +610,66 @@ def _compliance_figures(s, sc, rl, last_c, last_s):
     s['wall_normal'] = list(sc.wall_normal())
     s.update(contact.judge(rl, sc.wall_normal(), sc['judge_window'], sc['contact_force'][0],
                            sc['contact_force'][1]))
+
+
+# planar block of the 6 x 6 task accommodation: x, y, rotation about z
+WRIST_PLANAR = (0, 1, 5)
+
+
+def wrist_rel_err(meas, cmd):
+    """Largest |meas - cmd| relative to the largest |cmd| of its block (translation 3 x 3,
+    rotation 3 x 3, the coupling blocks relative to the geometric mean of the two)."""
+    import numpy as np
+    meas, cmd = np.asarray(meas, float), np.asarray(cmd, float)
+    mt = np.abs(cmd[:3, :3]).max() or 1.0
+    mr = np.abs(cmd[3:, 3:]).max() or 1.0
+    scale = np.empty((6, 6))
+    scale[:3, :3], scale[3:, 3:] = mt, mr
+    scale[:3, 3:] = scale[3:, :3] = np.sqrt(mt * mr)
+    return float(np.max(np.abs(meas - cmd) / scale))
+
+
+def _wrist_figures(s, sc, rl):
+    """Passive wrist runs: the damper design in force and the identification."""
+    if sc['wrist'] != 'passive':
+        return
+    import numpy as np
+    s['wrist'] = 'passive'
+    s['wrist_tolerance'] = sc['wrist_tolerance']
+    cfg = rl.wrist_config if rl is not None else None
+    st = rl.wrist_state[-1] if rl is not None and rl.wrist_state else None
+    s['wrist_config_published'] = cfg is not None
+    s['wrist_config_seq_acknowledged'] = st.config_seq if st is not None else None
+    if cfg is None:
+        s['wrist_identify_detail'] = ('no WRIST_CONFIG in the log: the firmware refused the '
+                                      'requested accommodation (firmware.log says why)')
+        return
+    cmd = np.array(cfg.at)
+    s['wrist_center'] = list(cfg.center)
+    s['wrist_dampers'] = {'own': list(cfg.own), 'parallel': [list(r) for r in cfg.parallel],
+                          'cross': [list(r) for r in cfg.cross]}
+    s['wrist_Aj'] = [list(r) for r in cfg.aj]
+    p = list(WRIST_PLANAR)
+    s['wrist_At_commanded'] = {'planar': cmd[np.ix_(p, p)].tolist(), 'full': cmd.tolist()}
+    if st is None:
+        s['wrist_identify_detail'] = 'no WRIST_STATE in the log'
+        return
+    s['wrist_end_stop_steps'] = st.end_stop_steps
+    s['wrist_At_realised'] = np.array(st.at_realised).tolist()
+    if st.identify != 3:
+        s['wrist_identify_detail'] = f'identification not finished (state {st.identify})'
+        return
+    meas = np.array(st.at_measured)
+    s['wrist_At_measured'] = {'planar': meas[np.ix_(p, p)].tolist(), 'full': meas.tolist()}
+    s['wrist_push'] = list(st.push)
+    s['wrist_At_rel_err'] = wrist_rel_err(meas, cmd)
+    # the planar block alone: x, y against the translational scale, theta_z the rotational one
+    e = np.abs(meas - cmd)
+    mt, mr = np.abs(cmd[:3, :3]).max() or 1.0, np.abs(cmd[3:, 3:]).max() or 1.0
+    sc3 = np.array([[mt, mt, np.sqrt(mt * mr)], [mt, mt, np.sqrt(mt * mr)],
+                    [np.sqrt(mt * mr), np.sqrt(mt * mr), mr]])
+    s['wrist_At_rel_err_planar'] = float(np.max(e[np.ix_(p, p)] / sc3))
+    s['wrist_At_diag_rel_err'] = (np.abs(np.diag(meas) - np.diag(cmd)) / np.abs(np.diag(cmd))).tolist()
 
 
 def _fmt_pair(v, fmt='{:.4f}'):
@@ -647,6 +714,15 @@ def print_summary(s):
               + f"; lost {s.get('contact_lost_count')} time(s), max penetration "
               + (f"{s['max_penetration_m'] * 1e3:.3f} mm" if s.get('max_penetration_m') is not None
                  else 'n/a'))
+    if s.get('wrist') == 'passive':
+        if s.get('wrist_At_rel_err') is not None:
+            dc = [s['wrist_At_commanded']['full'][i][i] for i in range(6)]
+            dm = [s['wrist_At_measured']['full'][i][i] for i in range(6)]
+            print('wrist           A_t diag commanded ' + ' '.join(f'{x:.5g}' for x in dc)
+                  + '; measured ' + ' '.join(f'{x:.5g}' for x in dm)
+                  + f"; rel err {s['wrist_At_rel_err']:.3g} (tolerance {s['wrist_tolerance']:g})")
+        else:
+            print(f"wrist           passive, {s.get('wrist_identify_detail', 'no identification')}")
     print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
     for f in s['failures']:

@@ -96,6 +96,8 @@ class Key:
             return f"two numbers 'a,b' ({what}), each in {rng}{u}"
         if self.kind == 'vec6':
             return f"six numbers '{self.pair_names}', each in {rng}{u}"
+        if self.kind == 'vec3':
+            return f"three numbers '{self.pair_names}', each in {rng}{u}"
         if self.kind == 'bits':
             return f"0 (exact) or an integer in {rng}{u}"
         if self.kind == 'text':
@@ -116,9 +118,9 @@ class Key:
         k = self.kind
         if self.preset and t == 'preset':
             return None
-        if k in ('pair', 'vec6'):
+        if k in ('pair', 'vec6', 'vec3'):
             parts = t.split(',')
-            if len(parts) != (2 if k == 'pair' else 6):
+            if len(parts) != {'pair': 2, 'vec6': 6, 'vec3': 3}[k]:
                 raise ValueError
             v = [_num(p) for p in parts]
             for x in v:
@@ -180,7 +182,7 @@ class Key:
         """Text of a value, as it goes on a process command line (and parses back)."""
         if v is None:
             return 'preset' if self.preset else 'off'
-        if self.kind in ('pair', 'vec6'):
+        if self.kind in ('pair', 'vec6', 'vec3'):
             return ','.join(_fmt_num(x) for x in v)
         if self.kind == 'waypoints':
             return ';'.join(','.join(_fmt_num(x) for x in w) for w in v)
@@ -201,12 +203,13 @@ SCHEMA = [
         'tools/run only'),
     Key('expect', 'choice', 'NO_SAFE_STOP', 'the outcome the scenario expects; the run is OK only '
         'if the processes ran to the end cleanly AND it happened: NO_SAFE_STOP = no safe stop '
-        'at all; AT_GOAL, CONTACT = the final mode; '
+        'at all; AT_GOAL, CONTACT = the final mode; WRIST_IDENTIFIED = the passive wrist\'s '
+        'measured accommodation within wrist_tolerance of the commanded one; '
         'CONTACT_STABLE / CONTACT_OSCILLATING = the contact judgement; SAFE_STOP:<reason> = a '
         'safe stop with that reason', 'tools/run only (verdict)',
         choices=['NO_SAFE_STOP', 'AT_GOAL', 'CONTACT', 'CONTACT_STABLE', 'CONTACT_OSCILLATING',
                  'SAFE_STOP:STATE_TIMEOUT', 'SAFE_STOP:STATE_INVALID',
-                 'SAFE_STOP:TRACKING_ERROR', 'SAFE_STOP:OPERATOR']),
+                 'SAFE_STOP:TRACKING_ERROR', 'SAFE_STOP:OPERATOR', 'WRIST_IDENTIFIED']),
     Key('clock', 'choice', 'realtime',
         'realtime: both processes follow the wall clock; lockstep: the sim waits for the '
         'command answering each state (deterministic, as fast as the machine allows)',
@@ -326,6 +329,27 @@ SCHEMA = [
     Key('judge_window', 'float', 1.0, 'contact stability is judged over the last this many '
         'seconds of the run (docs/scenarios.md, "Contact stability")', 'tools/run only',
         unit='s', lo=0.05, hi=600.0),
+    # --- the passive hydraulic wrist (Goswami & Peshkin 1999; docs/wrist.md) ---
+    Key('wrist', 'choice', 'rigid', "rigid: no wrist, the tool is rigid on the F/T sensor "
+        "(the plant of every other scenario); passive: the hydraulic Stewart wrist on the end "
+        "point, its 66 damper values synthesized by the firmware from wrist_task and "
+        "wrist_center (WRIST_CONFIG) and acknowledged by the sim (WRIST_STATE)",
+        'sim --wrist; firmware --wrist-task, --wrist-center', choices=['rigid', 'passive']),
+    Key('wrist_task', 'vec6', [0.05, 0.05, 0.015, 20.0, 20.0, 12.0], 'passive wrist: the '
+        'diagonal of the task-space accommodation A_t (translation x, y, z in m/(N s), rotation '
+        'about x, y, z in rad/(N m s)), wrist axes (z along the wrist, up)',
+        'firmware --wrist-task', unit='SI', lo=0.0, hi=1000.0,
+        pair_names='ax,ay,az,arx,ary,arz'),
+    Key('wrist_center', 'vec3', [0.0, 0.0, 0.001], 'passive wrist: the task-frame origin (the '
+        'centre of accommodation) in the platform frame', 'firmware --wrist-center, sim '
+        '--wrist-center', unit='m', lo=-1.0, hi=1.0, pair_names='tx,ty,tz'),
+    Key('wrist_identify', 'choice', 'off', 'passive wrist: on = the sim pushes the platform '
+        'along each task axis with a known constant wrench (the arm held still) and measures '
+        'the steady twists: wrist_At_measured in summary.json', 'sim --wrist-identify',
+        choices=['off', 'on']),
+    Key('wrist_tolerance', 'float', 0.02, 'WRIST_IDENTIFIED: largest wrist_At_rel_err accepted '
+        '(error relative to the largest entry of its block)', 'tools/run only', lo=0.0, hi=1.0,
+        lo_open=True),
     Key('resend_ms', 'float', 500.0, 'lockstep: the sim re-publishes a state not answered '
         'within this wall time', 'sim --resend-ms', unit='ms', lo=1.0, hi=60000.0),
     Key('give_up_s', 'float', 10.0, 'lockstep: the sim gives up (status ERROR, exit 4) after '
@@ -388,6 +412,9 @@ class Scenario:
             argv += ['--wall-x', f('wall_position'), '--wall-stiffness', f('wall_stiffness'),
                      '--wall-damping', f('wall_damping'), '--wall-friction', f('wall_friction'),
                      '--wall-max-penetration', f('wall_max_penetration')]
+        if v['wrist'] == 'passive':   # rigid passes nothing: the sim's command line is unchanged
+            argv += ['--wrist', 'passive', '--wrist-center', f('wrist_center'),
+                     '--wrist-identify', '1' if v['wrist_identify'] == 'on' else '0']
         if v['fault_silence_at'] is not None:
             argv += ['--fault-silence-at', f('fault_silence_at')]
         if v['fault_nan_at'] is not None:
@@ -401,6 +428,8 @@ class Scenario:
             argv += self.path_args()
         else:
             argv += ['--waypoints', f('waypoints')]
+        if v['wrist'] == 'passive':
+            argv += ['--wrist-task', f('wrist_task'), '--wrist-center', f('wrist_center')]
         return argv + ['--kp', f('kp'), '--kv', f('kv'),
                        '--tau-max', f('tau_max'), '--state-timeout-ms', self.state_timeout_arg(),
                        '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz')]
@@ -574,6 +603,15 @@ def _cross_check(sc):
         errors.append(f"{o['contact_force']}: key 'contact_force': value "
                       f"'{KEYS['contact_force'].format(v['contact_force'])}' is not allowed; "
                       f"expected on > off")
+    if v['wrist'] == 'rigid':
+        for k in ('wrist_identify',):
+            if v[k] != 'off':
+                errors.append(f"{o[k]}: key '{k}': value '{v[k]}' is not allowed with wrist = rigid "
+                              f"({o['wrist']}); expected 'off' or wrist = passive")
+    if v['expect'] == 'WRIST_IDENTIFIED' and v['wrist_identify'] != 'on':
+        errors.append(f"{o['expect']}: key 'expect': value 'WRIST_IDENTIFIED' is not allowed with "
+                      f"wrist_identify = {v['wrist_identify']} ({o['wrist_identify']}); expected "
+                      f"wrist = passive and wrist_identify = on")
     if v['wall_position'] is not None:
         errors += _check_wall_path(sc)
         period = 1.0 / v['control_hz']

@@ -1,0 +1,35 @@
+/*
+ * hal_wrist.h - the passive wrist's side of the firmware process: at start-up the requested
+ * task-space accommodation (--wrist-task, --wrist-center) goes through the core's synthesis
+ * (firmware/wrist: eq. (17), the dominance test, eqs. (2)-(3)); a dominant design becomes a
+ * WRIST_CONFIG message, published with every CONTROLLER_STATUS (the same seq: the sim
+ * acknowledges it in WRIST_STATE.config_seq); a refused one is reported on stderr with the
+ * failing row and its deficit, and nothing is ever published.
+ */
+#ifndef HC_HAL_WRIST_H
+#define HC_HAL_WRIST_H
+
+#include <stdint.h>
+
+#include <lcm/lcm.h>
+
+#include "hal/hal_args.h"
+#include "hc_wrist_config_t.h"
+#include "wrist/wrist.h"
+
+#define HAL_CH_WRIST_CONFIG "WRIST_CONFIG"
+
+typedef struct {
+    int active;                /* 1: a synthesizable design, published */
+    wrist_design_t design;
+    hc_wrist_config_t msg;
+    int64_t published;
+} hal_wrist_t;
+
+/* 0: no --wrist-task, or a dominant design (printed on stderr); 1: refused (reason printed,
+ * active = 0); 2: a value outside the q16 range (printed). */
+int hal_wrist_setup(hal_wrist_t *w, const hal_args_t *a);
+/* Publish WRIST_CONFIG if active. */
+void hal_wrist_publish(hal_wrist_t *w, lcm_t *lcm, int64_t utime);
+
+#endif
