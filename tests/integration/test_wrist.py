@@ -1,0 +1,143 @@
+"""The passive hydraulic wrist end to end (real sim + firmware + recorder over LCM, lockstep):
+the firmware synthesizes the 66 damper values for a requested task-space accommodation
+(firmware/wrist, Goswami & Peshkin 1999 eq. 17 and eqs. 2-3) and publishes WRIST_CONFIG; the sim
+builds the network, acknowledges it in WRIST_STATE and, with the arm held still, pushes the
+platform along each task axis and measures the steady twists (scenarios/wrist_identify.scn).
+
+Tolerance: measured vs commanded A_t within WRIST_TOL = 1e-2, relative to the largest entry
+of its block (tools/hctools/runner.py wrist_rel_err). Sources: the q16 rounding of A_j and the
+dampers (amplified by |J^-1|^2 ~ 100 in the rotational block: ~1e-4), the platform moving
+~0.1 mm / 1 mrad during a push (J off nominal by ~1e-3), the settling tail of the 0.08 s push
+(e^-8 ~ 3e-4), the arm's base moving under the reactions. Measured: 8e-4.
+
+Also: a non-dominant request is refused by the firmware (reason with the row on its stderr) and
+nothing reaches the plant (no WRIST_CONFIG on the bus, the sim's network stays the locked
+default, config_seq 0); the rigid default passes no wrist flag to either process; lcm-spy's type
+database (build/hc_types.jar) decodes both new channels from the run's log."""
+import os
+import subprocess
+import tempfile
+import unittest
+
+import itutil
+
+from hctools import scenario as scn
+
+WRIST_TOL = 1e-2
+
+
+class WristIdentifyLockstep(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.r = itutil.run('wrist_identify', 'wrist_identify', 'wrist_tolerance=0.01')
+
+    def setUp(self):
+        self.assertEqual(self.r.rc, 0, self.r.describe())
+        self.s = self.r.summary
+
+    def test_measured_accommodation_matches_commanded(self):
+        s = self.s
+        self.assertTrue(s['ok'], s['failures'])
+        self.assertTrue(s['expect_met'])
+        self.assertLessEqual(s['wrist_At_rel_err'], WRIST_TOL)
+        self.assertLessEqual(s['wrist_At_rel_err_planar'], WRIST_TOL)
+        cmd, meas = s['wrist_At_commanded'], s['wrist_At_measured']
+        self.assertEqual(len(cmd['planar']), 3)
+        self.assertEqual(len(meas['full']), 6)
+        for i, d in enumerate([0.05, 0.05, 0.015, 20, 20, 12]):
+            self.assertAlmostEqual(cmd['full'][i][i], d, delta=1e-4 * d)
+            self.assertAlmostEqual(meas['full'][i][i], d, delta=WRIST_TOL * (0.05 if i < 3 else 20))
+        print(f"\nwrist_identify: wrist_At_rel_err {s['wrist_At_rel_err']:.3g}, planar "
+              f"{s['wrist_At_rel_err_planar']:.3g}, lockstep real-time factor {s['realtime_factor']:.3g}")
+
+    def test_config_acknowledged_and_every_message_logged(self):
+        s = self.s
+        self.assertTrue(s['wrist_config_published'])
+        self.assertEqual(s['wrist_config_seq_acknowledged'], 1)
+        self.assertEqual(s['wrist_end_stop_steps'], 0)
+        itutil.assert_published_equals_logged(self, self.r)
+        self.assertGreater(s['messages_published'].get('WRIST_STATE', 0), 50)
+        self.assertGreater(s['messages_logged'].get('WRIST_CONFIG', 0), 0)
+
+    def test_lcm_spy_type_database_decodes_the_wrist_channels(self):
+        """The class lcm-spy picks by fingerprint (lcm.spy.LCMTypeDatabase over the project jar)
+        decodes a logged WRIST_CONFIG and WRIST_STATE."""
+        log = self.r.log()
+        raw = {}
+        import lcm
+        ev_log = lcm.EventLog(os.path.join(self.r.outdir, 'run.lcmlog'), 'r')
+        for ev in ev_log:
+            if ev.channel in ('WRIST_CONFIG', 'WRIST_STATE'):
+                raw[ev.channel] = bytes(ev.data)
+        ev_log.close()
+        self.assertEqual(set(raw), {'WRIST_CONFIG', 'WRIST_STATE'})
+        self.assertIsNotNone(log.wrist_config)
+        java = '''
+import java.io.*;
+import java.nio.file.*;
+public class SpyDecode {
+    public static void main(String[] a) throws Exception {
+        lcm.spy.LCMTypeDatabase db = new lcm.spy.LCMTypeDatabase();
+        for (String f : a) {
+            byte[] b = Files.readAllBytes(Paths.get(f));
+            long fp = new DataInputStream(new ByteArrayInputStream(b)).readLong();
+            Class<?> c = db.getClassByFingerprint(fp);
+            Object o = c.getConstructor(DataInput.class).newInstance(
+                new DataInputStream(new ByteArrayInputStream(b)));
+            System.out.println(c.getName() + " " + o.getClass().getField(f.endsWith("config") ? "seq" : "config_seq").get(o));
+        }
+    }
+}
+'''
+        root = itutil.ROOT
+        cp = os.pathsep.join([os.path.join(root, 'build', 'hc_types.jar'),
+                              os.path.join(root, '.venv', 'lcm', 'share', 'java', 'lcm.jar')])
+        with tempfile.TemporaryDirectory() as tmp:
+            with open(os.path.join(tmp, 'SpyDecode.java'), 'w') as fh:
+                fh.write(java)
+            files = []
+            for ch, name in (('WRIST_CONFIG', 'config'), ('WRIST_STATE', 'state')):
+                p = os.path.join(tmp, 'msg_' + name)
+                with open(p, 'wb') as fh:
+                    fh.write(raw[ch])
+                files.append(p)
+            c = subprocess.run(['javac', '-nowarn', '-cp', cp, '-d', tmp, os.path.join(tmp, 'SpyDecode.java')],
+                               capture_output=True, text=True, timeout=120)
+            self.assertEqual(c.returncode, 0, c.stderr)
+            p = subprocess.run(['java', '-cp', os.pathsep.join([cp, tmp]), 'SpyDecode', *files],
+                               capture_output=True, text=True, timeout=120)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            lines = p.stdout.split('\n')
+            self.assertIn('hc.wrist_config_t 1', lines)
+            self.assertIn('hc.wrist_state_t 1', lines)
+
+
+class WristRefused(unittest.TestCase):
+    def test_non_dominant_request_refused_nothing_sent(self):
+        # isotropic A_t at 3 cm: A_j has every row failing (accdesign --wrist stewart6 shows it)
+        r = itutil.run('wrist_refused', 'wrist_identify', 'wrist_task=0.5,0.5,0.5,20,20,20',
+                       'wrist_center=0,0,0.03', 'duration=0.4', 'expect=NO_SAFE_STOP')
+        self.assertEqual(r.rc, 0, r.describe())
+        s = r.summary
+        self.assertFalse(s['wrist_config_published'])
+        self.assertNotIn('WRIST_CONFIG', s['messages_logged'])
+        self.assertEqual(s['wrist_config_seq_acknowledged'], 0)
+        self.assertIsNone(s.get('wrist_At_rel_err'))
+        with open(os.path.join(r.outdir, 'firmware.log')) as fh:
+            fw = fh.read()
+        self.assertIn('REFUSED', fw)
+        self.assertIn('not dominant: row', fw)
+
+
+class WristRigidDefault(unittest.TestCase):
+    def test_rigid_passes_no_wrist_flag(self):
+        for name in ('free_space', 'wall'):
+            s = scn.load(name)
+            self.assertEqual(s['wrist'], 'rigid')
+            sim, fw = s.sim_argv('sim', 'URL'), s.firmware_argv('fw', 'URL')
+            self.assertFalse([a for a in sim if a.startswith('--wrist')], sim)
+            self.assertFalse([a for a in fw if a.startswith('--wrist')], fw)
+
+
+if __name__ == '__main__':
+    unittest.main()
