@@ -24,6 +24,7 @@ static const char k_usage[] =
     "           [--fault-silence-at S] [--fault-nan-at S] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
     "           [--wrist rigid|passive] [--wrist-center tx,ty,tz] [--wrist-identify 0|1]\n"
+    "           [--wrist-spring K]\n"
     "  defaults: udpm://239.255.76.67:7667?ttl=0, realtime, 10 s, 10000 Hz, 1000 Hz,\n"
     "            theta0 0,1.2 rad, tau-max 150,50 N m, torque noise 0, command delay 1\n"
     "            control period (the torque computed from state n acts from period n+N;\n"
@@ -45,7 +46,8 @@ static const char k_usage[] =
     "    max-penetration 0.01 m (0, 0.1] (deeper: blow-up, exit 3)\n"
     "  wrist (docs/wrist.md): rigid (default, no wrist body) or passive (the hydraulic Stewart\n"
     "    wrist on the end point, damper values from WRIST_CONFIG); --wrist-center m, each\n"
-    "    [-1, 1] (default 0,0,0.001); --wrist-identify 1 pushes the platform and measures A_t\n"
+    "    [-1, 1] (default 0,0,0.001); --wrist-identify 1 pushes the platform and measures A_t;\n"
+    "    --wrist-spring N/m per leg centring spring, [0, 1e5] (default 0: pure dampers)\n"
     "  exit: 0 done, 1 startup failure, 2 bad command line, 3 blow-up, 4 lockstep give-up\n";
 
 const char *sim_args_usage(void)
@@ -321,6 +323,9 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--wrist-center") == 0) {
         if (parse_list(val, 3, -1.0, 1.0, a->wrist_center) != 0)
             BAD("three coordinates tx,ty,tz in m, each in [-1, 1]");
+    } else if (strcmp(flag, "--wrist-spring") == 0) {
+        if (parse_range(val, 0.0, 1e5, &a->wrist_spring) != 0)
+            BAD("a stiffness in N/m in [0, 1e5]");
     } else if (strcmp(flag, "--wrist-identify") == 0) {
         if (parse_int(val, 0, 1, &iv) != 0)
             BAD("0 or 1");
@@ -333,7 +338,7 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
                  "--velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise --wall-x "
                  "--wall-stiffness --wall-damping --wall-friction --wall-max-penetration "
                  "--fault-silence-at --fault-nan-at --seed --max-energy --resend-ms --give-up-s "
-                 "--wrist --wrist-center --wrist-identify --help",
+                 "--wrist --wrist-center --wrist-identify --wrist-spring --help",
                  flag);
         return -1;
     }

@@ -54,6 +54,7 @@ typedef struct {
     int wrist_passive;        /* --wrist rigid|passive */
     double wrist_center[3];   /* m: --wrist-center, task frame of the identification */
     int wrist_identify;       /* --wrist-identify 0|1: push and measure A_t */
+    double wrist_spring;      /* N/m: --wrist-spring, centring spring per leg, [0, 1e5] */
 } sim_args_t;
 
 /* Bits of sim_args_t.plant_set. */

@@ -99,6 +99,14 @@ int sim_wrist_set_net(sim_wrist_t *w, const sim_net_t *net)
     return set_net(w, net);
 }
 
+int sim_wrist_set_center_spring(sim_wrist_t *w, double k)
+{
+    if (!(k >= 0.0 && k <= 1e5))
+        return -1;
+    w->k_center = k;
+    return 0;
+}
+
 void sim_wrist_reset(sim_wrist_t *w)
 {
     const dReal *pb = dBodyGetPosition(w->base), *rb = dBodyGetRotation(w->base);
@@ -173,16 +181,16 @@ void sim_wrist_pre_step(sim_wrist_t *w)
         dBodyGetPointVel(w->base, bw[i][0], bw[i][1], bw[i][2], vb);
         u[i] = l[i][0] * vb[0] + l[i][1] * vb[1] + l[i][2] * vb[2];
         const double ex = w->len[i] - w->q0[i];
-        fstop[i] = 0.0;
+        fstop[i] = -w->k_center * ex;
         if (ex > SIM_WRIST_STROKE) {
-            fstop[i] = -SIM_WRIST_K_STOP * (ex - SIM_WRIST_STROKE);
+            fstop[i] += -SIM_WRIST_K_STOP * (ex - SIM_WRIST_STROKE);
         } else if (ex < -SIM_WRIST_STROKE) {
-            fstop[i] = -SIM_WRIST_K_STOP * (ex + SIM_WRIST_STROKE);
+            fstop[i] += -SIM_WRIST_K_STOP * (ex + SIM_WRIST_STROKE);
         }
     }
     int on_stop = 0;
     for (int i = 0; i < 6; i++) {
-        on_stop |= fstop[i] != 0.0;
+        on_stop |= fabs(w->len[i] - w->q0[i]) > SIM_WRIST_STROKE;
     }
     w->stops += (uint64_t)on_stop;
     /* platform mass matrix in the world */

@@ -11,7 +11,8 @@
  * The legs are coupled by the 66-damper network (sim_damper_net.h): F = -D qdot, D = A_j^-1,
  * qdot = J v_p - u the leg rates (v_p = platform twist [v; w] at {p}, u_i = l_i . velocity of
  * the base at b_i). Beyond +-SIM_WRIST_STROKE of the nominal leg length an end stop adds
- * -SIM_WRIST_K_STOP (excess) to F_i. The platform's weight is not carried by the dampers (they
+ * -SIM_WRIST_K_STOP (excess) to F_i; an optional centring spring per leg (k_center, N/m, default 0
+ * = the pure damper wrist of the paper) adds -k_center (q_i - q0_i). The platform's weight is not carried by the dampers (they
  * would let it sink): its gravity is off (a counterbalance spring, not modelled, in the real
  * wrist); everything else in the world acts on it (contacts with the wall).
  *
@@ -67,6 +68,7 @@ typedef struct {
     double rate[SIM_WRIST_LEGS];           /* m/s: leg rates implied by the implicit step */
     double force[SIM_WRIST_LEGS];          /* N: leg forces applied in the last step */
     uint64_t stops;                        /* steps with a leg on its end stop */
+    double k_center;                       /* N/m: centring spring per leg (0: pure dampers) */
 } sim_wrist_t;
 
 /* The project's nominal Stewart geometry (the firmware's wrist_stewart_nominal in binary64):
@@ -83,6 +85,10 @@ void sim_wrist_destroy(sim_wrist_t *w);
 
 /* New damper values (from wrist_config_t). Returns 0, or -1 (invalid; the old values stay). */
 int sim_wrist_set_net(sim_wrist_t *w, const sim_net_t *net);
+
+/* Centring spring per leg, N/m, [0, 1e5] (explicit like the end stop: k h^2 / m <= 1e-2).
+ * Returns 0 or -1 (out of range; unchanged). */
+int sim_wrist_set_center_spring(sim_wrist_t *w, double k);
 
 /* Back to the nominal pose relative to the base, at the base's velocity; push cleared. */
 void sim_wrist_reset(sim_wrist_t *w);

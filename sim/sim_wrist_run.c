@@ -136,6 +136,7 @@ int sim_wrist_run_init(sim_wrist_run_t *r, sim_arm_t *arm, lcm_t *lcm, const sim
         fprintf(stderr, "sim: cannot build the passive wrist\n");
         return -1;
     }
+    (void)sim_wrist_set_center_spring(&r->w, a->wrist_spring);   /* range checked by sim_args */
     r->sub = lcm_subscribe(lcm, CH_WRIST_CONFIG, on_config, r);
     if (r->sub == NULL) {
         fprintf(stderr, "sim: cannot subscribe %s\n", CH_WRIST_CONFIG);

@@ -657,7 +657,8 @@ def _wrist_figures(s, sc, rl):
     s['wrist_end_stop_steps'] = st.end_stop_steps
     s['wrist_At_realised'] = np.array(st.at_realised).tolist()
     if st.identify != 3:
-        s['wrist_identify_detail'] = f'identification not finished (state {st.identify})'
+        s['wrist_identify_detail'] = ('identification off (wrist_identify = off)' if st.identify == 0
+                                      else f'identification not finished (state {st.identify})')
         return
     meas = np.array(st.at_measured)
     s['wrist_At_measured'] = {'planar': meas[np.ix_(p, p)].tolist(), 'full': meas.tolist()}
@@ -670,6 +671,38 @@ def _wrist_figures(s, sc, rl):
                     [np.sqrt(mt * mr), np.sqrt(mt * mr), mr]])
     s['wrist_At_rel_err_planar'] = float(np.max(e[np.ix_(p, p)] / sc3))
     s['wrist_At_diag_rel_err'] = (np.abs(np.diag(meas) - np.diag(cmd)) / np.abs(np.diag(cmd))).tolist()
+
+
+CONTACT_FIELDS = ('contact_verdict', 'normal_force_mean_N', 'normal_force_pp_N',
+                  'contact_lost_count', 'max_penetration_m')
+
+
+def _wrist_compare(s, sc, a, outdir):
+    """wrist_compare = rigid: the same scenario again with the wrist rigid, into OUT/rigid/;
+    both contact outcomes into s; the run is OK only if the repeat met wrist_compare_expect."""
+    over = list(a.overrides) + ['wrist=rigid', 'wrist_compare=off',
+                                f"expect={sc['wrist_compare_expect']}"]
+    sc2 = scn.load(a.scenario, over)
+    out2 = _outdir(sc.name + '-rigid', os.path.join(outdir, 'rigid'))
+    if not a.quiet:
+        print(f'run: wrist_compare: the same scenario with wrist = rigid, into {out2}')
+    r2 = Runner(sc2, out2, quiet=a.quiet, logger_kind=a.logger)
+    try:
+        r2.run()
+    except Exception as e:
+        r2.failures.append(f'tools/run: {type(e).__name__}: {e}')
+    s2, _ = build_summary(r2, sc2)
+    with open(os.path.join(out2, 'summary.json'), 'w') as fh:
+        json.dump(s2, fh, indent=2, sort_keys=False)
+        fh.write('\n')
+    s['wrist_contact_passive'] = {k: s.get(k) for k in CONTACT_FIELDS}
+    s['wrist_contact_passive'].update({'expect': s['expect'], 'expect_met': s['expect_met']})
+    s['wrist_contact_rigid'] = {k: s2.get(k) for k in CONTACT_FIELDS}
+    s['wrist_contact_rigid'].update({'expect': s2['expect'], 'expect_met': s2['expect_met'],
+                                     'ok': s2['ok'], 'summary': os.path.join(out2, 'summary.json')})
+    if not s2['ok']:
+        s['failures'].append('the rigid repeat (wrist_compare): ' + '; '.join(s2['failures']))
+        s['ok'] = False
 
 
 def _fmt_pair(v, fmt='{:.4f}'):
@@ -723,6 +756,13 @@ def print_summary(s):
                   + f"; rel err {s['wrist_At_rel_err']:.3g} (tolerance {s['wrist_tolerance']:g})")
         else:
             print(f"wrist           passive, {s.get('wrist_identify_detail', 'no identification')}")
+    for name in ('passive', 'rigid'):
+        c = s.get('wrist_contact_' + name)
+        if c:
+            mean, pp = c.get('normal_force_mean_N'), c.get('normal_force_pp_N')
+            print(f"wrist {name:8s}  contact {c.get('contact_verdict')}"
+                  + (f", normal force mean {mean:.2f} N, peak-to-peak {pp:.3f} N" if mean is not None else '')
+                  + f"; expect {c['expect']}: {'met' if c['expect_met'] else 'NOT met'}")
     print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
     for f in s['failures']:
@@ -776,6 +816,8 @@ def main(argv=None):
     except Exception as e:   # a bug here must not leave children behind (run() cleaned up)
         r.failures.append(f'tools/run: {type(e).__name__}: {e}')
     s, rl = build_summary(r, sc)
+    if sc['wrist'] == 'passive' and sc['wrist_compare'] == 'rigid':
+        _wrist_compare(s, sc, a, outdir)
     with open(os.path.join(outdir, 'summary.json'), 'w') as fh:
         json.dump(s, fh, indent=2, sort_keys=False)
         fh.write('\n')

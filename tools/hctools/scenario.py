@@ -347,6 +347,16 @@ SCHEMA = [
         'along each task axis with a known constant wrench (the arm held still) and measures '
         'the steady twists: wrist_At_measured in summary.json', 'sim --wrist-identify',
         choices=['off', 'on']),
+    Key('wrist_spring', 'float', 0.0, 'passive wrist: a centring spring along each leg (0 = '
+        'the pure damper network of the paper; the identification wants 0)', 'sim --wrist-spring',
+        unit='N/m', lo=0.0, hi=1e5),
+    Key('wrist_compare', 'choice', 'off', 'passive wrist: rigid = after the run, tools/run '
+        'repeats the same scenario with wrist = rigid (into OUT/rigid/) and reports both '
+        'contact outcomes in summary.json (wrist_contact_passive, wrist_contact_rigid)',
+        'tools/run only', choices=['off', 'rigid']),
+    Key('wrist_compare_expect', 'choice', 'CONTACT_OSCILLATING', 'the outcome the rigid repeat '
+        'of wrist_compare expects; the run is OK only if both expectations are met',
+        'tools/run only', choices=['CONTACT_STABLE', 'CONTACT_OSCILLATING', 'NO_SAFE_STOP']),
     Key('wrist_tolerance', 'float', 0.02, 'WRIST_IDENTIFIED: largest wrist_At_rel_err accepted '
         '(error relative to the largest entry of its block)', 'tools/run only', lo=0.0, hi=1.0,
         lo_open=True),
@@ -414,7 +424,8 @@ class Scenario:
                      '--wall-max-penetration', f('wall_max_penetration')]
         if v['wrist'] == 'passive':   # rigid passes nothing: the sim's command line is unchanged
             argv += ['--wrist', 'passive', '--wrist-center', f('wrist_center'),
-                     '--wrist-identify', '1' if v['wrist_identify'] == 'on' else '0']
+                     '--wrist-identify', '1' if v['wrist_identify'] == 'on' else '0',
+                     '--wrist-spring', f('wrist_spring')]
         if v['fault_silence_at'] is not None:
             argv += ['--fault-silence-at', f('fault_silence_at')]
         if v['fault_nan_at'] is not None:
@@ -604,7 +615,7 @@ def _cross_check(sc):
                       f"'{KEYS['contact_force'].format(v['contact_force'])}' is not allowed; "
                       f"expected on > off")
     if v['wrist'] == 'rigid':
-        for k in ('wrist_identify',):
+        for k in ('wrist_identify', 'wrist_compare'):
             if v[k] != 'off':
                 errors.append(f"{o[k]}: key '{k}': value '{v[k]}' is not allowed with wrist = rigid "
                               f"({o['wrist']}); expected 'off' or wrist = passive")
