@@ -141,3 +141,20 @@ class WristRigidDefault(unittest.TestCase):
 
 if __name__ == '__main__':
     unittest.main()
+
+
+class WallWristLockstep(unittest.TestCase):
+    """scenarios/wall_wrist.scn: H0 = 0.0015 m/N (violates eq. 39): through the passive wrist the
+    contact is STABLE, the same push with the wrist rigid OSCILLATES (the contact rule of
+    docs/scenarios.md, both runs in one summary). Measured: passive mean 3.85 N, peak-to-peak
+    0.15 N (the sensor noise); rigid mean 9.2 N, peak-to-peak 145 N."""
+
+    def test_passive_stable_where_rigid_oscillates(self):
+        r = itutil.run('wall_wrist', 'wall_wrist')
+        self.assertEqual(r.rc, 0, r.describe())
+        s = r.summary
+        self.assertTrue(s['ok'], s['failures'])
+        self.assertEqual(s['wrist_contact_passive']['contact_verdict'], 'STABLE')
+        self.assertEqual(s['wrist_contact_rigid']['contact_verdict'], 'OSCILLATING')
+        self.assertGreater(s['wrist_contact_passive']['normal_force_mean_N'], 1.0)
+        self.assertEqual(s['wrist_end_stop_steps'], 0)
