@@ -350,6 +350,28 @@ static void test_rng_deterministic_and_normal(void **state)
     assert_true(fabs(var - 1.0) < 0.023);
 }
 
+
+static void test_wrist_flags(void **state)
+{
+    fixture_t *f = *state;
+    assert_int_equal(f->a.wrist_passive, 0);   /* default rigid: no wrist body */
+    assert_int_equal(PARSE(f, "--wrist", "passive", "--wrist-center", "0.01,-0.02,0.03",
+                           "--wrist-identify=1", "--wrist-spring", "2000"), 0);
+    assert_int_equal(f->a.wrist_passive, 1);
+    assert_true(f->a.wrist_center[0] == 0.01 && f->a.wrist_center[1] == -0.02 &&
+                f->a.wrist_center[2] == 0.03);
+    assert_int_equal(f->a.wrist_identify, 1);
+    assert_true(f->a.wrist_spring == 2000.0);
+    assert_int_equal(PARSE(f, "--wrist", "soft"), -1);
+    assert_non_null(strstr(f->err, "'soft' for --wrist: allowed rigid or passive"));
+    assert_int_equal(PARSE(f, "--wrist-center", "0,0"), -1);
+    assert_non_null(strstr(f->err, "--wrist-center"));
+    assert_int_equal(PARSE(f, "--wrist-spring", "-1"), -1);
+    assert_non_null(strstr(f->err, "--wrist-spring"));
+    assert_int_equal(PARSE(f, "--wrist-identify", "2"), -1);
+    assert_non_null(strstr(f->err, "0 or 1"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -365,6 +387,7 @@ int main(void)
         cmocka_unit_test_setup(test_missing_value_and_positional_refused, setup),
         cmocka_unit_test_setup(test_physics_rate_must_be_multiple_of_control_rate, setup),
         cmocka_unit_test_setup(test_help_returns_usage, setup),
+        cmocka_unit_test_setup(test_wrist_flags, setup),
         cmocka_unit_test(test_rng_deterministic_and_normal),
     };
     return cmocka_run_group_tests_name("sim_args", tests, NULL, NULL);

@@ -199,7 +199,29 @@ def plot_run(outdir, rl=None, title=None):
         with open(summary_path) as fh:
             summary = json.load(fh)
         files += plot_contact.plot_contact(outdir, rl, summary, title)
+    if rl.wrist_state:
+        files.append(_plot_wrist(outdir, rl, title))
     return files
+
+
+def _plot_wrist(outdir, rl, title):
+    """wrist.png: the passive wrist's six leg forces and leg velocities (WRIST_STATE)."""
+    ws = rl.wrist_state
+    t = np.array([m.utime for m in ws]) / 1e6
+    f = np.array([m.leg_force for m in ws])
+    v = np.array([m.leg_velocity for m in ws])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i in range(6):
+        a1.plot(t, f[:, i], lw=1, label=f'leg {i + 1}')
+        a2.plot(t, v[:, i] * 1e3, lw=1)
+    a1.set_ylabel('leg force [N]')
+    a1.set_title(f'{title}: passive wrist, leg forces and velocities (WRIST_STATE)')
+    a1.legend(fontsize=7, ncol=6, loc='upper right')
+    a2.set_ylabel('leg velocity [mm/s]')
+    a2.set_xlabel('t [s]')
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    return _save(fig, os.path.join(outdir, 'wrist.png'))
 
 
 def main(argv=None):
