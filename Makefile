@@ -115,8 +115,9 @@ integration: all
 
 # The integration tests again with the ASan+UBSan builds of sim and firmware (.ci/run).
 integration-san: all
-	@$(MAKE) --no-print-directory SAN=1 build/san/bin/sim build/san/bin/firmware build/san/bin/hbound
+	@$(MAKE) --no-print-directory SAN=1 build/san/bin/sim build/san/bin/firmware build/san/bin/hbound build/san/bin/accdesign
 	HC_SIM_BIN=build/san/bin/sim HC_FIRMWARE_BIN=build/san/bin/firmware HC_HBOUND_BIN=build/san/bin/hbound \
+	  HC_ACCDESIGN_BIN=build/san/bin/accdesign \
 	  $(PY) -m unittest discover -s tests/integration -p 'test_*.py'
 
 test: deps

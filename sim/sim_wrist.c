@@ -218,8 +218,8 @@ void sim_wrist_pre_step(sim_wrist_t *w)
             mm[(3 + a) * 6 + 3 + b] = iw[a * 3 + b];
         }
     }
-    /* C = J^T D J, rhs = M v + h (w_ext + J^T Fstop + J^T D u) */
-    double dj[36], c[36], du[6], rhs[6], lhs[36];
+    /* lhs = M + h C, C = J^T D J; rhs = M v + h (w_ext + J^T F_spring + J^T D u) */
+    double dj[36], du[6], rhs[6], lhs[36];
     for (int i = 0; i < 6; i++) {
         du[i] = 0.0;
         for (int k = 0; k < 6; k++) {
@@ -238,7 +238,6 @@ void sim_wrist_pre_step(sim_wrist_t *w)
             for (int i = 0; i < 6; i++) {
                 cc += jac[i * 6 + a] * dj[i * 6 + b];
             }
-            c[a * 6 + b] = cc;
             lhs[a * 6 + b] = mm[a * 6 + b] + w->h * cc;
             s += mm[a * 6 + b] * v[b];
         }
@@ -275,7 +274,6 @@ void sim_wrist_pre_step(sim_wrist_t *w)
         dBodyAddForceAtPos(w->base, -w->force[i] * l[i][0], -w->force[i] * l[i][1], -w->force[i] * l[i][2],
                            bw[i][0], bw[i][1], bw[i][2]);
     }
-    (void)c;
     dBodyAddForce(w->plat, f_lin[0] + w->w_ext[0], f_lin[1] + w->w_ext[1], f_lin[2] + w->w_ext[2]);
     dBodyAddTorque(w->plat, f_ang[0] + w->w_ext[3], f_ang[1] + w->w_ext[4], f_ang[2] + w->w_ext[5]);
 }

@@ -14,7 +14,7 @@ import numpy as np
 
 import itutil
 
-ACCDESIGN = os.path.join(itutil.ROOT, 'build', 'bin', 'accdesign')
+ACCDESIGN = os.environ.get('HC_ACCDESIGN_BIN', os.path.join(itutil.ROOT, 'build', 'bin', 'accdesign'))
 Q = np.sqrt(3.0) / 2.0
 JLEG = np.array([[0.5, Q, -Q / 2], [-0.5, Q, -Q / 2], [0.5, Q, Q / 2]])   # eq. (18), exact
 # The firmware's A_j is within 64 LSB (1e-3) of binary64 on the exact geometry
