@@ -26,6 +26,8 @@ static const char k_usage[] =
     "           [--obstacle-max-penetration D] [--tau-ext-noise NM]\n"
     "           [--fault-silence-at S] [--fault-nan-at S] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
+    "           [--wrist rigid|passive] [--wrist-center tx,ty,tz] [--wrist-identify 0|1]\n"
+    "           [--wrist-spring K]\n"
     "  defaults: udpm://239.255.76.67:7667?ttl=0, realtime, 10 s, 10000 Hz, 1000 Hz,\n"
     "            theta0 0,1.2 rad, tau-max 150,50 N m, torque noise 0, command delay 1\n"
     "            control period (the torque computed from state n acts from period n+N;\n"
@@ -51,6 +53,10 @@ static const char k_usage[] =
     "    damping 100 N s/m [0, 1e5], friction 0.2 [0, 2], max-penetration 0.02 m (0, 0.1]\n"
     "    (deeper: blow-up, exit 3); a start (--theta0) inside a box exits 2\n"
     "  --tau-ext-noise: std dev of the noise on ARM_STATE.tau_ext, 0.02 N m [0, 100]\n"
+    "  wrist (docs/wrist.md): rigid (default, no wrist body) or passive (the hydraulic Stewart\n"
+    "    wrist on the end point, damper values from WRIST_CONFIG); --wrist-center m, each\n"
+    "    [-1, 1] (default 0,0,0.001); --wrist-identify 1 pushes the platform and measures A_t;\n"
+    "    --wrist-spring N/m per leg centring spring, [0, 1e5] (default 0: pure dampers)\n"
     "  exit: 0 done, 1 startup failure, 2 bad command line, 3 blow-up, 4 lockstep give-up\n";
 
 const char *sim_args_usage(void)
@@ -85,6 +91,10 @@ void sim_args_default(sim_args_t *a)
     sim_wall_config_default(&a->wall);
     sim_obstacles_config_default(&a->obstacles);
     a->tau_ext_noise = 0.02;
+    a->wrist_passive = 0;
+    a->wrist_center[0] = a->wrist_center[1] = 0.0;
+    a->wrist_center[2] = 0.001;
+    a->wrist_identify = 0;
 }
 
 /* Strict number: the whole string, finite. */
@@ -341,6 +351,23 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--give-up-s") == 0) {
         if (parse_range(val, 0.01, 3600.0, &a->give_up_s) != 0)
             BAD("seconds in [0.01, 3600]");
+    } else if (strcmp(flag, "--wrist") == 0) {
+        if (strcmp(val, "rigid") == 0)
+            a->wrist_passive = 0;
+        else if (strcmp(val, "passive") == 0)
+            a->wrist_passive = 1;
+        else
+            BAD("rigid or passive");
+    } else if (strcmp(flag, "--wrist-center") == 0) {
+        if (parse_list(val, 3, -1.0, 1.0, a->wrist_center) != 0)
+            BAD("three coordinates tx,ty,tz in m, each in [-1, 1]");
+    } else if (strcmp(flag, "--wrist-spring") == 0) {
+        if (parse_range(val, 0.0, 1e5, &a->wrist_spring) != 0)
+            BAD("a stiffness in N/m in [0, 1e5]");
+    } else if (strcmp(flag, "--wrist-identify") == 0) {
+        if (parse_int(val, 0, 1, &iv) != 0)
+            BAD("0 or 1");
+        a->wrist_identify = (int)iv;
     } else {
         snprintf(err, errlen,
                  "sim: unknown flag '%s': allowed --lcm-url --clock --duration --physics-hz "
@@ -351,7 +378,7 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
                  "--obstacles --hidden-obstacles --link-radius --obstacle-stiffness "
                  "--obstacle-damping --obstacle-friction --obstacle-max-penetration "
                  "--tau-ext-noise --fault-silence-at --fault-nan-at --seed --max-energy --resend-ms --give-up-s "
-                 "--help",
+                 "--wrist --wrist-center --wrist-identify --wrist-spring --help",
                  flag);
         return -1;
     }

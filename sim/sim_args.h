@@ -55,6 +55,11 @@ typedef struct {
     sim_obstacles_config_t obstacles; /* --obstacles, --hidden-obstacles, --link-radius,
                                * --obstacle-stiffness/-damping/-friction/-max-penetration */
     double tau_ext_noise;     /* N m: std dev of the noise on ARM_STATE.tau_ext */
+    /* --- the passive wrist (sim_wrist_run.h); wrist_passive 0 = rigid: today's plant --- */
+    int wrist_passive;        /* --wrist rigid|passive */
+    double wrist_center[3];   /* m: --wrist-center, task frame of the identification */
+    int wrist_identify;       /* --wrist-identify 0|1: push and measure A_t */
+    double wrist_spring;      /* N/m: --wrist-spring, centring spring per leg, [0, 1e5] */
 } sim_args_t;
 
 /* Bits of sim_args_t.plant_set. */

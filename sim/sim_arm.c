@@ -347,6 +347,10 @@ void sim_arm_step(sim_arm_t *a)
         sim_wall_before_step(&a->wall);
     if (a->has_obstacles)
         sim_obstacles_before_step(&a->obstacles);
+    /* --- wrist hook (sim_wrist_run.h): forces of bodies added to this world --- */
+    if (a->pre_step != NULL)
+        a->pre_step(a->pre_step_ctx);
+    /* --- end wrist hook --- */
     dWorldStep(a->world, a->h);
     double tau[SIM_ARM_DOF] = {0.0, 0.0};
     if (a->has_wall) {

@@ -25,7 +25,8 @@ static const char *const k_flags =
     "--lcm-url --clock --rate-hz --waypoints --path --elbow --wall-normal --h0 "
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
-    "--link-radius --field-cells --field-k --relax-budget --admittance --speed --field-hz --help";
+    "--link-radius --field-cells --field-k --relax-budget --admittance --speed --field-hz "
+    "--wrist-task --wrist-center --help";
 
 void hal_args_usage(FILE *f)
 {
@@ -66,6 +67,12 @@ void hal_args_usage(FILE *f)
         "                           entries in [-100, 100] (default 0.05,0,0.05)\n"
         "  --speed V                streamline speed, rad/s, in (0, 5] (default 0.5)\n"
         "  --field-hz N             HARMONIC_FIELD rate, integer in [1, 50] (default 2)\n"
+        "  --wrist-task d1,...,d6   passive wrist: the diagonal of the task-space accommodation A_t\n"
+        "                           (m/(N s) x3, rad/(N m s) x3), each in [0, 1000]; the firmware\n"
+        "                           synthesizes the 66 damper values and publishes WRIST_CONFIG, or\n"
+        "                           refuses a non-dominant A_j (reason on stderr, nothing published)\n"
+        "  --wrist-center tx,ty,tz  task-frame origin in the wrist's platform frame, m, each in\n"
+        "                           [-1, 1] (default 0,0,0.001)\n"
         "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
         "Exit status 2 on a bad command line (nothing is published).\n",
         TRAJ_MAX_WAYPOINTS, WP_T_MAX, TRAJ_MAX_WAYPOINTS, HARMONIC_MAX_DIM);
@@ -328,17 +335,43 @@ static void defaults(hal_args_t *a)
     a->admittance[2] = 0.05;
     a->speed = 0.5;
     a->field_hz = 2;
+    a->wrist_center[2] = 0.001;
+}
+
+/* n comma-separated numbers, each in [lo, hi] */
+static int parse_n(const char *s, int n, double lo, double hi, double *out)
+{
+    char buf[512];
+    if (strlen(s) >= sizeof buf) {
+        return 0;
+    }
+    strcpy(buf, s);
+    int k = 0;
+    char *save = NULL;
+    for (char *t = strtok_r(buf, ",", &save); t != NULL; t = strtok_r(NULL, ",", &save)) {
+        double v;
+        if (k == n || !parse_double(t, &v) || v < lo || v > hi) {
+            return 0;
+        }
+        out[k++] = v;
+    }
+    int commas = 0;
+    for (const char *c = s; *c; c++) {
+        commas += *c == ',';
+    }
+    return k == n && commas == n - 1;
 }
 
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
        F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
-       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_ADM, F_SPEED, F_FIELD_HZ, F_N };
+       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_ADM, F_SPEED, F_FIELD_HZ, F_WTASK, F_WCENTER,
+       F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
     "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
     "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
-    "--admittance", "--speed", "--field-hz"
+    "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center"
 };
 static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
@@ -369,7 +402,9 @@ static const char *const k_allowed[F_N] = {
     "three numbers a11,a12,a22 in [-100, 100] rad/(s*N*m) forming a symmetric positive "
     "semidefinite matrix (a11, a22 >= 0, a11*a22 >= a12^2)",
     "a number of rad/s in (0, 5]",
-    "an integer in [1, 50] Hz"
+    "an integer in [1, 50] Hz",
+    "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",
+    "three numbers tx,ty,tz in m, each in [-1, 1]"
 };
 
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
@@ -551,6 +586,13 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         case F_FIELD_HZ:
             ok = parse_int(val, 1, 50, &a->field_hz);
             break;
+        case F_WTASK:
+            ok = parse_n(val, 6, 0.0, 1000.0, a->wrist_task);
+            a->have_wrist = 1;
+            break;
+        case F_WCENTER:
+            ok = parse_n(val, 3, -1.0, 1.0, a->wrist_center);
+            break;
         default:
             ok = 0;
             break;
@@ -617,6 +659,10 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         seterr(err, errlen, "--state-timeout-ms: bad value '%d'; expected at least one control period "
                "(%d us at --rate-hz %d)", (int)a->state_timeout_ms, (int)(1000000 / a->rate_hz),
                (int)a->rate_hz);
+        return HAL_ARGS_BAD;
+    }
+    if (seen[F_WCENTER] && !seen[F_WTASK]) {
+        seterr(err, errlen, "--wrist-center needs --wrist-task (the accommodation to place there)");
         return HAL_ARGS_BAD;
     }
     if (a->status_hz > a->rate_hz) {

@@ -55,6 +55,10 @@ typedef struct {
     double  admittance[3];            /* A11, A12, A22 in rad/(s N m) (default 0.05, 0, 0.05) */
     double  speed;                    /* rad/s (default 0.5) */
     int32_t field_hz;                 /* HARMONIC_FIELD rate, Hz (default 2) */
+    /* the passive wrist (hal_wrist.h) */
+    int     have_wrist;               /* --wrist-task given */
+    double  wrist_task[6];            /* diagonal of A_t: m/(N s) x3, rad/(N m s) x3 */
+    double  wrist_center[3];          /* m: task-frame origin, platform frame (default 0,0,0.001) */
 } hal_args_t;
 
 typedef enum { HAL_ARGS_OK = 0, HAL_ARGS_HELP = 1, HAL_ARGS_BAD = 2 } hal_args_rc_t;

@@ -26,6 +26,7 @@
 #include "hal/hal_args.h"
 #include "hal/hal_clock.h"
 #include "hal/hal_lcm.h"
+#include "hal/hal_wrist.h"
 
 /* Margin before a deadline where select() hands over to clock_nanosleep(). */
 #define WAKE_MARGIN_NS 200000
@@ -72,6 +73,7 @@ static harmonic_t g_field;   /* field mode: the harmonic field (1.3 MB at 256 x 
 static int8_t g_cells[HARMONIC_MAX_CELLS];
 static float g_phi[HARMONIC_MAX_CELLS];
 static int32_t g_learned[HNAV_MAX_LEARNED];
+static hal_wrist_t g_wrist;   /* --- wrist: WRIST_CONFIG (hal_wrist.h) --- */
 
 static int32_t ns_to_us32(int64_t ns)
 {
@@ -365,6 +367,7 @@ static void publish_status(fw_t *fw, int is_final)
     }
     st.is_final = (int8_t)is_final;
     hal_lcm_publish_status(&fw->io, &st);
+    hal_wrist_publish(&g_wrist, fw->io.lcm, l->t_us);   /* --- wrist --- */
 }
 
 /* HARMONIC_FIELD: the grid, cell types (learned and no-path cells marked), phi. */
@@ -632,6 +635,10 @@ int main(int argc, char **argv)
                 hal_q16_to_double(l->bound.inf_sigma_min_um) * 1e-6, hal_q16_to_double(l->bound.t_inf),
                 hal_q16_to_double(l->bound.sup_sigma_max_um) * 1e-6,
                 l->h0_ok ? "satisfies" : "violates");
+    }
+
+    if (hal_wrist_setup(&g_wrist, &fw->args) == 2) {   /* --- wrist (a refusal is not fatal) --- */
+        return 2;
     }
 
     struct sigaction sa;

@@ -555,6 +555,7 @@ def build_summary(r, sc):
     _compliance_figures(s, sc, rl, last_c, last_s)
     _field_figures(s, sc, rl, last_c)
     _obstacle_figures(s, sc, last_s)
+    _wrist_figures(s, sc, rl)
     # verdict
     ec = s['exit_codes']
     for n in ('sim', 'firmware', 'logger'):
@@ -587,6 +588,12 @@ def _expectation(s, expect):
         want = expect.split(':', 1)[1]
         return (mode == 'SAFE_STOP' and reason == want,
                 f'final mode {mode}, stop reason {reason}')
+    if expect == 'WRIST_IDENTIFIED':
+        e = s.get('wrist_At_rel_err')
+        if e is None:
+            return False, s.get('wrist_identify_detail', 'no identification in the log')
+        return e <= s['wrist_tolerance'], (f"wrist_At_rel_err {e:.3g} > wrist_tolerance "
+                                           f"{s['wrist_tolerance']:g}")
     if expect in ('CONTACT_STABLE', 'CONTACT_OSCILLATING'):
         if s.get('safe_stops'):
             return False, stopped
@@ -697,6 +704,99 @@ def _obstacle_figures(s, sc, last_s):
     s['hidden_touched'] = bool(last_s.hidden_touched)
 
 
+# planar block of the 6 x 6 task accommodation: x, y, rotation about z
+WRIST_PLANAR = (0, 1, 5)
+
+
+def wrist_rel_err(meas, cmd):
+    """Largest |meas - cmd| relative to the largest |cmd| of its block (translation 3 x 3,
+    rotation 3 x 3, the coupling blocks relative to the geometric mean of the two)."""
+    import numpy as np
+    meas, cmd = np.asarray(meas, float), np.asarray(cmd, float)
+    mt = np.abs(cmd[:3, :3]).max() or 1.0
+    mr = np.abs(cmd[3:, 3:]).max() or 1.0
+    scale = np.empty((6, 6))
+    scale[:3, :3], scale[3:, 3:] = mt, mr
+    scale[:3, 3:] = scale[3:, :3] = np.sqrt(mt * mr)
+    return float(np.max(np.abs(meas - cmd) / scale))
+
+
+def _wrist_figures(s, sc, rl):
+    """Passive wrist runs: the damper design in force and the identification."""
+    if sc['wrist'] != 'passive':
+        return
+    import numpy as np
+    s['wrist'] = 'passive'
+    s['wrist_tolerance'] = sc['wrist_tolerance']
+    cfg = rl.wrist_config if rl is not None else None
+    st = rl.wrist_state[-1] if rl is not None and rl.wrist_state else None
+    s['wrist_config_published'] = cfg is not None
+    s['wrist_config_seq_acknowledged'] = st.config_seq if st is not None else None
+    if cfg is None:
+        s['wrist_identify_detail'] = ('no WRIST_CONFIG in the log: the firmware refused the '
+                                      'requested accommodation (firmware.log says why)')
+        return
+    cmd = np.array(cfg.at)
+    s['wrist_center'] = list(cfg.center)
+    s['wrist_dampers'] = {'own': list(cfg.own), 'parallel': [list(r) for r in cfg.parallel],
+                          'cross': [list(r) for r in cfg.cross]}
+    s['wrist_Aj'] = [list(r) for r in cfg.aj]
+    p = list(WRIST_PLANAR)
+    s['wrist_At_commanded'] = {'planar': cmd[np.ix_(p, p)].tolist(), 'full': cmd.tolist()}
+    if st is None:
+        s['wrist_identify_detail'] = 'no WRIST_STATE in the log'
+        return
+    s['wrist_end_stop_steps'] = st.end_stop_steps
+    s['wrist_At_realised'] = np.array(st.at_realised).tolist()
+    if st.identify != 3:
+        s['wrist_identify_detail'] = ('identification off (wrist_identify = off)' if st.identify == 0
+                                      else f'identification not finished (state {st.identify})')
+        return
+    meas = np.array(st.at_measured)
+    s['wrist_At_measured'] = {'planar': meas[np.ix_(p, p)].tolist(), 'full': meas.tolist()}
+    s['wrist_push'] = list(st.push)
+    s['wrist_At_rel_err'] = wrist_rel_err(meas, cmd)
+    # the planar block alone: x, y against the translational scale, theta_z the rotational one
+    e = np.abs(meas - cmd)
+    mt, mr = np.abs(cmd[:3, :3]).max() or 1.0, np.abs(cmd[3:, 3:]).max() or 1.0
+    sc3 = np.array([[mt, mt, np.sqrt(mt * mr)], [mt, mt, np.sqrt(mt * mr)],
+                    [np.sqrt(mt * mr), np.sqrt(mt * mr), mr]])
+    s['wrist_At_rel_err_planar'] = float(np.max(e[np.ix_(p, p)] / sc3))
+    s['wrist_At_diag_rel_err'] = (np.abs(np.diag(meas) - np.diag(cmd)) / np.abs(np.diag(cmd))).tolist()
+
+
+CONTACT_FIELDS = ('contact_verdict', 'normal_force_mean_N', 'normal_force_pp_N',
+                  'contact_lost_count', 'max_penetration_m')
+
+
+def _wrist_compare(s, sc, a, outdir):
+    """wrist_compare = rigid: the same scenario again with the wrist rigid, into OUT/rigid/;
+    both contact outcomes into s; the run is OK only if the repeat met wrist_compare_expect."""
+    over = list(a.overrides) + ['wrist=rigid', 'wrist_compare=off',
+                                f"expect={sc['wrist_compare_expect']}"]
+    sc2 = scn.load(a.scenario, over)
+    out2 = _outdir(sc.name + '-rigid', os.path.join(outdir, 'rigid'))
+    if not a.quiet:
+        print(f'run: wrist_compare: the same scenario with wrist = rigid, into {out2}')
+    r2 = Runner(sc2, out2, quiet=a.quiet, logger_kind=a.logger)
+    try:
+        r2.run()
+    except Exception as e:
+        r2.failures.append(f'tools/run: {type(e).__name__}: {e}')
+    s2, _ = build_summary(r2, sc2)
+    with open(os.path.join(out2, 'summary.json'), 'w') as fh:
+        json.dump(s2, fh, indent=2, sort_keys=False)
+        fh.write('\n')
+    s['wrist_contact_passive'] = {k: s.get(k) for k in CONTACT_FIELDS}
+    s['wrist_contact_passive'].update({'expect': s['expect'], 'expect_met': s['expect_met']})
+    s['wrist_contact_rigid'] = {k: s2.get(k) for k in CONTACT_FIELDS}
+    s['wrist_contact_rigid'].update({'expect': s2['expect'], 'expect_met': s2['expect_met'],
+                                     'ok': s2['ok'], 'summary': os.path.join(out2, 'summary.json')})
+    if not s2['ok']:
+        s['failures'].append('the rigid repeat (wrist_compare): ' + '; '.join(s2['failures']))
+        s['ok'] = False
+
+
 def _fmt_pair(v, fmt='{:.4f}'):
     return 'n/a' if v is None else ', '.join(fmt.format(x) if x is not None else 'nan' for x in v)
 
@@ -754,6 +854,22 @@ def print_summary(s):
               f"{s['contacts']} contact(s), max force {s['max_contact_force_N']:.2f} N, "
               f"touched: link 1 {'yes' if lt[0] else 'no'}, link 2 {'yes' if lt[1] else 'no'}, "
               f"hidden box {'yes' if s['hidden_touched'] else 'no'}")
+    if s.get('wrist') == 'passive':
+        if s.get('wrist_At_rel_err') is not None:
+            dc = [s['wrist_At_commanded']['full'][i][i] for i in range(6)]
+            dm = [s['wrist_At_measured']['full'][i][i] for i in range(6)]
+            print('wrist           A_t diag commanded ' + ' '.join(f'{x:.5g}' for x in dc)
+                  + '; measured ' + ' '.join(f'{x:.5g}' for x in dm)
+                  + f"; rel err {s['wrist_At_rel_err']:.3g} (tolerance {s['wrist_tolerance']:g})")
+        else:
+            print(f"wrist           passive, {s.get('wrist_identify_detail', 'no identification')}")
+    for name in ('passive', 'rigid'):
+        c = s.get('wrist_contact_' + name)
+        if c:
+            mean, pp = c.get('normal_force_mean_N'), c.get('normal_force_pp_N')
+            print(f"wrist {name:8s}  contact {c.get('contact_verdict')}"
+                  + (f", normal force mean {mean:.2f} N, peak-to-peak {pp:.3f} N" if mean is not None else '')
+                  + f"; expect {c['expect']}: {'met' if c['expect_met'] else 'NOT met'}")
     print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
     for f in s['failures']:
@@ -817,6 +933,8 @@ def main(argv=None):
     except Exception as e:   # a bug here must not leave children behind (run() cleaned up)
         r.failures.append(f'tools/run: {type(e).__name__}: {e}')
     s, rl = build_summary(r, sc)
+    if sc['wrist'] == 'passive' and sc['wrist_compare'] == 'rigid':
+        _wrist_compare(s, sc, a, outdir)
     with open(os.path.join(outdir, 'summary.json'), 'w') as fh:
         json.dump(s, fh, indent=2, sort_keys=False)
         fh.write('\n')
