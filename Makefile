@@ -103,9 +103,15 @@ $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
 	$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
 # --- the user's commands ---------------------------------------------------
+# Variables given on the make command line other than the Makefile's own (`make sim
+# duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
+# key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
+MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN
+CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
+shq = '$(subst ','\'',$(1))'
 sim: all
 	@tools/lo-route --quiet
-	$(PY) tools/run $(SCENARIO) $(SET)
+	$(PY) tools/run $(SCENARIO) $(SET) $(foreach v,$(sort $(CMDLINE_VARS)),--make-var $(call shq,$(v)=$($(v))))
 
 unit: deps $(UNITS)
 	@fail=0; for t in $(UNITS); do echo "== $$t"; $$t || fail=1; done; exit $$fail

@@ -88,6 +88,49 @@ class BadInputStartsNothing(unittest.TestCase):
         self.assertIn('free_space', p.stderr)
 
 
+class MakeVariables(unittest.TestCase):
+    """`make sim duration=2`: a scenario key given as a make variable reaches tools/run;
+    anything else is refused with the SET= hint; a misspelt SCENARIO gets a suggestion."""
+
+    def make(self, *args):
+        return subprocess.run(['make', '--no-print-directory', '-s', 'sim', *args],
+                              cwd=itutil.ROOT, capture_output=True, text=True, timeout=300)
+
+    def test_key_as_make_variable_is_forwarded_to_tools_run(self):
+        p = subprocess.run(['make', '-n', 'sim', 'duration=2', 'waypoints=0,1.2,0; 0.5,1,2',
+                            'SAN='], cwd=itutil.ROOT, capture_output=True, text=True, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        line = [x for x in p.stdout.splitlines() if 'tools/run' in x][-1]
+        self.assertIn("--make-var 'duration=2'", line)
+        self.assertIn("--make-var 'waypoints=0,1.2,0; 0.5,1,2'", line)
+        self.assertNotIn('SAN', line)
+
+    def test_forwarded_key_is_validated_as_a_make_variable(self):
+        p = self.make('duration=-1')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("make variable duration: key 'duration': value '-1' is not allowed; "
+                      "expected a number in (0, 3600] (s)", p.stderr)
+        self.assertIn('nothing started', p.stderr)
+
+    def test_unknown_make_variable_is_refused_with_the_set_hint(self):
+        p = self.make('durration=2')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("variable 'durration=2' is neither a scenario key (did you mean "
+                      "'duration'?)", p.stderr)
+        self.assertIn('SET="key=value ..."', p.stderr)
+
+    def test_make_variable_and_set_of_the_same_key_is_a_duplicate(self):
+        p = self.make('duration=2', 'SET=duration=3')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("duplicate key 'duration'", p.stderr)
+
+    def test_misspelt_scenario_gets_did_you_mean(self):
+        p = self.make('SCENARIO=fre_space')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("scenario 'fre_space': no such file, and not a name in scenarios/ "
+                      "(did you mean 'free_space'?)", p.stderr)
+
+
 class ShippedScenariosAndDocs(unittest.TestCase):
     def test_every_shipped_scenario_parses_without_warnings(self):
         names = sorted(f[:-4] for f in os.listdir(scn.SCENARIO_DIR) if f.endswith('.scn'))

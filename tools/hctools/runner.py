@@ -671,9 +671,12 @@ def main(argv=None):
                     '(tools/hctools/buslog.py) in lockstep, where the bus runs at ~20 k '
                     'messages/s and lcm-logger drops messages beyond liblcm\'s 30-message '
                     'subscription queue; published vs logged counts are checked either way')
+    ap.add_argument('--make-var', action='append', default=[], metavar='NAME=VALUE',
+                    help='a variable of the make command line (`make sim duration=2` passes '
+                    'it): a scenario key is applied like key=value, anything else is refused')
     a = ap.parse_intermixed_args(argv)
     try:
-        sc = scn.load(a.scenario, a.overrides)
+        sc = scn.load(a.scenario, a.overrides, a.make_var)
     except scn.ScenarioError as e:
         print(f'run: error: {e}'.replace('\n', '\nrun: error: '), file=sys.stderr)
         print('run: nothing started (keys and values: docs/scenarios.md)', file=sys.stderr)

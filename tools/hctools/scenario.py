@@ -469,8 +469,12 @@ def resolve(arg):
         if not os.path.isfile(path):
             have = sorted(f[:-4] for f in os.listdir(SCENARIO_DIR) if f.endswith('.scn')) \
                 if os.path.isdir(SCENARIO_DIR) else []
+            import difflib
+            close = difflib.get_close_matches(arg[:-4] if arg.endswith('.scn') else arg,
+                                              have, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ''
             raise ScenarioError(f"scenario '{arg}': no such file, and not a name in "
-                                f"scenarios/ (have: {', '.join(have) or 'none'})")
+                                f"scenarios/{hint}; have: {', '.join(have) or 'none'}")
     name = os.path.basename(path)
     name = name[:-4] if name.endswith('.scn') else name
     return name, path
@@ -495,9 +499,11 @@ def _logical_lines(text):
     return out
 
 
-def load(arg, overrides=()):
-    """Scenario from a name or path plus `key=value` overrides. ScenarioError lists every
-    problem found; warnings (not errors) end up in Scenario.warnings."""
+def load(arg, overrides=(), make_vars=()):
+    """Scenario from a name or path plus `key=value` overrides and `NAME=VALUE` variables of
+    the make command line (`make sim duration=2`: applied when NAME is a scenario key, refused
+    with the SET= hint otherwise). ScenarioError lists every problem found; warnings (not
+    errors) end up in Scenario.warnings."""
     name, path = resolve(arg)
     sc = Scenario(name, path)
     shown = os.path.relpath(path) if not os.path.relpath(path).startswith('..') else path
@@ -522,6 +528,19 @@ def load(arg, overrides=()):
             errors.append(f"{where}: expected 'key=value', got '{ov}'")
             continue
         k, val = (s.strip() for s in ov.split('=', 1))
+        _set(sc, k, val, where, seen_cl, None, errors)
+    for mv in make_vars:
+        k, _, val = mv.partition('=')
+        where = f"make variable {k}"
+        if k not in KEYS:
+            import difflib
+            close = difflib.get_close_matches(k.lower(), KEYS, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ''
+            errors.append(f"make command line: variable '{mv}' is neither a scenario key{hint} "
+                          f"nor one of the Makefile's (SCENARIO, SET, SAN, CC, CFLAGS, ...); "
+                          f"scenario keys given as make variables are applied, or write "
+                          f"SET=\"key=value ...\" (keys: docs/scenarios.md)")
+            continue
         _set(sc, k, val, where, seen_cl, None, errors)
     if not errors:
         errors += _cross_check(sc)
