@@ -417,7 +417,11 @@ int main(int argc, char **argv)
     }
     if (rc != HAL_ARGS_OK) {
         fprintf(stderr, "firmware: %s\n", err);
-        fprintf(stderr, "firmware: see 'firmware --help'\n");
+        if (argc < 2) {
+            hal_args_usage(stderr);
+        } else {
+            fprintf(stderr, "firmware: see 'firmware --help'\n");
+        }
         return 2;
     }
     loop_config_t cfg;

@@ -877,6 +877,12 @@ int main(int argc, char **argv)
     if (argc < 2) {
         return usage(stderr);
     }
+    for (int i = 1; i < argc; i++) {           /* --help anywhere: `harmonic solve --help` */
+        if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+            usage(stdout);
+            return 0;
+        }
+    }
     if (strcmp(argv[1], "solve") == 0) {
         return cmd_solve(argc - 2, argv + 2);
     }
@@ -885,10 +891,6 @@ int main(int argc, char **argv)
     }
     if (strcmp(argv[1], "cspace") == 0) {
         return cmd_cspace(argc - 2, argv + 2);
-    }
-    if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
-        usage(stdout);
-        return 0;
     }
     fprintf(stderr, "harmonic: unknown command '%s' (solve, bench, cspace)\n", argv[1]);
     return usage(stderr);

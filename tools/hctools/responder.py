@@ -18,6 +18,10 @@ import hc  # noqa: E402
 
 
 def main(argv):
+    if '-h' in argv or '--help' in argv:
+        print('usage: responder.py [--lcm-url URL] [any firmware flag, ignored]')
+        print(__doc__)
+        return 0
     url = None
     for i, a in enumerate(argv):
         if a == '--lcm-url':

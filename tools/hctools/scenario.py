@@ -690,6 +690,10 @@ def doc_table():
 
 
 if __name__ == '__main__':
+    if sys.argv[1:] in (['-h'], ['--help']):
+        print('usage: scenario.py --doc | --update-doc | --check SCENARIO [key=value ...] | '
+              '--bound-args SCENARIO [key=value ...]')
+        sys.exit(0)
     if sys.argv[1:] == ['--doc']:
         sys.stdout.write(doc_table())
     elif sys.argv[1:] == ['--update-doc']:
