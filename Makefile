@@ -111,7 +111,7 @@ CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(fi
 shq = '$(subst ','\'',$(1))'
 sim: all
 	@tools/lo-route --quiet
-	$(PY) tools/run $(SCENARIO) $(SET) $(foreach v,$(sort $(CMDLINE_VARS)),--make-var $(call shq,$(v)=$($(v))))
+	$(PY) tools/run --interactive-port $(SCENARIO) $(SET) $(foreach v,$(sort $(CMDLINE_VARS)),--make-var $(call shq,$(v)=$($(v))))
 
 unit: deps $(UNITS)
 	@fail=0; for t in $(UNITS); do echo "== $$t"; $$t || fail=1; done; exit $$fail

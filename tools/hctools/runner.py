@@ -34,6 +34,10 @@ SIM_BIN, FW_BIN = SIM_CMD[0], FW_CMD[0]
 LOGGER_BIN = os.path.join(ROOT, '.venv', 'lcm', 'bin', 'lcm-logger')
 BUSLOG = os.path.join(ROOT, 'tools', 'hctools', 'buslog.py')
 PORT_RANGE = (17000, 19999)
+# The interactive port: `make sim` (tools/run --interactive-port) runs there when no other run
+# holds it and nothing else publishes on it, so a `make spy` started before, during or after
+# the run, and left open across runs, watches each one. Tests and sweeps keep private ports.
+INTERACTIVE_PORT = int(os.environ.get('HC_SPY_PORT') or 7667)
 # --logger lcm-logger: liblcm queues at most 30 received messages per subscription and
 # drops silently beyond (see tools/hctools/buslog.py, the default logger); a higher priority
 # (nice -10, root only) makes that rarer, not impossible.
@@ -192,8 +196,9 @@ class Child:
 
 
 class Runner:
-    def __init__(self, sc, outdir, quiet=False, logger_kind='buslog'):
+    def __init__(self, sc, outdir, quiet=False, logger_kind='buslog', interactive=False):
         self.sc, self.outdir, self.quiet = sc, outdir, quiet
+        self.interactive = interactive
         self.logger_kind = logger_kind
         self.children = {}
         self.interrupts = 0
@@ -287,6 +292,8 @@ class Runner:
             if self.port in _udp_ports_in_use():
                 self.say(f'run: warning: UDP port {self.port} is already bound on this host; '
                          f'another LCM process may share the bus')
+        elif self.interactive and self._interactive_port_free(lcm):
+            self.port = INTERACTIVE_PORT
         else:
             self.port, self.port_fd = pick_port()
         self.url = sc.lcm_url(self.port)
@@ -297,29 +304,44 @@ class Runner:
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM,
                                                               signal.SIGHUP)}
         self.t_sim_start = self.t_sim_end = None
-        live = os.path.join(ROOT, 'out', '.live-run')   # tools/spy finds the bus here
-        try:
-            os.makedirs(os.path.dirname(live), exist_ok=True)
-            with open(live, 'w') as fh:
-                fh.write(f'{os.getpid()} {self.url}\n')
-        except OSError:
-            live = None
         try:
             self._sequence()
         finally:
             self._shutdown()
-            try:
-                if live:
-                    with open(live) as fh:
-                        mine = fh.read().split()[:1] == [str(os.getpid())]
-                    if mine:
-                        os.remove(live)
-            except OSError:
-                pass
             for s, h in old.items():
                 signal.signal(s, h)
             if self.port_fd is not None:
                 os.close(self.port_fd)
+
+    def _interactive_port_free(self, lcm):
+        """Takes the interactive port's lock (self.port_fd) if no other tools/run holds it and
+        nothing publishes there for 0.3 s (a spy only listens); says why not otherwise."""
+        fd = _lock_port(INTERACTIVE_PORT)
+        url = self.sc.lcm_url(INTERACTIVE_PORT)
+        if fd is None:
+            print(f'run: warning: the interactive port {INTERACTIVE_PORT} is taken by another run; '
+                  f'this one gets a private port (tools/spy --port N watches it, N on the bus '
+                  f'line)', file=sys.stderr, flush=True)
+            return False
+        seen = []
+        lc = lcm.LCM(url)
+        lc.subscribe('.*', lambda ch, data: seen.append(ch)
+                     if ch not in ('LCM_SELF_TEST',) else None)
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:
+            try:
+                lc.handle_timeout(50)
+            except OSError:
+                pass
+        del lc
+        if seen:
+            os.close(fd)
+            print(f'run: warning: something already publishes on the interactive port '
+                  f'{INTERACTIVE_PORT} (channel {seen[0]}); this run gets a private port',
+                  file=sys.stderr, flush=True)
+            return False
+        self.port_fd = fd
+        return True
 
     def _prio(self):
         p = self.sc['rt_priority']
@@ -674,6 +696,11 @@ def main(argv=None):
     ap.add_argument('--make-var', action='append', default=[], metavar='NAME=VALUE',
                     help='a variable of the make command line (`make sim duration=2` passes '
                     'it): a scenario key is applied like key=value, anything else is refused')
+    ap.add_argument('--interactive-port', action='store_true',
+                    help=f'run on the interactive LCM port {INTERACTIVE_PORT} (environment '
+                    f'HC_SPY_PORT), where tools/spy listens, unless another run holds it or '
+                    f'something else publishes there (then a private port, as without this '
+                    f'flag); `make sim` passes it. lcm_port = N overrides both')
     a = ap.parse_intermixed_args(argv)
     try:
         sc = scn.load(a.scenario, a.overrides, a.make_var)
@@ -697,7 +724,7 @@ def main(argv=None):
         fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right\n')
         for k in scn.KEYS:
             fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}\n')
-    r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger)
+    r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger, interactive=a.interactive_port)
     try:
         r.run()
     except Exception as e:   # a bug here must not leave children behind (run() cleaned up)
