@@ -1,6 +1,7 @@
 """Bad scenario input: exit status 2, the message names file:line (or "command line"),
 the value and what is allowed, and nothing is started. Also: every shipped scenario
 parses, and docs/scenarios.md carries the schema's current key table."""
+import json
 import os
 import shutil
 import stat
@@ -129,6 +130,45 @@ class MakeVariables(unittest.TestCase):
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("scenario 'fre_space': no such file, and not a name in scenarios/ "
                       "(did you mean 'free_space'?)", p.stderr)
+
+
+class EffectiveValues(unittest.TestCase):
+    """A fixed-point value is recorded beside the value the firmware runs (Q15.16), with a
+    warning past scenario.QUANT_WARN_FRACTION."""
+
+    def test_quantisation_of_firmware_values(self):
+        self.assertEqual(scn.q16_round(0.00001), 1 / 65536)
+        self.assertEqual(scn.q16_round(-1.5 / 65536), -2 / 65536)     # ties away from zero
+        self.assertEqual(scn.q16_round(400.0), 400.0)
+        sc = scn.load('free_space', ['track_err_max=0.00001'])
+        eff = scn.effective_values(sc)
+        self.assertEqual(eff['track_err_max'][0], '1.52587890625e-05')
+        self.assertNotIn('kp', eff)
+        w = scn.quantisation_warnings(sc)
+        self.assertEqual(len(w), 1, w)
+        self.assertIn("command line: key 'track_err_max': value '1e-05' runs as "
+                      "'1.52587890625e-05'", w[0])
+        self.assertFalse(scn.quantisation_warnings(scn.load('free_space')))
+
+    def test_scenario_txt_and_summary_record_the_effective_value(self):
+        tmp = tempfile.mkdtemp(prefix='hc-it-eff-')
+        try:
+            env = dict(os.environ, HC_SIM_BIN='/bin/false', HC_FIRMWARE_BIN='/bin/false')
+            p = subprocess.run([itutil.PY, itutil.RUN, 'free_space', 'clock=lockstep',
+                                'track_err_max=0.00001', '--out', tmp, '-q', '--no-plot'],
+                               cwd=itutil.ROOT, env=env, capture_output=True, text=True,
+                               timeout=60)
+            self.assertIn("runs as '1.52587890625e-05' in the firmware", p.stderr)
+            with open(os.path.join(tmp, 'scenario.txt')) as fh:
+                line = [x for x in fh if x.startswith('track_err_max =')][0]
+            self.assertIn('track_err_max = 1e-05    # command line; the firmware runs '
+                          '1.52587890625e-05 (+52.6 % off)', line)
+            with open(os.path.join(tmp, 'summary.json')) as fh:
+                s = json.load(fh)
+            self.assertEqual(s['scenario_effective_values']['track_err_max']['value'],
+                             '1.52587890625e-05')
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 class ShippedScenariosAndDocs(unittest.TestCase):

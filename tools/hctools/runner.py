@@ -442,7 +442,9 @@ class Runner:
         mode = c.mode_name if c else '-'
         err = ''
         if c:
-            err = f'  err {c.tracking_err[0]:+.4f} {c.tracking_err[1]:+.4f} rad'
+            # mrad, as the plots and the summary line (summary.json keeps rad, in its names)
+            err = (f'  err {c.tracking_err[0] * 1e3:+.3f} {c.tracking_err[1] * 1e3:+.3f} mrad '
+                   f'(joints 1, 3)')
             if c.stop_reason:
                 err += f'  stop {c.stop_detail or c.stop_reason}'
         rtf = f'  x{s.realtime_factor:.2f} real time' if s else ''
@@ -565,6 +567,9 @@ def build_summary(r, sc):
         s['failures'].append(f'the log is incomplete (published - logged per channel: {lost}; '
                              f'recorder {r.logger_kind})')
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
+    # what the firmware runs where it differs (Q15.16), with the largest relative difference
+    s['scenario_effective_values'] = {k: {'value': e, 'relative_difference': rel}
+                                      for k, (e, rel) in scn.effective_values(sc).items()}
     _compliance_figures(s, sc, rl, last_c, last_s)
     # verdict
     ec = s['exit_codes']
@@ -648,8 +653,9 @@ def print_summary(s):
         print(f"sim             {s['sim_status']}" + (f" ({s['sim_detail']})" if s['sim_detail'] else '')
               + f", {s['sim']['commands_received']} commands received, "
               f"{s['sim']['command_timeouts']} timeouts")
-    print(f"tracking        rms {_fmt_pair(s.get('tracking_rms_rad'), '{:.3g}')} rad, "
-          f"max {_fmt_pair(s.get('max_tracking_err_rad'), '{:.3g}')} rad (joints 1, 3; "
+    mrad = lambda v: None if v is None else [None if x is None else x * 1e3 for x in v]
+    print(f"tracking        rms {_fmt_pair(mrad(s.get('tracking_rms_rad')), '{:.3g}')} mrad, "
+          f"max {_fmt_pair(mrad(s.get('max_tracking_err_rad')), '{:.3g}')} mrad (joints 1, 3; "
           f"{s.get('tracking_samples', 0)} samples)")
     pub, logd = s['messages_published'], s.get('messages_logged', {})
     chans = sorted(set(pub) | set(logd))
@@ -708,7 +714,7 @@ def main(argv=None):
         print(f'run: error: {e}'.replace('\n', '\nrun: error: '), file=sys.stderr)
         print('run: nothing started (keys and values: docs/scenarios.md)', file=sys.stderr)
         return EXIT_BAD_INPUT
-    for w in sc.warnings:
+    for w in sc.warnings + scn.quantisation_warnings(sc):
         print(f'run: warning: {w}', file=sys.stderr)
     if a.logger == 'auto':
         a.logger = 'lcm-logger' if sc['clock'] == 'realtime' else 'buslog'
@@ -721,9 +727,14 @@ def main(argv=None):
         return EXIT_BAD_INPUT
     outdir = _outdir(sc.name, a.out)
     with open(os.path.join(outdir, 'scenario.txt'), 'w') as fh:
-        fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right\n')
+        fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right;\n'
+                 f'# for a fixed-point value the firmware quantises, the value it runs '
+                 f'(Q15.16)\n')
+        eff = scn.effective_values(sc)
         for k in scn.KEYS:
-            fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}\n')
+            note = (f'; the firmware runs {eff[k][0]} ({eff[k][1] * 100:+.3g} % off)'
+                    if k in eff else '')
+            fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}{note}\n')
     r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger, interactive=a.interactive_port)
     try:
         r.run()

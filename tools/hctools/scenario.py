@@ -680,6 +680,79 @@ def _check_wall_path(sc):
     return errors
 
 
+# --- the values the firmware runs (Q15.16) -----------------------------------------------
+# Relative difference between a requested and an effective value above which tools/run warns.
+QUANT_WARN_FRACTION = 0.001
+Q16_ONE = 65536
+
+
+def q16_round(x):
+    """x as firmware/fixed/fixed.c q16_from_f64_bits stores it: nearest multiple of 2^-16,
+    ties away from zero (exact arithmetic)."""
+    from fractions import Fraction
+    f = abs(Fraction(x)) * Q16_ONE
+    q = int(f + Fraction(1, 2))
+    return (-q if x < 0 else q) / Q16_ONE
+
+
+def _firmware_fixed_keys(sc):
+    """(key, scale, unit) of the keys the firmware converts to Q15.16 (firmware/hal/hal_main.c
+    build_config): the value times scale is what is quantised (H0 goes in um/N)."""
+    keys = [('kp', 1.0), ('kv', 1.0), ('tau_max', 1.0), ('track_err_max', 1.0)]
+    if sc['wall_position'] is not None:
+        keys += [('h0', 1e6), ('contact_force', 1.0)]
+    else:
+        keys += [('waypoints', 1.0)]
+    return keys
+
+
+def _flat(v):
+    if isinstance(v, list):
+        return [y for x in v for y in (_flat(x) if isinstance(x, list) else [x])]
+    return [v]
+
+
+def effective_values(sc):
+    """{key: (effective value as the scenario would write it, largest relative difference)} for
+    every fixed-point key whose effective value differs from the requested one. The
+    waypoints' first T is not used (0); h_time_constant goes to whole microseconds."""
+    out = {}
+    for k, scale in _firmware_fixed_keys(sc):
+        req = sc[k]
+        if k == 'waypoints':
+            eff = [[q16_round(a), q16_round(b), q16_round(t)] for a, b, t in req]
+            eff[0][2] = 0.0
+        elif isinstance(req, list):
+            eff = [q16_round(x * scale) / scale for x in req]
+        else:
+            eff = q16_round(req * scale) / scale
+        rel = 0.0
+        for r, e in zip(_flat(req), _flat(eff)):
+            if r != e:
+                rel = max(rel, abs(e - r) / abs(r) if r else math.inf)
+        if _flat(req) != _flat(eff):
+            out[k] = (KEYS[k].format(eff), rel)
+    if sc['wall_position'] is not None:
+        t = sc['h_time_constant']
+        eff = int(t * 1e6 + 0.5) / 1e6
+        if eff != t:
+            out['h_time_constant'] = (_fmt_num(eff), abs(eff - t) / t)
+    return out
+
+
+def quantisation_warnings(sc):
+    """One line per fixed-point key whose effective value differs by more than
+    QUANT_WARN_FRACTION from the requested one."""
+    w = []
+    for k, (eff, rel) in effective_values(sc).items():
+        if rel > QUANT_WARN_FRACTION:
+            w.append(f"{sc.origin[k]}: key '{k}': value '{KEYS[k].format(sc[k])}' runs as "
+                     f"'{eff}' in the firmware (Q15.16, 2^-16 = 1.526e-05 steps"
+                     + (', H0 in um/N' if k == 'h0' else '')
+                     + f"): {rel * 100:.3g} % off, more than {QUANT_WARN_FRACTION * 100:g} %")
+    return w
+
+
 def doc_table():
     """Markdown table of every key (the one in docs/scenarios.md)."""
     rows = ['| key | default | allowed | meaning | goes to |', '|---|---|---|---|---|']
