@@ -513,6 +513,15 @@ int main(int argc, char **argv)
             tick_percentile(fw, 500), tick_percentile(fw, 990), (int)fw->max_tick_us,
             (long long)fw->timed_ticks, (long long)fw->resends_answered, (unsigned long)l->sat.count,
             (unsigned long)l->torque_clamps);
+    /* Every timed tick's duration (tools/plot's histogram in lockstep, where tick_us is 0 on
+     * the wire): the non-empty 1 us bins as us:count; the last bin holds all longer ticks. */
+    fprintf(stderr, "firmware: tick histogram us:count");
+    for (int k = 0; k < HIST_BINS; k++) {
+        if (fw->hist[k] != 0) {
+            fprintf(stderr, " %d:%lu", k, (unsigned long)fw->hist[k]);
+        }
+    }
+    fprintf(stderr, "\n");
     hal_lcm_close(&fw->io);
     return 0;
 }

@@ -1,9 +1,15 @@
 """Plots of one run from its LCM log: PNGs next to summary.json.
 
-joints.png          commanded (theta_d) vs actual joint angles, both joints
+joints.png          commanded (theta_d) vs actual joint angles, both joints, the waypoints
 tracking_error.png  theta_d - theta of each command against the state it answered
-torques.png         commanded torque vs torque the sim applied
-timing.png          tick_us histogram and over time, cumulative deadline misses
+torques.png         commanded torque vs torque the sim applied, the firmware's and the
+                    motors' torque limits
+wrench.png          the sensed end-point wrench (ARM_STATE.wrench): forces and torques
+timing.png          per-tick duration histogram and over time, cumulative deadline misses
+                    (realtime: ARM_COMMAND.tick_us of every tick; lockstep, where tick_us
+                    is 0 on the wire: the firmware's own histogram of every tick from
+                    firmware.log)
+Every time plot shades the firmware's mode (each mode its colour, in the legend).
 workspace.png       end-point path (actual and commanded) with the arm drawn at a few instants
 contact_force.png, wall_path.png, bound.png   wall runs only (plot_contact.py; needs the
                     run's summary.json next to the log)
@@ -19,7 +25,10 @@ from . import logread  # noqa: E402
 from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402  m, the firmware's links
 
 JOINTS = ('joint 1 ($\\theta_1$)', 'joint 3 ($\\theta_3$)')
-MODE_COLORS = {5: '#d62728', 0: '#7f7f7f'}
+# every mode of logread.MODE_NAMES: IDLE, TRACKING, CONTACT, AT_GOAL, NO_PATH, SAFE_STOP
+MODE_COLORS = {0: '#7f7f7f', 1: '#1f77b4', 2: '#ff7f0e', 3: '#2ca02c', 4: '#9467bd',
+               5: '#d62728'}
+MODE_ALPHA = 0.10
 
 
 def fk(theta):
@@ -30,7 +39,7 @@ def fk(theta):
 
 
 def _shade_modes(ax, t, mode):
-    """Background bands where the firmware was in SAFE_STOP (red) or IDLE (grey)."""
+    """Background bands of the firmware's mode, one colour per mode (MODE_COLORS)."""
     if len(t) == 0:
         return
     edges = np.flatnonzero(np.diff(mode)) + 1
@@ -42,7 +51,8 @@ def _shade_modes(ax, t, mode):
         if m in MODE_COLORS:
             lab = logread.MODE_NAMES[m] if m not in labelled else None
             labelled.add(m)
-            ax.axvspan(t[a], t[b], color=MODE_COLORS[m], alpha=0.12, lw=0, label=lab)
+            ax.axvspan(t[a], t[b], color=MODE_COLORS[m], alpha=MODE_ALPHA, lw=0,
+                       label=f'mode {lab}' if lab else None)
 
 
 def _save(fig, path):
@@ -58,6 +68,13 @@ def plot_run(outdir, rl=None, title=None):
         rl = logread.read_log(os.path.join(outdir, 'run.lcmlog'))
     title = title or os.path.basename(os.path.normpath(outdir))
     st, cm = rl.state, rl.command
+    summary = {}
+    summary_path = os.path.join(outdir, 'summary.json')
+    if os.path.isfile(summary_path):
+        import json
+        with open(summary_path) as fh:
+            summary = json.load(fh)
+    vals = summary.get('scenario_values', {})
     files = []
     tr = logread.tracking(rl)
     ts = st['utime'] / 1e6
@@ -75,6 +92,9 @@ def plot_run(outdir, rl=None, title=None):
         if len(ci):
             ax.plot(tc, cm['theta_d'][ci, j], '--', label='commanded $\\theta_d$ (ARM_COMMAND)',
                     lw=1.2)
+        for k, (tw_, q) in enumerate(_waypoints(vals)):
+            ax.plot([tw_], [q[j]], 'kD', ms=5, label='waypoint (reached at rest)' if k == 0
+                    else None)
         _shade_modes(ax, tc, mode_c)
         ax.set_ylabel(f'{JOINTS[j]} [rad]')
         ax.grid(alpha=0.3)
@@ -103,6 +123,20 @@ def plot_run(outdir, rl=None, title=None):
             ax.plot(tc, cm['tau'][ci, j], label='commanded $\\tau$ (ARM_COMMAND)', lw=1.2)
         ax.plot(ts, st['tau_applied'][:, j], '--', label='applied (ARM_STATE.tau_applied)',
                 lw=1.0)
+        ylim = ax.get_ylim()
+        far = False
+        for key, style, what in (('tau_max', ':', 'firmware limit tau_max'),
+                                 ('sim_tau_max', '-.', 'motor limit sim_tau_max')):
+            lim = _pair(vals.get(key))
+            if lim is not None:
+                # a limit far beyond the torques stays off the axis (named in the legend)
+                off = lim[j] > 3 * max(abs(ylim[0]), abs(ylim[1]))
+                far = far or off
+                ax.axhline(lim[j], color='k', ls=style, lw=0.8,
+                           label=f'{what} $\\pm${lim[j]:g} N m' + (' (off scale)' if off else ''))
+                ax.axhline(-lim[j], color='k', ls=style, lw=0.8)
+        if far:
+            ax.set_ylim(ylim)
         _shade_modes(ax, tc, mode_c)
         ax.set_ylabel(f'{JOINTS[j]} [N m]')
         ax.grid(alpha=0.3)
@@ -110,6 +144,24 @@ def plot_run(outdir, rl=None, title=None):
     axs[-1].set_xlabel('simulated time [s]')
     axs[0].set_title(f'{title}: joint torques, commanded vs applied')
     files.append(_save(fig, os.path.join(outdir, 'torques.png')))
+
+    # wrench
+    fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    w = st['wrench']
+    if len(w):
+        for k, n in enumerate(('$f_x$', '$f_y$', '$f_z$')):
+            axs[0].plot(ts, w[:, k], lw=0.8, label=n)
+        for k, n in enumerate(('$\\tau_x$', '$\\tau_y$', '$\\tau_z$')):
+            axs[1].plot(ts, w[:, 3 + k], lw=0.8, label=n)
+    for ax in axs:
+        _shade_modes(ax, tc, mode_c)
+        ax.grid(alpha=0.3)
+        ax.legend(loc='best', fontsize=8)
+    axs[0].set_ylabel('force [N]')
+    axs[1].set_ylabel('torque [N m]')
+    axs[-1].set_xlabel('simulated time [s]')
+    axs[0].set_title(f'{title}: sensed end-point wrench (ARM_STATE.wrench, world frame)')
+    files.append(_save(fig, os.path.join(outdir, 'wrench.png')))
 
     # timing
     fig, axs = plt.subplots(1, 3, figsize=(13, 4))
@@ -119,15 +171,27 @@ def plot_run(outdir, rl=None, title=None):
     period = rl.ctrl_status[-1].tick_period_us if rl.ctrl_status else 0
     tsw = (np.array(rl.ctrl_status_t_log, dtype=float) - t0) / 1e6
     src = 'ARM_COMMAND.tick_us, every tick'
-    if not (tick > 0).any() and rl.ctrl_status:
-        # lockstep: tick_us is 0 on the wire (bit-identical logs); the probe is in the status
-        tick = np.array([s.last_tick_us for s in rl.ctrl_status])
+    hist_src = f'{len(tick)} ticks, ARM_COMMAND.tick_us'
+    hist = None               # (us, count) of every tick
+    if len(tick) and (tick > 0).any():
+        hist = np.unique(tick, return_counts=True)
+    else:
+        # lockstep: tick_us is 0 on the wire (bit-identical logs); every tick's duration is in
+        # the firmware's histogram (firmware.log), the over-time panel samples the status
+        hist = firmware_histogram(os.path.join(outdir, 'firmware.log'))
+        hist_src = (f'{int(hist[1].sum())} ticks, firmware.log histogram; '
+                    f'ticks of 2000 us or more in the last bin' if hist is not None
+                    else 'no per-tick durations (no firmware.log)')
+        tick = np.array([s.last_tick_us for s in rl.ctrl_status]) if rl.ctrl_status else \
+            np.zeros(0)
         tw = tsw
-        src = 'CONTROLLER_STATUS.last_tick_us, at the status rate'
-    if len(tick):
-        top = max(int(tick.max()), period, 1) * 1.05
-        axs[0].hist(tick, bins=np.linspace(0, top, 100), color='#1f77b4')
+        src = 'CONTROLLER_STATUS.last_tick_us, one sample per status message'
+    if hist is not None and len(hist[0]):
+        us, cnt = hist
+        top = max(int(us.max()), period, 1) * 1.05
+        axs[0].hist(us, bins=np.linspace(0, top, 100), weights=cnt, color='#1f77b4')
         axs[0].set_yscale('log')
+    if len(tick):
         axs[1].plot(tw, tick, '.', ms=2, label='tick duration')
     if rl.ctrl_status:
         axs[1].plot(tsw, [s.max_tick_us for s in rl.ctrl_status], '-', color='#ff7f0e', lw=1,
@@ -139,7 +203,7 @@ def plot_run(outdir, rl=None, title=None):
         axs[2].step(tsw, [s.deadline_misses for s in rl.ctrl_status], where='post')
     axs[0].set_xlabel('tick duration [us]')
     axs[0].set_ylabel('ticks')
-    axs[0].set_title('tick duration histogram', fontsize=10)
+    axs[0].set_title(f'tick duration histogram\n({hist_src})', fontsize=9)
     axs[1].set_xlabel('wall time since start [s]')
     axs[1].set_ylabel('tick duration [us]')
     axs[1].set_title(f'tick duration over time\n({src})', fontsize=9)
@@ -192,14 +256,51 @@ def plot_run(outdir, rl=None, title=None):
     ax.grid(alpha=0.3)
     ax.legend(loc='lower left', fontsize=7)
     files.append(_save(fig, os.path.join(outdir, 'workspace.png')))
-    summary_path = os.path.join(outdir, 'summary.json')
-    if os.path.isfile(summary_path):
-        import json
+    if summary:
         from . import plot_contact
-        with open(summary_path) as fh:
-            summary = json.load(fh)
         files += plot_contact.plot_contact(outdir, rl, summary, title)
     return files
+
+
+def _pair(text):
+    try:
+        a, b = (float(x) for x in text.split(','))
+        return a, b
+    except (AttributeError, ValueError):
+        return None
+
+
+def _waypoints(vals):
+    """[(time reached, (q1, q3))] of a joint-waypoint run (none with a wall)."""
+    if vals.get('wall_position', 'off') != 'off' or not vals.get('waypoints'):
+        return []
+    out, t = [], 0.0
+    try:
+        for i, w in enumerate(vals['waypoints'].split(';')):
+            q1, q3, dur = (float(x) for x in w.split(','))
+            t += dur if i else 0.0
+            out.append((t, (q1, q3)))
+    except ValueError:
+        return []
+    return out
+
+
+def firmware_histogram(path):
+    """(us, count) arrays from the firmware's exit line 'tick histogram us:count ...', or None."""
+    try:
+        with open(path, errors='replace') as fh:
+            lines = [x for x in fh if 'tick histogram us:count' in x]
+    except OSError:
+        return None
+    if not lines:
+        return None
+    pairs = [p.split(':') for p in lines[-1].split('us:count', 1)[1].split()]
+    try:
+        us = np.array([int(a) for a, _ in pairs])
+        cnt = np.array([int(b) for _, b in pairs])
+    except ValueError:
+        return None
+    return us, cnt
 
 
 def main(argv=None):
