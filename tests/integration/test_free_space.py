@@ -24,7 +24,8 @@ ERR_MAX_RAD = 4e-3
 FRICTION_ERR_RAD = (0.5 / 400, 0.2 / 200)   # tau_c / Kp: the static error at the goal
 EXACT_RMS_MAX_RAD = 1e-4    # exact plant, no command delay
 EXACT_ERR_MAX_RAD = 5e-4
-PLOTS = ('joints.png', 'tracking_error.png', 'torques.png', 'timing.png', 'workspace.png')
+PLOTS = ('joints.png', 'tracking_error.png', 'torques.png', 'wrench.png', 'timing.png',
+         'workspace.png')
 
 
 class FreeSpaceLockstep(unittest.TestCase):

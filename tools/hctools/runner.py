@@ -373,7 +373,10 @@ class Runner:
             nice = ('fifo', prio[1] + 1) if prio else LOGGER_NICE
         else:
             argv = [sys.executable, BUSLOG, '--lcm-url', logger_url, self.log_file]
-            nice = 0
+            # its receive thread (liblcm, C) fills an unlimited queue from an 8 MB socket
+            # buffer; a higher priority (root only) on the realtime clock keeps the Python
+            # writer from falling seconds behind on a loaded machine
+            nice = LOGGER_NICE if self.sc['clock'] == 'realtime' else 0
         logger = self.children['logger'] = Child('logger', argv, self.outdir, nice=nice)
         # The logger listens once it has seen a probe message (in its file or its output).
         from .logread import PROBE_CHANNEL
@@ -694,11 +697,12 @@ def main(argv=None):
     ap.add_argument('--no-plot', action='store_true', help='do not draw the plots')
     ap.add_argument('-q', '--quiet', action='store_true', help='no progress lines')
     ap.add_argument('--logger', choices=['auto', 'buslog', 'lcm-logger'], default='auto',
-                    help='what records the bus: auto (default) = lcm-logger on the realtime '
-                    'clock (~2 k messages/s, complete in every run measured) and buslog '
-                    '(tools/hctools/buslog.py) in lockstep, where the bus runs at ~20 k '
-                    'messages/s and lcm-logger drops messages beyond liblcm\'s 30-message '
-                    'subscription queue; published vs logged counts are checked either way')
+                    help='what records the bus: auto (default) = buslog '
+                    '(tools/hctools/buslog.py: unlimited subscription queue, 8 MB socket '
+                    'buffer) on both clocks; lcm-logger drops messages beyond liblcm\'s '
+                    '30-message subscription queue whenever it is descheduled (lockstep, ~20 k '
+                    'messages/s; and realtime on a loaded machine: 517 of 10000 ARM_STATE lost '
+                    'in a measured run); published vs logged counts are checked either way')
     ap.add_argument('--make-var', action='append', default=[], metavar='NAME=VALUE',
                     help='a variable of the make command line (`make sim duration=2` passes '
                     'it): a scenario key is applied like key=value, anything else is refused')
@@ -717,7 +721,7 @@ def main(argv=None):
     for w in sc.warnings + scn.quantisation_warnings(sc):
         print(f'run: warning: {w}', file=sys.stderr)
     if a.logger == 'auto':
-        a.logger = 'lcm-logger' if sc['clock'] == 'realtime' else 'buslog'
+        a.logger = 'buslog'
     need = [SIM_BIN, FW_BIN] + ([LOGGER_BIN] if a.logger == 'lcm-logger' else [])
     missing = [p for p in need if not os.access(p, os.X_OK)]
     if missing:
