@@ -17,11 +17,7 @@ import json
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+# matplotlib and numpy are imported in main, after the arguments are checked (a fast --help)
 
 
 
@@ -32,6 +28,11 @@ def main(argv):
     if len(argv) != 3:
         print(__doc__, file=sys.stderr)
         return 2
+    global plt, np
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
     with open(argv[1]) as f:
         d = json.load(f)
     s = d["samples"]

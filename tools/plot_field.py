@@ -24,12 +24,7 @@ import json
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
+# matplotlib and numpy are imported in main, after the arguments are checked (a fast --help)
 
 
 def main(argv):
@@ -39,6 +34,12 @@ def main(argv):
     if len(argv) != 3:
         print(__doc__, file=sys.stderr)
         return 2
+    global plt, np, ListedColormap
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.colors import ListedColormap
     with open(argv[1]) as f:
         d = json.load(f)
     rows, cols = d["rows"], d["cols"]

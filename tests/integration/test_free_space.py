@@ -87,6 +87,22 @@ class FreeSpaceLockstep(unittest.TestCase):
             self.assertGreater(os.path.getsize(path), 10000, p)
 
 
+    def test_every_mode_has_a_plot_colour(self):
+        from hctools import logread, plot
+        self.assertEqual(set(plot.MODE_COLORS), set(logread.MODE_NAMES))
+
+    def test_lockstep_timing_histogram_counts_every_tick(self):
+        from hctools import plot
+        us, cnt = plot.firmware_histogram(os.path.join(self.r.outdir, 'firmware.log'))
+        self.assertEqual(int(cnt.sum()), self.r.summary['messages_published']['ARM_STATE'])
+
+    def test_waypoints_for_the_plot_with_their_times(self):
+        from hctools import plot
+        w = plot._waypoints(self.r.summary['scenario_values'])
+        self.assertEqual(w[0], (0.0, (0.0, 1.2)))
+        self.assertAlmostEqual(w[-1][0], 9.5)
+
+
 class FreeSpaceExactPlant(unittest.TestCase):
     """The same scenario on the firmware's own model (plant = exact, no command delay)."""
 

@@ -61,7 +61,26 @@ def run(argv):
                           stdin=subprocess.DEVNULL)
 
 
+def run_all(argvs):
+    """The commands at once (each only prints its usage: start-up time, mostly Python's)."""
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(max_workers=6) as ex:
+        return dict(zip(map(tuple, argvs), ex.map(run, argvs)))
+
+
 class HelpEverywhere(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        argvs = [argv_of(rel) + [flag] for rel in sorted(COMMANDS) for flag in ('--help', '-h')
+                 if os.path.exists(os.path.join(ROOT, rel))]
+        argvs += [argv_of(c[0]) + c[1:] + ['--help'] for c in SUBCOMMANDS]
+        argvs += [argv_of(rel) for rel, needs in sorted(COMMANDS.items()) if needs and
+                  os.path.exists(os.path.join(ROOT, rel))]
+        cls.results = run_all(argvs)
+
+    def result(self, argv):
+        return self.results[tuple(argv)]
+
     def test_every_command_is_listed(self):
         missing = discovered() - set(COMMANDS)
         self.assertFalse(missing, f'commands without a --help entry in this test: {missing}')
@@ -72,14 +91,14 @@ class HelpEverywhere(unittest.TestCase):
                 self.fail(f'{rel} does not exist (build with make)')
             for flag in ('--help', '-h'):
                 with self.subTest(cmd=rel, flag=flag):
-                    p = run(argv_of(rel) + [flag])
+                    p = self.result(argv_of(rel) + [flag])
                     self.assertEqual(p.returncode, 0, f'{rel} {flag}: {p.stderr[-800:]}')
                     self.assertIn('usage', p.stdout.lower(), f'{rel} {flag}: {p.stdout[:400]}')
 
     def test_subcommand_help_exits_0(self):
         for cmd in SUBCOMMANDS:
             with self.subTest(cmd=cmd):
-                p = run(argv_of(cmd[0]) + cmd[1:] + ['--help'])
+                p = self.result(argv_of(cmd[0]) + cmd[1:] + ['--help'])
                 self.assertEqual(p.returncode, 0, p.stderr[-800:])
                 self.assertIn('usage', p.stdout.lower())
 
@@ -88,7 +107,7 @@ class HelpEverywhere(unittest.TestCase):
             if not needs:
                 continue
             with self.subTest(cmd=rel):
-                p = run(argv_of(rel))
+                p = self.result(argv_of(rel))
                 self.assertEqual(p.returncode, 2, f'{rel}: rc {p.returncode}\n{p.stderr[-800:]}')
                 self.assertIn('usage', p.stderr.lower(), f'{rel}: {p.stderr[:400]}')
 

@@ -16,10 +16,9 @@ contact_force.png, wall_path.png, bound.png   wall runs only (plot_contact.py; n
 """
 import os
 
-import matplotlib
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+
+plt = None     # matplotlib.pyplot, imported by _pyplot() when a plot is drawn (a fast --help)
 
 from . import logread  # noqa: E402
 from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402  m, the firmware's links
@@ -55,6 +54,16 @@ def _shade_modes(ax, t, mode):
                        label=f'mode {lab}' if lab else None)
 
 
+def _pyplot():
+    global plt
+    if plt is None:
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as p
+        plt = p
+    return plt
+
+
 def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -64,6 +73,7 @@ def _save(fig, path):
 
 def plot_run(outdir, rl=None, title=None):
     """Writes the PNGs into outdir (reads outdir/run.lcmlog unless rl is given); returns paths."""
+    _pyplot()
     if rl is None:
         rl = logread.read_log(os.path.join(outdir, 'run.lcmlog'))
     title = title or os.path.basename(os.path.normpath(outdir))
