@@ -572,7 +572,11 @@ int main(int argc, char **argv)
     }
     if (rc != HAL_ARGS_OK) {
         fprintf(stderr, "firmware: %s\n", err);
-        fprintf(stderr, "firmware: see 'firmware --help'\n");
+        if (argc < 2) {
+            hal_args_usage(stderr);
+        } else {
+            fprintf(stderr, "firmware: see 'firmware --help'\n");
+        }
         return 2;
     }
     loop_config_t cfg;
@@ -702,6 +706,15 @@ int main(int argc, char **argv)
                 relax_percentile(fw, 500), relax_percentile(fw, 990), (int)fw->max_tick_relax_us,
                 (int)l->nav.n_learned, (double)l->nav.h->residual / (double)HQ30_ONE);
     }
+    /* Every timed tick's duration (tools/plot's histogram in lockstep, where tick_us is 0 on
+     * the wire): the non-empty 1 us bins as us:count; the last bin holds all longer ticks. */
+    fprintf(stderr, "firmware: tick histogram us:count");
+    for (int k = 0; k < HIST_BINS; k++) {
+        if (fw->hist[k] != 0) {
+            fprintf(stderr, " %d:%lu", k, (unsigned long)fw->hist[k]);
+        }
+    }
+    fprintf(stderr, "\n");
     hal_lcm_close(&fw->io);
     return 0;
 }

@@ -1,6 +1,7 @@
 """Bad scenario input: exit status 2, the message names file:line (or "command line"),
 the value and what is allowed, and nothing is started. Also: every shipped scenario
 parses, and docs/scenarios.md carries the schema's current key table."""
+import json
 import os
 import shutil
 import stat
@@ -86,6 +87,88 @@ class BadInputStartsNothing(unittest.TestCase):
         p = self.run_tool('no_such_scenario')
         self.assertEqual(p.returncode, 2, p.stderr)
         self.assertIn('free_space', p.stderr)
+
+
+class MakeVariables(unittest.TestCase):
+    """`make sim duration=2`: a scenario key given as a make variable reaches tools/run;
+    anything else is refused with the SET= hint; a misspelt SCENARIO gets a suggestion."""
+
+    def make(self, *args):
+        return subprocess.run(['make', '--no-print-directory', '-s', 'sim', *args],
+                              cwd=itutil.ROOT, capture_output=True, text=True, timeout=300)
+
+    def test_key_as_make_variable_is_forwarded_to_tools_run(self):
+        p = subprocess.run(['make', '-n', 'sim', 'duration=2', 'waypoints=0,1.2,0; 0.5,1,2',
+                            'SAN='], cwd=itutil.ROOT, capture_output=True, text=True, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        line = [x for x in p.stdout.splitlines() if 'tools/run' in x][-1]
+        self.assertIn("--make-var 'duration=2'", line)
+        self.assertIn("--make-var 'waypoints=0,1.2,0; 0.5,1,2'", line)
+        self.assertNotIn('SAN', line)
+
+    def test_forwarded_key_is_validated_as_a_make_variable(self):
+        p = self.make('duration=-1')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("make variable duration: key 'duration': value '-1' is not allowed; "
+                      "expected a number in (0, 3600] (s)", p.stderr)
+        self.assertIn('nothing started', p.stderr)
+
+    def test_unknown_make_variable_is_refused_with_the_set_hint(self):
+        p = self.make('durration=2')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("variable 'durration=2' is neither a scenario key (did you mean "
+                      "'duration'?)", p.stderr)
+        self.assertIn('SET="key=value ..."', p.stderr)
+
+    def test_make_variable_and_set_of_the_same_key_is_a_duplicate(self):
+        p = self.make('duration=2', 'SET=duration=3')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("duplicate key 'duration'", p.stderr)
+
+    def test_misspelt_scenario_gets_did_you_mean(self):
+        p = self.make('SCENARIO=fre_space')
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("scenario 'fre_space': no such file, and not a name in scenarios/ "
+                      "(did you mean 'free_space'?)", p.stderr)
+
+
+class EffectiveValues(unittest.TestCase):
+    """A fixed-point value is recorded beside the value the firmware runs (Q15.16), with a
+    warning past scenario.QUANT_WARN_FRACTION."""
+
+    def test_quantisation_of_firmware_values(self):
+        self.assertEqual(scn.q16_round(0.00001), 1 / 65536)
+        self.assertEqual(scn.q16_round(-1.5 / 65536), -2 / 65536)     # ties away from zero
+        self.assertEqual(scn.q16_round(400.0), 400.0)
+        sc = scn.load('free_space', ['track_err_max=0.00001'])
+        eff = scn.effective_values(sc)
+        self.assertEqual(eff['track_err_max'][0], '1.52587890625e-05')
+        self.assertNotIn('kp', eff)
+        w = scn.quantisation_warnings(sc)
+        self.assertEqual(len(w), 1, w)
+        self.assertIn("command line: key 'track_err_max': value '1e-05' runs as "
+                      "'1.52587890625e-05'", w[0])
+        self.assertFalse(scn.quantisation_warnings(scn.load('free_space')))
+
+    def test_scenario_txt_and_summary_record_the_effective_value(self):
+        tmp = tempfile.mkdtemp(prefix='hc-it-eff-')
+        try:
+            env = dict(os.environ, HC_SIM_BIN='/bin/false', HC_FIRMWARE_BIN='/bin/false')
+            p = subprocess.run([itutil.PY, itutil.RUN, 'free_space', 'clock=lockstep',
+                                'track_err_max=0.00001', '--out', tmp, '-q', '--no-plot'],
+                               cwd=itutil.ROOT, env=env, capture_output=True, text=True,
+                               timeout=60)
+            self.assertIn("runs as '1.52587890625e-05' in the firmware", p.stderr)
+            with open(os.path.join(tmp, 'scenario.txt')) as fh:
+                line = [x for x in fh if x.startswith('track_err_max =')][0]
+            self.assertIn('track_err_max = 1e-05    # command line; the firmware runs '
+                          '1.52587890625e-05 (+52.6 % off)', line)
+            with open(os.path.join(tmp, 'summary.json')) as fh:
+                s = json.load(fh)
+            self.assertEqual(s['scenario_effective_values']['track_err_max']['value'],
+                             '1.52587890625e-05')
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 class ShippedScenariosAndDocs(unittest.TestCase):

@@ -34,6 +34,10 @@ SIM_BIN, FW_BIN = SIM_CMD[0], FW_CMD[0]
 LOGGER_BIN = os.path.join(ROOT, '.venv', 'lcm', 'bin', 'lcm-logger')
 BUSLOG = os.path.join(ROOT, 'tools', 'hctools', 'buslog.py')
 PORT_RANGE = (17000, 19999)
+# The interactive port: `make sim` (tools/run --interactive-port) runs there when no other run
+# holds it and nothing else publishes on it, so a `make spy` started before, during or after
+# the run, and left open across runs, watches each one. Tests and sweeps keep private ports.
+INTERACTIVE_PORT = int(os.environ.get('HC_SPY_PORT') or 7667)
 # --logger lcm-logger: liblcm queues at most 30 received messages per subscription and
 # drops silently beyond (see tools/hctools/buslog.py, the default logger); a higher priority
 # (nice -10, root only) makes that rarer, not impossible.
@@ -192,8 +196,9 @@ class Child:
 
 
 class Runner:
-    def __init__(self, sc, outdir, quiet=False, logger_kind='buslog'):
+    def __init__(self, sc, outdir, quiet=False, logger_kind='buslog', interactive=False):
         self.sc, self.outdir, self.quiet = sc, outdir, quiet
+        self.interactive = interactive
         self.logger_kind = logger_kind
         self.children = {}
         self.interrupts = 0
@@ -296,6 +301,8 @@ class Runner:
             if self.port in _udp_ports_in_use():
                 self.say(f'run: warning: UDP port {self.port} is already bound on this host; '
                          f'another LCM process may share the bus')
+        elif self.interactive and self._interactive_port_free(lcm):
+            self.port = INTERACTIVE_PORT
         else:
             self.port, self.port_fd = pick_port()
         self.url = sc.lcm_url(self.port)
@@ -306,29 +313,44 @@ class Runner:
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM,
                                                               signal.SIGHUP)}
         self.t_sim_start = self.t_sim_end = None
-        live = os.path.join(ROOT, 'out', '.live-run')   # tools/spy finds the bus here
-        try:
-            os.makedirs(os.path.dirname(live), exist_ok=True)
-            with open(live, 'w') as fh:
-                fh.write(f'{os.getpid()} {self.url}\n')
-        except OSError:
-            live = None
         try:
             self._sequence()
         finally:
             self._shutdown()
-            try:
-                if live:
-                    with open(live) as fh:
-                        mine = fh.read().split()[:1] == [str(os.getpid())]
-                    if mine:
-                        os.remove(live)
-            except OSError:
-                pass
             for s, h in old.items():
                 signal.signal(s, h)
             if self.port_fd is not None:
                 os.close(self.port_fd)
+
+    def _interactive_port_free(self, lcm):
+        """Takes the interactive port's lock (self.port_fd) if no other tools/run holds it and
+        nothing publishes there for 0.3 s (a spy only listens); says why not otherwise."""
+        fd = _lock_port(INTERACTIVE_PORT)
+        url = self.sc.lcm_url(INTERACTIVE_PORT)
+        if fd is None:
+            print(f'run: warning: the interactive port {INTERACTIVE_PORT} is taken by another run; '
+                  f'this one gets a private port (tools/spy --port N watches it, N on the bus '
+                  f'line)', file=sys.stderr, flush=True)
+            return False
+        seen = []
+        lc = lcm.LCM(url)
+        lc.subscribe('.*', lambda ch, data: seen.append(ch)
+                     if ch not in ('LCM_SELF_TEST',) else None)
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:
+            try:
+                lc.handle_timeout(50)
+            except OSError:
+                pass
+        del lc
+        if seen:
+            os.close(fd)
+            print(f'run: warning: something already publishes on the interactive port '
+                  f'{INTERACTIVE_PORT} (channel {seen[0]}); this run gets a private port',
+                  file=sys.stderr, flush=True)
+            return False
+        self.port_fd = fd
+        return True
 
     def _prio(self):
         p = self.sc['rt_priority']
@@ -360,7 +382,10 @@ class Runner:
             nice = ('fifo', prio[1] + 1) if prio else LOGGER_NICE
         else:
             argv = [sys.executable, BUSLOG, '--lcm-url', logger_url, self.log_file]
-            nice = 0
+            # its receive thread (liblcm, C) fills an unlimited queue from an 8 MB socket
+            # buffer; a higher priority (root only) on the realtime clock keeps the Python
+            # writer from falling seconds behind on a loaded machine
+            nice = LOGGER_NICE if self.sc['clock'] == 'realtime' else 0
         logger = self.children['logger'] = Child('logger', argv, self.outdir, nice=nice)
         # The logger listens once it has seen a probe message (in its file or its output).
         from .logread import PROBE_CHANNEL
@@ -429,7 +454,9 @@ class Runner:
         mode = c.mode_name if c else '-'
         err = ''
         if c:
-            err = f'  err {c.tracking_err[0]:+.4f} {c.tracking_err[1]:+.4f} rad'
+            # mrad, as the plots and the summary line (summary.json keeps rad, in its names)
+            err = (f'  err {c.tracking_err[0] * 1e3:+.3f} {c.tracking_err[1] * 1e3:+.3f} mrad '
+                   f'(joints 1, 3)')
             if c.stop_reason:
                 err += f'  stop {c.stop_detail or c.stop_reason}'
         rtf = f'  x{s.realtime_factor:.2f} real time' if s else ''
@@ -552,6 +579,9 @@ def build_summary(r, sc):
         s['failures'].append(f'the log is incomplete (published - logged per channel: {lost}; '
                              f'recorder {r.logger_kind})')
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
+    # what the firmware runs where it differs (Q15.16), with the largest relative difference
+    s['scenario_effective_values'] = {k: {'value': e, 'relative_difference': rel}
+                                      for k, (e, rel) in scn.effective_values(sc).items()}
     _compliance_figures(s, sc, rl, last_c, last_s)
     _field_figures(s, sc, rl, last_c)
     _obstacle_figures(s, sc, last_s)
@@ -818,8 +848,9 @@ def print_summary(s):
         print(f"sim             {s['sim_status']}" + (f" ({s['sim_detail']})" if s['sim_detail'] else '')
               + f", {s['sim']['commands_received']} commands received, "
               f"{s['sim']['command_timeouts']} timeouts")
-    print(f"tracking        rms {_fmt_pair(s.get('tracking_rms_rad'), '{:.3g}')} rad, "
-          f"max {_fmt_pair(s.get('max_tracking_err_rad'), '{:.3g}')} rad (joints 1, 3; "
+    mrad = lambda v: None if v is None else [None if x is None else x * 1e3 for x in v]
+    print(f"tracking        rms {_fmt_pair(mrad(s.get('tracking_rms_rad')), '{:.3g}')} mrad, "
+          f"max {_fmt_pair(mrad(s.get('max_tracking_err_rad')), '{:.3g}')} mrad (joints 1, 3; "
           f"{s.get('tracking_samples', 0)} samples)")
     pub, logd = s['messages_published'], s.get('messages_logged', {})
     chans = sorted(set(pub) | set(logd))
@@ -889,19 +920,28 @@ def main(argv=None):
     ap.add_argument('--no-plot', action='store_true', help='do not draw the plots')
     ap.add_argument('-q', '--quiet', action='store_true', help='no progress lines')
     ap.add_argument('--logger', choices=['auto', 'buslog', 'lcm-logger'], default='auto',
-                    help='what records the bus: auto (default) = lcm-logger on the realtime '
-                    'clock (~2 k messages/s, complete in every run measured) and buslog '
-                    '(tools/hctools/buslog.py) in lockstep, where the bus runs at ~20 k '
-                    'messages/s and lcm-logger drops messages beyond liblcm\'s 30-message '
-                    'subscription queue; published vs logged counts are checked either way')
+                    help='what records the bus: auto (default) = buslog '
+                    '(tools/hctools/buslog.py: unlimited subscription queue, 8 MB socket '
+                    'buffer) on both clocks; lcm-logger drops messages beyond liblcm\'s '
+                    '30-message subscription queue whenever it is descheduled (lockstep, ~20 k '
+                    'messages/s; and realtime on a loaded machine: 517 of 10000 ARM_STATE lost '
+                    'in a measured run); published vs logged counts are checked either way')
+    ap.add_argument('--make-var', action='append', default=[], metavar='NAME=VALUE',
+                    help='a variable of the make command line (`make sim duration=2` passes '
+                    'it): a scenario key is applied like key=value, anything else is refused')
+    ap.add_argument('--interactive-port', action='store_true',
+                    help=f'run on the interactive LCM port {INTERACTIVE_PORT} (environment '
+                    f'HC_SPY_PORT), where tools/spy listens, unless another run holds it or '
+                    f'something else publishes there (then a private port, as without this '
+                    f'flag); `make sim` passes it. lcm_port = N overrides both')
     a = ap.parse_intermixed_args(argv)
     try:
-        sc = scn.load(a.scenario, a.overrides)
+        sc = scn.load(a.scenario, a.overrides, a.make_var)
     except scn.ScenarioError as e:
         print(f'run: error: {e}'.replace('\n', '\nrun: error: '), file=sys.stderr)
         print('run: nothing started (keys and values: docs/scenarios.md)', file=sys.stderr)
         return EXIT_BAD_INPUT
-    for w in sc.warnings:
+    for w in sc.warnings + scn.quantisation_warnings(sc):
         print(f'run: warning: {w}', file=sys.stderr)
     if sc['sweep']:
         # the scenario is a family of runs (e.g. k_sweep): tools/sweep runs them
@@ -914,7 +954,7 @@ def main(argv=None):
         print(f"run: {sc.name} is a sweep ({sc['sweep']}): {' '.join(argv[1:])}", flush=True)
         return subprocess.call(argv)
     if a.logger == 'auto':
-        a.logger = 'lcm-logger' if sc['clock'] == 'realtime' else 'buslog'
+        a.logger = 'buslog'
     need = [SIM_BIN, FW_BIN] + ([LOGGER_BIN] if a.logger == 'lcm-logger' else [])
     missing = [p for p in need if not os.access(p, os.X_OK)]
     if missing:
@@ -924,10 +964,15 @@ def main(argv=None):
         return EXIT_BAD_INPUT
     outdir = _outdir(sc.name, a.out)
     with open(os.path.join(outdir, 'scenario.txt'), 'w') as fh:
-        fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right\n')
+        fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right;\n'
+                 f'# for a fixed-point value the firmware quantises, the value it runs '
+                 f'(Q15.16)\n')
+        eff = scn.effective_values(sc)
         for k in scn.KEYS:
-            fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}\n')
-    r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger)
+            note = (f'; the firmware runs {eff[k][0]} ({eff[k][1] * 100:+.3g} % off)'
+                    if k in eff else '')
+            fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}{note}\n')
+    r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger, interactive=a.interactive_port)
     try:
         r.run()
     except Exception as e:   # a bug here must not leave children behind (run() cleaned up)

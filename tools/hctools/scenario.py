@@ -669,8 +669,12 @@ def resolve(arg):
         if not os.path.isfile(path):
             have = sorted(f[:-4] for f in os.listdir(SCENARIO_DIR) if f.endswith('.scn')) \
                 if os.path.isdir(SCENARIO_DIR) else []
+            import difflib
+            close = difflib.get_close_matches(arg[:-4] if arg.endswith('.scn') else arg,
+                                              have, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ''
             raise ScenarioError(f"scenario '{arg}': no such file, and not a name in "
-                                f"scenarios/ (have: {', '.join(have) or 'none'})")
+                                f"scenarios/{hint}; have: {', '.join(have) or 'none'}")
     name = os.path.basename(path)
     name = name[:-4] if name.endswith('.scn') else name
     return name, path
@@ -695,9 +699,11 @@ def _logical_lines(text):
     return out
 
 
-def load(arg, overrides=()):
-    """Scenario from a name or path plus `key=value` overrides. ScenarioError lists every
-    problem found; warnings (not errors) end up in Scenario.warnings."""
+def load(arg, overrides=(), make_vars=()):
+    """Scenario from a name or path plus `key=value` overrides and `NAME=VALUE` variables of
+    the make command line (`make sim duration=2`: applied when NAME is a scenario key, refused
+    with the SET= hint otherwise). ScenarioError lists every problem found; warnings (not
+    errors) end up in Scenario.warnings."""
     name, path = resolve(arg)
     sc = Scenario(name, path)
     shown = os.path.relpath(path) if not os.path.relpath(path).startswith('..') else path
@@ -722,6 +728,19 @@ def load(arg, overrides=()):
             errors.append(f"{where}: expected 'key=value', got '{ov}'")
             continue
         k, val = (s.strip() for s in ov.split('=', 1))
+        _set(sc, k, val, where, seen_cl, None, errors)
+    for mv in make_vars:
+        k, _, val = mv.partition('=')
+        where = f"make variable {k}"
+        if k not in KEYS:
+            import difflib
+            close = difflib.get_close_matches(k.lower(), KEYS, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ''
+            errors.append(f"make command line: variable '{mv}' is neither a scenario key{hint} "
+                          f"nor one of the Makefile's (SCENARIO, SET, SAN, CC, CFLAGS, ...); "
+                          f"scenario keys given as make variables are applied, or write "
+                          f"SET=\"key=value ...\" (keys: docs/scenarios.md)")
+            continue
         _set(sc, k, val, where, seen_cl, None, errors)
     if not errors:
         errors += _cross_check(sc)
@@ -961,6 +980,79 @@ def _check_wall_path(sc):
     return errors
 
 
+# --- the values the firmware runs (Q15.16) -----------------------------------------------
+# Relative difference between a requested and an effective value above which tools/run warns.
+QUANT_WARN_FRACTION = 0.001
+Q16_ONE = 65536
+
+
+def q16_round(x):
+    """x as firmware/fixed/fixed.c q16_from_f64_bits stores it: nearest multiple of 2^-16,
+    ties away from zero (exact arithmetic)."""
+    from fractions import Fraction
+    f = abs(Fraction(x)) * Q16_ONE
+    q = int(f + Fraction(1, 2))
+    return (-q if x < 0 else q) / Q16_ONE
+
+
+def _firmware_fixed_keys(sc):
+    """(key, scale, unit) of the keys the firmware converts to Q15.16 (firmware/hal/hal_main.c
+    build_config): the value times scale is what is quantised (H0 goes in um/N)."""
+    keys = [('kp', 1.0), ('kv', 1.0), ('tau_max', 1.0), ('track_err_max', 1.0)]
+    if sc['wall_position'] is not None:
+        keys += [('h0', 1e6), ('contact_force', 1.0)]
+    else:
+        keys += [('waypoints', 1.0)]
+    return keys
+
+
+def _flat(v):
+    if isinstance(v, list):
+        return [y for x in v for y in (_flat(x) if isinstance(x, list) else [x])]
+    return [v]
+
+
+def effective_values(sc):
+    """{key: (effective value as the scenario would write it, largest relative difference)} for
+    every fixed-point key whose effective value differs from the requested one. The
+    waypoints' first T is not used (0); h_time_constant goes to whole microseconds."""
+    out = {}
+    for k, scale in _firmware_fixed_keys(sc):
+        req = sc[k]
+        if k == 'waypoints':
+            eff = [[q16_round(a), q16_round(b), q16_round(t)] for a, b, t in req]
+            eff[0][2] = 0.0
+        elif isinstance(req, list):
+            eff = [q16_round(x * scale) / scale for x in req]
+        else:
+            eff = q16_round(req * scale) / scale
+        rel = 0.0
+        for r, e in zip(_flat(req), _flat(eff)):
+            if r != e:
+                rel = max(rel, abs(e - r) / abs(r) if r else math.inf)
+        if _flat(req) != _flat(eff):
+            out[k] = (KEYS[k].format(eff), rel)
+    if sc['wall_position'] is not None:
+        t = sc['h_time_constant']
+        eff = int(t * 1e6 + 0.5) / 1e6
+        if eff != t:
+            out['h_time_constant'] = (_fmt_num(eff), abs(eff - t) / t)
+    return out
+
+
+def quantisation_warnings(sc):
+    """One line per fixed-point key whose effective value differs by more than
+    QUANT_WARN_FRACTION from the requested one."""
+    w = []
+    for k, (eff, rel) in effective_values(sc).items():
+        if rel > QUANT_WARN_FRACTION:
+            w.append(f"{sc.origin[k]}: key '{k}': value '{KEYS[k].format(sc[k])}' runs as "
+                     f"'{eff}' in the firmware (Q15.16, 2^-16 = 1.526e-05 steps"
+                     + (', H0 in um/N' if k == 'h0' else '')
+                     + f"): {rel * 100:.3g} % off, more than {QUANT_WARN_FRACTION * 100:g} %")
+    return w
+
+
 def doc_table():
     """Markdown table of every key (the one in docs/scenarios.md)."""
     rows = ['| key | default | allowed | meaning | goes to |', '|---|---|---|---|---|']
@@ -972,6 +1064,10 @@ def doc_table():
 
 
 if __name__ == '__main__':
+    if sys.argv[1:] in (['-h'], ['--help']):
+        print('usage: scenario.py --doc | --update-doc | --check SCENARIO [key=value ...] | '
+              '--bound-args SCENARIO [key=value ...]')
+        sys.exit(0)
     if sys.argv[1:] == ['--doc']:
         sys.stdout.write(doc_table())
     elif sys.argv[1:] == ['--update-doc']:
