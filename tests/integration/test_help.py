@@ -14,6 +14,7 @@ COMMANDS = {
     'build/bin/firmware': True,
     'build/bin/harmonic': True,
     'build/bin/hbound': True,
+    'build/bin/accdesign': True,
     'build/bin/sim': False,            # every flag has a default
     'tools/run': True,
     'tools/sweep': True,
@@ -28,6 +29,7 @@ COMMANDS = {
     'tools/arm_numbers.py': False,
     'tools/plot_field.py': True,
     'tools/plot_bound.py': True,
+    'tools/plot_region.py': True,
     'tools/hctools/scenario.py': True,
     'tools/hctools/buslog.py': True,
     'tools/hctools/responder.py': False,
