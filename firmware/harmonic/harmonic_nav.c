@@ -42,6 +42,15 @@ const char *hnav_err_name(hnav_err_t e)
     return "unknown";
 }
 
+/* Index i on an axis of n cells: wrapped on a periodic axis, -1 beyond a bounded one. */
+static int32_t axis_index(int32_t i, int32_t n, int wrap)
+{
+    if (wrap) {
+        return i < 0 ? i + n : (i >= n ? i - n : i);
+    }
+    return (i < 0 || i >= n) ? -1 : i;
+}
+
 int32_t hnav_cell_of(const hnav_t *n, const q16_t theta[2])
 {
     q16_t y, x;
@@ -50,9 +59,16 @@ int32_t hnav_cell_of(const hnav_t *n, const q16_t theta[2])
         return -1;
     }
     int32_t r = (y + Q16_HALF) >> Q16_FRAC_BITS, c = (x + Q16_HALF) >> Q16_FRAC_BITS;
-    r = r < 0 ? r + h->rows : (r >= h->rows ? r - h->rows : r);
-    c = c < 0 ? c + h->cols : (c >= h->cols ? c - h->cols : c);
-    if (r < 0 || r >= h->rows || c < 0 || c >= h->cols) {
+    /* theta exactly on a bounded axis' far edge rounds to the cell beyond it: the last one */
+    if (!(h->wrap & HARMONIC_WRAP_X) && c == h->cols) {
+        c = h->cols - 1;
+    }
+    if (!(h->wrap & HARMONIC_WRAP_Y) && r == h->rows) {
+        r = h->rows - 1;
+    }
+    r = axis_index(r, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
+    c = axis_index(c, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
+    if (r < 0 || c < 0) {
         return -1;
     }
     return r * h->cols + c;
@@ -256,9 +272,11 @@ int32_t hnav_learn(hnav_t *n, const q16_t theta[2], const q16_t f[2], fix_sat_t 
     const int64_t big = a0 > a1 ? a0 : a1;
     const int32_t dc = (a0 * 1000 >= big * 414) ? (f[0] > 0 ? -1 : 1) : 0;
     const int32_t dr = (a1 * 1000 >= big * 414) ? (f[1] > 0 ? -1 : 1) : 0;
-    int32_t r = own / h->cols + dr, c = own % h->cols + dc;
-    r = r < 0 ? r + h->rows : (r >= h->rows ? r - h->rows : r);
-    c = c < 0 ? c + h->cols : (c >= h->cols ? c - h->cols : c);
+    const int32_t r = axis_index(own / h->cols + dr, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
+    const int32_t c = axis_index(own % h->cols + dc, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
+    if (r < 0 || c < 0) {
+        return -1;                       /* beyond a bounded edge: already an obstacle there */
+    }
     const int32_t i = r * h->cols + c;
     if (i == own || harmonic_get_cell(h, r, c) != HARMONIC_FREE) {
         return -1;

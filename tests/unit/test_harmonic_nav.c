@@ -213,6 +213,31 @@ static void test_learning_rule(void **state)
     assert_int_equal(g_h.cell[gi] & 3, HARMONIC_GOAL);
 }
 
+/* theta1 is a bounded axis: its edges do not wrap (the arm does not turn through +-pi). */
+static void test_bounded_theta1_edges(void **state)
+{
+    (void)state;
+    hnav_config_t c = small_config();
+    const q16_t start[2] = { 0, q(1.2) };
+    assert_int_equal(hnav_build(&g_n, &g_h, &c, start, NULL), HNAV_OK);
+    const q16_t hi[2] = { Q16_PI, q(1.2) }, lo[2] = { -Q16_PI, q(1.2) };
+    assert_int_equal(hnav_cell_of(&g_n, hi) % 32, 31);
+    assert_int_equal(hnav_cell_of(&g_n, lo) % 32, 0);
+    const q16_t beyond[2] = { Q16_PI + q(0.05), q(1.2) };
+    assert_int_equal(hnav_cell_of(&g_n, beyond), -1);
+    assert_true(hnav_blocked(&g_n, beyond));
+    /* at the +pi edge, an obstacle on the +theta1 side is beyond the grid: nothing learned,
+     * and in particular nothing at the -pi edge */
+    const q16_t push[2] = { q(-5.0), 0 };
+    const int32_t before = g_n.n_learned;
+    assert_int_equal(hnav_learn(&g_n, hi, push, NULL), -1);
+    assert_int_equal(g_n.n_learned, before);
+    assert_int_equal(harmonic_get_cell(&g_h, hnav_cell_of(&g_n, hi) / 32, 0), HARMONIC_FREE);
+    /* theta3 is periodic: across -pi/pi it wraps */
+    const q16_t top[2] = { 0, Q16_PI - q(0.01) }, bottom[2] = { 0, -Q16_PI + q(0.01) };
+    assert_true(hnav_cell_of(&g_n, top) >= 0 && hnav_cell_of(&g_n, bottom) >= 0);
+}
+
 static void test_tick_budget_is_never_exceeded(void **state)
 {
     (void)state;
@@ -255,6 +280,7 @@ int main(void)
         cmocka_unit_test(test_enclosed_start_has_no_path),
         cmocka_unit_test(test_refused_configurations),
         cmocka_unit_test(test_learning_rule),
+        cmocka_unit_test(test_bounded_theta1_edges),
         cmocka_unit_test(test_tick_budget_is_never_exceeded),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
