@@ -69,3 +69,61 @@ def assert_published_equals_logged(tc, r):
                   f'published channels {sorted(pub)}')
     for ch, n in pub.items():
         tc.assertEqual(logged.get(ch, 0), n, f'{ch}: published {n}, logged {logged.get(ch, 0)}')
+
+
+_SPY_DECODE_JAVA = '''
+import java.io.*;
+import java.nio.file.*;
+public class SpyDecode {
+    public static void main(String[] a) throws Exception {
+        lcm.spy.LCMTypeDatabase db = new lcm.spy.LCMTypeDatabase();
+        for (String f : a) {
+            byte[] b = Files.readAllBytes(Paths.get(f));
+            long fp = new DataInputStream(new ByteArrayInputStream(b)).readLong();
+            Class<?> c = db.getClassByFingerprint(fp);
+            Object o = c.getConstructor(DataInput.class).newInstance(
+                new DataInputStream(new ByteArrayInputStream(b)));
+            System.out.println(c.getName() + " " + o.getClass().getField("seq").get(o));
+        }
+    }
+}
+'''
+
+
+def first_payloads(log_path, channels):
+    """{channel: payload bytes of its first message} for the channels found in the log."""
+    import lcm
+    raw = {}
+    ev_log = lcm.EventLog(log_path, 'r')
+    for ev in ev_log:
+        if ev.channel in channels and ev.channel not in raw:
+            raw[ev.channel] = bytes(ev.data)
+    ev_log.close()
+    return raw
+
+
+def spy_decode(payloads):
+    """Decodes each payload with the class lcm-spy picks for it by fingerprint
+    (lcm.spy.LCMTypeDatabase over build/hc_types.jar); returns (returncode, ['class seq', ...],
+    stderr); lines other than the decoded ones (the class scan's ClassDiscoverer noise) are
+    dropped."""
+    import tempfile
+    cp = os.pathsep.join([os.path.join(ROOT, 'build', 'hc_types.jar'),
+                          os.path.join(ROOT, '.venv', 'lcm', 'share', 'java', 'lcm.jar')])
+    with tempfile.TemporaryDirectory() as tmp:
+        with open(os.path.join(tmp, 'SpyDecode.java'), 'w') as fh:
+            fh.write(_SPY_DECODE_JAVA)
+        files = []
+        for i, b in enumerate(payloads):
+            p = os.path.join(tmp, f'msg_{i}')
+            with open(p, 'wb') as fh:
+                fh.write(b)
+            files.append(p)
+        c = subprocess.run(['javac', '-nowarn', '-cp', cp, '-d', tmp,
+                            os.path.join(tmp, 'SpyDecode.java')],
+                           capture_output=True, text=True, timeout=120)
+        if c.returncode != 0:
+            return c.returncode, [], c.stderr
+        p = subprocess.run(['java', '-cp', os.pathsep.join([cp, tmp]), 'SpyDecode', *files],
+                           capture_output=True, text=True, timeout=120)
+        return p.returncode, [x for x in p.stdout.split('\n') if x.startswith('hc.')], p.stderr

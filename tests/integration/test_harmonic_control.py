@@ -8,6 +8,7 @@ the logged states and HARMONIC_FIELD), not from the scenario: the modes are ente
 physics.
 """
 import concurrent.futures
+import os
 import unittest
 
 import numpy as np
@@ -71,6 +72,17 @@ class Reach(FieldRun):
         self.assertLessEqual(s['relax_work_max'], s['relax_budget'])
         self.assertGreater(s['relax_work_max'], 0)           # the tick relaxed (1e-5 -> 1e-7)
         self.assertLessEqual(f.residual, 1e-7 * 1.01)
+
+
+    def test_lcm_spy_decodes_the_field_channels(self):
+        r, _ = self.ok('reach')
+        raw = itutil.first_payloads(os.path.join(r.outdir, 'run.lcmlog'),
+                                    ('HARMONIC_FIELD', 'CONTROLLER_STATUS'))
+        self.assertEqual(set(raw), {'HARMONIC_FIELD', 'CONTROLLER_STATUS'})
+        rc, lines, err = itutil.spy_decode([raw['HARMONIC_FIELD'], raw['CONTROLLER_STATUS']])
+        self.assertEqual(rc, 0, err)
+        self.assertEqual([x.split()[0] for x in lines],
+                         ['hc.harmonic_field_t', 'hc.controller_status_t'])
 
 
 class Unmodelled(FieldRun):

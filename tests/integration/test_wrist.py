@@ -15,8 +15,6 @@ nothing reaches the plant (no WRIST_CONFIG on the bus, the sim's network stays t
 default, config_seq 0); the rigid default passes no wrist flag to either process; lcm-spy's type
 database (build/hc_types.jar) decodes both new channels from the run's log."""
 import os
-import subprocess
-import tempfile
 import unittest
 
 import itutil
@@ -62,54 +60,14 @@ class WristIdentifyLockstep(unittest.TestCase):
     def test_lcm_spy_type_database_decodes_the_wrist_channels(self):
         """The class lcm-spy picks by fingerprint (lcm.spy.LCMTypeDatabase over the project jar)
         decodes a logged WRIST_CONFIG and WRIST_STATE."""
-        log = self.r.log()
-        raw = {}
-        import lcm
-        ev_log = lcm.EventLog(os.path.join(self.r.outdir, 'run.lcmlog'), 'r')
-        for ev in ev_log:
-            if ev.channel in ('WRIST_CONFIG', 'WRIST_STATE'):
-                raw[ev.channel] = bytes(ev.data)
-        ev_log.close()
+        raw = itutil.first_payloads(os.path.join(self.r.outdir, 'run.lcmlog'),
+                                    ('WRIST_CONFIG', 'WRIST_STATE'))
         self.assertEqual(set(raw), {'WRIST_CONFIG', 'WRIST_STATE'})
-        self.assertIsNotNone(log.wrist_config)
-        java = '''
-import java.io.*;
-import java.nio.file.*;
-public class SpyDecode {
-    public static void main(String[] a) throws Exception {
-        lcm.spy.LCMTypeDatabase db = new lcm.spy.LCMTypeDatabase();
-        for (String f : a) {
-            byte[] b = Files.readAllBytes(Paths.get(f));
-            long fp = new DataInputStream(new ByteArrayInputStream(b)).readLong();
-            Class<?> c = db.getClassByFingerprint(fp);
-            Object o = c.getConstructor(DataInput.class).newInstance(
-                new DataInputStream(new ByteArrayInputStream(b)));
-            System.out.println(c.getName() + " " + o.getClass().getField(f.endsWith("config") ? "seq" : "config_seq").get(o));
-        }
-    }
-}
-'''
-        root = itutil.ROOT
-        cp = os.pathsep.join([os.path.join(root, 'build', 'hc_types.jar'),
-                              os.path.join(root, '.venv', 'lcm', 'share', 'java', 'lcm.jar')])
-        with tempfile.TemporaryDirectory() as tmp:
-            with open(os.path.join(tmp, 'SpyDecode.java'), 'w') as fh:
-                fh.write(java)
-            files = []
-            for ch, name in (('WRIST_CONFIG', 'config'), ('WRIST_STATE', 'state')):
-                p = os.path.join(tmp, 'msg_' + name)
-                with open(p, 'wb') as fh:
-                    fh.write(raw[ch])
-                files.append(p)
-            c = subprocess.run(['javac', '-nowarn', '-cp', cp, '-d', tmp, os.path.join(tmp, 'SpyDecode.java')],
-                               capture_output=True, text=True, timeout=120)
-            self.assertEqual(c.returncode, 0, c.stderr)
-            p = subprocess.run(['java', '-cp', os.pathsep.join([cp, tmp]), 'SpyDecode', *files],
-                               capture_output=True, text=True, timeout=120)
-            self.assertEqual(p.returncode, 0, p.stderr)
-            lines = p.stdout.split('\n')
-            self.assertIn('hc.wrist_config_t 1', lines)
-            self.assertIn('hc.wrist_state_t 1', lines)
+        self.assertIsNotNone(self.r.log().wrist_config)
+        rc, lines, err = itutil.spy_decode([raw['WRIST_CONFIG'], raw['WRIST_STATE']])
+        self.assertEqual(rc, 0, err)
+        self.assertEqual([x.split()[0] for x in lines], ['hc.wrist_config_t', 'hc.wrist_state_t'])
+        self.assertEqual(lines[0], 'hc.wrist_config_t 1')
 
 
 class WristRefused(unittest.TestCase):
