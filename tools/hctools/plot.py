@@ -308,8 +308,11 @@ def _pair(text):
 
 
 def _waypoints(vals):
-    """[(time reached, (q1, q3))] of a joint-waypoint run (none with a wall)."""
+    """[(time reached, (q1, q3))] of a joint-waypoint run (none with a wall or in field mode,
+    where the waypoints key is not used)."""
     if vals.get('wall_position', 'off') != 'off' or not vals.get('waypoints'):
+        return []
+    if vals.get('goal') or vals.get('goal_ws'):
         return []
     out, t = [], 0.0
     try:

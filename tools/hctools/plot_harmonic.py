@@ -113,7 +113,8 @@ def _draw_cspace(ax, f, th, mode, upto=None, streams=True):
     sec.tick_params(labelsize=6)
 
 
-def _draw_workspace(ax, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode, upto=None):
+def _draw_workspace(ax, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode, upto=None,
+                    snap_end=None):
     for b in known:
         ax.add_patch(Rectangle((b[0], b[1]), b[2] - b[0], b[3] - b[1], color='#b0b0b0',
                                label='obstacle in the map' if b is known[0] else None))
@@ -136,7 +137,9 @@ def _draw_workspace(ax, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode
         ax.plot(tr[:, 0], tr[:, 1], color='#1f77b4', lw=1.4, label='end point: streamline')
         ax.plot(co[:, 0], co[:, 1], color='#ff7f0e', lw=2.0, label='end point: equipotential')
     if upto is None:
-        idx = np.linspace(0, max(0, len(th) - 1), 7).astype(int) if len(th) else []
+        # the arm at 7 instants of the motion (up to the goal when it was reached)
+        last = len(th) - 1 if snap_end is None else min(len(th) - 1, snap_end)
+        idx = np.linspace(0, max(0, last), 7).astype(int) if len(th) else []
     else:
         idx = [max(0, k - 1)] if len(th) else []
     cmap = plt.get_cmap('viridis')
@@ -184,7 +187,9 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
     known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode = _inputs(rl, summary)
     files = []
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 6.2))
-    _draw_workspace(a1, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode)
+    at_goal = np.flatnonzero(mode == 3)
+    _draw_workspace(a1, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode,
+                    snap_end=int(at_goal[0]) if len(at_goal) else None)
     a1.set_title('workspace')
     a1.legend(loc='lower left', fontsize=7)
     _draw_cspace(a2, f, th, mode)
