@@ -271,12 +271,13 @@ static void note_tick_time(fw_t *fw, int64_t dt_ns)
     }
 }
 
-/* The same percentile over the ticks that relaxed the field. */
-static int relax_percentile(const fw_t *fw, int frac_permille)
+/* Smallest duration (us) that at least frac_permille/1000 of the n ticks counted in hist
+ * do not exceed. */
+static int hist_percentile(const uint32_t *hist, int64_t n, int frac_permille)
 {
-    int64_t need = (fw->relax_ticks * frac_permille + 999) / 1000, acc = 0;
+    int64_t need = (n * frac_permille + 999) / 1000, acc = 0;
     for (int k = 0; k < HIST_BINS; k++) {
-        acc += fw->hist_relax[k];
+        acc += hist[k];
         if (acc >= need && acc > 0) {
             return k;
         }
@@ -284,17 +285,15 @@ static int relax_percentile(const fw_t *fw, int frac_permille)
     return 0;
 }
 
-/* Smallest duration (us) that at least frac_permille/1000 of the timed ticks do not exceed. */
 static int tick_percentile(const fw_t *fw, int frac_permille)
 {
-    int64_t need = (fw->timed_ticks * frac_permille + 999) / 1000, acc = 0;
-    for (int k = 0; k < HIST_BINS; k++) {
-        acc += fw->hist[k];
-        if (acc >= need && acc > 0) {
-            return k;
-        }
-    }
-    return 0;
+    return hist_percentile(fw->hist, fw->timed_ticks, frac_permille);
+}
+
+/* The same over the ticks that relaxed the field. */
+static int relax_percentile(const fw_t *fw, int frac_permille)
+{
+    return hist_percentile(fw->hist_relax, fw->relax_ticks, frac_permille);
 }
 
 /* ---- status ------------------------------------------------------------------ */
