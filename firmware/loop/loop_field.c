@@ -34,7 +34,8 @@
  *  8. Leash: |theta_d - theta| is kept within leash per joint (the reference
  *     never runs away from an arm held by an obstacle; theta_dot_d and
  *     theta_ddot_d of a leashed joint are 0). The push on an obstacle is thus
- *     at most about Kp * leash per joint.
+ *     at most about Kp * leash per joint. theta_d is also kept inside
+ *     [theta_min, theta_max] (held the same way: velocity and acceleration 0).
  *  9. Tracking check and eq. (29) as in the other modes.
  * 10. Learning: contact that lasts learn_us while the arm stays in one cell
  *     marks the neighbouring cell on the -F side as an obstacle (hnav_learn),
@@ -208,6 +209,16 @@ static void integrate(loop_t *l, int i, q16_t v)
         leashed = 1;
     } else if (l->theta_ref_q32[i] < th - lim) {
         l->theta_ref_q32[i] = th - lim;
+        leashed = 1;
+    }
+    /* and inside the accepted state range (an arm measured at its edge would otherwise
+     * drag the reference up to leash beyond it) */
+    const int64_t lo = (int64_t)c->theta_min[i] * 65536, hi = (int64_t)c->theta_max[i] * 65536;
+    if (l->theta_ref_q32[i] > hi) {
+        l->theta_ref_q32[i] = hi;
+        leashed = 1;
+    } else if (l->theta_ref_q32[i] < lo) {
+        l->theta_ref_q32[i] = lo;
         leashed = 1;
     }
     l->ref.theta[i] = (q16_t)fix_rshift_round_s64(l->theta_ref_q32[i], 16);
