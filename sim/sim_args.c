@@ -24,14 +24,16 @@ static const char k_usage[] =
     "           [--obstacles BOXES] [--hidden-obstacles BOXES] [--link-radius r1,r2]\n"
     "           [--obstacle-stiffness K] [--obstacle-damping C] [--obstacle-friction MU]\n"
     "           [--obstacle-max-penetration D] [--tau-ext-noise NM]\n"
-    "           [--fault-silence-at S] [--fault-nan-at S] [--seed N] [--max-energy J]\n"
+    "           [--fault-silence-at S] [--fault-nan-at S] [--fault-drop-state-at S]\n"
+    "           [--drive-timeout-periods N] [--drive-brake b1,b3] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
     "           [--wrist rigid|passive] [--wrist-center tx,ty,tz] [--wrist-identify 0|1]\n"
     "           [--wrist-spring K]\n"
     "  defaults: udpm://239.255.76.67:7667?ttl=0, realtime, 10 s, 10000 Hz, 1000 Hz,\n"
     "            theta0 0,1.2 rad, tau-max 150,50 N m, torque noise 0, command delay 1\n"
     "            control period (the torque computed from state n acts from period n+N;\n"
-    "            realtime needs N >= 1), seed 1, max-energy 1000 J, resend 500 ms, give-up 10 s\n"
+    "            realtime needs N >= 1), seed 1, max-energy 1000 J, resend 500 ms, give-up 10 s,\n"
+    "            drive watchdog 5 periods (0 = off), drive brake 50,10 N m s/rad\n"
     "  plant presets (--plant, default identified; each plant flag given explicitly wins):\n"
     "                          identified                      exact\n"
     "    --plant-scale         1.04,0.96,0.98,1.05,1.06,0.95   1,1,1,1,1,1  (each [0.5, 2])\n"
@@ -77,6 +79,10 @@ void sim_args_default(sim_args_t *a)
     a->torque_noise = 0.0;
     a->fault_silence_at = -1.0;
     a->fault_nan_at = -1.0;
+    a->fault_drop_state_at = -1.0;
+    a->drive_timeout_periods = SIM_DRIVE_TIMEOUT_PERIODS;
+    a->drive_brake[0] = SIM_DRIVE_B1;
+    a->drive_brake[1] = SIM_DRIVE_B3;
     a->seed = 1;
     a->max_energy = 1000.0;
     a->tau_max[0] = 150.0;
@@ -338,6 +344,16 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--fault-nan-at") == 0) {
         if (parse_range(val, 0.0, 1e7, &a->fault_nan_at) != 0)
             BAD("a sim time in seconds in [0, 1e7]");
+    } else if (strcmp(flag, "--fault-drop-state-at") == 0) {
+        if (parse_range(val, 0.0, 1e7, &a->fault_drop_state_at) != 0)
+            BAD("a sim time in seconds in [0, 1e7]");
+    } else if (strcmp(flag, "--drive-timeout-periods") == 0) {
+        if (parse_int(val, 0, SIM_DRIVE_TIMEOUT_MAX, &iv) != 0)
+            BAD("an integer number of control periods in [0, 1000] (0: no drive watchdog)");
+        a->drive_timeout_periods = (int32_t)iv;
+    } else if (strcmp(flag, "--drive-brake") == 0) {
+        if (parse_pair(val, 1e-3, 400.0, 0, a->drive_brake) != 0)
+            BAD("two brake coefficients b1,b3 in N m s/rad, each in [0.001, 400]");
     } else if (strcmp(flag, "--seed") == 0) {
         if (parse_int(val, 0, 0x7fffffffffffffffLL, &iv) != 0)
             BAD("an integer in [0, 2^63-1]");
@@ -377,7 +393,8 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
                  "--wall-stiffness --wall-damping --wall-friction --wall-max-penetration "
                  "--obstacles --hidden-obstacles --link-radius --obstacle-stiffness "
                  "--obstacle-damping --obstacle-friction --obstacle-max-penetration "
-                 "--tau-ext-noise --fault-silence-at --fault-nan-at --seed --max-energy --resend-ms --give-up-s "
+                 "--tau-ext-noise --fault-silence-at --fault-nan-at --fault-drop-state-at "
+                 "--drive-timeout-periods --drive-brake --seed --max-energy --resend-ms --give-up-s "
                  "--wrist --wrist-center --wrist-identify --wrist-spring --help",
                  flag);
         return -1;

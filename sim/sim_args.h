@@ -22,6 +22,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "sim_drive.h"
 #include "sim_obstacles.h"
 #include "sim_plant.h"
 #include "sim_wall.h"
@@ -40,6 +41,11 @@ typedef struct {
     double torque_noise;      /* N m: std dev of Gaussian joint torque disturbance, per period */
     double fault_silence_at;  /* s: stop publishing ARM_STATE from this sim time on; < 0 off */
     double fault_nan_at;      /* s: publish NaN in theta[0] from this sim time on; < 0 off */
+    double fault_drop_state_at; /* s: from this sim time on ARM_STATE is dropped on its way to
+                                 * the firmware while the physics keeps stepping (lockstep: the
+                                 * sim stops waiting for answers); < 0 off */
+    int32_t drive_timeout_periods; /* --drive-timeout-periods: drive watchdog (sim_drive.h), 0 off */
+    double drive_brake[2];    /* N m s/rad: --drive-brake, dynamic-brake coefficients */
     uint64_t seed;            /* noise generator seed */
     double max_energy;        /* J: kinetic energy above this is a blow-up */
     double tau_max[2];        /* N m: motor torque limits (amplifier current limits) */

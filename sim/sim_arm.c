@@ -267,6 +267,8 @@ void sim_arm_reset(sim_arm_t *a)
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         a->tau_cmd[i] = 0.0;
         a->tau_noise[i] = 0.0;
+        a->brake[i] = 0.0;
+        a->brake_tau[i] = 0.0;
         sim_lag_set(&a->current[i], 0.0);
     }
     a->f_ext[0] = a->f_ext[1] = a->f_ext[2] = 0.0;
@@ -313,6 +315,12 @@ int sim_arm_set_torque(sim_arm_t *a, const double tau[SIM_ARM_DOF])
     return n;
 }
 
+void sim_arm_set_brake(sim_arm_t *a, const double b[SIM_ARM_DOF])
+{
+    for (int i = 0; i < SIM_ARM_DOF; i++)
+        a->brake[i] = (b != NULL && isfinite(b[i]) && b[i] > 0.0) ? b[i] : 0.0;
+}
+
 void sim_arm_set_disturbance(sim_arm_t *a, const double tau[SIM_ARM_DOF])
 {
     for (int i = 0; i < SIM_ARM_DOF; i++)
@@ -331,7 +339,14 @@ void sim_arm_step(sim_arm_t *a)
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         const double rate = dJointGetHingeAngleRate(j[i]);
         double motor;
-        sim_lag_step(&a->current[i], a->tau_cmd[i], &motor); /* mean over this step */
+        if (a->brake[i] > 0.0) {                /* shorted windings: -B w, amplifier off */
+            motor = -a->brake[i] * rate;
+            sim_lag_set(&a->current[i], 0.0);
+            a->brake_tau[i] = motor;
+        } else {
+            sim_lag_step(&a->current[i], a->tau_cmd[i], &motor); /* mean over this step */
+            a->brake_tau[i] = 0.0;
+        }
         dJointAddHingeTorque(j[i], motor + a->tau_noise[i] - a->cfg.damping[i] * rate);
     }
     /* the points where forces act, at the start of the step (J_p^T F below) */
@@ -388,8 +403,8 @@ void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r)
     r->wrench[3] = -fb->t1[0];
     r->wrench[4] = -fb->t1[1];
     r->wrench[5] = -fb->t1[2];
-    r->tau_applied[0] = a->current[0].y;
-    r->tau_applied[1] = a->current[1].y;
+    r->tau_applied[0] = a->brake[0] > 0.0 ? a->brake_tau[0] : a->current[0].y;
+    r->tau_applied[1] = a->brake[1] > 0.0 ? a->brake_tau[1] : a->current[1].y;
     const dReal *pe = dBodyGetPosition(a->tool);
     r->endpoint[0] = pe[0];
     r->endpoint[1] = pe[1];

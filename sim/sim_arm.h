@@ -139,6 +139,9 @@ typedef struct {
     double tau_noise[SIM_ARM_DOF];   /* N m: additive torque disturbance (noise), not limited */
     double f_ext[3];                 /* N: external force on the tool at the end point, world */
     double theta[SIM_ARM_DOF];       /* rad: unwrapped joint angles, updated every step */
+    double brake[SIM_ARM_DOF];       /* N m s/rad: dynamic-brake coefficient, 0 = not braking
+                                      * (sim_arm_set_brake) */
+    double brake_tau[SIM_ARM_DOF];   /* N m: brake torque of the last step (0 when not braking) */
     uint64_t steps;                  /* physics steps since init (reset keeps counting) */
     uint64_t clamps;                 /* torque components clamped to tau_max */
     /* --- wrist hook: called right before every dWorldStep when set (NULL after init), so a
@@ -177,6 +180,12 @@ int sim_arm_torque_valid(const double tau[SIM_ARM_DOF]);
  * returned. */
 int sim_arm_set_torque(sim_arm_t *a, const double tau[SIM_ARM_DOF]);
 /* Additive joint torque disturbance (e.g. noise), applied on top of the limited motor torque. */
+/* Dynamic braking (sim_drive.h): while b[i] > 0 joint i gets -b[i] theta_dot_i, evaluated at
+ * the start of every physics step (explicit, like the joint damping, and stable under the same
+ * bound: callers keep b[i] <= sim_arm_max_damping), instead of the motor torque; the current
+ * loop is held at 0 (the amplifier is disconnected), so after the brake it starts from 0.
+ * tau_applied reports the brake torque while braking. b = NULL, 0 or non-finite: no brake. */
+void sim_arm_set_brake(sim_arm_t *a, const double b[SIM_ARM_DOF]);
 void sim_arm_set_disturbance(sim_arm_t *a, const double tau[SIM_ARM_DOF]);
 
 /* External force (N, world frame) applied to the tool at the end point on every following step,

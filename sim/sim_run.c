@@ -19,6 +19,7 @@
 #include "hc_sim_status_t.h"
 #include "sim_arm.h"
 #include "sim_cmdq.h"
+#include "sim_drive.h"
 #include "sim_plant.h"
 #include "sim_rng.h"
 #include "sim_wrist_run.h"   /* --- wrist (passive only) --- */
@@ -46,7 +47,17 @@ typedef struct {
     /* lockstep inbox */
     int64_t expect_seq;         /* state seq whose answer is awaited, -1 none */
     int answered;               /* the answer for expect_seq arrived */
+    int answer_valid;           /* ... and passed validation */
+    int answer_brake;           /* ... and asked for the drive brake */
     double answer_tau[2];       /* N m: its torque (zero if it was rejected) */
+    /* the servo drive (sim_drive.h) */
+    sim_drive_t drive;
+    int rx_fresh, rx_brake;     /* realtime: a valid command arrived since the period began, and
+                                 * the newest one's brake request */
+    double last_tau[2];         /* N m: torque applied in the last period (held by the drive
+                                 * while ARM_STATE is dropped and nothing is due) */
+    int dropping;               /* --fault-drop-state-at reached */
+    double drop_done_wall;      /* s, monotonic: dropping run reached its duration, -1 not yet */
     /* realtime held command (the newest one due, taken from cmdq at a period start) */
     int held;
     double held_tau[2];         /* N m */
@@ -131,6 +142,8 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
             return;
         }
         r->answered = 1;
+        r->answer_valid = valid;
+        r->answer_brake = valid && msg->brake != 0;
         if (!valid) {
             r->commands_rejected++;
             r->answer_tau[0] = r->answer_tau[1] = 0.0;
@@ -152,6 +165,8 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
         return;
     }
     r->commands_received++;
+    r->rx_fresh = 1;
+    r->rx_brake = msg->brake != 0;
     sim_cmdq_push(&r->cmdq, msg->state_seq, msg->tau, now_s());
 }
 
@@ -226,7 +241,19 @@ static void publish_status(run_t *r, int is_final)
     s.status = r->status;
     s.detail = r->detail;
     if (!is_final && r->status == HC_SIM_STATUS_T_STATUS_RUNNING)
-        s.detail = r->paused ? "paused" : (r->silenced ? "fault: ARM_STATE silenced" : "");
+        s.detail = r->paused ? "paused"
+                   : r->silenced ? "fault: ARM_STATE silenced"
+                   : r->dropping ? "fault: ARM_STATE dropped, physics running" : "";
+    const sim_drive_t *d = &r->drive;
+    s.drive_braking = (int8_t)d->braking;
+    s.drive_brake_episodes = d->episodes;
+    s.drive_brake_cause = (int8_t)d->cause;
+    s.drive_brake_t = d->brake_t;
+    s.drive_rest_t = d->rest_t;
+    for (int i = 0; i < 2; i++) {
+        s.drive_rate_at_brake[i] = d->rate0[i];
+        s.drive_stop_angle[i] = d->stop_angle[i];
+    }
     s.num_published = r->has_wrist ? 3 : 2;
     s.published_channel = names;
     s.published_count = counts;
@@ -293,10 +320,23 @@ static void blowup(run_t *r, const char *msg)
     fprintf(stderr, "sim: BLOWUP: %s; simulation stopped\n", msg);
 }
 
-/* One control period with motor torque command tau. Returns -1 on blow-up (status set). */
+/* The drive's decision for the coming period (sim_drive.h): brake or let tau through. */
+static void drive_begin(run_t *r, int fresh, int brake_req)
+{
+    double rate[2];
+    sim_arm_joint_rates(&r->arm, rate);
+    const int braking = sim_drive_period(&r->drive, fresh, brake_req, sim_time(r), r->arm.theta,
+                                         rate);
+    sim_arm_set_brake(&r->arm, braking ? r->drive.cfg.b : NULL);
+}
+
+/* One control period with motor torque command tau (ignored while the drive brakes). Returns
+ * -1 on blow-up (status set). */
 static int period(run_t *r, const double tau[2])
 {
     sim_arm_set_torque(&r->arm, tau);
+    r->last_tau[0] = tau[0];
+    r->last_tau[1] = tau[1];
     if (r->a->torque_noise > 0.0) {
         const double d[2] = {r->a->torque_noise * sim_rng_gauss(&r->rng),
                              r->a->torque_noise * sim_rng_gauss(&r->rng)};
@@ -337,6 +377,9 @@ static int period(run_t *r, const double tau[2])
     }
     r->seq++;
     r->ke = sim_arm_kinetic_energy(&r->arm);
+    double rate_end[2];
+    sim_arm_joint_rates(&r->arm, rate_end);
+    sim_drive_observe(&r->drive, sim_time(r), r->arm.theta, rate_end);
     /* --- wrist --- */
     if (r->has_wrist && sim_wrist_run_period(&r->wrist, sim_time(r), sim_utime(r), r->seq) != 0) {
         snprintf(msg, sizeof(msg), "NaN/Inf in the wrist platform state at t=%.4f s", sim_time(r));
@@ -365,6 +408,8 @@ static void do_reset(run_t *r)
     sim_cmdq_reset(&r->cmdq); /* commands in flight are dropped with the held torque */
     r->held = 0;
     r->held_tau[0] = r->held_tau[1] = 0.0;
+    r->last_tau[0] = r->last_tau[1] = 0.0;
+    (void)sim_drive_init(&r->drive, &r->drive.cfg);   /* validated at start */
     r->ke = sim_arm_kinetic_energy(&r->arm);
     if (r->has_wrist)
         sim_wrist_run_reset(&r->wrist);   /* --- wrist --- */
@@ -382,6 +427,13 @@ static int finished(run_t *r)
         return 1;
     }
     if (r->seq >= r->periods_total) {
+        /* a dropping run gives the firmware the silence tail of wall time to notice */
+        if (r->dropping) {
+            if (r->drop_done_wall < 0.0)
+                r->drop_done_wall = now_s();
+            if (now_s() - r->drop_done_wall < SIM_RUN_SILENCE_TAIL)
+                return 0;
+        }
         set_end(r, HC_SIM_STATUS_T_STATUS_DONE, "duration reached");
         return 1;
     }
@@ -393,6 +445,12 @@ static int finished(run_t *r)
         return 1;
     }
     return 0;
+}
+
+static void drop_if_due(run_t *r)
+{
+    if (!r->dropping && r->a->fault_drop_state_at >= 0.0 && sim_time(r) >= r->a->fault_drop_state_at)
+        r->dropping = 1;
 }
 
 static void silence_if_due(run_t *r)
@@ -437,10 +495,34 @@ static int run_lockstep(run_t *r)
         }
         if (r->paused)
             r->step_requests--;
+        drop_if_due(r);
+        if (r->dropping) {
+            /* ARM_STATE dropped on its way to the firmware: nothing is awaited, the physics
+             * keeps stepping with what is due (the answers already in flight) or the held
+             * torque, and the drive's watchdog decides; commands that arrive answer no awaited
+             * state and are rejected, so the run stays deterministic */
+            if (r->seq >= r->periods_total) {
+                idle(r, ms_until(r->next_status));
+                continue;
+            }
+            lcm_handle_timeout(r->lcm, 0);
+            sim_cmdq_entry_t due;
+            double tau[2] = {r->last_tau[0], r->last_tau[1]};
+            if (sim_cmdq_take(&r->cmdq, r->seq - r->a->command_delay, &due)) {
+                tau[0] = due.tau[0];
+                tau[1] = due.tau[1];
+            }
+            drive_begin(r, 0, 0);
+            if (period(r, tau) != 0)
+                return SIM_EXIT_BLOWUP;
+            continue;
+        }
 
         prepare_state(r);
         r->expect_seq = r->seq;
         r->answered = 0;
+        r->answer_valid = 0;
+        r->answer_brake = 0;
         publish_state(r);
         const double t_first = now_s();
         double t_sent = t_first;
@@ -479,6 +561,7 @@ static int run_lockstep(run_t *r)
             tau[0] = due.tau[0];
             tau[1] = due.tau[1];
         }
+        drive_begin(r, r->answer_valid, r->answer_brake);
         if (period(r, tau) != 0)
             return SIM_EXIT_BLOWUP;
     }
@@ -538,7 +621,8 @@ static int run_realtime(run_t *r)
             rebase = 0;
         }
         silence_if_due(r);
-        if (!r->silenced) {
+        drop_if_due(r);
+        if (!r->silenced && !r->dropping) {
             prepare_state(r);
             publish_state(r);
         }
@@ -557,6 +641,8 @@ static int run_realtime(run_t *r)
             tau[0] = r->held_tau[0];
             tau[1] = r->held_tau[1];
         }
+        drive_begin(r, r->rx_fresh, r->rx_brake);
+        r->rx_fresh = 0;
         if (period(r, tau) != 0)
             return SIM_EXIT_BLOWUP;
         if (stepping) {
@@ -650,14 +736,17 @@ static void describe_plant(const sim_args_t *a, const sim_arm_params_t *pp, char
              "lc1 %.6g m, lc2 %.6g m, i1 %.6g kg m^2, i2 %.6g kg m^2, l1 %g m, l2 %g m), tool "
              "mass +%g kg, joint damping %g,%g N m s/rad, coulomb friction %g,%g N m, encoder "
              "%d bit%s, velocity lag %g ms, current lag %g ms, wrench bias %g,%g N, wrench noise "
-             "%g N, torque noise %g N m; command delay %d period%s; %s; %s",
+             "%g N, torque noise %g N m; command delay %d period%s; drive watchdog %d period%s%s, "
+             "dynamic brake %g,%g N m s/rad; %s; %s",
              sim_plant_preset_name(a->plant_preset), p->scale[0], p->scale[1], p->scale[2],
              p->scale[3], p->scale[4], p->scale[5], pp->m1, pp->m2, pp->lc1, pp->lc2, pp->i1,
              pp->i2, pp->l1, pp->l2, p->tool_mass, p->joint_damping[0], p->joint_damping[1],
              p->coulomb[0], p->coulomb[1], (int)p->encoder_bits,
              p->encoder_bits ? "s" : "s (exact angles)", p->velocity_lag_ms, p->current_lag_ms,
              p->wrench_bias[0], p->wrench_bias[1], p->wrench_noise, a->torque_noise,
-             (int)a->command_delay, a->command_delay == 1 ? "" : "s", wall, obst);
+             (int)a->command_delay, a->command_delay == 1 ? "" : "s", (int)a->drive_timeout_periods,
+             a->drive_timeout_periods == 1 ? "" : "s", a->drive_timeout_periods == 0 ? " (off)" : "",
+             a->drive_brake[0], a->drive_brake[1], wall, obst);
 }
 
 int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
@@ -668,6 +757,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     r.stop = stop;
     r.last_pub_seq = -1;
     r.expect_seq = -1;
+    r.drop_done_wall = -1.0;
     r.steps_per_period = args->physics_hz / args->control_hz;
     r.periods_total = (int64_t)ceil(args->duration * args->control_hz - 1e-9);
     if (r.periods_total < 1)
@@ -695,6 +785,20 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
                 "[0, %.4g] (explicit damping step)\n",
                 jd[0], jd[1], (int)args->physics_hz, bmax);
         return SIM_EXIT_USAGE;
+    }
+    {
+        sim_drive_config_t dc;
+        dc.timeout_periods = args->drive_timeout_periods;
+        dc.b[0] = args->drive_brake[0];
+        dc.b[1] = args->drive_brake[1];
+        if (dc.b[0] > bmax || dc.b[1] > bmax || sim_drive_init(&r.drive, &dc) != 0) {
+            fprintf(stderr,
+                    "sim: bad value '%g,%g' for --drive-brake with --physics-hz %d: allowed each "
+                    "in [0.001, %.4g] (explicit brake step), with --drive-timeout-periods in "
+                    "[0, %d]\n",
+                    dc.b[0], dc.b[1], (int)args->physics_hz, bmax, SIM_DRIVE_TIMEOUT_MAX);
+            return SIM_EXIT_USAGE;
+        }
     }
     if (args->wall_enabled) {
         cfg.wall_enabled = 1;
@@ -801,7 +905,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     static const char *const k_names[] = {"RUNNING", "DONE", "BLOWUP", "ERROR"};
     const double wall = now_s() - r.wall_start;
     const sim_wall_t *w = sim_arm_wall(&r.arm);
-    char contact[600] = "";
+    char contact[1000] = "";
     int used = 0;
     if (w)
         used = snprintf(contact, sizeof(contact),
@@ -820,10 +924,23 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
                                ob->dropped_contacts ? " (contacts dropped: too many)" : "");
         used = k < 0 ? -1 : used + k;
     }
-    if (r.cmdq.dropped > 0 && used >= 0 && (size_t)used < sizeof(contact))
+    if (r.cmdq.dropped > 0 && used >= 0 && (size_t)used < sizeof(contact)) {
+        const int k = snprintf(contact + used, sizeof(contact) - (size_t)used,
+                               ", %llu commands dropped from a full delay queue",
+                               (unsigned long long)r.cmdq.dropped);
+        used = k < 0 ? -1 : used + k;
+    }
+    if (r.drive.episodes > 0 && used >= 0 && (size_t)used < sizeof(contact)) {
+        static const char *const causes[] = {"none", "watchdog", "request"};
         snprintf(contact + used, sizeof(contact) - (size_t)used,
-                 ", %llu commands dropped from a full delay queue",
-                 (unsigned long long)r.cmdq.dropped);
+                 ", drive: %d braking episode%s, latest by %s at t=%.4f s from %.4g,%.4g rad/s, "
+                 "%s%.4f s, stopping angle %.4g,%.4g rad",
+                 (int)r.drive.episodes, r.drive.episodes == 1 ? "" : "s",
+                 causes[r.drive.cause % 3], r.drive.brake_t, r.drive.rate0[0], r.drive.rate0[1],
+                 r.drive.rest_t >= 0.0 ? "at rest at t=" : "not at rest yet, t=",
+                 r.drive.rest_t >= 0.0 ? r.drive.rest_t : sim_time(&r), r.drive.stop_angle[0],
+                 r.drive.stop_angle[1]);
+    }
     printf("sim: %s (%s): t %.3f s, %llu physics steps, real-time factor %.3g, states %lld, "
            "commands %lld ok / %lld rejected (%lld malformed), %lld timeouts, %lld overruns%s\n",
            k_names[r.status & 3], r.detail, sim_time(&r), (unsigned long long)r.arm.steps,

@@ -43,6 +43,19 @@
  * Faults: --fault-silence-at S: from sim time S no ARM_STATE; realtime keeps the physics
  * running, lockstep stops stepping (nothing to step against); after 1 s of wall time the run
  * ends normally (DONE, exit 0). --fault-nan-at S: theta[0] published as NaN from S on.
+ * --fault-drop-state-at S: from sim time S ARM_STATE is dropped on its way to the firmware
+ * while the physics keeps stepping: realtime publishes nothing more; lockstep stops waiting for
+ * answers (none can come) and steps as fast as it can with the torque due or held, then, at
+ * the end of --duration, waits the same 1 s of wall time for the firmware's watchdog; commands
+ * that arrive answer no awaited state and are rejected, so the lockstep run is deterministic.
+ * Servo drive (sim_drive.h, both clocks): every period the drive hears whether a fresh valid
+ * command arrived (lockstep: the period's answer passed validation; realtime: a valid command
+ * arrived since the previous period began) and its brake flag (ARM_COMMAND.brake, acting from
+ * that period on, outside the command-delay pipeline like an enable input). After
+ * --drive-timeout-periods (5) periods without one, or on a brake request, the joints are
+ * braked dynamically, tau_i = -b_i theta_dot_i (--drive-brake, 50,10 N m s/rad; refused above
+ * the explicit-step bound of --joint-damping), the commanded torque ignored, until a fresh
+ * command without the request. SIM_STATUS carries the latest braking episode.
  * Output: one banner line on stdout at start (with the resolved plant: every value, the
  * command delay, the wall), one summary line at the end; errors on stderr; nothing per tick.
  * Start-up refuses (exit 2) joint damping too stiff for the explicit step, a wall that the

@@ -251,6 +251,7 @@ static void fill_command(fw_t *fw, const loop_output_t *out, int64_t utime, int6
     }
     c->mode = (int8_t)out->mode;
     c->tick_us = tick_us;
+    c->brake = (int8_t)(out->brake != 0);
 }
 
 static void note_tick_time(fw_t *fw, int64_t dt_ns)

@@ -24,7 +24,9 @@
  *   AT_GOAL, which keeps holding the final point with eq. (29).
  * - SAFE_STOP latches (only loop_init leaves it); the first reason and detail
  *   are kept. tau = -Kv theta_dot (damping brake) if the newest state message
- *   was valid and is at most one period old, else tau = 0.
+ *   was valid and is at most one period old, else tau = 0. Every SAFE_STOP
+ *   output also sets brake = 1: the request to the servo drive to brake
+ *   dynamically (shorted windings), which needs no state at all.
  * - Every tau is clamped to +-tau_max (counted in torque_clamps).
  * Path mode (cfg.path_mode, the wall experiments of Kazerooni et al. 1990):
  * - The reference is the end-point path r(t) = traj_eval(cfg.path) through the
@@ -671,6 +673,7 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
     out->ref = l->ref;
     out->mode = l->mode;
     out->stop_reason = l->stop_reason;
+    out->brake = l->mode == LOOP_MODE_SAFE_STOP;
     l->stop_detail = l->mode == LOOP_MODE_SAFE_STOP ? l->detail : "";
     out->stop_detail = l->stop_detail;
 

@@ -93,6 +93,9 @@ typedef struct {
     arm_ref_t ref;                  /* reference of this tick */
     loop_mode_t mode;
     loop_stop_t stop_reason;
+    int     brake;                  /* 1 in SAFE_STOP: the drive is asked to brake dynamically
+                                       (ARM_COMMAND.brake); needs no state, so it holds when the
+                                       damping brake cannot run (stale or invalid state) */
     const char *stop_detail;        /* "" when running; points into the loop_t (valid while it
                                        lives, fixed after the stop since SAFE_STOP latches) */
 } loop_output_t;

@@ -74,11 +74,13 @@ class NanState(unittest.TestCase):
         first = int(np.argmax(answers))
         self.assertTrue((cm['tau'][first:] == 0.0).all())
         self.assertTrue(all(math.isfinite(x) for x in cm['tau'].ravel()))
-        # the sim applied nothing from then on either, once the command delay (1 period:
-        # period 2000 still runs the answer to state 1999) and the current loop's lag
-        # (0.3 ms: e^-100 after 30 periods) have passed
-        later = rl.state['seq'] > 2000 + 30
-        self.assertTrue((np.abs(rl.state['tau_applied'][later]) < 1e-9).all())
+        # the sim applied no motor torque from then on either: the SAFE_STOP answers carry
+        # brake = 1, so from period 2000 the drive brakes dynamically (sim_drive.h) and all
+        # it applies is -b theta_dot, dissipative (test_drive_brake.py has the figures)
+        later = rl.state['seq'] > 2000
+        self.assertTrue((cm['brake'][first:] == 1).all())
+        ta, w = rl.state['tau_applied'][later], rl.state['theta_dot'][later]
+        self.assertTrue((ta * w <= 1e-12).all(), 'a torque that is not the brake')
 
     def test_every_published_message_is_in_the_log(self):
         itutil.assert_published_equals_logged(self, self.r)

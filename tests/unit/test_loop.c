@@ -483,9 +483,11 @@ static void test_safe_stop_brake_is_clamped_and_drops_to_zero_when_state_goes_st
     f->cfg.gains.tau_max[1] = q(2.0);
     assert_int_equal(loop_init(&f->l, &f->cfg, &f->traj), FIX_OK);
     tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    assert_int_equal(f->out.brake, 0);        /* TRACKING: no drive brake request */
     loop_request_stop(&f->l);
     tick_state(f, 0.0, 1.2, 19.0, -19.0);    /* Kv w = 760, 285 N m: clamped */
     assert_int_equal(f->out.mode, LOOP_MODE_SAFE_STOP);
+    assert_int_equal(f->out.brake, 1);
     assert_int_equal(f->out.stop_reason, LOOP_STOP_OPERATOR);
     assert_string_equal(f->out.stop_detail, "stop requested by the operator");
     assert_int_equal(f->out.tau[0], -q(5.0));
@@ -496,6 +498,7 @@ static void test_safe_stop_brake_is_clamped_and_drops_to_zero_when_state_goes_st
     assert_int_equal(f->out.tau[0], -q(5.0));
     tick_absent(f);                           /* two periods old: not fresh, tau = 0 */
     assert_tau_zero(&f->out);
+    assert_int_equal(f->out.brake, 1);        /* the drive brake needs no state */
 }
 
 static void test_tracking_error_stops_in_the_same_tick_and_brakes(void **state)

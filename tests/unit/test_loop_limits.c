@@ -5,7 +5,8 @@
  * the compliance compensator, harmonic field on a small grid). Every output is checked:
  * - |tau[i]| <= tau_max[i] (q16 is always finite: the check is the range);
  * - outside SAFE_STOP the reference theta_d lies inside [theta_min, theta_max];
- * - SAFE_STOP latches, and has a stop reason;
+ * - SAFE_STOP latches, has a stop reason, and requests the drive brake (brake = 1 exactly
+ *   in SAFE_STOP);
  * - no counter explosion: torque_clamps grows by at most LIMITS_CLAMPS_PER_TICK and the
  *   saturation counter by at most LIMITS_SAT_PER_TICK per tick.
  * Inputs: valid states, states at and beyond the accepted range, states through the
@@ -254,6 +255,10 @@ static void whole_tick_keeps_its_limits_for_random_inputs(void **state)
             }
             if (stopped && out.mode != LOOP_MODE_SAFE_STOP) {
                 fail_msg("tick %lld: SAFE_STOP did not latch (mode %s)", (long long)ticks,
+                         loop_mode_name(out.mode));
+            }
+            if ((out.mode == LOOP_MODE_SAFE_STOP) != (out.brake == 1) || (out.brake & ~1) != 0) {
+                fail_msg("tick %lld: brake %d in mode %s", (long long)ticks, out.brake,
                          loop_mode_name(out.mode));
             }
             if (out.mode == LOOP_MODE_SAFE_STOP) {

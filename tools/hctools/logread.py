@@ -54,7 +54,7 @@ class RunLog:
 STATE_FIELDS = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint',
                 'tau_ext')
 COMMAND_FIELDS = ('seq', 'state_seq', 'utime', 'tau', 'theta_d', 'theta_dot_d', 'mode',
-                  'tick_us', 'x_path', 'x_cmd')
+                  'tick_us', 'x_path', 'x_cmd', 'brake')
 
 
 def _collect(cols, msg, fields, t_log):
@@ -103,7 +103,7 @@ def read_log(path, keep_raw=False):
         keys = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint',
                 'tau_ext', 't_log') if src is st else ('seq', 'state_seq', 'utime', 'tau', 'theta_d',
                                            'theta_dot_d', 'mode', 'tick_us', 'x_path',
-                                           'x_cmd', 't_log')
+                                           'x_cmd', 'brake', 't_log')
         for k in keys:
             if k in shapes:
                 dst[k] = np.array(src[k], dtype=float).reshape(-1, shapes[k])

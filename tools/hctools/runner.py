@@ -208,6 +208,7 @@ class Runner:
         self.final_sim = None
         self.final_ctrl = None
         self.fw_ready = False
+        self.fw_killed_at = None        # sim time (s) when fault_kill_firmware_at struck
         self.port_fd = None
         self.hc = use_generated_types()
 
@@ -433,6 +434,12 @@ class Runner:
             if not self._alive(['logger']):
                 return
             fw = self.children['firmware']
+            ka = self.sc['fault_kill_firmware_at']
+            if ka is not None and self.fw_killed_at is None and self.last_sim is not None \
+                    and self.last_sim.utime >= ka * 1e6 and fw.running:
+                # fault injection: the firmware dies mid-run (SIGKILL: no final status)
+                fw.signal(signal.SIGKILL)
+                self.fw_killed_at = self.last_sim.utime / 1e6
             if not fw.running and not fw.signals:
                 self._early_exit('firmware')
                 return
@@ -585,17 +592,21 @@ def build_summary(r, sc):
     _compliance_figures(s, sc, rl, last_c, last_s)
     _field_figures(s, sc, rl, last_c)
     _obstacle_figures(s, sc, last_s)
+    _drive_figures(s, last_s)
     _wrist_figures(s, sc, rl)
     # verdict
     ec = s['exit_codes']
+    s['firmware_killed_at_s'] = r.fw_killed_at
     for n in ('sim', 'firmware', 'logger'):
+        if n == 'firmware' and r.fw_killed_at is not None:
+            continue                      # killed on purpose (fault_kill_firmware_at)
         if n in ec and ec[n] not in (0, None) and not any(n in f for f in s['failures']):
             s['failures'].append(f'{n} {r.children[n].exit_desc()}')
     if last_s and s.get('sim_status') != 'DONE':
         s['failures'].append(f"sim status {s['sim_status']}: {s['sim_detail']}")
     if 'sim' in ec and fs is None:
         s['failures'].append('no final SIM_STATUS')
-    if 'firmware' in ec and fc is None:
+    if 'firmware' in ec and fc is None and r.fw_killed_at is None:
         s['failures'].append('no final CONTROLLER_STATUS')
     s['expect'] = sc['expect']
     s['expect_met'], why = _expectation(s, sc['expect'])
@@ -614,6 +625,10 @@ def _expectation(s, expect):
     if expect in ('AT_GOAL', 'NO_PATH', 'CONTACT'):
         return mode == expect, f'final mode {mode}' + (f' ({reason}: {s.get("stop_detail")})'
                                                        if mode == 'SAFE_STOP' else '')
+    if expect == 'DRIVE_AT_REST':
+        rest = s.get('rest_after_stop_s')
+        return rest is not None, ('the drive never braked' if s.get('drive_brake_engaged_s') is None
+                                  else 'the drive braked but the arm was not at rest by the end')
     if expect.startswith('SAFE_STOP:'):
         want = expect.split(':', 1)[1]
         return (mode == 'SAFE_STOP' and reason == want,
@@ -716,6 +731,25 @@ def _field_figures(s, sc, rl, last_c):
     if f is not None:
         s['field_cells'] = [f.rows, f.cols]
         s['learned_cells_logged'] = f.n_learned
+DRIVE_CAUSES = {0: None, 1: 'WATCHDOG', 2: 'REQUEST'}
+
+
+def _drive_figures(s, last_s):
+    """The servo drive's latest braking episode (sim_drive.h), ground truth from the last
+    SIM_STATUS: when it began (sim time) and why, the joint rates then, when every
+    |theta_dot| fell below 1e-3 rad/s (rest) and the angle travelled meanwhile. Null fields
+    when the drive never braked (or no SIM_STATUS arrived)."""
+    s['drive_brake_episodes'] = last_s.drive_brake_episodes if last_s else None
+    ep = last_s is not None and last_s.drive_brake_episodes > 0
+    s['drive_brake_engaged_s'] = last_s.drive_brake_t if ep else None
+    s['drive_brake_cause'] = DRIVE_CAUSES.get(last_s.drive_brake_cause) if ep else None
+    s['drive_braking_at_end'] = bool(last_s.drive_braking) if ep else None
+    s['drive_rate_at_brake_rad_s'] = list(last_s.drive_rate_at_brake) if ep else None
+    rest = ep and last_s.drive_rest_t >= 0.0
+    s['rest_after_stop_s'] = (last_s.drive_rest_t - last_s.drive_brake_t) if rest else None
+    s['drive_stop_angle_rad'] = list(last_s.drive_stop_angle) if ep else None
+
+
 OBSTACLE_FIELDS = ('min_clearance_m', 'contacts', 'max_contact_force_N', 'links_touched',
                    'hidden_touched')
 
@@ -879,6 +913,14 @@ def print_summary(s):
               f"{s.get('equipotential_ticks', 0)} ticks ({s.get('singular_ticks', 0)} singular), "
               f"{s.get('learned_cells', 0)} learned cell(s); relaxation at most "
               f"{s.get('relax_work_max', 0)} of {s.get('relax_budget', 0)} cell visits per tick")
+    if s.get('drive_brake_engaged_s') is not None:
+        rest = (f"at rest {s['rest_after_stop_s']:.3f} s later" if s['rest_after_stop_s'] is not None
+                else 'not at rest by the end')
+        w, a = s['drive_rate_at_brake_rad_s'], s['drive_stop_angle_rad']
+        print(f"drive           braked by {s['drive_brake_cause']} at t = "
+              f"{s['drive_brake_engaged_s']:.3f} s from {w[0]:.3f}, {w[1]:.3f} rad/s, {rest}, "
+              f"stopping angle {a[0] * 1e3:.1f}, {a[1] * 1e3:.1f} mrad "
+              f"({s['drive_brake_episodes']} episode(s))")
     if s.get('min_clearance_m') is not None:
         lt = s['links_touched']
         print(f"obstacles       min clearance {s['min_clearance_m'] * 1e3:.2f} mm, "

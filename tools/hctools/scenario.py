@@ -268,9 +268,10 @@ SCHEMA = [
         'at all; AT_GOAL, NO_PATH, CONTACT = the final mode; WRIST_IDENTIFIED = the passive wrist\'s '
         'measured accommodation within wrist_tolerance of the commanded one; '
         'CONTACT_STABLE / CONTACT_OSCILLATING = the contact judgement; SAFE_STOP:<reason> = a '
-        'safe stop with that reason', 'tools/run only (verdict)',
+        'safe stop with that reason; DRIVE_AT_REST = the servo drive braked and the arm came to '
+        'rest (summary rest_after_stop_s)', 'tools/run only (verdict)',
         choices=['NO_SAFE_STOP', 'AT_GOAL', 'NO_PATH', 'CONTACT', 'CONTACT_STABLE',
-                 'CONTACT_OSCILLATING',
+                 'CONTACT_OSCILLATING', 'DRIVE_AT_REST',
                  'SAFE_STOP:STATE_TIMEOUT', 'SAFE_STOP:STATE_INVALID',
                  'SAFE_STOP:TRACKING_ERROR', 'SAFE_STOP:OPERATOR', 'WRIST_IDENTIFIED']),
     Key('clock', 'choice', 'realtime',
@@ -315,6 +316,21 @@ SCHEMA = [
     Key('fault_nan_at', 'optfloat', None, 'fault injection: from this sim time on the sim '
         'publishes NaN in theta[0] (input validation test)', 'sim --fault-nan-at', unit='s',
         lo=0.0, hi=3600.0),
+    Key('fault_drop_state_at', 'optfloat', None, 'fault injection: from this sim time on '
+        'ARM_STATE is dropped on its way to the firmware while the physics keeps stepping '
+        '(lockstep: the sim stops waiting for answers; the drive watchdog stops the arm); the '
+        'sim exits 1 s of wall time after the duration', 'sim --fault-drop-state-at', unit='s',
+        lo=0.0, hi=3600.0),
+    Key('fault_kill_firmware_at', 'optfloat', None, 'fault injection: tools/run kills the '
+        'firmware (SIGKILL) once the sim reports this sim time (SIM_STATUS, every 100 ms of wall '
+        'time); realtime clock only (a lockstep sim waits for answers that cannot come)',
+        'tools/run only', unit='s', lo=0.0, hi=3600.0),
+    Key('drive_timeout_periods', 'int', 5, 'servo drive watchdog: this many control periods '
+        'without a fresh valid ARM_COMMAND -> dynamic braking until commands resume; 0 = off '
+        '(the arm coasts)', 'sim --drive-timeout-periods', lo=0, hi=1000),
+    Key('drive_brake', 'pair', [50.0, 10.0], 'dynamic-brake coefficients of the drives '
+        '(shorted windings, K^2/R): tau = -b theta_dot while braking (watchdog or '
+        'ARM_COMMAND.brake)', 'sim --drive-brake', unit='N m s/rad', lo=0.001, hi=400.0),
     Key('sim_tau_max', 'pair', [150.0, 50.0], 'actuator limits of the simulated motors '
         '(the sim clips what it applies to these)', 'sim --tau-max', unit='N m', lo=0.001,
         hi=1000.0),
@@ -561,6 +577,10 @@ class Scenario:
             argv += ['--fault-silence-at', f('fault_silence_at')]
         if v['fault_nan_at'] is not None:
             argv += ['--fault-nan-at', f('fault_nan_at')]
+        if v['fault_drop_state_at'] is not None:
+            argv += ['--fault-drop-state-at', f('fault_drop_state_at')]
+        argv += ['--drive-timeout-periods', f('drive_timeout_periods'),
+                 '--drive-brake', f('drive_brake')]
         return argv
 
     def firmware_argv(self, binary, url):
@@ -780,7 +800,11 @@ def _cross_check(sc):
     if v['status_hz'] > v['control_hz']:
         errors.append(f"{o['status_hz']}: key 'status_hz': value '{v['status_hz']}' is not "
                       f"allowed; expected at most control_hz = {v['control_hz']}")
-    for k in ('fault_silence_at', 'fault_nan_at'):
+    if v['fault_kill_firmware_at'] is not None and v['clock'] != 'realtime':
+        errors.append(f"{o['fault_kill_firmware_at']}: key 'fault_kill_firmware_at' is not "
+                      f"allowed with clock = {v['clock']} ({o['clock']}); expected clock = "
+                      f"realtime (a lockstep sim waits for the answers of a killed firmware)")
+    for k in ('fault_silence_at', 'fault_nan_at', 'fault_drop_state_at', 'fault_kill_firmware_at'):
         if v[k] is not None and v[k] >= v['duration']:
             errors.append(f"{o[k]}: key '{k}': value '{KEYS[k].format(v[k])}' is not allowed; "
                           f"expected 'off' or a time before duration = "
