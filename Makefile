@@ -50,7 +50,7 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
-.PHONY: all deps sim test unit integration integration-san spy bench firmware-size clean gen
+.PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
 
 deps:
@@ -142,6 +142,10 @@ bench: all
 
 firmware-size: deps
 	@tools/firmware-size
+
+# cppcheck + clang-tidy over firmware/, sim/, tools/cli/ (suppressions: tools/lint-suppressions.txt)
+lint: deps $(GEN_C)
+	@tools/lint
 
 clean:
 	rm -rf build

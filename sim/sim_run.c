@@ -219,7 +219,7 @@ static void publish_status(run_t *r, int is_final)
     s.physics_steps = (int64_t)r->arm.steps;
     s.physics_hz = r->a->physics_hz;
     s.control_hz = r->a->control_hz;
-    s.lockstep = r->a->clock == SIM_CLOCK_LOCKSTEP;
+    s.lockstep = (int8_t)(r->a->clock == SIM_CLOCK_LOCKSTEP);
     s.realtime_factor = wall > 0.0 ? sim_time(r) / wall : 0.0;
     s.kinetic_energy = r->ke;
     s.commands_received = r->commands_received;
@@ -235,9 +235,9 @@ static void publish_status(run_t *r, int is_final)
     s.max_obstacle_force = o ? o->max_force : 0.0;
     s.obstacle_contact_steps = o ? (int64_t)o->contact_steps : 0;
     s.obstacle_contacts = o ? o->contacts : 0;
-    s.link_touched[0] = o ? o->link_touched[0] : 0;
-    s.link_touched[1] = o ? o->link_touched[1] : 0;
-    s.hidden_touched = o ? o->hidden_touched : 0;
+    s.link_touched[0] = (int8_t)(o ? o->link_touched[0] != 0 : 0);
+    s.link_touched[1] = (int8_t)(o ? o->link_touched[1] != 0 : 0);
+    s.hidden_touched = (int8_t)(o ? o->hidden_touched != 0 : 0);
     s.status = r->status;
     s.detail = r->detail;
     if (!is_final && r->status == HC_SIM_STATUS_T_STATUS_RUNNING)

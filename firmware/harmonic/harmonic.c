@@ -251,6 +251,8 @@ void harmonic_label(harmonic_t *h)
                 continue;
             }
             int32_t nb[4];
+            /* cols >= 4 (harmonic_init); the analyzer does not see n = rows * cols > 0 imply it */
+            /* NOLINTNEXTLINE(clang-analyzer-core.DivideZero) */
             hnbrs(h, i / h->cols, i % h->cols, nb);
             for (int k = 0; k < 4; k++) {
                 if (nb[k] >= 0 && (h->cell[nb[k]] & HCELL_REACHED) != 0u) {
@@ -265,10 +267,8 @@ void harmonic_label(harmonic_t *h)
     for (int32_t i = 0; i < n; i++) {
         uint8_t ci = h->cell[i];
         unsigned t = hcell_type(ci);
-        if (t == HARMONIC_FREE && (ci & HCELL_REACHED) == 0u) {
-            h->phi_d[i] = HQ30_ONE;
-            h->phi_n[i] = HQ30_ONE;
-        } else if (t == HARMONIC_OBSTACLE) {
+        /* unreached free cells and obstacles: both fields at the boundary value 1 */
+        if ((t == HARMONIC_FREE && (ci & HCELL_REACHED) == 0u) || t == HARMONIC_OBSTACLE) {
             h->phi_d[i] = HQ30_ONE;
             h->phi_n[i] = HQ30_ONE;
         } else if (t == HARMONIC_GOAL) {

@@ -364,6 +364,7 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
             return FIX_EDOMAIN;
         }
     } else {
+        /* cppcheck-suppress uninitStructMember ; traj_init filled it in this same (joint) mode */
         l->traj = checked;
         l->ref.theta[0] = traj->wp[0].theta[0];
         l->ref.theta[1] = traj->wp[0].theta[1];

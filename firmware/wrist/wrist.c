@@ -463,6 +463,8 @@ wrist_reason_t wrist_congruence(const q16_t *k, const q16_t *a, int n, q16_t *ou
         }
     }
     for (int i = 0; i < n * n; i++) {
+        /* cppcheck-suppress uninitvar ; the j >= i loop above wrote res[i n + j] and res[j n + i] */
+        /* NOLINTNEXTLINE(clang-analyzer-core.uninitialized.Assign): the same */
         out[i] = res[i];
     }
     return range ? WRIST_RANGE : WRIST_OK;

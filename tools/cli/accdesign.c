@@ -154,7 +154,7 @@ static int read_matrix(const char *path, opts_t *o)
             if (n > WRIST_N_MAX || !cli_parse_double(tok, &v[n])) {
                 fprintf(stderr, "accdesign: --task-matrix %s line %d: '%s' (allowed: up to 6 finite numbers per row)\n",
                         path, lineno, tok);
-                fclose(f);
+                (void)fclose(f);   /* read-only stream */
                 return EXIT_BADINPUT;
             }
             n++;
@@ -168,7 +168,7 @@ static int read_matrix(const char *path, opts_t *o)
         if (n != cols || rows >= WRIST_N_MAX) {
             fprintf(stderr, "accdesign: --task-matrix %s line %d: %d values (allowed: every row as long as the first, %d, "
                     "at most 6 rows)\n", path, lineno, n, cols);
-            fclose(f);
+            (void)fclose(f);   /* read-only stream */
             return EXIT_BADINPUT;
         }
         for (int k = 0; k < n; k++) {
@@ -176,7 +176,7 @@ static int read_matrix(const char *path, opts_t *o)
         }
         rows++;
     }
-    fclose(f);
+    (void)fclose(f);   /* read-only stream */
     if (rows == 0 || rows != cols) {
         fprintf(stderr, "accdesign: --task-matrix %s: %d rows of %d (allowed: a square n x n matrix)\n", path, rows,
                 cols < 0 ? 0 : cols);
@@ -422,6 +422,10 @@ static void print_mat(const char *name, const q16_t *a, int n)
 static int design(const opts_t *o)
 {
     const int n = o->wrist;
+    if (n != 3 && n != 6) {   /* the parser allows only these: a local guard for at[36] */
+        fprintf(stderr, "accdesign: --wrist: %d legs (allowed: planar3, stewart6)\n", n);
+        return EXIT_BADINPUT;
+    }
     q16_t jleg[36], joff[36], at[36];
     jac_for(o, o->center, jleg, joff);
     for (int i = 0; i < n * n; i++) {

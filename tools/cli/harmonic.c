@@ -120,7 +120,7 @@ static int load_map(const char *path, uint8_t wrap, mapinfo_t *mi)
     static char buf[HARMONIC_MAX_CELLS + 4 * HARMONIC_MAX_DIM + 64];
     size_t n = fread(buf, 1, sizeof buf - 1, f);
     int toolong = !feof(f);
-    fclose(f);
+    (void)fclose(f);   /* read-only stream: nothing to lose */
     buf[n] = '\0';
     /* strip trailing newlines (the final row may or may not end in one) */
     while (n > 0 && (buf[n - 1] == '\n' || buf[n - 1] == '\r')) {
@@ -329,6 +329,12 @@ static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, 
         return EXIT_BADINPUT;
     }
     FILE *f = fdopen(fd, "w");
+    if (f == NULL) {
+        fprintf(stderr, "harmonic: cannot open the temporary file %s: %s\n", tmpl, strerror(errno));
+        close(fd);
+        unlink(tmpl);
+        return EXIT_BADINPUT;
+    }
     fprintf(f, "{\"rows\":%d,\"cols\":%d,\"k\":%.6g,\"solver\":\"%s\",\"wrap\":%u,\"map\":", h->rows, h->cols, o->k,
             harmonic_solver_name(o->solver), (unsigned)h->wrap);
     json_str(f, o->map);
@@ -375,7 +381,11 @@ static int write_png(const opts_t *o, const harmonic_t *h, const mapinfo_t *mi, 
         json_path_pts(f, path);
     }
     fprintf(f, "}\n");
-    fclose(f);
+    if (fclose(f) != 0) {   /* a short write would hand the plotter a truncated file */
+        fprintf(stderr, "harmonic: cannot write the temporary file %s: %s\n", tmpl, strerror(errno));
+        unlink(tmpl);
+        return EXIT_BADINPUT;
+    }
     /* exec, not system(): no shell, so any file name is passed as it is */
     char py[4200], script[4200];
     snprintf(py, sizeof py, "%s/.venv/bin/python", repo);
