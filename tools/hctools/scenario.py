@@ -550,7 +550,9 @@ class Scenario:
                 '--torque-noise', f('torque_noise'), '--resend-ms', f('resend_ms'),
                 '--give-up-s', f('give_up_s'), '--max-energy', f('max_energy'),
                 '--seed', f('seed'), '--plant', v['plant'],
-                '--command-delay', f('command_delay')]
+                '--command-delay', f('command_delay'),
+                '--drive-timeout-periods', f('drive_timeout_periods'),
+                '--drive-brake', f('drive_brake')]
         # plant keys left at 'preset' are not passed: the sim's preset gives them
         for key, flag in PLANT_FLAGS:
             if v[key] is not None:
@@ -579,8 +581,6 @@ class Scenario:
             argv += ['--fault-nan-at', f('fault_nan_at')]
         if v['fault_drop_state_at'] is not None:
             argv += ['--fault-drop-state-at', f('fault_drop_state_at')]
-        argv += ['--drive-timeout-periods', f('drive_timeout_periods'),
-                 '--drive-brake', f('drive_brake')]
         return argv
 
     def firmware_argv(self, binary, url):
