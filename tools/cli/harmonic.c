@@ -35,6 +35,7 @@
 #include "harmonic/harmonic.h"
 #include "harmonic/harmonic_cspace.h"
 #include "lib/cli_util.h"
+#include "lib/map_parse.h"
 
 #define EXIT_NOPATH 4
 #define EXIT_BADINPUT 2
@@ -102,13 +103,7 @@ static void json_str(FILE *f, const char *s)
 
 /* --- map ------------------------------------------------------------------ */
 
-typedef struct {
-    int rows, cols;
-    int sr, sc;               /* start, -1 if none */
-    int ngoals;
-} mapinfo_t;
-
-/* Parse MAP into g_h (after harmonic_init). Returns 0 or prints an error
+/* Read MAP and parse it into g_h (lib/map_parse.h). Returns 0 or prints an error
  * "MAP:LINE:COL: ..." and returns EXIT_BADINPUT. */
 static int load_map(const char *path, uint8_t wrap, mapinfo_t *mi)
 {
@@ -117,112 +112,15 @@ static int load_map(const char *path, uint8_t wrap, mapinfo_t *mi)
         fprintf(stderr, "harmonic: cannot open map '%s': %s\n", path, strerror(errno));
         return EXIT_BADINPUT;
     }
-    static char buf[HARMONIC_MAX_CELLS + 4 * HARMONIC_MAX_DIM + 64];
-    size_t n = fread(buf, 1, sizeof buf - 1, f);
-    int toolong = !feof(f);
+    static char buf[MAP_TEXT_MAX + 1];
+    size_t n = fread(buf, 1, MAP_TEXT_MAX, f);
+    int more = !feof(f);
     fclose(f);
-    buf[n] = '\0';
-    /* strip trailing newlines (the final row may or may not end in one) */
-    while (n > 0 && (buf[n - 1] == '\n' || buf[n - 1] == '\r')) {
-        buf[--n] = '\0';
-    }
-    if (n == 0) {
-        fprintf(stderr, "%s:1:1: empty map\n", path);
+    char err[512];
+    if (map_parse(path, buf, n, more, wrap, &g_h, mi, err, sizeof err) != 0) {
+        fprintf(stderr, "%s\n", err);
         return EXIT_BADINPUT;
     }
-    static uint8_t cells[HARMONIC_MAX_CELLS];
-    int rows = 0, cols = -1, sr = -1, sc = -1, ngoals = 0;
-    size_t p = 0;
-    int line = 1;
-    while (p <= n) {
-        size_t e = p;
-        while (e < n && buf[e] != '\n') {
-            e++;
-        }
-        size_t len = e - p;
-        if (len > 0 && buf[e - 1] == '\r') {
-            len--;
-        }
-        if (len == 0) {
-            fprintf(stderr, "%s:%d:1: empty row (every row needs %d cells)\n", path, line,
-                    cols > 0 ? cols : 1);
-            return EXIT_BADINPUT;
-        }
-        if (rows >= HARMONIC_MAX_DIM) {
-            fprintf(stderr, "%s:%d:1: more than %d rows (HARMONIC_MAX_DIM)\n", path, line, HARMONIC_MAX_DIM);
-            return EXIT_BADINPUT;
-        }
-        if ((int)len > HARMONIC_MAX_DIM) {
-            fprintf(stderr, "%s:%d:%d: row longer than %d columns (HARMONIC_MAX_DIM)\n", path, line,
-                    HARMONIC_MAX_DIM + 1, HARMONIC_MAX_DIM);
-            return EXIT_BADINPUT;
-        }
-        for (size_t q = 0; q < len; q++) {
-            char ch = buf[p + q];
-            uint8_t t;
-            switch (ch) {
-            case '#': t = HARMONIC_OBSTACLE; break;
-            case 'G': t = HARMONIC_GOAL; ngoals++; break;
-            case '.': t = HARMONIC_FREE; break;
-            case 'S':
-                t = HARMONIC_FREE;
-                if (sr >= 0) {
-                    fprintf(stderr, "%s:%d:%zu: second start 'S' (the first is at line %d, column %d)\n",
-                            path, line, q + 1, sr + 1, sc + 1);
-                    return EXIT_BADINPUT;
-                }
-                sr = rows;
-                sc = (int)q;
-                break;
-            default:
-                if ((unsigned char)ch >= 0x20 && (unsigned char)ch < 0x7f) {
-                    fprintf(stderr, "%s:%d:%zu: unexpected character '%c' (allowed: '#' obstacle, 'G' goal, "
-                            "'S' start, '.' free)\n", path, line, q + 1, ch);
-                } else {
-                    fprintf(stderr, "%s:%d:%zu: unexpected byte 0x%02x (allowed: '#' obstacle, 'G' goal, "
-                            "'S' start, '.' free)\n", path, line, q + 1, (unsigned char)ch);
-                }
-                return EXIT_BADINPUT;
-            }
-            if (cols > 0 && (int)q >= cols) {
-                fprintf(stderr, "%s:%d:%zu: row has %zu columns, expected %d (as in line 1)\n", path, line,
-                        q + 1, len, cols);
-                return EXIT_BADINPUT;
-            }
-            cells[rows * HARMONIC_MAX_DIM + (int)q] = t;
-        }
-        if (cols < 0) {
-            cols = (int)len;
-        } else if ((int)len != cols) {
-            fprintf(stderr, "%s:%d:%zu: row has %zu columns, expected %d (as in line 1)\n", path, line,
-                    len + 1, len, cols);
-            return EXIT_BADINPUT;
-        }
-        rows++;
-        line++;
-        p = e + 1;
-    }
-    if (toolong) {
-        fprintf(stderr, "%s:%d:1: map larger than %d x %d\n", path, line, HARMONIC_MAX_DIM, HARMONIC_MAX_DIM);
-        return EXIT_BADINPUT;
-    }
-    if (harmonic_init(&g_h, rows, cols, wrap) != FIX_OK) {
-        fprintf(stderr, "%s: grid %d x %d not accepted\n", path, rows, cols);
-        return EXIT_BADINPUT;
-    }
-    for (int r = 0; r < rows; r++) {
-        for (int c = 0; c < cols; c++) {
-            harmonic_set_cell(&g_h, r, c, (harmonic_cell_t)cells[r * HARMONIC_MAX_DIM + c]);
-        }
-    }
-    if (sr >= 0) {
-        harmonic_set_source(&g_h, sr, sc);
-    }
-    mi->rows = rows;
-    mi->cols = cols;
-    mi->sr = sr;
-    mi->sc = sc;
-    mi->ngoals = ngoals;
     return 0;
 }
 
