@@ -21,6 +21,7 @@
 #include "sim_cmdq.h"
 #include "sim_plant.h"
 #include "sim_rng.h"
+#include "sim_wire.h"
 #include "sim_wrist_run.h"   /* --- wrist (passive only) --- */
 
 #define CH_STATE "ARM_STATE"
@@ -159,15 +160,17 @@ static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 {
     run_t *r = user;
     hc_sim_control_t m;
-    memset(&m, 0, sizeof(m));
-    const int n = hc_sim_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m);
-    /* The scenario string is not used. A failed decode may still have allocated it (lcm-gen
-     * mallocs the length read from the wire before it finds the payload truncated and does
-     * not free it): free it either way (m was zeroed, so free(NULL) when nothing was). */
-    free(m.scenario);
-    m.scenario = NULL;
-    if (!decoded(rbuf, channel, n, "hc.sim_control_t", &r->controls_malformed))
+    const char *why = NULL;
+    /* Checked before lcm-gen's decoder runs (sim_wire.h: it would malloc the scenario length
+     * read from the wire unchecked); a refused payload allocated nothing. */
+    if (sim_wire_decode_control(rbuf->data, rbuf->data_size, &m, &why) != 0) {
+        if (r->controls_malformed++ == 0)
+            fprintf(stderr, "sim: %s: dropped a %u-byte message that is not a valid "
+                    "hc.sim_control_t (%s); further ones are only counted\n", channel,
+                    (unsigned)rbuf->data_size, why);
         return;
+    }
+    hc_sim_control_t_decode_cleanup(&m);   /* the scenario string is not used */
     switch (m.command) {
     case HC_SIM_CONTROL_T_CMD_PAUSE:
         r->paused = 1;

@@ -138,6 +138,12 @@ class SimDropsMalformedCommandAndControl(unittest.TestCase):
         quit_.command, quit_.scenario = sim_control_t.CMD_QUIT, 'x' * 100
         qenc = quit_.encode()
         b.lc.publish('SIM_CONTROL', qenc[:-20])                   # truncated QUIT: ignored
+        huge = bytearray(qenc)                                    # a QUIT whose scenario length
+        huge[25:29] = (0x7fffffff).to_bytes(4, 'big')             # says 2 GiB: refused before
+        b.lc.publish('SIM_CONTROL', bytes(huge))                  # decoding (sim/sim_wire.h)
+        long_ = sim_control_t()
+        long_.command, long_.scenario = sim_control_t.CMD_QUIT, 'x' * 256   # over the maximum
+        b.lc.publish('SIM_CONTROL', long_.encode())
         # the sim is still waiting for the answer to seq 0: garbage answered nothing
         self.assertFalse(b.until(lambda: any(s.commands_received for s in b.got['SIM_STATUS']),
                                  0.3))
