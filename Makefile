@@ -50,7 +50,7 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
-.PHONY: all deps sim test unit integration integration-san spy bench firmware-size clean gen
+.PHONY: all deps sim test unit integration integration-san spy bench firmware-size clean gen fuzz fuzz-build
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
 
 deps:
@@ -102,11 +102,51 @@ $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
 
+# --- fuzzing: libFuzzer harnesses under ASan + UBSan, Debian clang (tests/fuzz/README.md) ---
+# `make fuzz` builds them and runs a short bounded pass over each (FUZZ_TIME seconds, default
+# 4); `make fuzz FUZZ_RUNS=1000000` runs that many executions per harness instead.
+FUZZ_CC    ?= clang
+FUZZ_TIME  ?= 4
+FUZZ_RUNS  ?=
+FB         := build/fuzz
+FUZZ_SAN   := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+FUZZ_CFLAGS := $(CSTD) $(WARN) -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -MMD -MP \
+               -Ifirmware -Ibuild/gen/c -I$(LCM)/include -Itools/cli -Isim
+fobj = $(patsubst %.c,$(FB)/obj/%.o,$(1))
+FUZZ_BASE  := $(call fobj,$(CORE_SRC) $(GEN_C))
+FUZZERS    := $(patsubst tests/fuzz/%.c,$(FB)/bin/%,$(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_LINK   = @mkdir -p $(dir $@); $(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+
+$(FB)/obj/build/gen/c/%.o: build/gen/c/%.c
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(CSTD) -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -w -I$(LCM)/include -Ibuild/gen/c -c $< -o $@
+$(FB)/obj/%.o: %.c | $(GEN_C)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(if $(filter sim/% tests/%,$<),$(ODE_CFLAGS)) -c $< -o $@
+
+$(FB)/bin/fuzz_arm_state: $(call fobj,tests/fuzz/fuzz_arm_state.c firmware/hal/hal_lcm.c) $(FUZZ_BASE)
+	$(FUZZ_LINK)
+$(FB)/bin/fuzz_arm_command $(FB)/bin/fuzz_wrist_config: $(FB)/bin/%: $(FB)/obj/tests/fuzz/%.o $(FUZZ_BASE)
+	$(FUZZ_LINK)
+$(FB)/bin/fuzz_sim_control: $(call fobj,tests/fuzz/fuzz_sim_control.c sim/sim_wire.c) $(FUZZ_BASE)
+	$(FUZZ_LINK)
+$(FB)/bin/fuzz_hal_args: $(call fobj,tests/fuzz/fuzz_hal_args.c firmware/hal/hal_args.c) $(FUZZ_BASE)
+	$(FUZZ_LINK)
+$(FB)/bin/fuzz_sim_args: $(call fobj,tests/fuzz/fuzz_sim_args.c $(SIM_SRC)) $(FUZZ_BASE)
+	$(FUZZ_LINK)
+$(FB)/bin/fuzz_map: $(call fobj,tests/fuzz/fuzz_map.c tools/cli/lib/map_parse.c) $(FUZZ_BASE)
+	$(FUZZ_LINK)
+
+fuzz-build: deps $(FUZZERS) gen-py
+	@$(PY) -c 'import atheris' 2>/dev/null || $(PY) -m pip install -q --disable-pip-version-check -r tools/requirements-fuzz.txt
+fuzz: fuzz-build
+	@tools/fuzz $(if $(FUZZ_RUNS),--runs $(FUZZ_RUNS),--time $(FUZZ_TIME))
+
 # --- the user's commands ---------------------------------------------------
 # Variables given on the make command line other than the Makefile's own (`make sim
 # duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
-MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN
+MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all

@@ -272,7 +272,7 @@ static void prepare_state(run_t *r)
                                              ? r->a->tau_ext_noise * sim_rng_gauss(&r->rng_tau_ext)
                                              : 0.0);
     if (r->a->fault_nan_at >= 0.0 && sim_time(r) >= r->a->fault_nan_at)
-        m->theta[0] = NAN;
+        m->theta[0] = (double)NAN;   /* NAN is a float constant */
 }
 
 static void publish_state(run_t *r)

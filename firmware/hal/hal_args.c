@@ -399,8 +399,8 @@ static const char *const k_allowed[F_N] = {
     "an integer grid side in [8, HARMONIC_MAX_DIM of this build]",
     "a number in [0, 1]",
     "an integer number of cell visits per tick in [0, 10000000]",
-    "three numbers a11,a12,a22 in [-100, 100] rad/(s*N*m) forming a symmetric positive "
-    "semidefinite matrix (a11, a22 >= 0, a11*a22 >= a12^2)",
+    ("three numbers a11,a12,a22 in [-100, 100] rad/(s*N*m) forming a symmetric positive "
+     "semidefinite matrix (a11, a22 >= 0, a11*a22 >= a12^2)"),   /* one entry (F_ADM) */
     "a number of rad/s in (0, 5]",
     "an integer in [1, 50] Hz",
     "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",

@@ -1,0 +1,54 @@
+#!/usr/bin/env python3
+"""Fuzz harness of the scenario parser (tools/hctools/scenario.py load), coverage-guided with
+atheris (libFuzzer's engine for Python; pinned in tools/requirements-fuzz.txt, installed into
+.venv by `make fuzz`). Takes libFuzzer's flags and corpus folders (tools/fuzz passes them).
+
+The input is the bytes of a scenario file. The parser must either accept it or raise
+ScenarioError; any other exception is a finding. An accepted scenario must produce both
+process command lines (sim_argv, firmware_argv) as lists of NUL-free strings, its
+effective_values and quantisation warnings."""
+import os
+import sys
+import tempfile
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
+sys.path.insert(0, os.path.join(ROOT, 'tools'))
+
+import atheris  # noqa: E402
+
+with atheris.instrument_imports():
+    from hctools import scenario  # noqa: E402
+
+_DIR = tempfile.mkdtemp(prefix='hc-fuzz-scenario-')
+_PATH = os.path.join(_DIR, 'fuzz.scn')
+URL = 'udpm://239.255.76.67:7667?ttl=0'
+
+
+def one_input(data):
+    with open(_PATH, 'wb') as fh:
+        fh.write(data)
+    try:
+        sc = scenario.load(_PATH)
+    except scenario.ScenarioError as e:
+        assert str(e), 'empty ScenarioError'
+        return
+    for argv in (sc.sim_argv('sim', URL), sc.firmware_argv('firmware', URL)):
+        assert all(isinstance(a, str) and '\0' not in a for a in argv), argv
+    scenario.effective_values(sc)
+    scenario.quantisation_warnings(sc)
+
+
+def main():
+    atheris.Setup(sys.argv, one_input)
+    try:
+        atheris.Fuzz()
+    finally:
+        try:
+            os.remove(_PATH)
+        except OSError:
+            pass
+        os.rmdir(_DIR)
+
+
+if __name__ == '__main__':
+    main()
