@@ -25,6 +25,7 @@ COMMANDS = {
     'tools/bench': False,
     'tools/deps': False,
     'tools/firmware-size': False,
+    'tools/fuzz': False,              # no arguments: every harness, the bounded pass
     'tools/lo-route': False,
     'tools/arm_numbers.py': False,
     'tools/plot_field.py': True,
