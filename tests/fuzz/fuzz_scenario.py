@@ -9,7 +9,6 @@ process command lines (sim_argv, firmware_argv) as lists of NUL-free strings, it
 effective_values and quantisation warnings."""
 import os
 import sys
-import tempfile
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 sys.path.insert(0, os.path.join(ROOT, 'tools'))
@@ -19,8 +18,10 @@ import atheris  # noqa: E402
 with atheris.instrument_imports():
     from hctools import scenario  # noqa: E402
 
-_DIR = tempfile.mkdtemp(prefix='hc-fuzz-scenario-')
-_PATH = os.path.join(_DIR, 'fuzz.scn')
+# One input file, rewritten per execution (libFuzzer ends the process with exit(), past any
+# Python cleanup, so nothing temporary is created per run).
+_DIR = os.path.join(ROOT, 'build', 'fuzz')
+_PATH = os.path.join(_DIR, 'fuzz_scenario_input.scn')
 URL = 'udpm://239.255.76.67:7667?ttl=0'
 
 
@@ -39,15 +40,9 @@ def one_input(data):
 
 
 def main():
+    os.makedirs(_DIR, exist_ok=True)
     atheris.Setup(sys.argv, one_input)
-    try:
-        atheris.Fuzz()
-    finally:
-        try:
-            os.remove(_PATH)
-        except OSError:
-            pass
-        os.rmdir(_DIR)
+    atheris.Fuzz()
 
 
 if __name__ == '__main__':
