@@ -17,7 +17,7 @@
  * in int64_t, rounded to nearest with ties away from zero, then narrowed through
  * q16_sat_from_q32_16() which saturates and counts.
  *
- * No floating point, no malloc, no libc I/O: this file is part of the core that
+ * No floating point, no heap allocation, no libc I/O: this file is part of the core that
  * cross-compiles for a Cortex-M3 without FPU.
  */
 #ifndef HC_FIXED_H

@@ -103,7 +103,7 @@
  *   MAX_DIM  32:    23 328 B   (9 728)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
- * No floating point, no malloc, no libc I/O.
+ * No floating point, no heap allocation, no libc I/O.
  */
 #ifndef HC_HARMONIC_H
 #define HC_HARMONIC_H

@@ -84,7 +84,7 @@ class Attacker(threading.Thread):
     """Sends attack rounds to the group on port until stopped (at most max_s seconds), from one
     socket (liblcm keys fragment buffers by sender): loopback only, TTL 0."""
 
-    def __init__(self, port, max_s=120.0, pause_s=0.005):
+    def __init__(self, port, max_s=120.0, pause_s=0.01):
         super().__init__(daemon=True)
         self.port, self.max_s, self.pause_s = port, max_s, pause_s
         self.stop = threading.Event()
