@@ -21,7 +21,7 @@ with atheris.instrument_imports():
 # One input file, rewritten per execution (libFuzzer ends the process with exit(), past any
 # Python cleanup, so nothing temporary is created per run).
 _DIR = os.path.join(ROOT, 'build', 'fuzz')
-_PATH = os.path.join(_DIR, 'fuzz_scenario_input.scn')
+_PATH = os.path.join(_DIR, f'fuzz_scenario_input.{os.getpid()}.scn')
 URL = 'udpm://239.255.76.67:7667?ttl=0'
 
 
@@ -39,8 +39,21 @@ def one_input(data):
     scenario.quantisation_warnings(sc)
 
 
+def _remove_stale_inputs():
+    """Input files of harness processes that have ended (each leaves its one file)."""
+    import glob
+    for f in glob.glob(os.path.join(_DIR, 'fuzz_scenario_input.*.scn')):
+        try:
+            os.kill(int(f.split('.')[-2]), 0)
+        except (ValueError, ProcessLookupError):
+            os.remove(f)
+        except PermissionError:
+            pass
+
+
 def main():
     os.makedirs(_DIR, exist_ok=True)
+    _remove_stale_inputs()
     atheris.Setup(sys.argv, one_input)
     atheris.Fuzz()
 
