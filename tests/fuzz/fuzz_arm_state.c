@@ -15,7 +15,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t n)
         return 0;
     hc_arm_state_t msg;
     memset(&msg, 0, sizeof msg);
+    fuzz_count_mallocs();
+    const size_t mallocs = fuzz_mallocs;
     const int got = hc_arm_state_t_decode(data, 0, (int)n, &msg);
+    FUZZ_CHECK(fuzz_mallocs == mallocs);   /* fixed-size: the decoder never allocates */
     if (got < 0 || (size_t)got != n)
         return 0;
     FUZZ_ROUNDTRIP(arm_state_t, &msg, data, n);

@@ -22,10 +22,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t n)
     return 0;
 #else
     const char *why = NULL;
+    fuzz_count_mallocs();
+    const size_t mallocs = fuzz_mallocs;
     if (sim_wire_decode_control(data, n, &msg, &why) != 0) {
         FUZZ_CHECK(msg.scenario == NULL && why != NULL);
+        FUZZ_CHECK(fuzz_mallocs == mallocs);   /* refused before anything was allocated */
         return 0;
     }
+    FUZZ_CHECK(fuzz_mallocs == mallocs + 1);   /* the scenario string, bounded */
     FUZZ_CHECK(strlen(msg.scenario) <= SIM_CONTROL_SCENARIO_MAX);
     FUZZ_ROUNDTRIP(sim_control_t, &msg, data, n);
     hc_sim_control_t_decode_cleanup(&msg);

@@ -11,6 +11,34 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <sanitizer/allocator_interface.h>
+
+/* Heap allocations so far (ASan's malloc hook): a fixed-size decoder must leave it unchanged. */
+static volatile size_t fuzz_mallocs;
+static void fuzz_malloc_hook(const volatile void *p, size_t size)
+{
+    (void)p;
+    (void)size;
+    fuzz_mallocs++;
+}
+static void fuzz_free_hook(const volatile void *p)
+{
+    (void)p;
+}
+/* Installs the hooks once (both are required); aborts if the sanitizer refuses them, so a
+ * check on fuzz_mallocs is never vacuous. */
+static inline void fuzz_count_mallocs(void)
+{
+    static int done;
+    if (!done) {
+        if (__sanitizer_install_malloc_and_free_hooks(fuzz_malloc_hook, fuzz_free_hook) == 0) {
+            fprintf(stderr, "fuzz: cannot install the malloc hooks\n");
+            abort();
+        }
+        done = 1;
+    }
+}
+
 #define FUZZ_CHECK(cond)                                                              \
     do {                                                                              \
         if (!(cond)) {                                                                \
