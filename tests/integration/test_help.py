@@ -26,6 +26,7 @@ COMMANDS = {
     'tools/deps': False,
     'tools/firmware-size': False,
     'tools/lint': False,
+    'tools/fuzz': False,              # no arguments: every harness, the bounded pass
     'tools/lo-route': False,
     'tools/arm_numbers.py': False,
     'tools/plot_field.py': True,
