@@ -9,6 +9,7 @@ than ANGLE_BOUND_RAD per joint. The brake's time constant is about M_11 / b1 = 2
 on joint 1 and M_22 / b3 = 0.435 / 10 = 44 ms on joint 3 (docs/arm.md section 13): 0.5 rad/s
 falls to 1e-3 in ln(500) * 46 ms = 0.29 s on the brake alone; the plant's Coulomb friction
 (0.5, 0.3 N m) ends it sooner (measured 0.258 s)."""
+import os
 import unittest
 
 import numpy as np
@@ -44,6 +45,9 @@ class _Common:
         self.assertEqual(s['drive_brake_cause'], self.cause)
         self.assertTrue(s['drive_braking_at_end'])
         w = s['drive_rate_at_brake_rad_s']
+        if abs(w[0]) <= self.moving_rate and self.starved():
+            self.skipTest(f'the machine starved this real-time run ({self.starved()}): the arm '
+                          f'was at {w[0]:.3g} rad/s when the brake engaged, nothing to stop')
         self.assertGreater(abs(w[0]), self.moving_rate,
                            'the arm was not moving when the brake engaged')
         self.assertIsNotNone(s['rest_after_stop_s'], 'the arm never came to rest')
@@ -54,6 +58,21 @@ class _Common:
 
     def test_every_published_message_is_in_the_log(self):
         itutil.assert_published_equals_logged(self, self.r)
+
+    def starved(self):
+        """On the real-time clock: '<overruns> overruns of <periods> periods' when the sim missed
+        more than 5 % of its periods (a shared machine's CPU steal), else ''. Lockstep: ''."""
+        if self.r.summary.get('clock') != 'realtime':
+            return ''
+        import re
+        try:
+            with open(os.path.join(self.r.outdir, 'sim.log')) as fh:
+                m = re.search(r'states (\d+), .*?(\d+) overruns', fh.read())
+        except OSError:
+            return ''
+        if m and int(m.group(2)) > 0.05 * int(m.group(1)):
+            return f'{m.group(2)} overruns of {m.group(1)} periods'
+        return ''
 
 
 class NanStateBrakeRequest(_Common, unittest.TestCase):
