@@ -132,36 +132,55 @@ static int parse_int(const char *s, long lo, long hi, int32_t *out)
     return 1;
 }
 
-/* "a,b" with both in [lo, hi] (lo exclusive if lo_open). */
-static int parse_pair(const char *s, double lo, int lo_open, double hi, double out[2])
+/* n comma-separated numbers, each in [lo, hi] */
+static int parse_n(const char *s, int n, double lo, double hi, double *out)
 {
-    char buf[128];
+    char buf[512];
     if (strlen(s) >= sizeof buf) {
         return 0;
     }
     strcpy(buf, s);
-    char *comma = strchr(buf, ',');
-    if (comma == NULL || strchr(comma + 1, ',') != NULL) {
-        return 0;
-    }
-    *comma = '\0';
-    double v[2];
-    if (!parse_double(buf, &v[0]) || !parse_double(comma + 1, &v[1])) {
-        return 0;
-    }
-    for (int i = 0; i < 2; i++) {
-        if ((lo_open ? v[i] <= lo : v[i] < lo) || v[i] > hi) {
+    int k = 0;
+    char *save = NULL;
+    for (char *t = strtok_r(buf, ",", &save); t != NULL; t = strtok_r(NULL, ",", &save)) {
+        double v;
+        if (k == n || !parse_double(t, &v) || v < lo || v > hi) {
             return 0;
         }
-        out[i] = v[i];
+        out[k++] = v;
     }
+    int commas = 0;
+    for (const char *c = s; *c; c++) {
+        commas += *c == ',';
+    }
+    return k == n && commas == n - 1;
+}
+
+/* "a,b" with both in [lo, hi] (lo exclusive if lo_open). */
+static int parse_pair(const char *s, double lo, int lo_open, double hi, double out[2])
+{
+    double v[2];
+    if (!parse_n(s, 2, lo, hi, v) || (lo_open && (v[0] <= lo || v[1] <= lo))) {
+        return 0;
+    }
+    out[0] = v[0];
+    out[1] = v[1];
     return 1;
 }
 
+/* "es" after a name ending in x (box), else "s" */
+static const char *plural(const char *name)
+{
+    const size_t l = strlen(name);
+    return l > 0 && name[l - 1] == 'x' ? "es" : "s";
+}
+
 /* "a,b,...;a,b,...;..." : 1..max_items (0 allowed if min_items = 0) items of exactly `per`
- * numbers each, every |number| <= lim. */
+ * numbers each, every |number| <= lim; a trailing ';' is fine. Messages name the items
+ * ("waypoint 2 is not three numbers q1,q3,T"): name = "waypoint", form = "three numbers
+ * q1,q3,T". */
 static int parse_list(const char *s, int per, int min_items, int max_items, double lim, double *out,
-                      int *n_items, char *why, size_t n)
+                      int *n_items, const char *name, const char *form, char *why, size_t n)
 {
     char buf[2048];
     if (strlen(s) >= sizeof buf) {
@@ -174,7 +193,7 @@ static int parse_list(const char *s, int per, int min_items, int max_items, doub
     if (strspn(buf, " \t") == strlen(buf)) {
         *n_items = 0;
         if (min_items > 0) {
-            seterr(why, n, "empty");
+            seterr(why, n, "%s 1 is not %s", name, form);
             return 0;
         }
         return 1;
@@ -188,7 +207,7 @@ static int parse_list(const char *s, int per, int min_items, int max_items, doub
             break;
         }
         if (k == max_items) {
-            seterr(why, n, "more than %d items", max_items);
+            seterr(why, n, "more than %d %s%s", max_items, name, plural(name));
             return 0;
         }
         int nf = 0;
@@ -200,11 +219,11 @@ static int parse_list(const char *s, int per, int min_items, int max_items, doub
             }
             double v;
             if (nf == per || !parse_double(p, &v)) {
-                seterr(why, n, "item %d is not %d numbers", k + 1, per);
+                seterr(why, n, "%s %d is not %s", name, k + 1, form);
                 return 0;
             }
             if (v < -lim || v > lim) {
-                seterr(why, n, "item %d: %g is beyond +-%g", k + 1, v, lim);
+                seterr(why, n, "%s %d: %g is beyond +-%g", name, k + 1, v, lim);
                 return 0;
             }
             out[k * per + nf++] = v;
@@ -214,7 +233,7 @@ static int parse_list(const char *s, int per, int min_items, int max_items, doub
             p = c + 1;
         }
         if (nf != per) {
-            seterr(why, n, "item %d is not %d numbers", k + 1, per);
+            seterr(why, n, "%s %d is not %s", name, k + 1, form);
             return 0;
         }
         k++;
@@ -224,7 +243,7 @@ static int parse_list(const char *s, int per, int min_items, int max_items, doub
         item = semi + 1;
     }
     if (k < min_items) {
-        seterr(why, n, "fewer than %d items", min_items);
+        seterr(why, n, "fewer than %d %s%s", min_items, name, plural(name));
         return 0;
     }
     *n_items = k;
@@ -243,48 +262,14 @@ static const wp_kind_t k_cart = { "x", "y", XY_LIM, XY_LIM, "[-2, 2] m", "[-2, 2
 static int parse_waypoints(const char *s, const wp_kind_t *kind, double (*wp)[3], int *n_wp,
                            char *why, size_t n)
 {
-    char buf[2048];
-    if (strlen(s) >= sizeof buf) {
-        seterr(why, n, "too long");
+    char form[48];
+    snprintf(form, sizeof form, "three numbers %s,%s,T", kind->n1, kind->n2);
+    int k_n = 0;
+    if (!parse_list(s, 3, 1, TRAJ_MAX_WAYPOINTS, HUGE_VAL, &wp[0][0], &k_n, "waypoint", form, why, n)) {
         return 0;
     }
-    strcpy(buf, s);
-    int k = 0;
-    char *item = buf;
-    for (;;) {
-        char *semi = strchr(item, ';');
-        if (semi != NULL) {
-            *semi = '\0';
-        }
-        if (semi == NULL && k > 0 && strspn(item, " \t") == strlen(item)) {
-            break;                                /* a trailing ';' is fine */
-        }
-        if (k == TRAJ_MAX_WAYPOINTS) {
-            seterr(why, n, "more than %d waypoints", TRAJ_MAX_WAYPOINTS);
-            return 0;
-        }
-        char *f[3];
-        int nf = 0;
-        char *p = item;
-        for (;;) {
-            if (nf == 3) {
-                nf = 4;
-                break;
-            }
-            f[nf++] = p;
-            char *c = strchr(p, ',');
-            if (c == NULL) {
-                break;
-            }
-            *c = '\0';
-            p = c + 1;
-        }
-        double v[3];
-        if (nf != 3 || !parse_double(f[0], &v[0]) || !parse_double(f[1], &v[1]) ||
-            !parse_double(f[2], &v[2])) {
-            seterr(why, n, "waypoint %d is not three numbers %s,%s,T", k + 1, kind->n1, kind->n2);
-            return 0;
-        }
+    for (int k = 0; k < k_n; k++) {
+        const double *v = wp[k];
         if (v[0] < -kind->lim1 || v[0] > kind->lim1) {
             seterr(why, n, "waypoint %d: %s = %g outside %s", k + 1, kind->n1, v[0], kind->lim1_s);
             return 0;
@@ -297,16 +282,9 @@ static int parse_waypoints(const char *s, const wp_kind_t *kind, double (*wp)[3]
             seterr(why, n, "waypoint %d: T = %g s outside (0, %g]", k + 1, v[2], WP_T_MAX);
             return 0;
         }
-        wp[k][0] = v[0];
-        wp[k][1] = v[1];
-        wp[k][2] = k > 0 ? v[2] : 0.0;
-        k++;
-        if (semi == NULL) {
-            break;
-        }
-        item = semi + 1;
     }
-    *n_wp = k;
+    wp[0][2] = 0.0;
+    *n_wp = k_n;
     return 1;
 }
 
@@ -336,30 +314,6 @@ static void defaults(hal_args_t *a)
     a->speed = 0.5;
     a->field_hz = 2;
     a->wrist_center[2] = 0.001;
-}
-
-/* n comma-separated numbers, each in [lo, hi] */
-static int parse_n(const char *s, int n, double lo, double hi, double *out)
-{
-    char buf[512];
-    if (strlen(s) >= sizeof buf) {
-        return 0;
-    }
-    strcpy(buf, s);
-    int k = 0;
-    char *save = NULL;
-    for (char *t = strtok_r(buf, ",", &save); t != NULL; t = strtok_r(NULL, ",", &save)) {
-        double v;
-        if (k == n || !parse_double(t, &v) || v < lo || v > hi) {
-            return 0;
-        }
-        out[k++] = v;
-    }
-    int commas = 0;
-    for (const char *c = s; *c; c++) {
-        commas += *c == ',';
-    }
-    return k == n && commas == n - 1;
 }
 
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
@@ -521,8 +475,8 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = parse_int(val, 1, 1000, &a->status_hz);
             break;
         case F_GOAL:
-            ok = parse_list(val, 2, 1, HAL_MAX_GOALS, 2.8, &a->goal[0][0], &a->n_goals, why,
-                            sizeof why);
+            ok = parse_list(val, 2, 1, HAL_MAX_GOALS, 2.8, &a->goal[0][0], &a->n_goals, "goal",
+                            "two numbers q1,q3", why, sizeof why);
             for (int g = 0; ok && g < a->n_goals; g++) {
                 if (fabs(a->goal[g][0]) > Q1_LIM) {
                     seterr(why, sizeof why, "goal %d: q1 = %g outside [-pi, pi]", g + 1, a->goal[g][0]);
@@ -545,8 +499,8 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = parse_pair(val, -Q1_LIM, 0, Q1_LIM, a->field_start) && fabs(a->field_start[1]) <= Q3_LIM;
             break;
         case F_OBST:
-            ok = parse_list(val, 4, 0, HAL_MAX_BOXES, 5.0, &a->obstacles[0][0], &a->n_obstacles, why,
-                            sizeof why);
+            ok = parse_list(val, 4, 0, HAL_MAX_BOXES, 5.0, &a->obstacles[0][0], &a->n_obstacles,
+                            "box", "four numbers x0,y0,x1,y1", why, sizeof why);
             for (int b = 0; ok && b < a->n_obstacles; b++) {
                 if (!(a->obstacles[b][0] < a->obstacles[b][2] && a->obstacles[b][1] < a->obstacles[b][3])) {
                     seterr(why, sizeof why, "box %d: needs x0 < x1 and y0 < y1", b + 1);
@@ -572,7 +526,8 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             break;
         case F_ADM: {
             int n3 = 0;
-            ok = parse_list(val, 3, 1, 1, 100.0, a->admittance, &n3, why, sizeof why);
+            ok = parse_list(val, 3, 1, 1, 100.0, a->admittance, &n3, "matrix", "three numbers a11,a12,a22",
+                            why, sizeof why);
             if (ok && (a->admittance[0] < 0.0 || a->admittance[2] < 0.0 ||
                        a->admittance[0] * a->admittance[2] < a->admittance[1] * a->admittance[1])) {
                 seterr(why, sizeof why, "not positive semidefinite");
