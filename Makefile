@@ -101,6 +101,8 @@ $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+# tests of HAL modules link the module itself (the HAL is not in the core library)
+$(B)/test/test_hal_args: $(call obj,firmware/hal/hal_args.c)
 
 # --- fuzzing: libFuzzer harnesses under ASan + UBSan, Debian clang (tests/fuzz/README.md) ---
 # `make fuzz` builds them and runs a short bounded pass over each (FUZZ_TIME seconds, default

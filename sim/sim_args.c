@@ -103,9 +103,11 @@ void sim_args_default(sim_args_t *a)
     a->wrist_identify = 0;
 }
 
-/* Strict number: the whole string, finite. */
+/* Strict number: the whole string, decimal (strtod's hexadecimal form is refused), finite. */
 static int parse_double(const char *s, double *out)
 {
+    if (strpbrk(s, "xX") != NULL)
+        return -1;
     char *end = NULL;
     errno = 0;
     const double v = strtod(s, &end);

@@ -97,10 +97,10 @@ static const char *shown(const char *v)
     return buf;
 }
 
-/* Whole-string double, finite. */
+/* Whole-string decimal double, finite (strtod's hexadecimal and inf/nan forms are refused). */
 static int parse_double(const char *s, double *out)
 {
-    if (*s == '\0') {
+    if (*s == '\0' || strpbrk(s, "xX") != NULL) {
         return 0;
     }
     char *end = NULL;

@@ -13,6 +13,9 @@
 
 int cli_parse_double(const char *s, double *out)
 {
+    if (strpbrk(s, "xX") != NULL) {
+        return 0;   /* decimal only: strtod would take "0x10" as 16 */
+    }
     char *end = NULL;
     errno = 0;
     double v = strtod(s, &end);
