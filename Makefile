@@ -28,13 +28,14 @@ LDFLAGS += $(SANFLAGS) -Wl,--as-needed
 LCM_LIBS := -L$(abspath $(LCM))/lib -Wl,-rpath,$(abspath $(LCM))/lib -llcm
 ODE_LIBS := $(shell pkg-config --libs ode 2>/dev/null || echo -lode)
 ODE_CFLAGS := $(shell pkg-config --cflags ode 2>/dev/null)
+SODIUM_LIBS := $(shell pkg-config --libs libsodium 2>/dev/null || echo -lsodium)
 
 # --- sources ---------------------------------------------------------------
 LCM_SRC   := $(wildcard lcmtypes/*.lcm)
 GEN_C     := $(patsubst lcmtypes/%.lcm,build/gen/c/hc_%.c,$(LCM_SRC))
 CORE_SRC  := $(filter-out firmware/hal/%,$(wildcard firmware/*/*.c))
 HAL_SRC   := $(wildcard firmware/hal/*.c)
-SIM_SRC   := $(filter-out sim/sim_main.c,$(wildcard sim/*.c))
+SIM_SRC   := $(filter-out sim/sim_main.c,$(wildcard sim/*.c)) firmware/hal/hal_sign.c
 CLI_SRC   := $(wildcard tools/cli/*.c)
 CLI_LIB_SRC := $(wildcard tools/cli/lib/*.c)
 UNIT_SRC  := $(wildcard tests/unit/test_*.c)
@@ -88,10 +89,10 @@ $(SIM_LIB): $(call obj,$(SIM_SRC)) $(GEN_LIB)
 
 $(FIRMWARE): $(call obj,$(HAL_SRC)) $(CORE_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) $(SODIUM_LIBS) -lm -o $@
 $(SIMBIN): $(call obj,sim/sim_main.c) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+	$(CC) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
 $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -lm -o $@
@@ -100,7 +101,7 @@ $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 # (and the sim library for tests of sim modules).
 $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+	$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
 
 # --- fuzzing: libFuzzer harnesses under ASan + UBSan, Debian clang (tests/fuzz/README.md) ---
 # `make fuzz` builds them and runs a short bounded pass over each (FUZZ_TIME seconds, default
@@ -115,7 +116,7 @@ FUZZ_CFLAGS := $(CSTD) $(WARN) -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -MMD
 fobj = $(patsubst %.c,$(FB)/obj/%.o,$(1))
 FUZZ_BASE  := $(call fobj,$(CORE_SRC) $(GEN_C))
 FUZZERS    := $(patsubst tests/fuzz/%.c,$(FB)/bin/%,$(wildcard tests/fuzz/fuzz_*.c))
-FUZZ_LINK   = @mkdir -p $(dir $@); $(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ $(ODE_LIBS) $(LCM_LIBS) -lm -lstdc++ -o $@
+FUZZ_LINK   = @mkdir -p $(dir $@); $(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
 
 $(FB)/obj/build/gen/c/%.o: build/gen/c/%.c
 	@mkdir -p $(dir $@)
