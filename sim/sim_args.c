@@ -28,7 +28,7 @@ static const char k_usage[] =
     "           [--drive-timeout-periods N] [--drive-brake b1,b3] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
     "           [--wrist rigid|passive] [--wrist-center tx,ty,tz] [--wrist-identify 0|1]\n"
-    "           [--wrist-spring K]\n"
+    "           [--wrist-spring K] [--bus-key PATH]\n"
     "  defaults: udpm://239.255.76.67:7667?ttl=0, realtime, 10 s, 10000 Hz, 1000 Hz,\n"
     "            theta0 0,1.2 rad, tau-max 150,50 N m, torque noise 0, command delay 1\n"
     "            control period (the torque computed from state n acts from period n+N;\n"
@@ -59,6 +59,9 @@ static const char k_usage[] =
     "    wrist on the end point, damper values from WRIST_CONFIG); --wrist-center m, each\n"
     "    [-1, 1] (default 0,0,0.001); --wrist-identify 1 pushes the platform and measures A_t;\n"
     "    --wrist-spring N/m per leg centring spring, [0, 1e5] (default 0: pure dampers)\n"
+    "  --bus-key: the key file (32 bytes, mode 0600) that verifies SIM_CONTROL and WRIST_CONFIG\n"
+    "    (docs/signing.md; default $HC_BUS_KEY, else $XDG_CONFIG_HOME or ~/.config\n"
+    "    /harmonic-compliance/bus.key, generated there if missing); a bad key file exits 1\n"
     "  exit: 0 done, 1 startup failure, 2 bad command line, 3 blow-up, 4 lockstep give-up\n";
 
 const char *sim_args_usage(void)
@@ -380,6 +383,10 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--wrist-spring") == 0) {
         if (parse_range(val, 0.0, 1e5, &a->wrist_spring) != 0)
             BAD("a stiffness in N/m in [0, 1e5]");
+    } else if (strcmp(flag, "--bus-key") == 0) {
+        if (val[0] == '\0' || strlen(val) >= sizeof(a->bus_key))
+            BAD("a path to the bus key file, shorter than 512 characters");
+        snprintf(a->bus_key, sizeof(a->bus_key), "%s", val);
     } else if (strcmp(flag, "--wrist-identify") == 0) {
         if (parse_int(val, 0, 1, &iv) != 0)
             BAD("0 or 1");
@@ -395,7 +402,7 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
                  "--obstacle-damping --obstacle-friction --obstacle-max-penetration "
                  "--tau-ext-noise --fault-silence-at --fault-nan-at --fault-drop-state-at "
                  "--drive-timeout-periods --drive-brake --seed --max-energy --resend-ms --give-up-s "
-                 "--wrist --wrist-center --wrist-identify --wrist-spring --help",
+                 "--wrist --wrist-center --wrist-identify --wrist-spring --bus-key --help",
                  flag);
         return -1;
     }

@@ -28,6 +28,7 @@
 #include "sim_wall.h"
 
 #define SIM_ARGS_URL_MAX 256
+#define SIM_ARGS_KEY_MAX 512      /* bytes of a --bus-key path, NUL included */
 
 typedef enum { SIM_CLOCK_REALTIME = 0, SIM_CLOCK_LOCKSTEP = 1 } sim_clock_t;
 
@@ -66,6 +67,9 @@ typedef struct {
     double wrist_center[3];   /* m: --wrist-center, task frame of the identification */
     int wrist_identify;       /* --wrist-identify 0|1: push and measure A_t */
     double wrist_spring;      /* N/m: --wrist-spring, centring spring per leg, [0, 1e5] */
+    /* --- signed messages (firmware/hal/hal_sign.h): the key file; "" = $HC_BUS_KEY or the
+     * default path (docs/signing.md) --- */
+    char bus_key[SIM_ARGS_KEY_MAX];
 } sim_args_t;
 
 /* Bits of sim_args_t.plant_set. */

@@ -24,6 +24,7 @@
 #include "sim_rng.h"
 #include "sim_wire.h"
 #include "sim_wrist_run.h"   /* --- wrist (passive only) --- */
+#include "hal/hal_sign.h"    /* --- signed messages (docs/signing.md) --- */
 
 #define CH_STATE "ARM_STATE"
 #define CH_COMMAND "ARM_COMMAND"
@@ -81,6 +82,9 @@ typedef struct {
     /* --- wrist: --wrist passive only (sim_wrist_run.h) --- */
     int has_wrist;
     sim_wrist_run_t wrist;
+    /* --- signed messages: SIM_CONTROL's signature, checked before sim_wire (hal_sign.h) --- */
+    hal_sign_key_t key;
+    hal_sign_rx_t rx_control;
 } run_t;
 
 static double now_s(void)
@@ -176,6 +180,14 @@ static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     run_t *r = user;
     hc_sim_control_t m;
     const char *why = NULL;
+    const hal_sign_reason_t sr = hal_sign_check(&r->rx_control, rbuf->data, rbuf->data_size);
+    if (sr != HAL_SIGN_OK) {   /* unsigned, forged, replayed: never decoded (docs/signing.md) */
+        if (r->rx_control.rejected[sr] == 1)
+            fprintf(stderr, "sim: %s: rejected a %u-byte message: %s (reason '%s'; further ones "
+                    "are only counted)\n", channel, (unsigned)rbuf->data_size,
+                    hal_sign_reason_text(sr), hal_sign_reason_name(sr));
+        return;
+    }
     /* Checked before lcm-gen's decoder runs (sim_wire.h: it would malloc the scenario length
      * read from the wire unchecked); a refused payload allocated nothing. */
     if (sim_wire_decode_control(rbuf->data, rbuf->data_size, &m, &why) != 0) {
@@ -257,6 +269,9 @@ static void publish_status(run_t *r, int is_final)
         s.drive_rate_at_brake[i] = d->rate0[i];
         s.drive_stop_angle[i] = d->stop_angle[i];
     }
+    s.signed_accepted = r->rx_control.accepted + (r->has_wrist ? r->wrist.rx.accepted : 0);
+    for (int i = 0; i < HAL_SIGN_NREASONS; i++)
+        s.signed_rejected[i] = r->rx_control.rejected[i] + (r->has_wrist ? r->wrist.rx.rejected[i] : 0);
     s.num_published = r->has_wrist ? 3 : 2;
     s.published_channel = names;
     s.published_count = counts;
@@ -846,6 +861,19 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         return SIM_EXIT_STARTUP;
     }
     sim_cmdq_init(&r.cmdq);
+    {   /* --- signed messages: the bus key (docs/signing.md); a bad key file is fatal --- */
+        char path[HAL_SIGN_PATH_MAX], err[700];
+        if (hal_sign_key_path(args->bus_key, path, sizeof(path), err, sizeof(err)) != 0 ||
+            hal_sign_key_load(path, 1, &r.key, err, sizeof(err)) != 0) {
+            fprintf(stderr, "sim: --bus-key: %s\n", err);
+            sim_arm_destroy(&r.arm);
+            return SIM_EXIT_STARTUP;
+        }
+        hal_sign_rx_init(&r.rx_control, &r.key, CH_CONTROL, __hc_sim_control_t_get_hash());
+        printf("sim: bus key %s (key id %d%s): SIM_CONTROL%s verified\n", r.key.path,
+               (int)r.key.id, r.key.created ? ", generated now" : "",
+               args->wrist_passive ? " and WRIST_CONFIG" : "");
+    }
     r.lcm = lcm_create(args->lcm_url);
     if (!r.lcm) {
         fprintf(stderr, "sim: cannot open LCM URL '%s'\n", args->lcm_url);
@@ -875,7 +903,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         return SIM_EXIT_USAGE;
     }
     if (args->wrist_passive) {
-        if (sim_wrist_run_init(&r.wrist, &r.arm, r.lcm, args) != 0) {
+        if (sim_wrist_run_init(&r.wrist, &r.arm, r.lcm, args, &r.key) != 0) {
             lcm_unsubscribe(r.lcm, sub_cmd);
             lcm_unsubscribe(r.lcm, sub_ctl);
             lcm_destroy(r.lcm);
@@ -951,6 +979,19 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
            (long long)r.commands_received, (long long)r.commands_rejected,
            (long long)r.commands_malformed,
            (long long)r.command_timeouts, (long long)r.overruns, contact);
+    {   /* --- signed messages --- */
+        const hal_sign_rx_t *x[2] = {&r.rx_control, r.has_wrist ? &r.wrist.rx : NULL};
+        for (int i = 0; i < 2; i++)
+            if (x[i] != NULL)
+                printf("sim: signed %s: %lld accepted, %lld rejected: unsigned %lld, key_id %lld, "
+                       "mac %lld, replay %lld, stale %lld\n", x[i]->channel,
+                       (long long)x[i]->accepted, (long long)hal_sign_rejected_total(x[i]),
+                       (long long)x[i]->rejected[HAL_SIGN_UNSIGNED],
+                       (long long)x[i]->rejected[HAL_SIGN_KEY_ID],
+                       (long long)x[i]->rejected[HAL_SIGN_MAC],
+                       (long long)x[i]->rejected[HAL_SIGN_REPLAY],
+                       (long long)x[i]->rejected[HAL_SIGN_STALE]);
+    }
     fflush(stdout);
     if (r.has_wrist)
         sim_wrist_run_destroy(&r.wrist);   /* --- wrist --- */

@@ -31,7 +31,7 @@ int sim_wire_decode_control(const void *buf, size_t n, hc_sim_control_t *m, cons
                          (uint32_t)b[SIM_WIRE_CONTROL_LEN_AT + 3];
     if (len < 1u || len > SIM_CONTROL_SCENARIO_MAX + 1u)
         return refuse(m, why, "scenario length out of range");
-    const size_t want = SIM_WIRE_CONTROL_LEN_AT + 4u + len;
+    const size_t want = SIM_WIRE_CONTROL_LEN_AT + 4u + len + SIM_WIRE_CONTROL_SIG_LEN;
     if (n < want)
         return refuse(m, why, "truncated");
     if (n > want)

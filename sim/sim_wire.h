@@ -24,9 +24,13 @@
  * utime, seq (8 bytes each), command (1). The string's bytes follow it. */
 #define SIM_WIRE_CONTROL_LEN_AT 25
 
-/* Decodes one SIM_CONTROL payload of n bytes. It is accepted only if it is exactly one
+/* Bytes after the scenario string: the hc.signature_t (key id, counter, mac; hal_sign.h). */
+#define SIM_WIRE_CONTROL_SIG_LEN 25
+
+/* Decodes one SIM_CONTROL payload of n bytes (its signature is checked before, by
+ * hal_sign_check: this is the decoder's own guard). It is accepted only if it is exactly one
  * hc.sim_control_t: the fingerprint matches, the scenario length L is in
- * [1, SIM_CONTROL_SCENARIO_MAX + 1] (the NUL included), n = 29 + L, and the string's last byte
+ * [1, SIM_CONTROL_SCENARIO_MAX + 1] (the NUL included), n = 29 + L + 25, and the string's last byte
  * is its only NUL. Then returns 0 with *m decoded (m->scenario allocated, at most
  * SIM_CONTROL_SCENARIO_MAX + 1 bytes: release it with hc_sim_control_t_decode_cleanup).
  * Otherwise returns -1, *m is zeroed, nothing is allocated, and *why (if why is not NULL)

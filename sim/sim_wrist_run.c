@@ -83,6 +83,14 @@ static void on_config(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 {
     (void)channel;
     sim_wrist_run_t *r = user;
+    const hal_sign_reason_t why = hal_sign_check(&r->rx, rbuf->data, rbuf->data_size);
+    if (why != HAL_SIGN_OK) {       /* before the decoder sees it (docs/signing.md) */
+        if (r->rx.rejected[why] == 1)
+            fprintf(stderr, "sim: %s: rejected a %u-byte message: %s (reason '%s'; further ones "
+                    "are only counted)\n", CH_WRIST_CONFIG, (unsigned)rbuf->data_size,
+                    hal_sign_reason_text(why), hal_sign_reason_name(why));
+        return;
+    }
     hc_wrist_config_t m;
     const int n = hc_wrist_config_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m);
     if (n < 0 || (uint32_t)n != rbuf->data_size) {
@@ -121,9 +129,11 @@ static void pre_step(void *ctx)
     sim_wrist_pre_step(&((sim_wrist_run_t *)ctx)->w);
 }
 
-int sim_wrist_run_init(sim_wrist_run_t *r, sim_arm_t *arm, lcm_t *lcm, const sim_args_t *a)
+int sim_wrist_run_init(sim_wrist_run_t *r, sim_arm_t *arm, lcm_t *lcm, const sim_args_t *a,
+                       const hal_sign_key_t *key)
 {
     memset(r, 0, sizeof *r);
+    hal_sign_rx_init(&r->rx, key, CH_WRIST_CONFIG, __hc_wrist_config_t_get_hash());
     r->arm = arm;
     r->lcm = lcm;
     memcpy(r->center, a->wrist_center, sizeof r->center);

@@ -30,6 +30,7 @@
 
 #include <lcm/lcm.h>
 
+#include "hal/hal_sign.h"
 #include "sim_arm.h"
 #include "sim_args.h"
 #include "sim_wrist.h"
@@ -52,6 +53,7 @@ typedef struct {
     int identify;                /* --wrist-identify */
     int64_t config_seq;          /* seq of the WRIST_CONFIG in force, 0 none */
     int64_t configs_in, configs_rejected;
+    hal_sign_rx_t rx;            /* WRIST_CONFIG's signature (docs/signing.md), checked first */
     int64_t seq, published;      /* WRIST_STATE */
     int8_t id_state;             /* hc_wrist_state_t IDENTIFY_* */
     int seg;                     /* current push 0..5 */
@@ -63,10 +65,11 @@ typedef struct {
     int wall_moved;
 } sim_wrist_run_t;
 
-/* Build the platform on arm's tool body, subscribe WRIST_CONFIG, install the pre-step hook,
- * move the wall contact to the platform (if arm has a wall). Returns 0 or -1 (message on
- * stderr; nothing left installed). */
-int sim_wrist_run_init(sim_wrist_run_t *r, sim_arm_t *arm, lcm_t *lcm, const sim_args_t *a);
+/* Build the platform on arm's tool body, subscribe WRIST_CONFIG (verified with key, not owned),
+ * install the pre-step hook, move the wall contact to the platform (if arm has a wall).
+ * Returns 0 or -1 (message on stderr; nothing left installed). */
+int sim_wrist_run_init(sim_wrist_run_t *r, sim_arm_t *arm, lcm_t *lcm, const sim_args_t *a,
+                       const hal_sign_key_t *key);
 void sim_wrist_run_destroy(sim_wrist_run_t *r);
 
 /* After each control period (sim time t, utime, periods completed n): identification steps and

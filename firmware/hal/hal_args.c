@@ -26,7 +26,7 @@ static const char *const k_flags =
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
     "--link-radius --field-cells --field-k --relax-budget --admittance --speed --field-hz "
-    "--wrist-task --wrist-center --help";
+    "--wrist-task --wrist-center --bus-key --help";
 
 void hal_args_usage(FILE *f)
 {
@@ -73,6 +73,11 @@ void hal_args_usage(FILE *f)
         "                           refuses a non-dominant A_j (reason on stderr, nothing published)\n"
         "  --wrist-center tx,ty,tz  task-frame origin in the wrist's platform frame, m, each in\n"
         "                           [-1, 1] (default 0,0,0.001)\n"
+        "Signed messages (docs/signing.md):\n"
+        "  --bus-key PATH           the bus key file (32 bytes, mode 0600) that signs WRIST_CONFIG\n"
+        "                           and verifies OPERATOR_STOP (default $HC_BUS_KEY, else\n"
+        "                           $XDG_CONFIG_HOME or ~/.config /harmonic-compliance/bus.key,\n"
+        "                           generated there if missing); a bad key file: exit 2\n"
         "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
         "Exit status 2 on a bad command line (nothing is published).\n",
         TRAJ_MAX_WAYPOINTS, WP_T_MAX, TRAJ_MAX_WAYPOINTS, HARMONIC_MAX_DIM);
@@ -319,13 +324,13 @@ static void defaults(hal_args_t *a)
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
        F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
        F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_ADM, F_SPEED, F_FIELD_HZ, F_WTASK, F_WCENTER,
-       F_N };
+       F_BUS_KEY, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
     "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
     "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
-    "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center"
+    "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center", "--bus-key"
 };
 static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
@@ -358,7 +363,8 @@ static const char *const k_allowed[F_N] = {
     "a number of rad/s in (0, 5]",
     "an integer in [1, 50] Hz",
     "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",
-    "three numbers tx,ty,tz in m, each in [-1, 1]"
+    "three numbers tx,ty,tz in m, each in [-1, 1]",
+    "a path to the bus key file (32 bytes, mode 0600), shorter than 512 characters"
 };
 
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
@@ -405,6 +411,12 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         int ok = 1;
         char why[160] = "";
         switch (fl) {
+        case F_BUS_KEY:
+            ok = val[0] != '\0' && strlen(val) < HAL_BUS_KEY_MAX;
+            if (ok) {
+                strcpy(a->bus_key, val);
+            }
+            break;
         case F_URL:
             ok = strlen(val) < HAL_URL_MAX && strstr(val, "://") != NULL && val[0] != ':';
             if (ok) {

@@ -16,6 +16,7 @@
 #define HAL_MAX_GOALS 4
 #define HAL_MAX_BOXES 16
 #define HAL_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
+#define HAL_BUS_KEY_MAX 512           /* bytes of a --bus-key path, NUL included */
 
 typedef struct {
     char    lcm_url[HAL_URL_MAX];
@@ -59,6 +60,8 @@ typedef struct {
     int     have_wrist;               /* --wrist-task given */
     double  wrist_task[6];            /* diagonal of A_t: m/(N s) x3, rad/(N m s) x3 */
     double  wrist_center[3];          /* m: task-frame origin, platform frame (default 0,0,0.001) */
+    /* signed messages (hal_sign.h): the key file; empty = $HC_BUS_KEY or the default path */
+    char    bus_key[HAL_BUS_KEY_MAX];
 } hal_args_t;
 
 typedef enum { HAL_ARGS_OK = 0, HAL_ARGS_HELP = 1, HAL_ARGS_BAD = 2 } hal_args_rc_t;

@@ -26,6 +26,8 @@
 #include "hal/hal_args.h"
 #include "hal/hal_clock.h"
 #include "hal/hal_lcm.h"
+#include "hal/hal_opstop.h"
+#include "hal/hal_sign.h"
 #include "hal/hal_wrist.h"
 
 /* Margin before a deadline where select() hands over to clock_nanosleep(). */
@@ -74,6 +76,17 @@ static int8_t g_cells[HARMONIC_MAX_CELLS];
 static float g_phi[HARMONIC_MAX_CELLS];
 static int32_t g_learned[HNAV_MAX_LEARNED];
 static hal_wrist_t g_wrist;   /* --- wrist: WRIST_CONFIG (hal_wrist.h) --- */
+static hal_sign_key_t g_key;  /* --- signed messages: the bus key (hal_sign.h) --- */
+static hal_opstop_t g_opstop; /* --- OPERATOR_STOP (hal_opstop.h) --- */
+
+/* A signed operator stop that arrived since the last tick stops the loop (SAFE_STOP,
+ * OPERATOR, brake) before the tick runs. */
+static void operator_stop(fw_t *fw)
+{
+    if (hal_opstop_take(&g_opstop)) {
+        loop_request_stop(&fw->loop);
+    }
+}
 
 static int32_t ns_to_us32(int64_t ns)
 {
@@ -366,6 +379,10 @@ static void publish_status(fw_t *fw, int is_final)
         st.max_tick_relax_us = fw->max_tick_relax_us;
     }
     st.is_final = (int8_t)is_final;
+    st.signed_accepted = g_opstop.rx.accepted;
+    for (int i = 0; i < HAL_SIGN_NREASONS; i++) {
+        st.signed_rejected[i] = g_opstop.rx.rejected[i];
+    }
     hal_lcm_publish_status(&fw->io, &st);
     hal_wrist_publish(&g_wrist, fw->io.lcm, l->t_us);   /* --- wrist --- */
 }
@@ -452,6 +469,7 @@ static void run_realtime(fw_t *fw)
         const int64_t utime = fw->loop.t_us;
         loop_output_t out;
         hc_arm_command_t c;
+        operator_stop(fw);
         const int64_t t0 = hal_now_ns();
         loop_step(&fw->loop, &in, &out);
         fill_command(fw, &out, utime, state_seq, fw->last_tick_us, &c);
@@ -502,6 +520,7 @@ static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick
     loop_input_t in;
     hal_state_to_input(s, &in);
     loop_output_t out;
+    operator_stop(fw);
     const int64_t t0 = hal_now_ns();
     loop_step(&fw->loop, &in, &out);
     fill_command(fw, &out, s->utime, s->seq, 0, &fw->answer);
@@ -520,6 +539,7 @@ static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
     memset(&in, 0, sizeof in);
     in.wait_tick = 1;
     loop_output_t out;
+    operator_stop(fw);
     loop_step(&fw->loop, &in, &out);              /* not timed: no state, nothing published */
     if (out.mode != fw->prev_mode) {
         hc_arm_command_t c;
@@ -644,6 +664,17 @@ int main(int argc, char **argv)
     if (hal_wrist_setup(&g_wrist, &fw->args) == 2) {   /* --- wrist (a refusal is not fatal) --- */
         return 2;
     }
+    {   /* --- signed messages: the bus key (docs/signing.md); a bad key file is fatal --- */
+        char path[HAL_SIGN_PATH_MAX];
+        if (hal_sign_key_path(fw->args.bus_key, path, sizeof path, err, sizeof err) != 0 ||
+            hal_sign_key_load(path, 1, &g_key, err, sizeof err) != 0) {
+            fprintf(stderr, "firmware: --bus-key: %s\n", err);
+            return 2;
+        }
+        fprintf(stderr, "firmware: bus key %s (key id %d%s): WRIST_CONFIG signed, OPERATOR_STOP "
+                "verified\n", g_key.path, (int)g_key.id, g_key.created ? ", generated now" : "");
+        hal_wrist_set_key(&g_wrist, &g_key);
+    }
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -655,6 +686,10 @@ int main(int argc, char **argv)
 
     hal_clock_setup();
     if (hal_lcm_open(&fw->io, fw->args.lcm_url) != 0) {   /* its receive thread blocks signals */
+        return 2;
+    }
+    if (hal_opstop_open(&g_opstop, fw->io.lcm, &g_key) != 0) {
+        hal_lcm_close(&fw->io);
         return 2;
     }
     fw->period_ns = (int64_t)cfg.period_us * HAL_NS_PER_US;
@@ -708,6 +743,16 @@ int main(int argc, char **argv)
     }
     /* Every timed tick's duration (tools/plot's histogram in lockstep, where tick_us is 0 on
      * the wire): the non-empty 1 us bins as us:count; the last bin holds all longer ticks. */
+    {
+        const hal_sign_rx_t *x = &g_opstop.rx;
+        fprintf(stderr, "firmware: signed %s: %lld accepted (%lld stop(s)), %lld rejected: "
+                "unsigned %lld, key_id %lld, mac %lld, replay %lld, stale %lld; %lld signed but "
+                "malformed\n", HAL_CH_OPERATOR_STOP, (long long)x->accepted,
+                (long long)g_opstop.stops, (long long)hal_sign_rejected_total(x),
+                (long long)x->rejected[HAL_SIGN_UNSIGNED], (long long)x->rejected[HAL_SIGN_KEY_ID],
+                (long long)x->rejected[HAL_SIGN_MAC], (long long)x->rejected[HAL_SIGN_REPLAY],
+                (long long)x->rejected[HAL_SIGN_STALE], (long long)g_opstop.malformed);
+    }
     fprintf(stderr, "firmware: tick histogram us:count");
     for (int k = 0; k < HIST_BINS; k++) {
         if (fw->hist[k] != 0) {
@@ -715,6 +760,7 @@ int main(int argc, char **argv)
         }
     }
     fprintf(stderr, "\n");
+    hal_opstop_close(&g_opstop);
     hal_lcm_close(&fw->io);
     return 0;
 }

@@ -71,13 +71,21 @@ int hal_wrist_setup(hal_wrist_t *w, const hal_args_t *a)
     return 0;
 }
 
+void hal_wrist_set_key(hal_wrist_t *w, const hal_sign_key_t *k)
+{
+    hal_sign_tx_init(&w->tx, k);
+}
+
 void hal_wrist_publish(hal_wrist_t *w, lcm_t *lcm, int64_t utime)
 {
-    if (!w->active) {
+    static uint8_t buf[4096];
+    if (!w->active || w->tx.key == NULL) {
         return;
     }
     w->msg.utime = utime;
-    if (hc_wrist_config_t_publish(lcm, HAL_CH_WRIST_CONFIG, &w->msg) == 0) {
+    const int n = hc_wrist_config_t_encode(buf, 0, (int)sizeof buf, &w->msg);
+    if (n > 0 && hal_sign_seal(&w->tx, HAL_CH_WRIST_CONFIG, buf, (size_t)n) == 0 &&
+        lcm_publish(lcm, HAL_CH_WRIST_CONFIG, buf, (unsigned)n) == 0) {
         w->published++;
     }
 }

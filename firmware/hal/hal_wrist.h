@@ -14,6 +14,7 @@
 #include <lcm/lcm.h>
 
 #include "hal/hal_args.h"
+#include "hal/hal_sign.h"
 #include "hc_wrist_config_t.h"
 #include "wrist/wrist.h"
 
@@ -24,12 +25,15 @@ typedef struct {
     wrist_design_t design;
     hc_wrist_config_t msg;
     int64_t published;
+    hal_sign_tx_t tx;          /* WRIST_CONFIG is signed (docs/signing.md) */
 } hal_wrist_t;
 
 /* 0: no --wrist-task, or a dominant design (printed on stderr); 1: refused (reason printed,
  * active = 0); 2: a value outside the q16 range (printed). */
 int hal_wrist_setup(hal_wrist_t *w, const hal_args_t *a);
-/* Publish WRIST_CONFIG if active. */
+/* Signs WRIST_CONFIG with key k (not owned; outlives w). */
+void hal_wrist_set_key(hal_wrist_t *w, const hal_sign_key_t *k);
+/* Publish WRIST_CONFIG, signed, if active. */
 void hal_wrist_publish(hal_wrist_t *w, lcm_t *lcm, int64_t utime);
 
 #endif

@@ -24,6 +24,7 @@ import time
 
 from . import ROOT, use_generated_types
 from . import scenario as scn
+from . import signing
 
 # HC_SIM_BIN / HC_FIRMWARE_BIN substitute another program (a command, split like a shell
 # would) taking the same flags; tools/bench uses this for its reference run.
@@ -196,8 +197,10 @@ class Child:
 
 
 class Runner:
-    def __init__(self, sc, outdir, quiet=False, logger_kind='buslog', interactive=False):
+    def __init__(self, sc, outdir, quiet=False, logger_kind='buslog', interactive=False,
+                 bus_key=None):
         self.sc, self.outdir, self.quiet = sc, outdir, quiet
+        self.bus_key = bus_key          # signing.BusKey: passed to firmware and sim (--bus-key)
         self.interactive = interactive
         self.logger_kind = logger_kind
         self.children = {}
@@ -405,9 +408,10 @@ class Runner:
             if time.monotonic() > t_end:
                 self.failures.append('the bus recorder saw no probe message within 10 s')
                 return
+        key_arg = ['--bus-key', self.bus_key.path] if self.bus_key else []
         self.children['firmware'] = Child('firmware', FW_CMD[:-1] + sc.firmware_argv(FW_CMD[-1],
-                                                                                    self.url),
-                                          self.outdir, nice=self._prio())
+                                                                                    self.url)
+                                          + key_arg, self.outdir, nice=self._prio())
         t_end = time.monotonic() + 0.5    # until its first status, at most this long
         while not self.fw_ready and time.monotonic() < t_end:
             self._handle(20)
@@ -415,8 +419,8 @@ class Runner:
                 return
         if not self._alive(['logger', 'firmware']):
             return
-        self.children['sim'] = Child('sim', SIM_CMD[:-1] + sc.sim_argv(SIM_CMD[-1], self.url),
-                                     self.outdir, nice=self._prio())
+        self.children['sim'] = Child('sim', SIM_CMD[:-1] + sc.sim_argv(SIM_CMD[-1], self.url)
+                                     + key_arg, self.outdir, nice=self._prio())
         self.t_sim_start = time.monotonic()
         timeout = sc.wall_timeout()
         next_progress = self.t_sim_start + 1.0
@@ -594,6 +598,7 @@ def build_summary(r, sc):
     _obstacle_figures(s, sc, last_s)
     _drive_figures(s, last_s)
     _wrist_figures(s, sc, rl)
+    _signed_figures(s, r, last_c, last_s)
     # verdict
     ec = s['exit_codes']
     s['firmware_killed_at_s'] = r.fw_killed_at
@@ -614,6 +619,20 @@ def build_summary(r, sc):
         s['failures'].append(f"expected {sc['expect']}: {why}")
     s['ok'] = not s['failures']
     return s, rl
+
+
+def _signed_figures(s, r, last_c, last_s):
+    """Signed messages (docs/signing.md): the key used and, per process, how many signed
+    messages it accepted and rejected by reason (its final status)."""
+    k = getattr(r, 'bus_key', None)
+    s['bus_key'] = {'path': k.path, 'key_id': k.id, 'generated': k.created} if k else None
+    sm = {}
+    for name, m in (('firmware', last_c), ('sim', last_s)):
+        if m is not None and hasattr(m, 'signed_rejected'):
+            sm[name] = {'accepted': int(m.signed_accepted),
+                        'rejected': {why: int(n) for why, n in zip(signing.REASONS,
+                                                                   m.signed_rejected)}}
+    s['signed_messages'] = sm
 
 
 def _expectation(s, expect):
@@ -882,6 +901,12 @@ def print_summary(s):
         print(f"sim             {s['sim_status']}" + (f" ({s['sim_detail']})" if s['sim_detail'] else '')
               + f", {s['sim']['commands_received']} commands received, "
               f"{s['sim']['command_timeouts']} timeouts")
+    sm = s.get('signed_messages') or {}
+    if any(v['accepted'] or any(v['rejected'].values()) for v in sm.values()):
+        print('signed          ' + '; '.join(
+            f"{n} {v['accepted']} accepted, {sum(v['rejected'].values())} rejected"
+            + (' (' + ', '.join(f'{w} {c}' for w, c in v['rejected'].items() if c) + ')'
+               if any(v['rejected'].values()) else '') for n, v in sm.items()))
     mrad = lambda v: None if v is None else [None if x is None else x * 1e3 for x in v]
     print(f"tracking        rms {_fmt_pair(mrad(s.get('tracking_rms_rad')), '{:.3g}')} mrad, "
           f"max {_fmt_pair(mrad(s.get('max_tracking_err_rad')), '{:.3g}')} mrad (joints 1, 3; "
@@ -976,6 +1001,10 @@ def main(argv=None):
                     f'HC_SPY_PORT), where tools/spy listens, unless another run holds it or '
                     f'something else publishes there (then a private port, as without this '
                     f'flag); `make sim` passes it. lcm_port = N overrides both')
+    ap.add_argument('--bus-key', metavar='PATH',
+                    help='the bus key file that signs and verifies SIM_CONTROL, WRIST_CONFIG and '
+                    'OPERATOR_STOP (default $HC_BUS_KEY, else $XDG_CONFIG_HOME or ~/.config '
+                    '/harmonic-compliance/bus.key; generated if missing; docs/signing.md)')
     a = ap.parse_intermixed_args(argv)
     try:
         sc = scn.load(a.scenario, a.overrides, a.make_var)
@@ -1004,6 +1033,15 @@ def main(argv=None):
               f"build with `make` (or `make deps` for lcm-logger); nothing started",
               file=sys.stderr)
         return EXIT_BAD_INPUT
+    try:    # signed messages: the bus key, generated on first use (docs/signing.md)
+        key = signing.load_key(a.bus_key, create=True)
+    except (signing.BusKeyError, OSError) as e:
+        print(f'run: error: --bus-key: {e}; nothing started (docs/signing.md)', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if key.created:
+        print(f'run: generated the bus key {key.path} (32 random bytes, mode 0600, key id '
+              f'{key.id}); SIM_CONTROL, WRIST_CONFIG and OPERATOR_STOP are signed with it',
+              file=sys.stderr)
     outdir = _outdir(sc.name, a.out)
     with open(os.path.join(outdir, 'scenario.txt'), 'w') as fh:
         fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right;\n'
@@ -1014,7 +1052,8 @@ def main(argv=None):
             note = (f'; the firmware runs {eff[k][0]} ({eff[k][1] * 100:+.3g} % off)'
                     if k in eff else '')
             fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}{note}\n')
-    r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger, interactive=a.interactive_port)
+    r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger, interactive=a.interactive_port,
+               bus_key=key)
     try:
         r.run()
     except Exception as e:   # a bug here must not leave children behind (run() cleaned up)
