@@ -892,6 +892,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         sim_arm_destroy(&r.arm);
         return SIM_EXIT_STARTUP;
     }
+    lcm_subscription_set_queue_capacity(sub_ctl, SIM_SIGN_QUEUE_CAPACITY);   /* docs/signing.md */
 
     /* --- wrist: --wrist passive builds the platform (sim_wrist_run.h) --- */
     if (args->wrist_identify && !args->wrist_passive) {

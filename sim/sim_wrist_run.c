@@ -152,6 +152,7 @@ int sim_wrist_run_init(sim_wrist_run_t *r, sim_arm_t *arm, lcm_t *lcm, const sim
         fprintf(stderr, "sim: cannot subscribe %s\n", CH_WRIST_CONFIG);
         return -1;
     }
+    lcm_subscription_set_queue_capacity(r->sub, SIM_SIGN_QUEUE_CAPACITY);   /* docs/signing.md */
     if (arm->has_wall) {
         sim_wall_destroy(&arm->wall);
         if (sim_wall_init(&arm->wall, &arm->cfg.wall, arm->world, r->w.plat, arm->h) != 0) {

@@ -36,6 +36,8 @@
 #include "sim_wrist.h"
 
 #define SIM_WRIST_MOUNT_Z 0.06        /* m: {p} above the end point */
+/* WRIST_CONFIG's liblcm queue (default 30, the rest dropped uncounted): forgeries are counted */
+#define SIM_SIGN_QUEUE_CAPACITY 20000
 #define SIM_WRIST_RUN_LOCKED 1e-4     /* m/(N s): own elements before any WRIST_CONFIG */
 #define SIM_WRIST_RUN_PUB_EVERY 10    /* control periods between WRIST_STATE messages */
 #define SIM_WRIST_RUN_SETTLE_S 0.2    /* s: identification starts no earlier */

@@ -46,6 +46,7 @@ int hal_opstop_open(hal_opstop_t *o, lcm_t *lcm, const hal_sign_key_t *k)
         fprintf(stderr, "firmware: cannot subscribe %s\n", HAL_CH_OPERATOR_STOP);
         return -1;
     }
+    lcm_subscription_set_queue_capacity(o->sub, HAL_SIGN_QUEUE_CAPACITY);
     return 0;
 }
 

@@ -16,6 +16,9 @@
 #include "hal/hal_sign.h"
 
 #define HAL_CH_OPERATOR_STOP "OPERATOR_STOP"
+/* liblcm queues at most 30 messages per subscription and drops the rest uncounted: a burst of
+ * forgeries must be counted, so this subscription queues up to this many (docs/signing.md). */
+#define HAL_SIGN_QUEUE_CAPACITY 20000
 
 typedef struct {
     lcm_t *lcm;

@@ -279,11 +279,11 @@ static hal_sign_reason_t verdict(hal_sign_rx_t *rx, const uint8_t *buf, size_t n
         return HAL_SIGN_MAC;
     }
     const int64_t c = get_be64(t + 1);
-    if (c <= rx->last) {
-        return HAL_SIGN_REPLAY;
-    }
     if (c < rx->start - HAL_SIGN_WINDOW || c > now + HAL_SIGN_WINDOW) {
         return HAL_SIGN_STALE;
+    }
+    if (c <= rx->last) {
+        return HAL_SIGN_REPLAY;
     }
     rx->last = c;
     return HAL_SIGN_OK;

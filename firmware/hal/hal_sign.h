@@ -14,10 +14,10 @@
  *      type (an unsigned or foreign message), or key_id 0.
  *   2. KEY_ID:   key_id is not this process's key's id.
  *   3. MAC:      the MAC does not match (crypto_verify_16: constant time).
- *   4. REPLAY:   counter <= the last counter accepted on this channel.
- *   5. STALE:    counter older than HAL_SIGN_WINDOW before the receiver started, or newer
+ *   4. STALE:    counter older than HAL_SIGN_WINDOW before the receiver started, or newer
  *                than HAL_SIGN_WINDOW after its clock now (a log of an earlier run replayed
  *                into a fresh receiver, which has no remembered counter, is stale).
+ *   5. REPLAY:   counter <= the last counter accepted on this channel.
  *   Only then is the counter remembered and the payload passed on (to the decoder, whose own
  *   checks, e.g. sim_wire.h, still apply).
  */

@@ -409,8 +409,12 @@ class Runner:
                 self.failures.append('the bus recorder saw no probe message within 10 s')
                 return
         key_arg = ['--bus-key', self.bus_key.path] if self.bus_key else []
+        # A 4 MB receive buffer (capped by net.core.rmem_max) for firmware and sim too: a burst
+        # on the bus (e.g. 1e5 forged messages, tests/integration/test_signed.py) must not
+        # overflow the default ~200 kB one and drop a state in lockstep (docs/signing.md).
+        child_url = self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=4194304'
         self.children['firmware'] = Child('firmware', FW_CMD[:-1] + sc.firmware_argv(FW_CMD[-1],
-                                                                                    self.url)
+                                                                                    child_url)
                                           + key_arg, self.outdir, nice=self._prio())
         t_end = time.monotonic() + 0.5    # until its first status, at most this long
         while not self.fw_ready and time.monotonic() < t_end:
@@ -419,7 +423,7 @@ class Runner:
                 return
         if not self._alive(['logger', 'firmware']):
             return
-        self.children['sim'] = Child('sim', SIM_CMD[:-1] + sc.sim_argv(SIM_CMD[-1], self.url)
+        self.children['sim'] = Child('sim', SIM_CMD[:-1] + sc.sim_argv(SIM_CMD[-1], child_url)
                                      + key_arg, self.outdir, nice=self._prio())
         self.t_sim_start = time.monotonic()
         timeout = sc.wall_timeout()

@@ -1,0 +1,369 @@
+"""Signed control messages (docs/signing.md) against the real processes, lockstep, each run on
+its own port, with a per-test bus key (HC_BUS_KEY in a temporary directory).
+
+1. 10^5 forged or replayed messages at a running firmware and sim (free_space): on SIM_CONTROL
+   (the sim) QUITs that are unsigned, have a wrong MAC, another key's signature, a signature
+   for another channel, an old counter (a message of an earlier run), and replays of one
+   genuine harmless command (CMD_NONE) the sim accepted; on OPERATOR_STOP (the firmware) stops
+   of the same kinds (no stop is ever accepted there, so its replays are stale ones). Checked:
+   not one forged message accepted (firmware 0, sim exactly the 1 genuine CMD_NONE), every one
+   counted under its reason, and the run's result unchanged against a clean run of the same
+   scenario: same verdict and mode, no safe stop, the logged ARM_STATE and ARM_COMMAND payloads
+   byte for byte the same (lockstep is deterministic).
+2. WRIST_CONFIG (wrist_identify): forgeries of the same kinds, and replays of the firmware's
+   own genuine messages captured from the bus, at the sim: 0 accepted beyond the firmware's
+   genuine ones, all counted, the identification still met.
+3. One genuine signed operator stop (tools/simctl stop) stops the arm: SAFE_STOP, reason
+   OPERATOR, the drive brakes on request and the arm comes to rest; a forged one (another
+   key) sent first does not.
+4. A bad key file is a clear error and nothing starts.
+"""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+import itutil
+
+sys.path.insert(0, os.path.join(itutil.ROOT, 'tools'))
+import lcm  # noqa: E402
+from hctools import runner, signing, use_generated_types  # noqa: E402
+
+hc = use_generated_types()
+GROUP = '239.255.76.67'
+N_BLAST = 100000
+BATCH, BATCH_PAUSE_S = 250, 0.008     # ~30 000 messages/s, bursts well inside the 4 MB buffers
+SIMCTL = os.path.join(itutil.ROOT, 'tools', 'simctl')
+
+
+def _udp_rcvbuf_errors():
+    """The kernel's UDP RcvbufErrors (/proc/net/snmp): datagrams dropped for a full buffer."""
+    with open('/proc/net/snmp') as fh:
+        rows = [ln.split() for ln in fh if ln.startswith('Udp:')]
+    return int(rows[1][rows[0].index('RcvbufErrors')])
+
+
+class Forger:
+    """Builds the forged and replayed payloads of each kind for a channel's signed type."""
+
+    def __init__(self, key, other_key):
+        self.key, self.other = key, other_key
+        self.signer, self.other_signer = signing.Signer(key), signing.Signer(other_key)
+
+    def kinds(self, channel, msg, replay_payload=None):
+        """{kind: (payload factory, expected reason)}; every factory gives a fresh payload."""
+        bad_mac = lambda: (lambda b: b[:-16] + bytes(16 - i for i in range(16)))(
+            self.signer.encode(channel, msg))
+        old = signing.now_counter() - 10 * 60 * 100000     # 10 min ago: an earlier run's
+        k = {
+            'unsigned': (lambda: msg.encode(), 'unsigned'),          # key id 0, zero MAC
+            'wrong_mac': (bad_mac, 'mac'),
+            'other_key': (lambda: self.other_signer.encode(channel, msg), 'key_id'),
+            'other_channel': (lambda: self.signer.encode(channel + '_2', msg), 'mac'),
+            'stale': (lambda: signing.seal(self.key, channel, msg.encode(), old), 'stale'),
+        }
+        if replay_payload is not None:
+            k['replay'] = (lambda: replay_payload, 'replay')
+        return k
+
+
+def _quit():
+    m = hc.sim_control_t()
+    m.command, m.scenario = hc.sim_control_t.CMD_QUIT, 'forged'
+    return m
+
+
+def _stop():
+    m = hc.operator_stop_t()
+    m.utime, m.seq = 1, 1
+    return m
+
+
+class Blaster(threading.Thread):
+    """Once the firmware answers, publishes the genuine CMD_NONE (if any), then N_BLAST
+    messages cycling over (channel, kind) in batches; counts what it sent per channel and
+    expected reason."""
+
+    def __init__(self, port, plan, genuine=None):
+        super().__init__(daemon=True)
+        self.port, self.plan, self.genuine = port, plan, genuine
+        self.go = threading.Event()
+        self.sent = {}           # channel -> {reason: n}
+        self.t_start = self.t_end = None
+        self.error = None
+
+    def run(self):
+        try:
+            lc = lcm.LCM(f'udpm://{GROUP}:{self.port}?ttl=0')
+            if not self.go.wait(120):
+                return
+            if self.genuine:
+                ch, payload = self.genuine
+                lc.publish(ch, payload)
+                time.sleep(0.05)
+            self.t_start = time.monotonic()
+            n = 0
+            while n < N_BLAST:
+                for _ in range(BATCH):
+                    ch, (make, why) = self.plan[n % len(self.plan)]
+                    lc.publish(ch, make())
+                    d = self.sent.setdefault(ch, {})
+                    d[why] = d.get(why, 0) + 1
+                    n += 1
+                time.sleep(BATCH_PAUSE_S)
+            self.t_end = time.monotonic()
+        except Exception as e:   # reported by the test
+            self.error = e
+
+
+class Signed(unittest.TestCase):
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix='hc-signed-')
+        cls.key_path = os.path.join(cls.tmp, 'bus.key')
+        cls.env = dict(os.environ, HC_BUS_KEY=cls.key_path)
+        signing.create_key(cls.key_path)
+        cls.key = signing.load_key(cls.key_path)
+        other = os.path.join(cls.tmp, 'other.key')
+        while True:      # another key with another id (1 in 255 share it)
+            if os.path.exists(other):
+                os.unlink(other)
+            signing.create_key(other)
+            cls.other = signing.load_key(other)
+            if cls.other.id != cls.key.id:
+                break
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def start(self, name, scenario, port):
+        outdir = os.path.join(itutil.IT_DIR, name)
+        argv = [itutil.PY, itutil.RUN, *scenario, f'lcm_port={port}', '--out', outdir, '-q',
+                '--no-plot']
+        p = subprocess.Popen(argv, cwd=itutil.ROOT, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=self.env)
+        return p, outdir
+
+    def watch_run(self, name, scenario, on_command=None, on_wrist=None, timeout=300):
+        """Runs scenario on a fresh port while a watcher handles the bus; on_command(port,
+        message count) on each ARM_COMMAND, on_wrist(raw payload) on each WRIST_CONFIG."""
+        itutil.lo_route()
+        port, fd = runner.pick_port()
+        try:
+            watch = lcm.LCM(f'udpm://{GROUP}:{port}?ttl=0')
+            seen = {'cmd': 0, 'last_cmd_t': None}
+
+            def cmd(ch, data):
+                seen['cmd'] += 1
+                seen['last_cmd_t'] = time.monotonic()
+                if on_command:
+                    on_command(port, seen['cmd'], data)
+            watch.subscribe('ARM_COMMAND', cmd)
+            if on_wrist:
+                watch.subscribe('WRIST_CONFIG', lambda ch, data: on_wrist(bytes(data)))
+            p, outdir = self.start(name, scenario, port)
+            out = []
+            reader = threading.Thread(target=lambda: out.append(p.communicate(timeout=timeout)))
+            reader.start()
+            while reader.is_alive():
+                watch.handle_timeout(20)
+            return itutil.Run(p.returncode, out[0][0], out[0][1], outdir, 0.0), seen
+        finally:
+            os.close(fd)
+
+    # -- 1 ------------------------------------------------------------------------------
+    def test_1e5_forged_or_replayed_accepted_none_counted_all_result_unchanged(self):
+        scenario = ('free_space', 'clock=lockstep')
+        clean, _ = self.watch_run('signed_clean', scenario)
+        self.assertEqual(clean.rc, 0, clean.describe())
+
+        f = Forger(self.key, self.other)
+        none = hc.sim_control_t()
+        none.command, none.scenario = hc.sim_control_t.CMD_NONE, 'genuine'
+        genuine = f.signer.encode('SIM_CONTROL', none)
+        plan = [('SIM_CONTROL', v) for v in f.kinds('SIM_CONTROL', _quit(), genuine).values()]
+        plan += [('OPERATOR_STOP', v) for v in f.kinds('OPERATOR_STOP', _stop()).values()]
+        blast = Blaster(None, plan, genuine=('SIM_CONTROL', genuine))
+
+        def on_command(port, n, data):
+            if n == 200 and not blast.is_alive():
+                blast.port = port
+                blast.start()
+                blast.go.set()
+        drops0 = _udp_rcvbuf_errors()
+        hit, seen = self.watch_run('signed_attacked', scenario, on_command=on_command)
+        drops = _udp_rcvbuf_errors() - drops0
+        blast.join(5)
+        self.assertIsNone(blast.error)
+        self.assertEqual(hit.rc, 0, hit.describe())
+        self.assertIsNotNone(blast.t_end, 'the blast did not finish')
+        self.assertLess(blast.t_end, seen['last_cmd_t'],
+                        'the run ended before the blast did: the messages did not all meet a '
+                        'running firmware and sim')
+        total = sum(sum(d.values()) for d in blast.sent.values())
+        self.assertEqual(total, N_BLAST)
+        rate = total / (blast.t_end - blast.t_start)
+        print(f'\nsigned: {total} forged/replayed messages in {blast.t_end - blast.t_start:.2f} s '
+              f'({rate:.0f}/s); kernel UDP receive-buffer drops meanwhile {drops}; '
+              f'sent {blast.sent}', file=sys.stderr)
+
+        s, c = hit.summary, clean.summary
+        sm = s['signed_messages']
+        # not one accepted: the firmware none, the sim only the genuine CMD_NONE
+        self.assertEqual(sm['firmware']['accepted'], 0, sm)
+        self.assertEqual(sm['sim']['accepted'], 1, sm)
+        # every one counted, under the reason of its kind
+        for proc, ch in (('firmware', 'OPERATOR_STOP'), ('sim', 'SIM_CONTROL')):
+            want = {r: blast.sent[ch].get(r, 0) for r in signing.REASONS}
+            self.assertEqual(sm[proc]['rejected'], want,
+                             f'{proc} ({ch}): counted {sm[proc]["rejected"]}, sent {want}; '
+                             f'kernel drops {drops}')
+        self.assertEqual(c['signed_messages']['sim']['accepted'], 0)
+        # the run's result unchanged
+        for k in ('ok', 'failures', 'expect_met', 'mode_final', 'safe_stops', 'stop_reason',
+                  'sim_status', 'states_received', 'states_rejected', 'messages_match',
+                  'exit_codes', 'tracking_rms_rad', 'max_tracking_err_rad'):
+            self.assertEqual(s.get(k), c.get(k), f'{k}: attacked {s.get(k)!r}, clean {c.get(k)!r}')
+        self.assertTrue(s['ok'], hit.describe())
+        for ch in ('ARM_STATE', 'ARM_COMMAND'):
+            pa, pc = _payloads(hit.outdir, ch), _payloads(clean.outdir, ch)
+            self.assertEqual(len(pa), len(pc), ch)
+            diff = [i for i, (x, y) in enumerate(zip(pa, pc)) if x != y]
+            self.assertEqual(diff[:5], [], f'{ch}: {len(diff)} payloads differ')
+        with open(os.path.join(hit.outdir, 'firmware.log')) as fh:
+            fw = fh.read()
+        self.assertIn('OPERATOR_STOP: rejected a', fw)
+        self.assertNotIn('operator stop accepted', fw)
+        self.assertIn(f"signed OPERATOR_STOP: 0 accepted (0 stop(s)), "
+                      f"{sum(blast.sent['OPERATOR_STOP'].values())} rejected", fw)
+
+    # -- 2 ------------------------------------------------------------------------------
+    def test_wrist_config_forgeries_and_replays_rejected(self):
+        f = Forger(self.key, self.other)
+        captured = []       # the firmware's genuine WRIST_CONFIG payloads, as they pass
+        bad = hc.wrist_config_t()
+        bad.n, bad.seq = 6, 99
+        bad.own = [1.0] * 6     # far from the design: accepted, it would spoil the identification
+        plan = [('WRIST_CONFIG', v) for v in f.kinds('WRIST_CONFIG', bad).values()]
+        sent = {}
+        state = {'done': False}
+
+        def on_command(port, n, data):
+            if n % 25 or state['done'] or len(captured) < 3:
+                return
+            if 'lc' not in state:
+                state['lc'] = lcm.LCM(f'udpm://{GROUP}:{port}?ttl=0')
+            lc = state['lc']
+            for ch, (make, why) in plan + [('WRIST_CONFIG', (lambda: captured[-2], 'replay'))]:
+                for _ in range(20):
+                    lc.publish(ch, make())
+                    sent[why] = sent.get(why, 0) + 1
+            if sum(sent.values()) >= 5000:
+                state['done'] = True
+        r, _ = self.watch_run('signed_wrist', ('wrist_identify', 'clock=lockstep', 'duration=3'),
+                              on_command=on_command, on_wrist=captured.append)
+        self.assertEqual(r.rc, 0, r.describe())
+        self.assertTrue(state['done'], f'only {sum(sent.values())} sent during the run')
+        s = r.summary
+        self.assertTrue(s['ok'] and s['expect_met'], r.describe())
+        sm = s['signed_messages']['sim']
+        self.assertEqual(sm['rejected'], {k: sent.get(k, 0) for k in signing.REASONS}, sm)
+        genuine = {bytes(p) for p in captured if signing.verify(self.key, 'WRIST_CONFIG', p)}
+        self.assertLessEqual(sm['accepted'], len(genuine))
+        self.assertGreater(sm['accepted'], 0)
+        print(f'\nsigned: WRIST_CONFIG {sum(sent.values())} forged/replayed, sim rejected '
+              f'{sm["rejected"]}, accepted {sm["accepted"]} (genuine seen {len(genuine)})',
+              file=sys.stderr)
+
+    # -- 3 ------------------------------------------------------------------------------
+    def test_genuine_operator_stop_stops_and_brakes_forged_does_not(self):
+        state = {}
+
+        def on_command(port, n, data):
+            if n == 1000 and 'forged' not in state:       # t = 1 s: forged (another key)
+                lc = lcm.LCM(f'udpm://{GROUP}:{port}?ttl=0')
+                lc.publish('OPERATOR_STOP', signing.Signer(self.other).encode('OPERATOR_STOP',
+                                                                                _stop()))
+                state['forged'] = port
+            if n == 2000 and 'genuine' not in state:      # t = 2 s: tools/simctl stop
+                m = hc.arm_command_t.decode(data)
+                state['mode_before'] = m.mode
+                state['genuine'] = subprocess.Popen(
+                    [itutil.PY, SIMCTL, 'stop', '--port', str(port)], cwd=itutil.ROOT,
+                    env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # the stop lands at a wall time, a few hundred ms of plant time after t = 2 s
+        r, _ = self.watch_run('signed_stop', ('free_space', 'clock=lockstep',
+                                              'expect=SAFE_STOP:OPERATOR'),
+                              on_command=on_command)
+        self.assertIn('genuine', state, r.describe())
+        out, err = state['genuine'].communicate(timeout=30)
+        self.assertEqual(r.rc, 0, r.describe())
+        s = r.summary
+        self.assertEqual(state['mode_before'], 1, 'the forged stop stopped the arm (mode at 2 s '
+                         f'{state["mode_before"]}, 1 = TRACKING)')
+        self.assertEqual((s['mode_final'], s['stop_reason']), ('SAFE_STOP', 'OPERATOR'), s)
+        self.assertEqual(s['safe_stops'], 1)
+        self.assertTrue(s['expect_met'] and s['ok'], r.describe())
+        fw = s['signed_messages']['firmware']
+        self.assertEqual(fw['accepted'], 1, fw)
+        self.assertEqual(fw['rejected']['key_id'], 1, fw)
+        self.assertEqual(s['drive_brake_cause'], 'REQUEST', s)
+        self.assertIsNotNone(s['rest_after_stop_s'], 'the arm was not at rest by the end')
+        self.assertGreater(s['drive_brake_engaged_s'], 1.99)
+        self.assertIn('simctl: stop sent', out + err)
+        print(f"\nsigned: operator stop: braking from t = {s['drive_brake_engaged_s']:.3f} s at "
+              f"{s['drive_rate_at_brake_rad_s']} rad/s, at rest {s['rest_after_stop_s']:.3f} s "
+              f"later", file=sys.stderr)
+
+    # -- 4 ------------------------------------------------------------------------------
+    def test_bad_key_file_is_a_clear_error(self):
+        bad = os.path.join(self.tmp, 'bad.key')
+        cases = [(b'x' * 32, 0o644, 'mode 0644'), (b'x' * 31, 0o600, '31 bytes; expected exactly 32')]
+        for data, mode, text in cases:
+            with open(bad, 'wb') as fh:
+                fh.write(data)
+            os.chmod(bad, mode)
+            env = dict(os.environ, HC_BUS_KEY=bad)
+            p = subprocess.run([itutil.PY, itutil.RUN, 'free_space', 'clock=lockstep',
+                                'duration=0.1', '--out', os.path.join(itutil.IT_DIR, 'signed_bad'),
+                                '-q', '--no-plot'], cwd=itutil.ROOT, env=env,
+                               capture_output=True, text=True, timeout=60)
+            self.assertEqual(p.returncode, 2, p.stderr)
+            self.assertIn(text, p.stderr)
+            self.assertIn('nothing started', p.stderr)
+            fwb = os.environ.get('HC_FIRMWARE_BIN') or os.path.join(itutil.ROOT, 'build', 'bin',
+                                                                      'firmware')
+            p = subprocess.run([*fwb.split(), '--waypoints', '0,1.2,0', '--bus-key', bad,
+                                '--lcm-url', 'udpm://239.255.76.67:17998?ttl=0'],
+                               capture_output=True, text=True, timeout=30)
+            self.assertEqual(p.returncode, 2, p.stderr)
+            self.assertIn(f'firmware: --bus-key: bus key {bad}: ', p.stderr)
+            self.assertIn(text, p.stderr)
+            simb = os.environ.get('HC_SIM_BIN') or os.path.join(itutil.ROOT, 'build', 'bin', 'sim')
+            p = subprocess.run([*simb.split(), '--bus-key', bad, '--duration', '0.01',
+                                '--lcm-url', 'udpm://239.255.76.67:17998?ttl=0'],
+                               capture_output=True, text=True, timeout=30)
+            self.assertEqual(p.returncode, 1, p.stderr)
+            self.assertIn('sim: --bus-key', p.stderr)
+            self.assertIn(text, p.stderr)
+        p = subprocess.run([itutil.PY, SIMCTL, 'stop', '--port', '17998', '--bus-key', bad],
+                           cwd=itutil.ROOT, capture_output=True, text=True, timeout=30)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn('31 bytes', p.stderr)
+
+
+def _payloads(outdir, channel):
+    log = lcm.EventLog(os.path.join(outdir, 'run.lcmlog'), 'r')
+    out = [bytes(ev.data) for ev in log if ev.channel == channel]
+    log.close()
+    return out
+
+
+if __name__ == '__main__':
+    unittest.main()
