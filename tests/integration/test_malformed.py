@@ -1,8 +1,11 @@
 """Malformed LCM payloads (another type's fingerprint, truncated) on the channels the firmware
 and the sim consume: dropped before they reach the control code, counted in the status
 messages, described once on stderr; neither process crashes, and none of them makes the
-firmware tick or publish a torque."""
+firmware tick or publish a torque. SIM_CONTROL is signed (docs/signing.md): its malformed
+payloads here carry a valid signature over their bad bytes, so they pass the signature check
+and meet the decoder's own guard (sim/sim_wire.h); unsigned ones are test_signed.py's."""
 import os
+import tempfile
 import signal
 import subprocess
 import sys
@@ -17,7 +20,18 @@ sys.path.insert(0, os.path.join(itutil.ROOT, 'tools'))
 import lcm  # noqa: E402
 from hc import (arm_command_t, arm_state_t, controller_status_t, sim_control_t,  # noqa: E402
                 sim_status_t)
-from hctools import runner  # noqa: E402
+from hctools import runner, signing  # noqa: E402
+
+_KEY_DIR = tempfile.TemporaryDirectory(prefix='hc-malformed-')
+KEY_PATH = os.path.join(_KEY_DIR.name, 'bus.key')
+signing.create_key(KEY_PATH)
+KEY = signing.load_key(KEY_PATH)
+
+
+def _signed(channel, payload):
+    """payload + a 25-byte trailer, signed: a valid signature over whatever payload is."""
+    return signing.seal(KEY, channel, bytes(payload) + bytes(signing.TRAILER_LEN),
+                        signing.Signer(KEY).next_counter())
 
 FW = os.path.join(itutil.ROOT, 'build', 'bin', 'firmware')
 SIM = os.path.join(itutil.ROOT, 'build', 'bin', 'sim')
@@ -64,7 +78,8 @@ class FirmwareDropsMalformedState(unittest.TestCase):
         os.makedirs(itutil.IT_DIR, exist_ok=True)
         self.err = open(os.path.join(itutil.IT_DIR, 'malformed_firmware.log'), 'w+')
         self.p = subprocess.Popen([FW, '--lcm-url', self.bus.url, '--clock', 'lockstep',
-                                   '--waypoints', '0,1.2,0', '--state-timeout-ms', '10000'],
+                                   '--waypoints', '0,1.2,0', '--state-timeout-ms', '10000',
+                                   '--bus-key', KEY_PATH],
                                   stdout=self.err, stderr=subprocess.STDOUT)
 
     def tearDown(self):
@@ -116,7 +131,8 @@ class SimDropsMalformedCommandAndControl(unittest.TestCase):
         os.makedirs(itutil.IT_DIR, exist_ok=True)
         self.out = open(os.path.join(itutil.IT_DIR, 'malformed_sim.log'), 'w+')
         self.p = subprocess.Popen([SIM, '--lcm-url', self.bus.url, '--clock', 'lockstep',
-                                   '--duration', '5'], stdout=self.out, stderr=subprocess.STDOUT)
+                                   '--duration', '5', '--bus-key', KEY_PATH], stdout=self.out,
+                                  stderr=subprocess.STDOUT)
 
     def tearDown(self):
         if self.p.poll() is None:
@@ -136,19 +152,20 @@ class SimDropsMalformedCommandAndControl(unittest.TestCase):
         b.lc.publish('ARM_COMMAND', arm_state_t().encode())       # wrong type
         quit_ = sim_control_t()
         quit_.command, quit_.scenario = sim_control_t.CMD_QUIT, 'x' * 100
-        qenc = quit_.encode()
-        b.lc.publish('SIM_CONTROL', qenc[:-20])                   # truncated QUIT: ignored
-        huge = bytearray(qenc)                                    # a QUIT whose scenario length
+        body = quit_.encode()[:-signing.TRAILER_LEN]              # without its signature
+        b.lc.publish('SIM_CONTROL', _signed('SIM_CONTROL', body[:-20]))   # truncated QUIT
+        huge = bytearray(body)                                    # a QUIT whose scenario length
         huge[25:29] = (0x7fffffff).to_bytes(4, 'big')             # says 2 GiB: refused before
-        b.lc.publish('SIM_CONTROL', bytes(huge))                  # decoding (sim/sim_wire.h)
+        b.lc.publish('SIM_CONTROL', _signed('SIM_CONTROL', huge))  # decoding (sim/sim_wire.h)
         long_ = sim_control_t()
         long_.command, long_.scenario = sim_control_t.CMD_QUIT, 'x' * 256   # over the maximum
-        b.lc.publish('SIM_CONTROL', long_.encode())
+        b.lc.publish('SIM_CONTROL', _signed('SIM_CONTROL', long_.encode()[:-signing.TRAILER_LEN]))
+        b.lc.publish('SIM_CONTROL', body[:-20])                   # unsigned: never decoded
         # the sim is still waiting for the answer to seq 0: garbage answered nothing
         self.assertFalse(b.until(lambda: any(s.commands_received for s in b.got['SIM_STATUS']),
                                  0.3))
         self.assertIsNone(self.p.poll(), 'sim exited on a malformed message')
-        b.lc.publish('SIM_CONTROL', qenc)                         # a real QUIT ends it
+        b.lc.publish('SIM_CONTROL', _signed('SIM_CONTROL', body))   # a real, signed QUIT ends it
         self.assertEqual(self.p.wait(WAIT_S), 0)
         b.until(lambda: any(s.is_final for s in b.got['SIM_STATUS']), 2.0)
         fin = [s for s in b.got['SIM_STATUS'] if s.is_final][-1]
@@ -160,6 +177,8 @@ class SimDropsMalformedCommandAndControl(unittest.TestCase):
         self.assertEqual(text.count('not a valid hc.arm_command_t'), 1, text)
         self.assertEqual(text.count('not a valid hc.sim_control_t'), 1, text)
         self.assertIn('2 rejected (2 malformed)', text)
+        self.assertIn('signed SIM_CONTROL: 4 accepted, 1 rejected: unsigned 1,', text)
+        self.assertEqual(list(fin.signed_rejected), [1, 0, 0, 0, 0])
 
 
 if __name__ == '__main__':

@@ -36,7 +36,13 @@ from hctools import runner, signing, use_generated_types  # noqa: E402
 hc = use_generated_types()
 GROUP = '239.255.76.67'
 N_BLAST = 100000
-BATCH, BATCH_PAUSE_S = 250, 0.008     # ~30 000 messages/s, bursts well inside the 4 MB buffers
+BATCH, BATCH_PAUSE_S = 500, 0.01      # <= 50 000 messages/s, bursts well inside the 4 MB buffers
+# Both runs of test 1 get a 5 s watchdog and a 3 s lockstep re-send: the flood costs the
+# 2-core machine (five sockets read every datagram) stalls of the lockstep exchange beyond the
+# 250 ms lockstep watchdog (measured: one of 251 ms at ~30 000 messages/s), which would stop
+# the arm, as it should when the bus is flooded (a denial of service signing cannot prevent,
+# docs/signing.md). The test measures the signatures, not the machine's load.
+FLOOD_KEYS = ('state_timeout_ms=5000', 'resend_ms=3000')
 SIMCTL = os.path.join(itutil.ROOT, 'tools', 'simctl')
 
 
@@ -84,13 +90,17 @@ def _stop():
 
 
 class Blaster(threading.Thread):
-    """Once the firmware answers, publishes the genuine CMD_NONE (if any), then N_BLAST
-    messages cycling over (channel, kind) in batches; counts what it sent per channel and
+    """Once started, publishes the genuine CMD_NONE (if any), then N_BLAST messages cycling
+    over (channel, kind), built before the run, in batches; counts what it sent per channel and
     expected reason."""
 
     def __init__(self, port, plan, genuine=None):
         super().__init__(daemon=True)
-        self.port, self.plan, self.genuine = port, plan, genuine
+        self.port, self.genuine = port, genuine
+        self.msgs = []
+        for n in range(N_BLAST):
+            ch, (make, why) = plan[n % len(plan)]
+            self.msgs.append((ch, make(), why))
         self.go = threading.Event()
         self.sent = {}           # channel -> {reason: n}
         self.t_start = self.t_end = None
@@ -106,14 +116,11 @@ class Blaster(threading.Thread):
                 lc.publish(ch, payload)
                 time.sleep(0.05)
             self.t_start = time.monotonic()
-            n = 0
-            while n < N_BLAST:
-                for _ in range(BATCH):
-                    ch, (make, why) = self.plan[n % len(self.plan)]
-                    lc.publish(ch, make())
+            for i in range(0, N_BLAST, BATCH):
+                for ch, payload, why in self.msgs[i:i + BATCH]:
+                    lc.publish(ch, payload)
                     d = self.sent.setdefault(ch, {})
                     d[why] = d.get(why, 0) + 1
-                    n += 1
                 time.sleep(BATCH_PAUSE_S)
             self.t_end = time.monotonic()
         except Exception as e:   # reported by the test
@@ -179,7 +186,7 @@ class Signed(unittest.TestCase):
 
     # -- 1 ------------------------------------------------------------------------------
     def test_1e5_forged_or_replayed_accepted_none_counted_all_result_unchanged(self):
-        scenario = ('free_space', 'clock=lockstep')
+        scenario = ('free_space', 'clock=lockstep', *FLOOD_KEYS)
         clean, _ = self.watch_run('signed_clean', scenario)
         self.assertEqual(clean.rc, 0, clean.describe())
 
@@ -201,8 +208,10 @@ class Signed(unittest.TestCase):
         drops = _udp_rcvbuf_errors() - drops0
         blast.join(5)
         self.assertIsNone(blast.error)
-        self.assertEqual(hit.rc, 0, hit.describe())
         self.assertIsNotNone(blast.t_end, 'the blast did not finish')
+        print(f'\nsigned: {N_BLAST} messages in {blast.t_end - blast.t_start:.2f} s; kernel UDP '
+              f'receive-buffer drops meanwhile (whole host) {drops}', file=sys.stderr)
+        self.assertEqual(hit.rc, 0, hit.describe())
         self.assertLess(blast.t_end, seen['last_cmd_t'],
                         'the run ended before the blast did: the messages did not all meet a '
                         'running firmware and sim')
@@ -231,8 +240,8 @@ class Signed(unittest.TestCase):
                   'exit_codes', 'tracking_rms_rad', 'max_tracking_err_rad'):
             self.assertEqual(s.get(k), c.get(k), f'{k}: attacked {s.get(k)!r}, clean {c.get(k)!r}')
         self.assertTrue(s['ok'], hit.describe())
-        for ch in ('ARM_STATE', 'ARM_COMMAND'):
-            pa, pc = _payloads(hit.outdir, ch), _payloads(clean.outdir, ch)
+        for ch in ('ARM_STATE', 'ARM_COMMAND'):   # a lockstep re-send repeats a payload
+            pa, pc = _dedup(_payloads(hit.outdir, ch)), _dedup(_payloads(clean.outdir, ch))
             self.assertEqual(len(pa), len(pc), ch)
             diff = [i for i, (x, y) in enumerate(zip(pa, pc)) if x != y]
             self.assertEqual(diff[:5], [], f'{ch}: {len(diff)} payloads differ')
@@ -356,6 +365,11 @@ class Signed(unittest.TestCase):
                            cwd=itutil.ROOT, capture_output=True, text=True, timeout=30)
         self.assertEqual(p.returncode, 2, p.stderr)
         self.assertIn('31 bytes', p.stderr)
+
+
+def _dedup(payloads):
+    """Without consecutive repeats (a lockstep re-send of a state, and its re-published answer)."""
+    return [p for i, p in enumerate(payloads) if i == 0 or p != payloads[i - 1]]
 
 
 def _payloads(outdir, channel):
