@@ -131,6 +131,8 @@ $(FB)/bin/fuzz_arm_command $(FB)/bin/fuzz_wrist_config: $(FB)/bin/%: $(FB)/obj/t
 	$(FUZZ_LINK)
 $(FB)/bin/fuzz_sim_control: $(call fobj,tests/fuzz/fuzz_sim_control.c sim/sim_wire.c) $(FUZZ_BASE)
 	$(FUZZ_LINK)
+$(FB)/bin/fuzz_operator_stop: $(call fobj,tests/fuzz/fuzz_operator_stop.c firmware/hal/hal_sign.c) $(FUZZ_BASE)
+	$(FUZZ_LINK)
 $(FB)/bin/fuzz_hal_args: $(call fobj,tests/fuzz/fuzz_hal_args.c firmware/hal/hal_args.c) $(FUZZ_BASE)
 	$(FUZZ_LINK)
 $(FB)/bin/fuzz_sim_args: $(call fobj,tests/fuzz/fuzz_sim_args.c $(SIM_SRC)) $(FUZZ_BASE)

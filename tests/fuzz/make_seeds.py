@@ -11,8 +11,12 @@ import sys
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 sys.path.insert(0, os.path.join(ROOT, 'build', 'gen', 'python'))
 sys.path.insert(0, os.path.join(ROOT, 'tools'))
-from hc import arm_command_t, arm_state_t, sim_control_t, wrist_config_t  # noqa: E402
-from hctools import scenario  # noqa: E402
+from hc import (arm_command_t, arm_state_t, operator_stop_t, sim_control_t,  # noqa: E402
+                wrist_config_t)
+from hctools import scenario, signing  # noqa: E402
+
+# fuzz_operator_stop's fixed key (bytes 0..31), so a seed carries a valid signature
+FUZZ_KEY = signing.BusKey(bytes(range(32)))
 
 CORPUS = os.path.join(ROOT, 'tests', 'fuzz', 'corpus')
 URL = 'udpm://239.255.76.67:7667?ttl=0'
@@ -44,6 +48,18 @@ def main():
         m = sim_control_t()
         m.seq, m.command, m.scenario = cmd, cmd, '' if cmd % 2 else 'free_space'
         put('fuzz_sim_control', f'seed-cmd{cmd}', m.encode())
+    m = sim_control_t()       # signed layout, string length 2 GiB: refused before decoding
+    m.command, m.scenario = sim_control_t.CMD_QUIT, 'x' * 8
+    huge = bytearray(m.encode())
+    huge[25:29] = (0x7fffffff).to_bytes(4, 'big')
+    put('fuzz_sim_control', 'seed-huge-length', bytes(huge))
+    o = operator_stop_t()
+    put('fuzz_operator_stop', 'seed-unsigned', o.encode())
+    o.utime, o.seq = 1700000000000000, 3
+    put('fuzz_operator_stop', 'seed-signed', signing.seal(FUZZ_KEY, 'OPERATOR_STOP', o.encode(),
+                                                         signing.now_counter()))
+    put('fuzz_operator_stop', 'seed-other-channel',
+        signing.seal(FUZZ_KEY, 'SIM_CONTROL', o.encode(), signing.now_counter()))
     w = wrist_config_t()
     put('fuzz_wrist_config', 'seed-zero', w.encode())
     w.seq, w.n, w.own = 1, 6, [0.1] * 6

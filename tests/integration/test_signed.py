@@ -36,7 +36,14 @@ from hctools import runner, signing, use_generated_types  # noqa: E402
 hc = use_generated_types()
 GROUP = '239.255.76.67'
 N_BLAST = 100000
-BATCH, BATCH_PAUSE_S = 500, 0.01      # <= 50 000 messages/s, bursts well inside the 4 MB buffers
+BATCH = 250            # messages per burst
+# Flow control: a burst goes out only while each receiver has counted (its live
+# CONTROLLER_STATUS / SIM_STATUS signed_* totals) all but WINDOW of what was sent to it, so the
+# rate follows what the receivers manage on a loaded machine instead of overflowing socket
+# buffers (with a load average of 12 on 2 cores, blasting at full speed lost 12 % in the
+# kernel). STALL_S without progress ends the blast (the test then fails on the counts).
+WINDOW, STALL_S = 1500, 20.0
+RECEIVER = {'OPERATOR_STOP': 'firmware', 'SIM_CONTROL': 'sim', 'WRIST_CONFIG': 'sim'}
 # Both runs of test 1 get a 5 s watchdog and a 3 s lockstep re-send: the flood costs the
 # 2-core machine (five sockets read every datagram) stalls of the lockstep exchange beyond the
 # 250 ms lockstep watchdog (measured: one of 251 ms at ~30 000 messages/s), which would stop
@@ -97,6 +104,9 @@ class Blaster(threading.Thread):
     def __init__(self, port, plan, genuine=None):
         super().__init__(daemon=True)
         self.port, self.genuine = port, genuine
+        self.counted = {'firmware': 0, 'sim': 0}   # updated by the watcher from the statuses
+        self.to = {'firmware': 0, 'sim': 0}        # sent to each receiver
+        self.waits = 0
         self.msgs = []
         for n in range(N_BLAST):
             ch, (make, why) = plan[n % len(plan)]
@@ -116,12 +126,23 @@ class Blaster(threading.Thread):
                 lc.publish(ch, payload)
                 time.sleep(0.05)
             self.t_start = time.monotonic()
+            if self.genuine:
+                self.to['sim'] += 1
             for i in range(0, N_BLAST, BATCH):
+                last_progress, seen = time.monotonic(), dict(self.counted)
+                while any(self.to[p] - self.counted[p] > WINDOW for p in self.to):
+                    self.waits += 1
+                    time.sleep(0.002)
+                    if self.counted != seen:
+                        last_progress, seen = time.monotonic(), dict(self.counted)
+                    if time.monotonic() - last_progress > STALL_S:
+                        raise RuntimeError(f'the receivers stopped counting: sent {self.to}, '
+                                           f'counted {self.counted}')
                 for ch, payload, why in self.msgs[i:i + BATCH]:
                     lc.publish(ch, payload)
                     d = self.sent.setdefault(ch, {})
                     d[why] = d.get(why, 0) + 1
-                time.sleep(BATCH_PAUSE_S)
+                    self.to[RECEIVER[ch]] += 1
             self.t_end = time.monotonic()
         except Exception as e:   # reported by the test
             self.error = e
@@ -157,9 +178,11 @@ class Signed(unittest.TestCase):
                              stderr=subprocess.PIPE, text=True, env=self.env)
         return p, outdir
 
-    def watch_run(self, name, scenario, on_command=None, on_wrist=None, timeout=300):
+    def watch_run(self, name, scenario, on_command=None, on_wrist=None, counted=None,
+                  timeout=300):
         """Runs scenario on a fresh port while a watcher handles the bus; on_command(port,
-        message count) on each ARM_COMMAND, on_wrist(raw payload) on each WRIST_CONFIG."""
+        message count) on each ARM_COMMAND, on_wrist(raw payload) on each WRIST_CONFIG; the
+        signed messages each process has counted so far go into counted (a dict)."""
         itutil.lo_route()
         port, fd = runner.pick_port()
         try:
@@ -174,6 +197,15 @@ class Signed(unittest.TestCase):
             watch.subscribe('ARM_COMMAND', cmd)
             if on_wrist:
                 watch.subscribe('WRIST_CONFIG', lambda ch, data: on_wrist(bytes(data)))
+            if counted is not None:
+                def status(name_, cls):
+                    def f(ch, data):
+                        m = cls.decode(data)
+                        counted[name_] = max(counted[name_], int(m.signed_accepted)
+                                             + sum(int(x) for x in m.signed_rejected))
+                    return f
+                watch.subscribe('CONTROLLER_STATUS', status('firmware', hc.controller_status_t))
+                watch.subscribe('SIM_STATUS', status('sim', hc.sim_status_t))
             p, outdir = self.start(name, scenario, port)
             out = []
             reader = threading.Thread(target=lambda: out.append(p.communicate(timeout=timeout)))
@@ -204,7 +236,8 @@ class Signed(unittest.TestCase):
                 blast.start()
                 blast.go.set()
         drops0 = _udp_rcvbuf_errors()
-        hit, seen = self.watch_run('signed_attacked', scenario, on_command=on_command)
+        hit, seen = self.watch_run('signed_attacked', scenario, on_command=on_command,
+                                   counted=blast.counted)
         drops = _udp_rcvbuf_errors() - drops0
         blast.join(5)
         self.assertIsNone(blast.error)
@@ -219,8 +252,9 @@ class Signed(unittest.TestCase):
         self.assertEqual(total, N_BLAST)
         rate = total / (blast.t_end - blast.t_start)
         print(f'\nsigned: {total} forged/replayed messages in {blast.t_end - blast.t_start:.2f} s '
-              f'({rate:.0f}/s); kernel UDP receive-buffer drops meanwhile {drops}; '
-              f'sent {blast.sent}', file=sys.stderr)
+              f'({rate:.0f}/s, {blast.waits} flow-control waits of 2 ms); kernel UDP '
+              f'receive-buffer drops meanwhile (whole host) {drops}; sent {blast.sent}',
+              file=sys.stderr)
 
         s, c = hit.summary, clean.summary
         sm = s['signed_messages']
