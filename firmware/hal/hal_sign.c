@@ -12,8 +12,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#include <sodium.h>
-
 #define KEY_SUBPATH "harmonic-compliance/bus.key"
 
 int hal_sign_init(char *err, size_t errlen)
@@ -68,6 +66,7 @@ void hal_sign_key_set(hal_sign_key_t *k, const uint8_t key[HAL_SIGN_KEY_LEN])
     uint8_t h[crypto_hash_sha256_BYTES];
     crypto_hash_sha256(h, key, HAL_SIGN_KEY_LEN);
     k->id = h[0] != 0 ? h[0] : 1;
+    crypto_auth_hmacsha256_init(&k->keyed, key, HAL_SIGN_KEY_LEN);
 }
 
 /* mkdir -p of path's parent directories, mode 0700. */
@@ -192,9 +191,8 @@ void hal_sign_mac(const hal_sign_key_t *k, const char *channel, const uint8_t *c
                   uint8_t mac[HAL_SIGN_MAC_LEN])
 {
     static const uint8_t zero = 0;
-    crypto_auth_hmacsha256_state st;
+    crypto_auth_hmacsha256_state st = k->keyed;   /* = init(key): the pads are hashed once */
     uint8_t full[crypto_auth_hmacsha256_BYTES];
-    crypto_auth_hmacsha256_init(&st, k->key, HAL_SIGN_KEY_LEN);
     crypto_auth_hmacsha256_update(&st, (const uint8_t *)channel, strlen(channel));
     crypto_auth_hmacsha256_update(&st, &zero, 1);
     crypto_auth_hmacsha256_update(&st, covered, n);

@@ -27,6 +27,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include <sodium.h>
+
 #define HAL_SIGN_KEY_LEN     32          /* bytes of key material in the key file */
 #define HAL_SIGN_MAC_LEN     16          /* bytes of the truncated HMAC-SHA256 */
 #define HAL_SIGN_TRAILER_LEN 25          /* key_id 1 + counter 8 + mac 16 */
@@ -49,6 +51,7 @@ typedef enum {
 typedef struct {
     uint8_t key[HAL_SIGN_KEY_LEN];
     uint8_t id;                          /* 1..255: first byte of SHA-256(key), 1 if that is 0 */
+    crypto_auth_hmacsha256_state keyed;  /* HMAC state after the key's pads (copied per MAC) */
     char path[HAL_SIGN_PATH_MAX];        /* where it was read from */
     int created;                         /* 1: hal_sign_key_load generated the file */
 } hal_sign_key_t;

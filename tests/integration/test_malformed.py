@@ -160,7 +160,7 @@ class SimDropsMalformedCommandAndControl(unittest.TestCase):
         long_ = sim_control_t()
         long_.command, long_.scenario = sim_control_t.CMD_QUIT, 'x' * 256   # over the maximum
         b.lc.publish('SIM_CONTROL', _signed('SIM_CONTROL', long_.encode()[:-signing.TRAILER_LEN]))
-        b.lc.publish('SIM_CONTROL', body[:-20])                   # unsigned: never decoded
+        b.lc.publish('SIM_CONTROL', quit_.encode())               # an unsigned QUIT: rejected
         # the sim is still waiting for the answer to seq 0: garbage answered nothing
         self.assertFalse(b.until(lambda: any(s.commands_received for s in b.got['SIM_STATUS']),
                                  0.3))
