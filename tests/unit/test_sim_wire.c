@@ -2,7 +2,8 @@
  * test_sim_wire.c - SIM_CONTROL's pre-decode check (sim/sim_wire.h): a wire string length
  * beyond the documented maximum, negative, or 2 GiB is refused before anything is allocated;
  * the longest allowed string, truncation, trailing bytes, a missing or early NUL, another
- * type's fingerprint. Regression of the fuzz finding (tests/fuzz/corpus/fuzz_sim_control/
+ * type's fingerprint; the 25-byte signature trailer after the string (firmware/hal/hal_sign.h:
+ * checked before, not here). Regression of the fuzz finding (tests/fuzz/corpus/fuzz_sim_control/
  * regress-huge-length).
  */
 #include <setjmp.h>
@@ -30,7 +31,7 @@ static int encode(uint8_t *buf, int cap, int len)
     m.command = HC_SIM_CONTROL_T_CMD_QUIT;
     m.scenario = s;
     const int n = hc_sim_control_t_encode(buf, 0, cap, &m);
-    assert_int_equal(n, SIM_WIRE_CONTROL_LEN_AT + 4 + len + 1);
+    assert_int_equal(n, SIM_WIRE_CONTROL_LEN_AT + 4 + len + 1 + SIM_WIRE_CONTROL_SIG_LEN);
     return n;
 }
 
@@ -95,9 +96,10 @@ static void test_truncated_trailing_nul_and_fingerprint_refused(void **state)
     refused(buf, 0, "truncated");
     buf[n] = 0;
     refused(buf, (size_t)n + 1, "trailing bytes");
-    buf[n - 1] = 'x';                         /* no NUL at the end */
+    const int end = n - 1 - SIM_WIRE_CONTROL_SIG_LEN;   /* the string's last byte */
+    buf[end] = 'x';                           /* no NUL at the end */
     refused(buf, (size_t)n, "scenario not a NUL-terminated string");
-    buf[n - 1] = 0;
+    buf[end] = 0;
     buf[SIM_WIRE_CONTROL_LEN_AT + 4 + 5] = 0; /* an early NUL */
     refused(buf, (size_t)n, "scenario not a NUL-terminated string");
     hc_arm_command_t c;
