@@ -46,7 +46,7 @@ WINDOW, STALL_S = 1500, 20.0
 RECEIVER = {'OPERATOR_STOP': 'firmware', 'SIM_CONTROL': 'sim', 'WRIST_CONFIG': 'sim'}
 # Both runs of test 1 get a 5 s watchdog and a 3 s lockstep re-send: the flood costs the
 # 2-core machine (five sockets read every datagram) stalls of the lockstep exchange beyond the
-# 250 ms lockstep watchdog (measured: one of 251 ms at ~30 000 messages/s), which would stop
+# 250 ms lockstep watchdog (measured: one of 251 ms, sent without flow control), which would stop
 # the arm, as it should when the bus is flooded (a denial of service signing cannot prevent,
 # docs/signing.md). The test measures the signatures, not the machine's load.
 FLOOD_KEYS = ('state_timeout_ms=5000', 'resend_ms=3000')
@@ -360,6 +360,7 @@ class Signed(unittest.TestCase):
         self.assertIsNotNone(s['rest_after_stop_s'], 'the arm was not at rest by the end')
         self.assertGreater(s['drive_brake_engaged_s'], 1.99)
         self.assertIn('simctl: stop sent', out + err)
+        print(f'\nsigned: {out.strip()}', file=sys.stderr)
         print(f"\nsigned: operator stop: braking from t = {s['drive_brake_engaged_s']:.3f} s at "
               f"{s['drive_rate_at_brake_rad_s']} rad/s, at rest {s['rest_after_stop_s']:.3f} s "
               f"later", file=sys.stderr)
