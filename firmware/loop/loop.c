@@ -6,15 +6,23 @@
  * integer formatter below into loop_t.detail.
  *
  * Tick rules (controller time now = l->t_us, advanced by period_us per tick):
- * - A present state with seq <= last accepted seq is stale or a duplicate:
- *   rejected, counted, and treated as absent (the watchdog keeps counting).
- * - A present state that failed the wire conversion, lies outside
- *   [theta_min, theta_max] or has |theta_dot| > theta_dot_max is rejected and
- *   stops the loop in the same tick (STATE_INVALID, tau = 0).
+ * 1. A present state with seq == last accepted seq is a duplicate, with
+ *    seq < last accepted seq stale (late, reordered or replayed), with a newer
+ *    seq but utime < the last accepted utime out of time order: rejected,
+ *    counted by reason (rej_duplicate, rej_stale, rej_time) and treated as
+ *    absent (the watchdog keeps counting). Never acted on.
+ * 2. A present state that failed the wire conversion, lies outside
+ *    [theta_min, theta_max] or has |theta_dot| > theta_dot_max is rejected
+ *    (rej_invalid) and stops the loop in the same tick (STATE_INVALID, tau = 0).
+ * 3. Frozen sensor: frozen_states consecutive in-order states whose theta is
+ *    bit for bit that of the state before while some |theta_dot| >= frozen_rate
+ *    (a moving arm whose angles do not change) -> rejected (rej_frozen) and
+ *    STATE_INVALID; later such states stay rejected until theta changes.
  * - Watchdog: after the first valid state, a tick without a valid state at
  *   now - last_state_t_us > state_timeout_us stops the loop (STATE_TIMEOUT).
  *   With period P and timeout N*P, a state accepted at tick k and none after
- *   it: ticks k+1..k+N run, tick k+N+1 stops.
+ *   it: ticks k+1..k+N run, tick k+N+1 stops: one tick after the timeout
+ *   (stop_latency_ticks keeps the worst, rounded up).
  * - IDLE until the first valid state (tau = 0); that tick enters TRACKING with
  *   the trajectory clock at 0 and already computes eq. (29).
  * - TRACKING / AT_GOAL: reference = traj_eval(trajectory clock); if any
@@ -22,12 +30,23 @@
  *   tau = eq. (29) with the newest valid state. Trajectory finished, every
  *   |theta_d - theta| <= goal_tol and every |theta_dot| <= goal_rate_tol ->
  *   AT_GOAL, which keeps holding the final point with eq. (29).
- * - SAFE_STOP latches (only loop_init leaves it); the first reason and detail
- *   are kept. tau = -Kv theta_dot (damping brake) if the newest state message
+ * - SAFE_STOP latches (only loop_init leaves it, or rule 9); the first reason
+ *   and detail are kept. tau = -Kv theta_dot (damping brake) if the newest state message
  *   was valid and is at most one period old, else tau = 0. Every SAFE_STOP
  *   output also sets brake = 1: the request to the servo drive to brake
  *   dynamically (shorted windings), which needs no state at all.
  * - Every tau is clamped to +-tau_max (counted in torque_clamps).
+ * 9. Recovery (recover_states > 0, joint and field modes): a SAFE_STOP with
+ *    reason STATE_TIMEOUT or STATE_INVALID ends after recover_states
+ *    consecutive accepted states, each with seq = the previous accepted seq + 1
+ *    (the first after a gap counts 1; any rejected state restarts at 0). The
+ *    tick of the last one re-initialises the reference at the measured theta
+ *    with zero velocity (joint mode: a minimum-jerk segment from there to the
+ *    next waypoint not yet reached, with that segment's duration, then the rest
+ *    of the trajectory; field mode: the integrated reference and the commanded
+ *    velocity reset as at the start), so theta_d starts at theta and does not
+ *    jump; mode TRACKING in that same tick. TRACKING_ERROR, SATURATION and
+ *    OPERATOR stops, and every stop in path mode, stay latched.
  * Path mode (cfg.path_mode, the wall experiments of Kazerooni et al. 1990):
  * - The reference is the end-point path r(t) = traj_eval(cfg.path) through the
  *   compliance compensator (admittance/compliance.h): e = r - H(f), with the
@@ -211,11 +230,17 @@ void loop_config_default(loop_config_t *cfg)
     cfg->accel_max = Q16_INT(2);
     cfg->stuck_us = 500000;
     cfg->stuck_dist = Q16_RATIO(2, 100);
+    cfg->recover_states = 50;
+    cfg->frozen_states = 20;
+    cfg->frozen_rate = Q16_RATIO(1, 10);
 }
 
 static int config_ok(const loop_config_t *c)
 {
     if (c->period_us <= 0 || c->state_timeout_us < c->period_us) {
+        return 0;
+    }
+    if (c->recover_states < 0 || c->frozen_states < 0 || c->frozen_rate <= 0) {
         return 0;
     }
     for (int i = 0; i < ARM_DOF; i++) {
@@ -582,6 +607,125 @@ static void sigma_update(loop_t *l)
     }
 }
 
+/* Rule 3 on a state that passed state_accept; 1 = frozen (rejected, loop stopped). */
+static int frozen_check(loop_t *l, const loop_input_t *in)
+{
+    const loop_config_t *c = &l->cfg;
+    const int prev = l->states_received + l->rej_frozen > 0;
+    const int same = prev && in->theta[0] == l->frozen_theta[0] && in->theta[1] == l->frozen_theta[1];
+    int moving = 0;
+    for (int i = 0; i < ARM_DOF; i++) {
+        if (q16_sabs(in->theta_dot[i], &l->sat) >= c->frozen_rate) {
+            moving = 1;
+        }
+        l->frozen_theta[i] = in->theta[i];
+    }
+    if (!same || !moving) {
+        l->frozen_run = 0;
+        return 0;
+    }
+    if (l->frozen_run < INT32_MAX) {
+        l->frozen_run++;
+    }
+    if (c->frozen_states == 0 || l->frozen_run < c->frozen_states) {
+        return 0;
+    }
+    fmt_t f;
+    if (stop_begin(l, LOOP_STOP_STATE_INVALID, &f)) {
+        fmt_str(&f, "ARM_STATE frozen: theta unchanged for ");
+        fmt_i64(&f, l->frozen_run);
+        fmt_str(&f, " states while moving (seq ");
+        fmt_i64(&f, in->seq);
+        fmt_str(&f, ")");
+    }
+    return 1;
+}
+
+static q16_t max_abs_diff(const q16_t a[ARM_DOF], const q16_t b[ARM_DOF], fix_sat_t *sat)
+{
+    q16_t m = 0;
+    for (int i = 0; i < ARM_DOF; i++) {
+        const q16_t e = q16_sabs(q16_ssub(a[i], b[i], sat), sat);
+        m = e > m ? e : m;
+    }
+    return m;
+}
+
+/* Joint mode, rule 9: the rest of the trajectory from the measured theta. 1 on success. */
+static int replan_from_measured(loop_t *l)
+{
+    const traj_t *t = &l->traj;
+    traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS];
+    const int64_t now_q16 = l->traj_t_us * 65536 / 1000000;   /* s, Q16 */
+    int64_t cum = 0;
+    int k0 = t->n;
+    for (int k = 1; k < t->n; k++) {
+        cum += t->wp[k].duration;
+        if (cum > now_q16) {
+            k0 = k;
+            break;
+        }
+    }
+    int n = 0;
+    wp[n].theta[0] = l->theta[0];
+    wp[n].theta[1] = l->theta[1];
+    wp[n].duration = Q16_ONE;
+    n++;
+    if (k0 >= t->n) {                       /* finished: back to the final point */
+        wp[n] = t->wp[t->n - 1];
+        wp[n].duration = (t->n > 1 && t->wp[t->n - 1].duration > Q16_ONE) ? t->wp[t->n - 1].duration
+                                                                          : Q16_ONE;
+        n++;
+    } else {
+        for (int k = k0; k < t->n; k++) {
+            wp[n++] = t->wp[k];
+        }
+    }
+    traj_t nt;
+    if (traj_init(&nt, wp, n) != FIX_OK) {
+        return 0;
+    }
+    l->traj = nt;
+    l->traj_t_us = 0;
+    return 1;
+}
+
+/* Rule 9 after an accepted state (l->theta is its theta; in_sequence: its seq was the
+ * previous accepted seq + 1). */
+static void recovery_update(loop_t *l, int in_sequence)
+{
+    const loop_config_t *c = &l->cfg;
+    if (l->mode != LOOP_MODE_SAFE_STOP || c->recover_states <= 0 || c->path_mode ||
+        (l->stop_reason != LOOP_STOP_STATE_TIMEOUT && l->stop_reason != LOOP_STOP_STATE_INVALID)) {
+        l->good_run = 0;
+        return;
+    }
+    l->good_run = (in_sequence && l->good_run < INT32_MAX) ? l->good_run + 1 : 1;
+    if (l->good_run < c->recover_states) {
+        return;
+    }
+    if (c->field_mode) {
+        q16_t old[ARM_DOF];
+        for (int i = 0; i < ARM_DOF; i++) {
+            old[i] = (q16_t)(l->theta_ref_q32[i] / 65536);
+        }
+        l->ref_jump_avoided = max_abs_diff(old, l->theta, &l->sat);
+        field_start(l);
+    } else {
+        arm_ref_t old;
+        traj_eval(&l->traj, l->traj_t_us, &old, &l->sat);
+        l->ref_jump_avoided = max_abs_diff(old.theta, l->theta, &l->sat);
+        if (!replan_from_measured(l)) {
+            return;                          /* stays stopped */
+        }
+    }
+    l->mode = LOOP_MODE_TRACKING;
+    l->stop_reason = LOOP_STOP_NONE;
+    l->detail[0] = '\0';
+    l->good_run = 0;
+    l->recoveries = l->recoveries < INT32_MAX ? l->recoveries + 1 : INT32_MAX;
+}
+
 void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
 {
     const loop_config_t *c = &l->cfg;
@@ -591,12 +735,27 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
     fmt_t f;
 
     if (in->present) {
-        if (in->seq <= l->last_seq) {
-            l->states_rejected++;                 /* stale or duplicate: as if absent */
+        int64_t *why = NULL;
+        if (in->seq == l->last_seq) {
+            why = &l->rej_duplicate;              /* rule 1: as if absent */
+        } else if (in->seq < l->last_seq) {
+            why = &l->rej_stale;
+        } else if (l->have_state && in->utime < l->last_utime) {
+            why = &l->rej_time;
         } else if (!state_accept(l, in)) {
-            l->states_rejected++;
+            why = &l->rej_invalid;                /* rule 2 */
             l->last_input_bad = 1;
+            l->frozen_run = 0;
+        } else if (frozen_check(l, in)) {
+            why = &l->rej_frozen;                 /* rule 3 */
+            l->last_input_bad = 1;
+        }
+        if (why != NULL) {
+            (*why)++;
+            l->states_rejected++;
+            l->good_run = 0;
         } else {
+            const int in_sequence = in->seq == l->last_seq + 1;
             for (int i = 0; i < ARM_DOF; i++) {
                 l->theta[i] = in->theta[i];
                 l->theta_dot[i] = in->theta_dot[i];
@@ -604,16 +763,23 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
                 l->tau_ext[i] = in->tau_ext[i];
             }
             l->last_seq = in->seq;
+            l->last_utime = in->utime;
             l->last_state_t_us = now;
             l->have_state = 1;
             l->last_input_bad = 0;
             l->states_received++;
             fresh = 1;
+            recovery_update(l, in_sequence);
         }
     }
 
     if (l->have_state && !fresh && now - l->last_state_t_us > c->state_timeout_us) {
         if (stop_begin(l, LOOP_STOP_STATE_TIMEOUT, &f)) {
+            const int64_t late = now - l->last_state_t_us - c->state_timeout_us;
+            const int64_t ticks = (late + c->period_us - 1) / c->period_us;
+            if (ticks > l->stop_latency_ticks) {
+                l->stop_latency_ticks = ticks > INT32_MAX ? INT32_MAX : (int32_t)ticks;
+            }
             fmt_str(&f, "no valid ARM_STATE for ");
             fmt_ms(&f, now - l->last_state_t_us);
             fmt_str(&f, " (timeout ");

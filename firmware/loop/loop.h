@@ -62,6 +62,15 @@ typedef struct {
     int32_t  stuck_us;              /* us: equipotential following that moves the arm less than
                                        stuck_dist in this long turns to the other side */
     q16_t    stuck_dist;            /* rad */
+    /* Transport faults (docs/faults.md). */
+    int32_t  recover_states;        /* states: this many consecutive fresh, valid, in-sequence
+                                       states end a SAFE_STOP caused by the transport
+                                       (STATE_TIMEOUT, STATE_INVALID); 0 = such stops latch.
+                                       Joint and field modes only (path mode latches). */
+    int32_t  frozen_states;         /* states: this many consecutive states with theta unchanged
+                                       bit for bit while some |theta_dot| >= frozen_rate ->
+                                       STATE_INVALID (a frozen sensor); 0 = off */
+    q16_t    frozen_rate;           /* rad/s */
 } loop_config_t;
 
 /* Samples of the planned path for the eq. (39) infimum at loop_init. */
@@ -163,6 +172,22 @@ typedef struct {
     int64_t  virtual_blocks;        /* ticks where the look-ahead found v_phi's way blocked */
     int64_t  field_lost_ticks;      /* ticks without a field lookup (arm in an obstacle cell) */
     int64_t  relax_work;            /* cell visits spent in the last tick */
+    /* transport faults (loop.c rules 1-3, 9) */
+    int64_t  rej_stale;             /* states with seq < last accepted seq (late, replayed) */
+    int64_t  rej_duplicate;         /* states with seq == last accepted seq */
+    int64_t  rej_time;              /* fresh seq but utime < last accepted utime */
+    int64_t  rej_invalid;           /* failed conversion or out of range */
+    int64_t  rej_frozen;            /* rejected by the frozen-sensor rule */
+    int64_t  last_utime;            /* us: utime of the last accepted state */
+    q16_t    frozen_theta[ARM_DOF]; /* rad: theta of the previous in-order state */
+    int32_t  frozen_run;            /* consecutive in-order states with that theta while moving */
+    int32_t  good_run;              /* in a transport stop: consecutive fresh, valid, in-sequence
+                                       states */
+    int32_t  recoveries;            /* transport stops ended by rule 9 (saturating) */
+    int32_t  stop_latency_ticks;    /* worst over STATE_TIMEOUT stops: ticks from
+                                       last valid state + timeout to the stop (rounded up) */
+    q16_t    ref_jump_avoided;      /* rad: at the latest recovery, max |old reference - theta|
+                                       (the jump a resume without re-initialising would make) */
 } loop_t;
 
 /* Validates cfg and traj (FIX_EDOMAIN on nonsense: period <= 0, min >= max, ...;

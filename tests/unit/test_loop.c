@@ -101,6 +101,9 @@ static void test_config_default_values_match_the_contract(void **state)
     assert_near(d(c.theta_max[1]), 2.9, TOL_CFG);
     assert_near(d(c.theta_dot_max), 20.0, TOL_CFG);
     assert_near(d(c.track_err_max), 0.35, TOL_CFG);
+    assert_int_equal(c.recover_states, 50);
+    assert_int_equal(c.frozen_states, 20);
+    assert_near(d(c.frozen_rate), 0.1, TOL_CFG);
     arm_gains_t g;
     arm_gains_default(&g);
     assert_memory_equal(&c.gains, &g, sizeof g);
@@ -444,11 +447,271 @@ static void test_duplicate_and_stale_seq_are_rejected_counted_and_do_not_feed_th
     assert_int_equal(f->l.states_rejected, 21);
 }
 
+
+/* ---- transport faults (loop.c rules 1-3, 9; docs/faults.md) ----------------------- */
+
+/* The watchdog bound of issue 9: a state at tick k, none after it -> SAFE_STOP at the first tick
+ * whose controller time is past last + timeout, which is at most 2 ticks after last + timeout
+ * (exactly 1 when the timeout is a whole number of periods), for every period and timeout. */
+static void test_watchdog_stops_within_two_ticks_of_the_timeout_exactly(void **state)
+{
+    fixture_t *f = *state;
+    static const int32_t periods[] = { 1000, 500, 250, 2000, 333 };
+    for (size_t p = 0; p < sizeof periods / sizeof periods[0]; p++) {
+        for (int32_t to = periods[p]; to <= 40 * periods[p]; to += periods[p] / 3 + 1) {
+            f->cfg.period_us = periods[p];
+            f->cfg.comp.period_us = periods[p];
+            f->cfg.state_timeout_us = to;
+            assert_int_equal(loop_init(&f->l, &f->cfg, &f->traj), FIX_OK);
+            f->seq = 0;
+            for (int k = 0; k < 3; k++) {
+                tick_state(f, 0.0, 1.2, 0.0, 0.0);
+            }
+            const int64_t last = f->l.last_state_t_us;
+            int64_t stop_t = -1;
+            for (int k = 0; k < 200 && stop_t < 0; k++) {
+                const int64_t now = f->l.t_us;
+                tick_absent(f);
+                if (f->out.mode == LOOP_MODE_SAFE_STOP) {
+                    stop_t = now;
+                }
+            }
+            assert_true(stop_t >= 0);
+            assert_int_equal(f->out.stop_reason, LOOP_STOP_STATE_TIMEOUT);
+            /* past the timeout, and the tick before was not */
+            assert_true(stop_t - last > to);
+            assert_true(stop_t - periods[p] - last <= to);
+            const int64_t late = stop_t - last - to;          /* us after last + timeout */
+            assert_true(late > 0 && late <= 2 * (int64_t)periods[p]);
+            assert_int_equal(f->l.stop_latency_ticks, (late + periods[p] - 1) / periods[p]);
+            assert_true(f->l.stop_latency_ticks <= 2);
+            if (to % periods[p] == 0) {
+                assert_int_equal(f->l.stop_latency_ticks, 1);
+            }
+        }
+    }
+}
+
+static void state_in(fixture_t *f, int64_t seq, int64_t utime, double th1, double th3, double w1,
+                     double w3)
+{
+    memset(&f->in, 0, sizeof f->in);
+    f->in.present = 1;
+    f->in.seq = seq;
+    f->in.utime = utime;
+    f->in.theta[0] = q(th1);
+    f->in.theta[1] = q(th3);
+    f->in.theta_dot[0] = q(w1);
+    f->in.theta_dot[1] = q(w3);
+    loop_step(&f->l, &f->in, &f->out);
+}
+
+static void test_duplicate_stale_and_out_of_time_states_are_counted_by_reason_and_never_used(void **state)
+{
+    fixture_t *f = *state;
+    state_in(f, 10, 10000, 0.0, 1.2, 0.0, 0.0);
+    state_in(f, 10, 10000, 0.1, 1.3, 1.0, 1.0);      /* duplicate */
+    state_in(f, 9, 9000, 0.1, 1.3, 1.0, 1.0);        /* stale (reordered) */
+    state_in(f, 2, 2000, 0.1, 1.3, 1.0, 1.0);        /* replayed */
+    state_in(f, 11, 9500, 0.1, 1.3, 1.0, 1.0);       /* newer seq, older utime */
+    assert_int_equal(f->l.rej_duplicate, 1);
+    assert_int_equal(f->l.rej_stale, 2);
+    assert_int_equal(f->l.rej_time, 1);
+    assert_int_equal(f->l.states_rejected, 4);
+    assert_int_equal(f->l.states_received, 1);
+    assert_int_equal(f->l.last_seq, 10);
+    assert_int_equal(f->l.theta[0], 0);              /* never acted on: the held state */
+    assert_int_equal(f->l.theta_dot[0], 0);
+    assert_int_equal(f->out.mode, LOOP_MODE_TRACKING);
+    state_in(f, 12, 12000, 0.0, 1.2, 0.0, 0.0);     /* fresh again: accepted */
+    assert_int_equal(f->l.states_received, 2);
+    assert_int_equal(f->l.last_seq, 12);
+    /* equal utime with a newer seq is accepted (two samples in one clock tick) */
+    state_in(f, 13, 12000, 0.0, 1.2, 0.0, 0.0);
+    assert_int_equal(f->l.states_received, 3);
+    assert_int_equal(f->l.rej_time, 1);
+}
+
+static void test_rejected_states_give_the_same_torque_as_absent_ones(void **state)
+{
+    fixture_t *f = *state;
+    fixture_t g = *f;
+    state_in(f, 0, 0, 0.0, 1.2, 0.0, 0.0);
+    state_in(&g, 0, 0, 0.0, 1.2, 0.0, 0.0);
+    for (int k = 1; k <= 15; k++) {
+        state_in(f, k % 2 ? 0 : -1, 0, 0.3, 1.0, 2.0, -2.0);   /* duplicates and stale */
+        tick_absent(&g);
+        assert_int_equal(f->out.tau[0], g.out.tau[0]);
+        assert_int_equal(f->out.tau[1], g.out.tau[1]);
+        assert_int_equal(f->out.ref.theta[0], g.out.ref.theta[0]);
+    }
+}
+
+static void test_frozen_theta_while_moving_stops_with_state_invalid(void **state)
+{
+    fixture_t *f = *state;
+    /* moving: theta changes every state -> never frozen */
+    double th = 0.0;
+    int64_t seq = 0;
+    for (int k = 0; k < 100; k++) {
+        state_in(f, seq++, 0, th, 1.2, 0.2, 0.0);
+        th += 0.2e-3;
+    }
+    assert_int_equal(f->out.mode, LOOP_MODE_TRACKING);
+    assert_int_equal(f->l.rej_frozen, 0);
+    /* at rest with the same theta: not frozen (indistinguishable from rest) */
+    for (int k = 0; k < 100; k++) {
+        state_in(f, seq++, 0, th, 1.2, 0.0, 0.05);
+    }
+    assert_int_equal(f->l.rej_frozen, 0);
+    /* stuck theta with |theta_dot| = frozen_rate: the 20th repeat stops */
+    for (int k = 1; k <= 20; k++) {
+        state_in(f, seq++, 0, th, 1.2, 0.0, 0.1);
+        if (k < 20) {
+            assert_int_equal(f->out.mode, LOOP_MODE_TRACKING);
+        }
+    }
+    assert_int_equal(f->out.mode, LOOP_MODE_SAFE_STOP);
+    assert_int_equal(f->out.stop_reason, LOOP_STOP_STATE_INVALID);
+    assert_string_equal(f->out.stop_detail, "ARM_STATE frozen: theta unchanged for 20 states while moving (seq 219)");
+    assert_int_equal(f->l.rej_frozen, 1);
+    assert_tau_zero(&f->out);                         /* the frozen rate is not braked on */
+    state_in(f, seq++, 0, th, 1.2, 0.0, 0.1);
+    assert_int_equal(f->l.rej_frozen, 2);
+    assert_tau_zero(&f->out);
+}
+
+/* Rule 9: stop by timeout, then fresh in-sequence states: the recover_states-th one recovers, the
+ * reference starts exactly at the measured theta (no jump) with zero velocity and then moves on
+ * to the goal. */
+static void test_recovery_after_timeout_takes_n_in_sequence_states_and_starts_at_the_measured_pose(void **state)
+{
+    fixture_t *f = *state;
+    tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    for (int k = 1; k < 300; k++) {                   /* 0.3 s into the 1 s move */
+        tick_state(f, d(f->out.ref.theta[0]), d(f->out.ref.theta[1]), 0.0, 0.0);
+    }
+    assert_int_equal(f->out.mode, LOOP_MODE_TRACKING);
+    for (int k = 0; k < 21; k++) {
+        tick_absent(f);
+    }
+    assert_int_equal(f->out.stop_reason, LOOP_STOP_STATE_TIMEOUT);
+    f->seq += 500;                                    /* a gap: the first state counts 1 */
+    const double m1 = 0.0, m3 = 1.2;                  /* measured, ~0.08 rad from the old reference */
+    for (int k = 1; k < f->cfg.recover_states; k++) {
+        tick_state(f, m1, m3, 0.0, 0.0);
+        assert_int_equal(f->out.mode, LOOP_MODE_SAFE_STOP);
+        assert_int_equal(f->l.good_run, k);
+    }
+    tick_state(f, m1, m3, 0.0, 0.0);
+    assert_int_equal(f->out.mode, LOOP_MODE_TRACKING);
+    assert_int_equal(f->out.stop_reason, LOOP_STOP_NONE);
+    assert_string_equal(f->out.stop_detail, "");
+    assert_int_equal(f->l.recoveries, 1);
+    assert_int_equal(f->out.brake, 0);
+    assert_int_equal(f->out.ref.theta[0], q(m1));    /* exactly the measured pose */
+    assert_int_equal(f->out.ref.theta[1], q(m3));
+    assert_int_equal(f->out.ref.theta_dot[0], 0);
+    assert_int_equal(f->out.ref.theta_dot[1], 0);
+    /* the old reference was ~0.08 rad away: the jump a plain resume would have made */
+    assert_true(d(f->l.ref_jump_avoided) > 0.05);
+    /* then the rest of the move (0.7 s of it was left; the segment keeps its 1 s) to the goal */
+    double prev0 = d(f->out.ref.theta[0]), max_step = 0.0;
+    for (int k = 0; k < 1200; k++) {
+        tick_state(f, d(f->out.ref.theta[0]), d(f->out.ref.theta[1]), 0.0, 0.0);
+        const double st = fabs(d(f->out.ref.theta[0]) - prev0);
+        max_step = st > max_step ? st : max_step;
+        prev0 = d(f->out.ref.theta[0]);
+    }
+    assert_int_equal(f->out.mode, LOOP_MODE_AT_GOAL);
+    assert_near(d(f->out.ref.theta[0]), 0.5, TOL_REF_RAD);
+    assert_near(d(f->out.ref.theta[1]), 1.5, TOL_REF_RAD);
+    /* min-jerk over 1 s from 0 to 0.5: peak rate 1.875 * 0.5 rad/s, per 1 ms tick */
+    assert_true(max_step <= 1.875 * 0.5 * 1e-3 + TOL_REF_RAD);
+}
+
+static void test_recovery_count_restarts_on_a_rejected_state_and_after_an_invalid_stop(void **state)
+{
+    fixture_t *f = *state;
+    tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    memset(&f->in, 0, sizeof f->in);
+    f->in.present = 1;
+    f->in.seq = f->seq++;
+    f->in.conv_err = FIX_ENAN;
+    f->in.conv_field = 1;
+    loop_step(&f->l, &f->in, &f->out);
+    assert_int_equal(f->out.stop_reason, LOOP_STOP_STATE_INVALID);
+    for (int k = 0; k < 30; k++) {
+        tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    }
+    assert_int_equal(f->l.good_run, 30);
+    state_in(f, f->seq - 1, 0, 0.0, 1.2, 0.0, 0.0);  /* a duplicate: restart */
+    assert_int_equal(f->l.good_run, 0);
+    for (int k = 0; k < 49; k++) {
+        tick_state(f, 0.0, 1.2, 0.0, 0.0);
+        assert_int_equal(f->out.mode, LOOP_MODE_SAFE_STOP);
+    }
+    tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    assert_int_equal(f->out.mode, LOOP_MODE_TRACKING);
+    assert_int_equal(f->l.recoveries, 1);
+    assert_int_equal(f->l.safe_stops, 1);
+}
+
+static void test_tracking_error_operator_and_recovery_off_stay_latched(void **state)
+{
+    fixture_t *f = *state;
+    tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    tick_state(f, 0.5, 1.2, 0.0, 0.0);               /* 0.5 rad off: TRACKING_ERROR */
+    assert_int_equal(f->out.stop_reason, LOOP_STOP_TRACKING_ERROR);
+    for (int k = 0; k < 200; k++) {
+        tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    }
+    assert_int_equal(f->out.mode, LOOP_MODE_SAFE_STOP);
+    assert_int_equal(f->l.recoveries, 0);
+    assert_int_equal(loop_init(&f->l, &f->cfg, &f->traj), FIX_OK);
+    tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    loop_request_stop(&f->l);
+    for (int k = 0; k < 200; k++) {
+        tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    }
+    assert_int_equal(f->out.stop_reason, LOOP_STOP_OPERATOR);
+    f->cfg.recover_states = 0;
+    assert_int_equal(loop_init(&f->l, &f->cfg, &f->traj), FIX_OK);
+    tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    for (int k = 0; k < 21; k++) {
+        tick_absent(f);
+    }
+    for (int k = 0; k < 200; k++) {
+        tick_state(f, 0.0, 1.2, 0.0, 0.0);
+    }
+    assert_int_equal(f->out.stop_reason, LOOP_STOP_STATE_TIMEOUT);
+    assert_int_equal(f->l.recoveries, 0);
+}
+
+static void test_init_rejects_negative_fault_settings(void **state)
+{
+    fixture_t *f = *state;
+    loop_config_t c = f->cfg;
+    c.recover_states = -1;
+    assert_int_equal(loop_init(&f->l, &c, &f->traj), FIX_EDOMAIN);
+    c = f->cfg;
+    c.frozen_states = -1;
+    assert_int_equal(loop_init(&f->l, &c, &f->traj), FIX_EDOMAIN);
+    c = f->cfg;
+    c.frozen_rate = 0;
+    assert_int_equal(loop_init(&f->l, &c, &f->traj), FIX_EDOMAIN);
+}
+
 /* ---- SAFE_STOP ----------------------------------------------------------------- */
 
 static void test_safe_stop_latches_when_good_states_resume_and_brakes_with_them(void **state)
 {
     fixture_t *f = *state;
+    /* recovery off (rule 9 has its own tests); the states below brake a 'moving' arm at a
+     * constant theta, which the frozen-sensor rule would reject: off too */
+    f->cfg.recover_states = 0;
+    f->cfg.frozen_states = 0;
+    assert_int_equal(loop_init(&f->l, &f->cfg, &f->traj), FIX_OK);
     tick_state(f, 0.0, 1.2, 0.0, 0.0);
     for (int k = 0; k < 21; k++) {
         tick_absent(f);
@@ -711,6 +974,14 @@ int main(void)
         cmocka_unit_test_setup(test_invalid_first_state_stops_from_idle_without_tracking, setup),
         cmocka_unit_test_setup(test_state_at_the_range_edge_is_accepted, setup),
         cmocka_unit_test_setup(test_duplicate_and_stale_seq_are_rejected_counted_and_do_not_feed_the_watchdog, setup),
+        cmocka_unit_test_setup(test_watchdog_stops_within_two_ticks_of_the_timeout_exactly, setup),
+        cmocka_unit_test_setup(test_duplicate_stale_and_out_of_time_states_are_counted_by_reason_and_never_used, setup),
+        cmocka_unit_test_setup(test_rejected_states_give_the_same_torque_as_absent_ones, setup),
+        cmocka_unit_test_setup(test_frozen_theta_while_moving_stops_with_state_invalid, setup),
+        cmocka_unit_test_setup(test_recovery_after_timeout_takes_n_in_sequence_states_and_starts_at_the_measured_pose, setup),
+        cmocka_unit_test_setup(test_recovery_count_restarts_on_a_rejected_state_and_after_an_invalid_stop, setup),
+        cmocka_unit_test_setup(test_tracking_error_operator_and_recovery_off_stay_latched, setup),
+        cmocka_unit_test_setup(test_init_rejects_negative_fault_settings, setup),
         cmocka_unit_test_setup(test_safe_stop_latches_when_good_states_resume_and_brakes_with_them, setup),
         cmocka_unit_test_setup(test_safe_stop_brake_is_clamped_and_drops_to_zero_when_state_goes_stale, setup),
         cmocka_unit_test_setup(test_tracking_error_stops_in_the_same_tick_and_brakes, setup),

@@ -5,7 +5,8 @@
  * the compliance compensator, harmonic field on a small grid). Every output is checked:
  * - |tau[i]| <= tau_max[i] (q16 is always finite: the check is the range);
  * - outside SAFE_STOP the reference theta_d lies inside [theta_min, theta_max];
- * - SAFE_STOP latches, has a stop reason, and requests the drive brake (brake = 1 exactly
+ * - SAFE_STOP latches (except a STATE_TIMEOUT / STATE_INVALID stop that loop.c rule 9
+ *   recovered, counted), has a stop reason, and requests the drive brake (brake = 1 exactly
  *   in SAFE_STOP);
  * - no counter explosion: torque_clamps grows by at most LIMITS_CLAMPS_PER_TICK and the
  *   saturation counter by at most LIMITS_SAT_PER_TICK per tick.
@@ -207,7 +208,8 @@ static void whole_tick_keeps_its_limits_for_random_inputs(void **state)
 {
     (void)state;
     rng_t r = { 0x9E3779B97F4A7C15ull };
-    int64_t ticks = 0, running_ticks = 0, episodes = 0, per_mode[3] = { 0, 0, 0 }, stops = 0, refused = 0;
+    int64_t ticks = 0, running_ticks = 0, episodes = 0, per_mode[3] = { 0, 0, 0 }, stops = 0, refused = 0,
+            recoveries = 0;
     uint32_t max_clamps = 0, max_sat = 0;
     const clock_t t0 = clock();
     while (ticks < LIMITS_TICKS) {
@@ -238,6 +240,8 @@ static void whole_tick_keeps_its_limits_for_random_inputs(void **state)
                 loop_request_stop(&g_loop);
             }
             const uint32_t clamps0 = g_loop.torque_clamps, sat0 = g_loop.sat.count;
+            const loop_stop_t reason0 = g_loop.stop_reason;
+            const int32_t rec0 = g_loop.recoveries;
             loop_step(&g_loop, &in, &out);
             ref = out.ref;
             running_ticks += out.mode != LOOP_MODE_SAFE_STOP;
@@ -253,9 +257,16 @@ static void whole_tick_keeps_its_limits_for_random_inputs(void **state)
                              d(c.theta_min[i]), d(c.theta_max[i]));
                 }
             }
-            if (stopped && out.mode != LOOP_MODE_SAFE_STOP) {
+            /* a stop latches, except a transport stop that rule 9 ended (counted, in sequence) */
+            const int recovered = g_loop.recoveries == rec0 + 1 &&
+                                  (reason0 == LOOP_STOP_STATE_TIMEOUT || reason0 == LOOP_STOP_STATE_INVALID);
+            if (stopped && out.mode != LOOP_MODE_SAFE_STOP && !recovered) {
                 fail_msg("tick %lld: SAFE_STOP did not latch (mode %s)", (long long)ticks,
                          loop_mode_name(out.mode));
+            }
+            if (recovered) {
+                stopped = 0;
+                recoveries++;
             }
             if ((out.mode == LOOP_MODE_SAFE_STOP) != (out.brake == 1) || (out.brake & ~1) != 0) {
                 fail_msg("tick %lld: brake %d in mode %s", (long long)ticks, out.brake,
@@ -279,11 +290,12 @@ static void whole_tick_keeps_its_limits_for_random_inputs(void **state)
     }
     const double s = (double)(clock() - t0) / CLOCKS_PER_SEC;
     print_message("limits: %lld ticks in %.2f s CPU, %lld configurations (joint %lld, path %lld, "
-                  "field %lld; %lld refused by loop_init), %lld ticks outside SAFE_STOP, %lld safe stops, at most %u clamps and %u "
-                  "saturations in one tick\n",
+                  "field %lld; %lld refused by loop_init), %lld ticks outside SAFE_STOP, %lld safe stops (%lld recovered), at most %u "
+                  "clamps and %u saturations in one tick\n",
                   (long long)ticks, s, (long long)(per_mode[0] + per_mode[1] + per_mode[2]),
                   (long long)per_mode[0], (long long)per_mode[1], (long long)per_mode[2],
-                  (long long)refused, (long long)running_ticks, (long long)stops, max_clamps, max_sat);
+                  (long long)refused, (long long)running_ticks, (long long)stops, (long long)recoveries,
+                  max_clamps, max_sat);
     assert_true(ticks >= LIMITS_TICKS);
     assert_true(per_mode[0] > 0 && per_mode[1] > 0 && per_mode[2] > 0);
     assert_true(running_ticks > LIMITS_TICKS / 4);   /* the control paths were exercised */
