@@ -26,7 +26,7 @@ static const char *const k_flags =
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
     "--link-radius --field-cells --field-k --relax-budget --admittance --speed --field-hz "
-    "--wrist-task --wrist-center --help";
+    "--wrist-task --wrist-center --recover-states --help";
 
 void hal_args_usage(FILE *f)
 {
@@ -52,6 +52,9 @@ void hal_args_usage(FILE *f)
         "  --state-timeout-ms N     watchdog, integer ms in [1, 10000], >= one period (default 20)\n"
         "  --track-err-max RAD      tracking error limit, rad, in (0, 3.14] (default 0.35)\n"
         "  --status-hz N            CONTROLLER_STATUS rate, integer in [1, 1000] (default 50)\n"
+        "  --recover-states N       a STATE_TIMEOUT / STATE_INVALID stop ends after N consecutive\n"
+        "                           fresh, valid, in-sequence states, integer in [0, 100000];\n"
+        "                           0 = latch (default 50)\n"
         "Field mode (harmonic velocity control; instead of --waypoints / --path):\n"
         "  --goal 'q1,q3;...'       1..4 joint-space goals, rad (q1 in [-pi, pi], q3 in [-2.8, 2.8])\n"
         "  --goal-ws x,y            or one workspace goal, m (both elbow branches reach it)\n"
@@ -296,6 +299,7 @@ static void defaults(hal_args_t *a)
     a->rate_hz = 1000;
     a->status_hz = 50;
     a->state_timeout_ms = 20;
+    a->recover_states = 50;
     a->elbow = 1;
     a->wall_normal[0] = -1.0;
     a->wall_normal[1] = 0.0;
@@ -319,13 +323,13 @@ static void defaults(hal_args_t *a)
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
        F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
        F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_ADM, F_SPEED, F_FIELD_HZ, F_WTASK, F_WCENTER,
-       F_N };
+       F_RECOVER, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
     "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
     "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
-    "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center"
+    "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center", "--recover-states"
 };
 static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
@@ -358,7 +362,8 @@ static const char *const k_allowed[F_N] = {
     "a number of rad/s in (0, 5]",
     "an integer in [1, 50] Hz",
     "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",
-    "three numbers tx,ty,tz in m, each in [-1, 1]"
+    "three numbers tx,ty,tz in m, each in [-1, 1]",
+    "an integer number of states in [0, 100000] (0 = transport stops latch)"
 };
 
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
@@ -473,6 +478,9 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             break;
         case F_STATUS:
             ok = parse_int(val, 1, 1000, &a->status_hz);
+            break;
+        case F_RECOVER:
+            ok = parse_int(val, 0, 100000, &a->recover_states);
             break;
         case F_GOAL:
             ok = parse_list(val, 2, 1, HAL_MAX_GOALS, 2.8, &a->goal[0][0], &a->n_goals, "goal",

@@ -23,6 +23,7 @@ typedef struct {
     int32_t rate_hz;                  /* Hz, divides 1000000 */
     int32_t status_hz;                /* Hz */
     int32_t state_timeout_ms;         /* ms */
+    int32_t recover_states;           /* states: loop_config_t.recover_states (0 = latch) */
     int     have_kp, have_kv, have_tau_max, have_track_err_max;
     double  kp[2];                    /* N*m/rad */
     double  kv[2];                    /* N*m*s/rad */

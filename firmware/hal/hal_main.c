@@ -193,6 +193,7 @@ static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
     loop_config_default(cfg);
     cfg->period_us = 1000000 / a->rate_hz;
     cfg->state_timeout_us = a->state_timeout_ms * 1000;
+    cfg->recover_states = a->recover_states;
     for (int i = 0; i < ARM_DOF; i++) {
         if ((a->have_kp && !to_q16(a->kp[i], &cfg->gains.kp[i], "--kp")) ||
             (a->have_kv && !to_q16(a->kv[i], &cfg->gains.kv[i], "--kv")) ||
@@ -224,6 +225,14 @@ static void print_mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
         return;
     }
     double t = (double)t_us / 1e6;
+    if (fw->prev_mode == LOOP_MODE_SAFE_STOP) {
+        fprintf(stderr, "firmware: t=%.3f s tick %lld: recovered after %d consecutive in-sequence "
+                "states (recovery %d); reference re-initialised at the measured theta (%.4f, %.4f) "
+                "rad, %.4g rad from where the old one was\n", t, (long long)(fw->loop.tick - 1),
+                (int)fw->loop.cfg.recover_states, (int)fw->loop.recoveries,
+                hal_q16_to_double(fw->loop.theta[0]), hal_q16_to_double(fw->loop.theta[1]),
+                hal_q16_to_double(fw->loop.ref_jump_avoided));
+    }
     if (out->mode == LOOP_MODE_SAFE_STOP) {
         fprintf(stderr, "firmware: t=%.3f s tick %lld: %s -> %s (%s: %s)\n", t,
                 (long long)(fw->loop.tick - 1), loop_mode_name(fw->prev_mode),
@@ -365,6 +374,16 @@ static void publish_status(fw_t *fw, int is_final)
         st.relax_ticks = fw->relax_ticks;
         st.max_tick_relax_us = fw->max_tick_relax_us;
     }
+    st.rejected_duplicate = l->rej_duplicate + fw->resends_answered;
+    st.rejected_stale = l->rej_stale + fw->hal_rejected;
+    st.rejected_time = l->rej_time;
+    st.rejected_invalid = l->rej_invalid;
+    st.rejected_frozen = l->rej_frozen;
+    st.rejected_malformed = fw->io.states_malformed;
+    st.recoveries = l->recoveries;
+    st.recover_states = l->cfg.recover_states;
+    st.stop_latency_ticks = l->stop_latency_ticks;
+    st.ref_jump_avoided = hal_q16_to_double(l->ref_jump_avoided);
     st.is_final = (int8_t)is_final;
     hal_lcm_publish_status(&fw->io, &st);
     hal_wrist_publish(&g_wrist, fw->io.lcm, l->t_us);   /* --- wrist --- */
