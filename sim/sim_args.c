@@ -25,6 +25,7 @@ static const char k_usage[] =
     "           [--obstacle-stiffness K] [--obstacle-damping C] [--obstacle-friction MU]\n"
     "           [--obstacle-max-penetration D] [--tau-ext-noise NM]\n"
     "           [--fault-silence-at S] [--fault-nan-at S] [--fault-drop-state-at S]\n"
+    "           [--faults 'KIND_DIR@START+DURATION[:PARAM]; ...'] (sim_fault.h)\n"
     "           [--drive-timeout-periods N] [--drive-brake b1,b3] [--seed N] [--max-energy J]\n"
     "           [--resend-ms MS] [--give-up-s S]\n"
     "           [--wrist rigid|passive] [--wrist-center tx,ty,tz] [--wrist-identify 0|1]\n"
@@ -347,6 +348,12 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--fault-drop-state-at") == 0) {
         if (parse_range(val, 0.0, 1e7, &a->fault_drop_state_at) != 0)
             BAD("a sim time in seconds in [0, 1e7]");
+    } else if (strcmp(flag, "--faults") == 0) {
+        char why[300];
+        if (sim_fault_parse(val, &a->faults, why, sizeof(why)) != 0) {
+            snprintf(err, errlen, "sim: bad value '%s' for --faults: %s", val, why);
+            return -1;
+        }
     } else if (strcmp(flag, "--drive-timeout-periods") == 0) {
         if (parse_int(val, 0, SIM_DRIVE_TIMEOUT_MAX, &iv) != 0)
             BAD("an integer number of control periods in [0, 1000] (0: no drive watchdog)");
@@ -393,7 +400,7 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
                  "--wall-stiffness --wall-damping --wall-friction --wall-max-penetration "
                  "--obstacles --hidden-obstacles --link-radius --obstacle-stiffness "
                  "--obstacle-damping --obstacle-friction --obstacle-max-penetration "
-                 "--tau-ext-noise --fault-silence-at --fault-nan-at --fault-drop-state-at "
+                 "--tau-ext-noise --fault-silence-at --fault-nan-at --fault-drop-state-at --faults "
                  "--drive-timeout-periods --drive-brake --seed --max-energy --resend-ms --give-up-s "
                  "--wrist --wrist-center --wrist-identify --wrist-spring --help",
                  flag);

@@ -23,6 +23,7 @@
 #include <stdint.h>
 
 #include "sim_drive.h"
+#include "sim_fault.h"
 #include "sim_obstacles.h"
 #include "sim_plant.h"
 #include "sim_wall.h"
@@ -44,6 +45,7 @@ typedef struct {
     double fault_drop_state_at; /* s: from this sim time on ARM_STATE is dropped on its way to
                                  * the firmware while the physics keeps stepping (lockstep: the
                                  * sim stops waiting for answers); < 0 off */
+    sim_fault_plan_t faults;  /* --faults: fault windows on ARM_STATE / ARM_COMMAND (sim_fault.h) */
     int32_t drive_timeout_periods; /* --drive-timeout-periods: drive watchdog (sim_drive.h), 0 off */
     double drive_brake[2];    /* N m s/rad: --drive-brake, dynamic-brake coefficients */
     uint64_t seed;            /* noise generator seed */

@@ -20,6 +20,7 @@
 #include "sim_arm.h"
 #include "sim_cmdq.h"
 #include "sim_drive.h"
+#include "sim_fault.h"
 #include "sim_plant.h"
 #include "sim_rng.h"
 #include "sim_wire.h"
@@ -47,10 +48,6 @@ typedef struct {
     hc_arm_state_t state_msg;   /* state of the current period (re-sent unchanged) */
     /* lockstep inbox */
     int64_t expect_seq;         /* state seq whose answer is awaited, -1 none */
-    int answered;               /* the answer for expect_seq arrived */
-    int answer_valid;           /* ... and passed validation */
-    int answer_brake;           /* ... and asked for the drive brake */
-    double answer_tau[2];       /* N m: its torque (zero if it was rejected) */
     /* the servo drive (sim_drive.h) */
     sim_drive_t drive;
     int rx_fresh, rx_brake;     /* realtime: a valid command arrived since the period began, and
@@ -81,6 +78,17 @@ typedef struct {
     /* --- wrist: --wrist passive only (sim_wrist_run.h) --- */
     int has_wrist;
     sim_wrist_run_t wrist;
+    /* --- fault injection (--faults, sim_fault.h): ARM_STATE out, ARM_COMMAND in --- */
+    sim_fault_chan_t fs, fc;
+    sim_fault_out_t fs_out, fc_out;  /* scratch: deliveries of one pass */
+    int64_t max_pub_seq;        /* highest ARM_STATE seq published (faults may re-send older) */
+    hc_arm_state_t await_msg;   /* lockstep: the message whose answer is awaited (re-sent as is) */
+    int exchange_done;          /* lockstep: its answer arrived, whatever the faults did to it */
+    int period_fresh, period_brake; /* lockstep: a valid command was taken this period, its brake */
+    double last_wall;           /* s, monotonic: end of the previous lockstep period */
+    int64_t last_cmd_seq;       /* ARM_COMMAND.seq of the last command taken, -1 none */
+    int64_t last_cmd_state_seq; /* its state_seq (the newest answered state applied), -1 none */
+    int64_t rej_duplicate, rej_stale, rej_invalid;  /* commands refused, by reason */
 } run_t;
 
 static double now_s(void)
@@ -125,6 +133,82 @@ static int decoded(const lcm_recv_buf_t *rbuf, const char *channel, int n, const
     return 0;
 }
 
+/* One ARM_COMMAND as delivered (after the fault channel): order first, then values.
+ * Refused: seq == the last taken one (duplicate); an older seq, a state_seq older than the
+ * newest applied one or newer than any published state, and in lockstep a command that answers
+ * no state (stale); tau non-finite or absurd (invalid: held torque becomes zero when due). */
+static void take_command(run_t *r, const hc_arm_command_t *m)
+{
+    const int lock = r->a->clock == SIM_CLOCK_LOCKSTEP;
+    if (m->seq == r->last_cmd_seq) {
+        r->rej_duplicate++;
+        r->commands_rejected++;
+        return;
+    }
+    if (m->seq < r->last_cmd_seq || m->state_seq > r->max_pub_seq || (lock && m->state_seq < 0) ||
+        (m->state_seq >= 0 && m->state_seq < r->last_cmd_state_seq)) {
+        r->rej_stale++;
+        r->commands_rejected++;
+        return;
+    }
+    if (!sim_arm_torque_valid(m->tau)) {
+        r->rej_invalid++;
+        r->commands_rejected++;
+        const double zero[2] = {0.0, 0.0};
+        const int64_t s = m->state_seq < r->last_pub_seq ? m->state_seq : r->last_pub_seq;
+        sim_cmdq_push(&r->cmdq, lock ? m->state_seq : s, zero, lock ? 0.0 : now_s());
+        return;
+    }
+    r->last_cmd_seq = m->seq;
+    if (m->state_seq >= 0)
+        r->last_cmd_state_seq = m->state_seq;
+    r->commands_received++;
+    if (lock) {
+        r->period_fresh = 1;
+        r->period_brake = m->brake != 0;
+        sim_cmdq_push(&r->cmdq, m->state_seq, m->tau, 0.0);
+    } else {
+        r->rx_fresh = 1;
+        r->rx_brake = m->brake != 0;
+        sim_cmdq_push(&r->cmdq, m->state_seq, m->tau, now_s());
+    }
+}
+
+/* The deliveries of one pass of the command channel, with their value faults. */
+static void deliver_commands(run_t *r, const sim_fault_out_t *o)
+{
+    for (int i = 0; i < o->n; i++) {
+        const sim_fault_item_t *it = &o->item[i];
+        hc_arm_command_t m;
+        if (it->garbage) {
+            memset(&m, 0, sizeof(m));
+            const int n = hc_arm_command_t_decode(it->bytes, 0, (int)it->len, &m);
+            if (n < 0 || (size_t)n != it->len) {
+                r->commands_malformed++;
+                r->commands_rejected++;
+                continue;
+            }
+        } else {
+            memcpy(&m, it->bytes, sizeof(m));
+            if (it->mangle & SIM_FAULT_MANGLE_FREEZE) {
+                hc_arm_command_t f;
+                memcpy(&f, r->fc.frozen, sizeof(f));
+                f.utime = m.utime;
+                f.seq = m.seq;
+                f.state_seq = m.state_seq;
+                m = f;
+            }
+            if (it->mangle & SIM_FAULT_MANGLE_NAN)
+                m.tau[0] = (double)NAN;
+            if (it->mangle & SIM_FAULT_MANGLE_INF)
+                m.tau[1] = (double)INFINITY;
+            if (it->mangle & SIM_FAULT_MANGLE_RANGE)
+                m.tau[0] = 2.0 * SIM_ARM_TAU_ABSURD;
+        }
+        take_command(r, &m);
+    }
+}
+
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     run_t *r = user;
@@ -135,40 +219,11 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
         r->commands_rejected++; /* not an answer to anything: lockstep keeps waiting */
         return;
     }
-    const hc_arm_command_t *msg = &m;
-    const int valid = sim_arm_torque_valid(msg->tau);
-    if (r->a->clock == SIM_CLOCK_LOCKSTEP) {
-        if (r->expect_seq < 0 || msg->state_seq != r->expect_seq || r->answered) {
-            r->commands_rejected++; /* stale: answers a state that is not awaited */
-            return;
-        }
-        r->answered = 1;
-        r->answer_valid = valid;
-        r->answer_brake = valid && msg->brake != 0;
-        if (!valid) {
-            r->commands_rejected++;
-            r->answer_tau[0] = r->answer_tau[1] = 0.0;
-            return;
-        }
-        r->commands_received++;
-        r->answer_tau[0] = msg->tau[0];
-        r->answer_tau[1] = msg->tau[1];
-        return;
-    }
-    if (!valid || msg->state_seq > r->last_pub_seq) {
-        r->commands_rejected++;
-        if (!valid) { /* never applied: when it is due the held torque becomes zero */
-            const double zero[2] = {0.0, 0.0};
-            const int64_t s = msg->state_seq < r->last_pub_seq ? msg->state_seq
-                                                                : r->last_pub_seq;
-            sim_cmdq_push(&r->cmdq, s, zero, now_s());
-        }
-        return;
-    }
-    r->commands_received++;
-    r->rx_fresh = 1;
-    r->rx_brake = msg->brake != 0;
-    sim_cmdq_push(&r->cmdq, msg->state_seq, msg->tau, now_s());
+    /* lockstep: the awaited answer ends the exchange even if a fault then loses it */
+    if (r->a->clock == SIM_CLOCK_LOCKSTEP && r->expect_seq >= 0 && m.state_seq == r->expect_seq)
+        r->exchange_done = 1;
+    sim_fault_pass(&r->fc, r->seq, sim_time(r), &m, &r->fc_out);
+    deliver_commands(r, &r->fc_out);
 }
 
 static void on_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -257,6 +312,32 @@ static void publish_status(run_t *r, int is_final)
         s.drive_rate_at_brake[i] = d->rate0[i];
         s.drive_stop_angle[i] = d->stop_angle[i];
     }
+    static char fnames[2 * SIM_FAULT_KINDS][24];
+    static char *fname_ptr[2 * SIM_FAULT_KINDS];
+    static int64_t fcounts[2 * SIM_FAULT_KINDS];
+    int nf = 0;
+    for (int dir = 0; dir < 2; dir++) {
+        const sim_fault_chan_t *c = dir == 0 ? &r->fs : &r->fc;
+        for (int k = 0; k < SIM_FAULT_KINDS; k++) {
+            int planned = 0;
+            for (int i = 0; i < c->n; i++)
+                planned |= (int)c->w[i].kind == k;
+            if (!planned)
+                continue;
+            sim_fault_window_t fw = {(sim_fault_kind_t)k, (sim_fault_dir_t)dir, 0.0, 0.0, 0.0};
+            sim_fault_window_name(&fw, fnames[nf], sizeof(fnames[nf]));
+            fname_ptr[nf] = fnames[nf];
+            fcounts[nf] = c->injected[k];
+            nf++;
+        }
+    }
+    s.num_faults = nf;
+    s.fault_name = fname_ptr;
+    s.fault_count = fcounts;
+    s.commands_rejected_duplicate = r->rej_duplicate;
+    s.commands_rejected_stale = r->rej_stale;
+    s.commands_rejected_invalid = r->rej_invalid;
+    s.commands_rejected_malformed = r->commands_malformed;
     s.num_published = r->has_wrist ? 3 : 2;
     s.published_channel = names;
     s.published_count = counts;
@@ -302,11 +383,60 @@ static void prepare_state(run_t *r)
         m->theta[0] = (double)NAN;   /* NAN is a float constant */
 }
 
-static void publish_state(run_t *r)
+static void publish_msg(run_t *r, const hc_arm_state_t *m)
 {
-    hc_arm_state_t_publish(r->lcm, CH_STATE, &r->state_msg);
+    hc_arm_state_t_publish(r->lcm, CH_STATE, m);
     r->n_state++;
-    r->last_pub_seq = r->state_msg.seq;
+    r->last_pub_seq = m->seq;
+    if (m->seq > r->max_pub_seq)
+        r->max_pub_seq = m->seq;
+}
+
+/* state_msg through the ARM_STATE fault channel: publishes what it delivers, in order. Returns
+ * 1 with *awaited set to the last delivered message that is news to the firmware (seq above
+ * every one published before), 0 if none is (lost, delayed, held, or only old ones). */
+static int publish_faulted(run_t *r, hc_arm_state_t *awaited)
+{
+    sim_fault_out_t *o = &r->fs_out;
+    sim_fault_pass(&r->fs, r->seq, sim_time(r), &r->state_msg, o);
+    int fresh = 0;
+    for (int i = 0; i < o->n; i++) {
+        const sim_fault_item_t *it = &o->item[i];
+        if (it->garbage) {
+            lcm_publish(r->lcm, CH_STATE, it->bytes, (unsigned)it->len);
+            r->n_state++;
+            continue;
+        }
+        hc_arm_state_t m;
+        memcpy(&m, it->bytes, sizeof(m));
+        if (it->mangle & SIM_FAULT_MANGLE_FREEZE) {
+            hc_arm_state_t f;
+            memcpy(&f, r->fs.frozen, sizeof(f));
+            f.utime = m.utime;
+            f.seq = m.seq;
+            m = f;
+        }
+        if (it->mangle & SIM_FAULT_MANGLE_NAN)
+            m.theta[0] = (double)NAN;
+        if (it->mangle & SIM_FAULT_MANGLE_INF)
+            m.theta_dot[1] = (double)INFINITY;
+        if (it->mangle & SIM_FAULT_MANGLE_RANGE)
+            m.theta[1] = SIM_RUN_FAULT_RANGE_RAD;
+        const int news = m.seq > r->max_pub_seq;
+        publish_msg(r, &m);
+        if (news) {
+            *awaited = m;
+            fresh = 1;
+        }
+    }
+    return fresh;
+}
+
+/* Delayed ARM_COMMANDs that are due at the start of this period. */
+static void release_commands(run_t *r)
+{
+    sim_fault_pass(&r->fc, r->seq, sim_time(r), NULL, &r->fc_out);
+    deliver_commands(r, &r->fc_out);
 }
 
 /* --- physics ------------------------------------------------------------------------------ */
@@ -522,49 +652,59 @@ static int run_lockstep(run_t *r)
         }
 
         prepare_state(r);
-        r->expect_seq = r->seq;
-        r->answered = 0;
-        r->answer_valid = 0;
-        r->answer_brake = 0;
-        publish_state(r);
-        const double t_first = now_s();
-        double t_sent = t_first;
-        while (!r->answered) {
-            if (*r->stop || r->quit)
-                break;
-            const double t = now_s();
-            if (t - t_first >= r->a->give_up_s) {
-                char msg[200];
-                snprintf(msg, sizeof(msg),
-                         "lockstep: no ARM_COMMAND answering state seq %lld within %.3g s",
-                         (long long)r->seq, r->a->give_up_s);
-                set_end(r, HC_SIM_STATUS_T_STATUS_ERROR, msg);
-                fprintf(stderr, "sim: ERROR: %s; giving up\n", msg);
-                r->expect_seq = -1;
-                return SIM_EXIT_GIVE_UP;
+        r->period_fresh = 0;
+        r->period_brake = 0;
+        release_commands(r);
+        if (publish_faulted(r, &r->await_msg)) {
+            r->expect_seq = r->await_msg.seq;
+            r->exchange_done = 0;
+            const double t_first = now_s();
+            double t_sent = t_first;
+            while (!r->exchange_done) {
+                if (*r->stop || r->quit)
+                    break;
+                const double t = now_s();
+                if (t - t_first >= r->a->give_up_s) {
+                    char msg[200];
+                    snprintf(msg, sizeof(msg),
+                             "lockstep: no ARM_COMMAND answering state seq %lld within %.3g s",
+                             (long long)r->expect_seq, r->a->give_up_s);
+                    set_end(r, HC_SIM_STATUS_T_STATUS_ERROR, msg);
+                    fprintf(stderr, "sim: ERROR: %s; giving up\n", msg);
+                    r->expect_seq = -1;
+                    return SIM_EXIT_GIVE_UP;
+                }
+                if (t - t_sent >= 1e-3 * r->a->resend_ms) {
+                    r->command_timeouts++;
+                    publish_msg(r, &r->await_msg);
+                    t_sent = t;
+                }
+                double wake = t_sent + 1e-3 * r->a->resend_ms;
+                if (r->next_status < wake)
+                    wake = r->next_status;
+                idle(r, ms_until(wake));
             }
-            if (t - t_sent >= 1e-3 * r->a->resend_ms) {
-                r->command_timeouts++;
-                publish_state(r);
-                t_sent = t;
-            }
-            double wake = t_sent + 1e-3 * r->a->resend_ms;
-            if (r->next_status < wake)
-                wake = r->next_status;
-            idle(r, ms_until(wake));
+            r->expect_seq = -1;
+            if (!r->exchange_done)
+                continue; /* stop or quit while waiting: finished() ends the run */
+        } else {
+            /* nothing new reached the firmware: no answer to wait for; the period takes one
+             * control period of wall time, so the firmware's wall-clock watchdog sees the gap
+             * as the plant lives it */
+            const double next = r->last_wall + 1.0 / r->a->control_hz;
+            while (!*r->stop && !r->quit && now_s() < next)
+                idle(r, ms_until(next));
         }
-        r->expect_seq = -1;
-        if (!r->answered)
-            continue; /* stop or quit while waiting: finished() ends the run */
-        /* sample and hold: period n applies the answer to state n - N (zero before any) */
-        sim_cmdq_push(&r->cmdq, r->seq, r->answer_tau, 0.0);
+        r->last_wall = now_s();
+        /* sample and hold: period n applies the newest answer to a state <= n - N; nothing due
+         * (first N periods, or a lost answer): the drive holds the last torque */
         sim_cmdq_entry_t due;
-        double tau[2] = {0.0, 0.0};
+        double tau[2] = {r->last_tau[0], r->last_tau[1]};
         if (sim_cmdq_take(&r->cmdq, r->seq - r->a->command_delay, &due)) {
             tau[0] = due.tau[0];
             tau[1] = due.tau[1];
         }
-        drive_begin(r, r->answer_valid, r->answer_brake);
+        drive_begin(r, r->period_fresh, r->period_brake);
         if (period(r, tau) != 0)
             return SIM_EXIT_BLOWUP;
     }
@@ -625,9 +765,11 @@ static int run_realtime(run_t *r)
         }
         silence_if_due(r);
         drop_if_due(r);
+        release_commands(r);
         if (!r->silenced && !r->dropping) {
+            hc_arm_state_t unused;
             prepare_state(r);
-            publish_state(r);
+            (void)publish_faulted(r, &unused);
         }
         /* sample and hold: the newest command answering a state <= n - N is due now; its age
          * counts from arrival + (N - 1) periods (N = 1: from its arrival, as an amplifier
@@ -761,6 +903,16 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
     r.last_pub_seq = -1;
     r.expect_seq = -1;
     r.drop_done_wall = -1.0;
+    r.max_pub_seq = -1;
+    r.last_cmd_seq = -1;
+    r.last_cmd_state_seq = -1;
+    if (sim_fault_chan_init(&r.fs, &args->faults, SIM_FAULT_STATE, sizeof(hc_arm_state_t),
+                            args->seed) != 0 ||
+        sim_fault_chan_init(&r.fc, &args->faults, SIM_FAULT_COMMAND, sizeof(hc_arm_command_t),
+                            args->seed) != 0) {
+        fprintf(stderr, "sim: message too large for the fault channel\n");
+        return SIM_EXIT_STARTUP;
+    }
     r.steps_per_period = args->physics_hz / args->control_hz;
     r.periods_total = (int64_t)ceil(args->duration * args->control_hz - 1e-9);
     if (r.periods_total < 1)

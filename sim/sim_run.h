@@ -75,6 +75,7 @@
 #define SIM_EXIT_BLOWUP 3
 #define SIM_EXIT_GIVE_UP 4
 
+#define SIM_RUN_FAULT_RANGE_RAD 10.0 /* rad: theta[1] of a 'range' state fault (limit 2.8) */
 #define SIM_RUN_STALE_MS 50.0      /* realtime: held command older than this -> zero torque */
 #define SIM_RUN_STATUS_PERIOD 0.1  /* s of wall time between SIM_STATUS messages */
 #define SIM_RUN_SILENCE_TAIL 1.0   /* s of wall time after --fault-silence-at before exit */

@@ -209,6 +209,7 @@ class Runner:
         self.final_ctrl = None
         self.fw_ready = False
         self.fw_killed_at = None        # sim time (s) when fault_kill_firmware_at struck
+        self.sim_killed_at = None       # sim time (s) when fault_kill_sim_at struck
         self.port_fd = None
         self.hc = use_generated_types()
 
@@ -428,8 +429,16 @@ class Runner:
                     and not self.children['firmware'].signals:
                 # The plant is done: stop the firmware before its watchdog sees the silence.
                 self.children['firmware'].signal(signal.SIGINT)
+            ks = self.sc['fault_kill_sim_at']
+            if ks is not None and self.sim_killed_at is None and self.last_sim is not None \
+                    and self.last_sim.utime >= ks * 1e6 and sim.running:
+                # fault injection: the sim dies mid-run (SIGKILL: no final status)
+                sim.signal(signal.SIGKILL)
+                self.sim_killed_at = self.last_sim.utime / 1e6
             if not sim.running:
                 self.t_sim_end = sim.t_exit
+                if self.sim_killed_at is not None:
+                    self._await_firmware_stop()
                 break
             if not self._alive(['logger']):
                 return
@@ -454,6 +463,16 @@ class Runner:
                 next_progress += 1.0
                 self._progress(now)
         self._progress(time.monotonic(), final=True)
+
+    def _await_firmware_stop(self):
+        """After fault_kill_sim_at: the firmware's watchdog must see the silence; wait for
+        a CONTROLLER_STATUS in SAFE_STOP (at most state timeout + 2 s of wall time)."""
+        end = time.monotonic() + float(self.sc.state_timeout_arg()) / 1e3 + 2.0
+        while time.monotonic() < end:
+            self._handle(20)
+            c = self.last_ctrl
+            if c is not None and c.mode == 5 or not self.children['firmware'].running:
+                break
 
     def _progress(self, now, final=False):
         s, c = self.last_sim, self.last_ctrl
@@ -597,14 +616,18 @@ def build_summary(r, sc):
     # verdict
     ec = s['exit_codes']
     s['firmware_killed_at_s'] = r.fw_killed_at
+    s['sim_killed_at_s'] = r.sim_killed_at
+    _fault_figures(s, r, rl, last_c, last_s)
     for n in ('sim', 'firmware', 'logger'):
         if n == 'firmware' and r.fw_killed_at is not None:
             continue                      # killed on purpose (fault_kill_firmware_at)
+        if n == 'sim' and r.sim_killed_at is not None:
+            continue                      # killed on purpose (fault_kill_sim_at)
         if n in ec and ec[n] not in (0, None) and not any(n in f for f in s['failures']):
             s['failures'].append(f'{n} {r.children[n].exit_desc()}')
-    if last_s and s.get('sim_status') != 'DONE':
+    if last_s and s.get('sim_status') != 'DONE' and r.sim_killed_at is None:
         s['failures'].append(f"sim status {s['sim_status']}: {s['sim_detail']}")
-    if 'sim' in ec and fs is None:
+    if 'sim' in ec and fs is None and r.sim_killed_at is None:
         s['failures'].append('no final SIM_STATUS')
     if 'firmware' in ec and fc is None and r.fw_killed_at is None:
         s['failures'].append('no final CONTROLLER_STATUS')
@@ -629,6 +652,12 @@ def _expectation(s, expect):
         rest = s.get('rest_after_stop_s')
         return rest is not None, ('the drive never braked' if s.get('drive_brake_engaged_s') is None
                                   else 'the drive braked but the arm was not at rest by the end')
+    if expect == 'RECOVERED':
+        n = s.get('recovered') or 0
+        return (n > 0 and mode != 'SAFE_STOP',
+                'no transport safe stop was recovered from' if n == 0 else
+                f'recovered {n} time(s) but the run ended in SAFE_STOP ({reason}: '
+                f'{s.get("stop_detail")})')
     if expect.startswith('SAFE_STOP:'):
         want = expect.split(':', 1)[1]
         return (mode == 'SAFE_STOP' and reason == want,
@@ -732,6 +761,52 @@ def _field_figures(s, sc, rl, last_c):
         s['field_cells'] = [f.rows, f.cols]
         s['learned_cells_logged'] = f.n_learned
 DRIVE_CAUSES = {0: None, 1: 'WATCHDOG', 2: 'REQUEST'}
+
+
+FW_REJECT_FIELDS = ('duplicate', 'stale', 'time', 'invalid', 'frozen', 'malformed')
+SIM_REJECT_FIELDS = ('duplicate', 'stale', 'invalid', 'malformed')
+
+
+def _fault_figures(s, r, rl, last_c, last_s):
+    """Fault injection (docs/faults.md): what was injected (the sim's counts by window kind,
+    the kills), what each process refused by reason, the worst watchdog latency, recoveries and
+    the reference jump at them (from the log: the first command after a SAFE_STOP run whose
+    mode is not SAFE_STOP, |theta_d - theta| of the state it answers)."""
+    inj = {}
+    if last_s is not None:
+        inj.update({n: int(c) for n, c in zip(last_s.fault_name, last_s.fault_count)})
+    if r.fw_killed_at is not None:
+        inj['kill_firmware'] = 1
+    if r.sim_killed_at is not None:
+        inj['kill_sim'] = 1
+    s['faults_injected'] = inj
+    rej = {}
+    if last_c is not None:
+        rej['firmware'] = {k: int(getattr(last_c, 'rejected_' + k)) for k in FW_REJECT_FIELDS}
+    if last_s is not None:
+        rej['sim'] = {k: int(getattr(last_s, 'commands_rejected_' + k)) for k in SIM_REJECT_FIELDS}
+    s['rejected_messages'] = rej
+    timeout_stop = last_c is not None and last_c.stop_latency_ticks > 0
+    s['safe_stop_latency_ticks'] = int(last_c.stop_latency_ticks) if timeout_stop else None
+    s['recovered'] = int(last_c.recoveries) if last_c is not None else 0
+    s['recover_states'] = int(last_c.recover_states) if last_c is not None else None
+    s['reference_jump_avoided_rad'] = (float(last_c.ref_jump_avoided)
+                                       if last_c is not None and last_c.recoveries else None)
+    s['max_reference_jump_rad'] = None
+    if rl is None or not len(rl.command.get('mode', [])) or not s['recovered']:
+        return
+    cm, st = rl.command, rl.state
+    theta_of = {int(q): i for i, q in enumerate(st['seq'].tolist())}
+    mode = cm['mode']
+    worst = None
+    for k in range(1, len(mode)):
+        if mode[k - 1] == 5 and mode[k] != 5:
+            i = theta_of.get(int(cm['state_seq'][k]))
+            if i is None:
+                continue
+            j = float(np.max(np.abs(cm['theta_d'][k] - st['theta'][i])))
+            worst = j if worst is None else max(worst, j)
+    s['max_reference_jump_rad'] = worst
 
 
 def _drive_figures(s, last_s):

@@ -107,6 +107,11 @@ class Key:
             n = f"exactly one item" if self.max_items == 1 else f"0 to {self.max_items} items"
             return (f"{n} '{self.item_names}' separated by ';', each number in {rng}{u} "
                     f"(empty: none)")
+        if self.kind == 'faults':
+            return (f"empty (none) or up to {MAX_FAULTS} windows 'KIND_DIRECTION@START+DURATION"
+                    f"[:PARAM]' separated by ';', KIND one of {', '.join(FAULT_KINDS)}, DIRECTION "
+                    f"state or command, START in [0, 1e7] s, DURATION in (0, 1e7] s, PARAM as "
+                    f"docs/faults.md lists")
         if self.kind == 'text':
             return "any text on one line"
         if self.kind == 'boxes':
@@ -146,6 +151,8 @@ class Key:
             return v
         if k == 'text':
             return t
+        if k == 'faults':
+            return _parse_faults(t)
         if k == 'list':
             segs = [x for x in t.split(';')]
             if segs and segs[-1].strip() == '':
@@ -219,9 +226,67 @@ class Key:
             return ';'.join(','.join(_fmt_num(x) for x in w) for w in v)
         if self.kind == 'boxes':
             return ';'.join(','.join(_fmt_num(x) for x in b) for b in v)
+        if self.kind == 'faults':
+            return '; '.join(f"{n}@{_fmt_num(t0)}+{_fmt_num(dur)}" +
+                             (f":{_fmt_num(p)}" if p is not None else '') for n, t0, dur, p in v)
         if isinstance(v, float):
             return _fmt_num(v)
         return str(v)
+
+
+# Fault kinds (sim/sim_fault.h): (default PARAM or None for none, lo, hi, integer, lo open)
+FAULT_KINDS = {'drop': None, 'loss': (5, 0, 100, False, True), 'delay': (5, 1, 200, True, False),
+               'dup': (1, 1, 4, True, False), 'reorder': None,
+               'replay': (100, 1, 1023, True, False), 'freeze': None, 'nan': None, 'inf': None,
+               'range': None, 'garbage': (64, 1, 256, True, False)}
+MAX_FAULTS = 16
+FAULT_T_MAX = 1e7
+
+
+def _parse_faults(t):
+    """[[kind_dir, start, duration, param or None], ...] from the faults text; ValueError(reason)."""
+    out = []
+    items = [x.strip() for x in t.split(';')]
+    items = [x for x in items if x]
+    if len(items) > MAX_FAULTS:
+        raise ValueError(f'{len(items)} fault windows, at most {MAX_FAULTS} allowed')
+    for i, item in enumerate(items, 1):
+        m = re.fullmatch(r'([a-z]+)_([a-z]+)@([^+:]+)\+([^:]+)(?::(.*))?', item)
+        if not m:
+            raise ValueError(f"fault {i} ('{item}') is not KIND_DIRECTION@START+DURATION[:PARAM]")
+        kind, direction, t0s, durs, ps = m.groups()
+        if kind not in FAULT_KINDS or direction not in ('state', 'command'):
+            import difflib
+            names = [f'{k}_{d}' for k in FAULT_KINDS for d in ('state', 'command')]
+            close = difflib.get_close_matches(f'{kind}_{direction}', names, n=1)
+            hint = f", did you mean '{close[0]}'" if close else ''
+            raise ValueError(f"fault {i} ('{item}'): unknown kind '{kind}_{direction}'{hint}")
+        try:
+            t0, dur = _num(t0s), _num(durs)
+        except ValueError:
+            raise ValueError(f"fault {i} ('{item}'): START and DURATION must be numbers") from None
+        if not (0 <= t0 <= FAULT_T_MAX and 0 < dur <= FAULT_T_MAX):
+            raise ValueError(f"fault {i} ('{item}'): START must be in [0, 1e7] s and DURATION in "
+                             f"(0, 1e7] s")
+        spec = FAULT_KINDS[kind]
+        p = None
+        if ps is not None:
+            if spec is None:
+                raise ValueError(f"fault {i} ('{item}'): {kind} takes no parameter")
+            _, lo, hi, integer, lo_open = spec
+            try:
+                p = _num(ps)
+            except ValueError:
+                p = None
+            ok = p is not None and (p > lo if lo_open else p >= lo) and p <= hi and \
+                (not integer or float(p).is_integer())
+            if not ok:
+                raise ValueError(f"fault {i} ('{item}'): parameter '{ps}' of {kind} must be "
+                                 f"{'an integer' if integer else 'a number'} in "
+                                 f"{_interval(lo, hi, lo_open)}")
+            p = int(p) if integer else float(p)
+        out.append([f'{kind}_{direction}', float(t0), float(dur), p])
+    return out
 
 
 def _parse_boxes(t):
@@ -269,9 +334,11 @@ SCHEMA = [
         'measured accommodation within wrist_tolerance of the commanded one; '
         'CONTACT_STABLE / CONTACT_OSCILLATING = the contact judgement; SAFE_STOP:<reason> = a '
         'safe stop with that reason; DRIVE_AT_REST = the servo drive braked and the arm came to '
-        'rest (summary rest_after_stop_s)', 'tools/run only (verdict)',
+        'rest (summary rest_after_stop_s); RECOVERED = a transport safe stop (STATE_TIMEOUT / '
+        'STATE_INVALID) that the firmware recovered from, and no stop at the end (summary '
+        'recovered)', 'tools/run only (verdict)',
         choices=['NO_SAFE_STOP', 'AT_GOAL', 'NO_PATH', 'CONTACT', 'CONTACT_STABLE',
-                 'CONTACT_OSCILLATING', 'DRIVE_AT_REST',
+                 'CONTACT_OSCILLATING', 'DRIVE_AT_REST', 'RECOVERED',
                  'SAFE_STOP:STATE_TIMEOUT', 'SAFE_STOP:STATE_INVALID',
                  'SAFE_STOP:TRACKING_ERROR', 'SAFE_STOP:OPERATOR', 'WRIST_IDENTIFIED']),
     Key('clock', 'choice', 'realtime',
@@ -325,6 +392,22 @@ SCHEMA = [
         'firmware (SIGKILL) once the sim reports this sim time (SIM_STATUS, every 100 ms of wall '
         'time); realtime clock only (a lockstep sim waits for answers that cannot come)',
         'tools/run only', unit='s', lo=0.0, hi=3600.0),
+    Key('faults', 'faults', [], 'fault injection between sim and firmware (docs/faults.md): '
+        "windows 'KIND_DIRECTION@START+DURATION[:PARAM]' separated by ';' (START, DURATION in s "
+        'of sim time); DIRECTION state (what the sim publishes on ARM_STATE) or command (what '
+        'it receives on ARM_COMMAND); KIND drop, loss (PARAM %, default 5), delay (PARAM '
+        'periods, default 5), dup (PARAM extra copies, default 1), reorder, replay (PARAM '
+        'periods back, default 100), freeze, nan, inf, range, garbage (PARAM bytes, default 64)',
+        'sim --faults'),
+    Key('fault_kill_sim_at', 'optfloat', None, 'fault injection: tools/run kills the sim '
+        '(SIGKILL) once it reports this sim time (SIM_STATUS, every 100 ms of wall time), then '
+        'waits up to state timeout + 2 s of wall time for the firmware to stop before ending the '
+        'run', 'tools/run only', unit='s', lo=0.0, hi=3600.0),
+    Key('recover_states', 'int', 50, 'a SAFE_STOP caused by the transport (STATE_TIMEOUT, '
+        'STATE_INVALID) ends after this many consecutive fresh, valid, in-sequence states, with '
+        'the reference re-initialised at the measured pose (joint and field modes; path mode '
+        'latches); 0 = such stops latch like the others', 'firmware --recover-states', lo=0,
+        hi=100000),
     Key('drive_timeout_periods', 'int', 5, 'servo drive watchdog: this many control periods '
         'without a fresh valid ARM_COMMAND -> dynamic braking until commands resume; 0 = off '
         '(the arm coasts)', 'sim --drive-timeout-periods', lo=0, hi=1000),
@@ -581,6 +664,8 @@ class Scenario:
             argv += ['--fault-nan-at', f('fault_nan_at')]
         if v['fault_drop_state_at'] is not None:
             argv += ['--fault-drop-state-at', f('fault_drop_state_at')]
+        if v['faults']:
+            argv += ['--faults', f('faults')]
         return argv
 
     def firmware_argv(self, binary, url):
@@ -596,7 +681,8 @@ class Scenario:
             argv += ['--wrist-task', f('wrist_task'), '--wrist-center', f('wrist_center')]
         return argv + ['--kp', f('kp'), '--kv', f('kv'),
                        '--tau-max', f('tau_max'), '--state-timeout-ms', self.state_timeout_arg(),
-                       '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz')]
+                       '--track-err-max', f('track_err_max'), '--status-hz', f('status_hz'),
+                       '--recover-states', f('recover_states')]
 
     def field_mode(self):
         return bool(self.values['goal'] or self.values['goal_ws'])
@@ -804,7 +890,16 @@ def _cross_check(sc):
         errors.append(f"{o['fault_kill_firmware_at']}: key 'fault_kill_firmware_at' is not "
                       f"allowed with clock = {v['clock']} ({o['clock']}); expected clock = "
                       f"realtime (a lockstep sim waits for the answers of a killed firmware)")
-    for k in ('fault_silence_at', 'fault_nan_at', 'fault_drop_state_at', 'fault_kill_firmware_at'):
+    for fw in v['faults']:
+        if fw[1] >= v['duration']:
+            errors.append(f"{o['faults']}: key 'faults': window '{fw[0]}@{_fmt_num(fw[1])}' is not "
+                          f"allowed; expected a START before duration = "
+                          f"{KEYS['duration'].format(v['duration'])} s")
+    if v['expect'] == 'RECOVERED' and v['recover_states'] == 0:
+        errors.append(f"{o['expect']}: key 'expect': value 'RECOVERED' is not allowed with "
+                      f"recover_states = 0 ({o['recover_states']}); expected recover_states >= 1")
+    for k in ('fault_silence_at', 'fault_nan_at', 'fault_drop_state_at', 'fault_kill_firmware_at',
+              'fault_kill_sim_at'):
         if v[k] is not None and v[k] >= v['duration']:
             errors.append(f"{o[k]}: key '{k}': value '{KEYS[k].format(v[k])}' is not allowed; "
                           f"expected 'off' or a time before duration = "
