@@ -208,12 +208,13 @@ void sim_fault_pass(sim_fault_chan_t *c, int64_t period, double t, const void *m
 {
     out->n = 0;
     release_due(c, period, out);
-    /* a reorder pair whose window ended with the first one held: it goes now */
+    /* a reorder pair whose window ended with the first one held: it goes now (a pass without
+     * a message inside the window keeps it: the pair is completed by the next message) */
     int reorder = 0;
     for (int i = 0; i < c->n; i++)
         if (c->w[i].kind == SIM_FAULT_REORDER && active(&c->w[i], t))
             reorder = 1;
-    if (c->have_held && (!reorder || msg == NULL)) {
+    if (c->have_held && !reorder) {
         put(out, &c->held);
         c->have_held = 0;
     }

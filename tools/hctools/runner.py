@@ -772,6 +772,7 @@ def _fault_figures(s, r, rl, last_c, last_s):
     the kills), what each process refused by reason, the worst watchdog latency, recoveries and
     the reference jump at them (from the log: the first command after a SAFE_STOP run whose
     mode is not SAFE_STOP, |theta_d - theta| of the state it answers)."""
+    import numpy as np
     inj = {}
     if last_s is not None:
         inj.update({n: int(c) for n, c in zip(last_s.fault_name, last_s.fault_count)})
