@@ -997,6 +997,18 @@ def print_summary(s):
               f"{s['drive_brake_engaged_s']:.3f} s from {w[0]:.3f}, {w[1]:.3f} rad/s, {rest}, "
               f"stopping angle {a[0] * 1e3:.1f}, {a[1] * 1e3:.1f} mrad "
               f"({s['drive_brake_episodes']} episode(s))")
+    rej = s.get('rejected_messages') or {}
+    refused = {p: {k: n for k, n in r.items() if n} for p, r in rej.items()}
+    if s.get('faults_injected') or any(refused.values()) or s.get('recovered'):
+        inj = ', '.join(f'{k} {n}' for k, n in s.get('faults_injected', {}).items()) or 'none'
+        ref = '; '.join(f"{p} " + (', '.join(f'{k} {n}' for k, n in r.items()) or 'none')
+                        for p, r in refused.items())
+        lat = s.get('safe_stop_latency_ticks')
+        jump = s.get('max_reference_jump_rad')
+        print(f"faults          injected: {inj}; refused: {ref}"
+              + (f"; watchdog stop {lat} tick(s) after the timeout" if lat is not None else '')
+              + (f"; recovered {s['recovered']}x, reference jump {jump * 1e3:.4f} mrad"
+                 if s.get('recovered') and jump is not None else ''))
     if s.get('min_clearance_m') is not None:
         lt = s['links_touched']
         print(f"obstacles       min clearance {s['min_clearance_m'] * 1e3:.2f} mm, "
