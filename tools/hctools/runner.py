@@ -979,6 +979,7 @@ def main(argv=None):
     a = ap.parse_intermixed_args(argv)
     try:
         sc = scn.load(a.scenario, a.overrides, a.make_var)
+        scn.lcm_ttl()                   # HC_LCM_TTL: refused outside a private namespace
     except scn.ScenarioError as e:
         print(f'run: error: {e}'.replace('\n', '\nrun: error: '), file=sys.stderr)
         print('run: nothing started (keys and values: docs/scenarios.md)', file=sys.stderr)

@@ -20,6 +20,22 @@ MAX_BOXES = 16      # sim/sim_obstacles.h SIM_OBST_MAX (per key)
 BOX_COORD_MAX = 5.0  # m, SIM_OBST_COORD_MAX
 
 
+def lcm_ttl():
+    """The multicast TTL of every LCM URL: 0 (never leaves this host's stack), unless the
+    environment says HC_LCM_TTL=1 and this process runs in a private network namespace (the
+    two-host test: sim and firmware in two namespaces joined by a veth pair, from which
+    nothing can leave; tools/hctools/netns.py). Anything else is refused."""
+    v = os.environ.get('HC_LCM_TTL', '0').strip()
+    if v == '0':
+        return 0
+    from .netns import in_private_netns
+    if v == '1' and in_private_netns():
+        return 1
+    raise ScenarioError(f"HC_LCM_TTL = {v!r}: allowed are 0 (the default) and 1 inside a private "
+                        f"network namespace only (this process is "
+                        f"{'in one' if in_private_netns() else 'in the host namespace'})")
+
+
 class ScenarioError(Exception):
     """Bad scenario input; str() is the full message (one error per line)."""
 
@@ -540,7 +556,8 @@ class Scenario:
         return {k: self.values[k] for k in KEYS}
 
     def lcm_url(self, port=None):
-        return f"udpm://239.255.76.67:{port if port is not None else self.values['lcm_port']}?ttl=0"
+        return (f"udpm://239.255.76.67:{port if port is not None else self.values['lcm_port']}"
+                f"?ttl={lcm_ttl()}")
 
     def sim_argv(self, binary, url):
         v, f = self.values, lambda key: KEYS[key].format(self.values[key])
