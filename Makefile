@@ -50,7 +50,7 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
-.PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build
+.PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
 
 deps:
@@ -146,7 +146,7 @@ fuzz: fuzz-build
 # Variables given on the make command line other than the Makefile's own (`make sim
 # duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
-MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS
+MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all
@@ -179,6 +179,13 @@ spy: all
 bench: all
 	$(PY) tools/bench
 	$(B)/bin/harmonic bench
+
+# The real-time clock for SOAK_S seconds (default 10 minutes): sequence gaps, drops, deadline
+# misses, tick jitter, the kernel's UDP errors; exit 1 on a gap or drop (docs/reliability.md).
+SOAK_S ?= 600
+SOAK_SCENARIO ?= unmodelled
+soak: all
+	$(PY) tools/soak --duration $(SOAK_S) --scenario $(SOAK_SCENARIO) $(SET)
 
 firmware-size: deps
 	@tools/firmware-size
