@@ -114,6 +114,20 @@ def read_log(path, keep_raw=False):
     return out
 
 
+def tail_info(path):
+    """(events, time stamp of the last event in us or None, bytes after the last whole
+    event): how much of a log reads back. A recorder killed mid-write leaves a partly
+    written last event, which lcm.EventLog (and lcm-logplayer) stop before."""
+    log = lcm.EventLog(path, 'r')
+    n, last = 0, None
+    for ev in log:
+        n += 1
+        last = ev.timestamp
+    tail = log.size() - log.tell()
+    log.close()
+    return n, last, int(tail)
+
+
 def match_commands(rl):
     """Indices (ci, si): command ci answered the state si (state_seq == seq). When a state
     seq appears more than once (lockstep re-send) the first copy is used; they are equal.

@@ -42,8 +42,12 @@ INTERACTIVE_PORT = int(os.environ.get('HC_SPY_PORT') or 7667)
 # drops silently beyond (see tools/hctools/buslog.py, the default logger); a higher priority
 # (nice -10, root only) makes that rarer, not impossible.
 LOGGER_NICE = -10
+# Both recorders flush their file to the kernel at most LOGGER_FLUSH_MS after an event
+# (lcm-logger --flush-interval, its default is 100; buslog --flush-interval): a recorder that
+# is killed (SIGKILL) loses at most that much of the bus, and the file reads back up to there.
+LOGGER_FLUSH_MS = 50
 # On SIGINT lcm-logger discards what its write thread has not written yet: wait until the
-# file has stopped growing (flush interval 50 ms) before stopping it.
+# file has stopped growing (a few flush intervals) before stopping it.
 LOGGER_QUIET_S = 0.25
 LOCK_DIR = '/tmp/hc-lcm-ports'
 
@@ -209,6 +213,7 @@ class Runner:
         self.final_ctrl = None
         self.fw_ready = False
         self.fw_killed_at = None        # sim time (s) when fault_kill_firmware_at struck
+        self.logger_died_wall_us = None  # wall time (us) at which the recorder was seen dead
         self.port_fd = None
         self.hc = use_generated_types()
 
@@ -281,6 +286,8 @@ class Runner:
 
     def _early_exit(self, who):
         c = self.children[who]
+        if who == 'logger' and self.logger_died_wall_us is None:
+            self.logger_died_wall_us = int(time.time() * 1e6)
         why = ''
         try:                                  # the process's own last words (its refusal)
             with open(c.log_path, 'rb') as fh:
@@ -375,14 +382,15 @@ class Runner:
         # descheduled for a moment must not drop datagrams (capped by net.core.rmem_max).
         logger_url = self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=8388608'
         if self.logger_kind == 'lcm-logger':
-            argv = [LOGGER_BIN, f'--lcm-url={logger_url}', '-f', '--flush-interval=50',
-                    self.log_file]
+            argv = [LOGGER_BIN, f'--lcm-url={logger_url}', '-f',
+                    f'--flush-interval={LOGGER_FLUSH_MS}', self.log_file]
             # Above sim and firmware when they run SCHED_FIFO: a recorder preempted by them
             # for 30 ms overflows liblcm's 30-message queue (seen under load in make test).
             prio = self._prio()
             nice = ('fifo', prio[1] + 1) if prio else LOGGER_NICE
         else:
-            argv = [sys.executable, BUSLOG, '--lcm-url', logger_url, self.log_file]
+            argv = [sys.executable, BUSLOG, '--lcm-url', logger_url,
+                    '--flush-interval', str(LOGGER_FLUSH_MS), self.log_file]
             # its receive thread (liblcm, C) fills an unlimited queue from an 8 MB socket
             # buffer; a higher priority (root only) on the realtime clock keeps the Python
             # writer from falling seconds behind on a loaded machine
@@ -495,6 +503,8 @@ class Runner:
                 self.t_sim_end = ch['sim'].t_exit or time.monotonic()
         if 'firmware' in ch:
             self._stop(ch['firmware'], signal.SIGINT, 5.0)
+            if self.final_ctrl is None:
+                self.pump(0.1)        # its final status may still wait in the socket
         if 'logger' in ch:
             if ch['logger'].running and self.logger_kind == 'lcm-logger':
                 self._logger_drain(ch['logger'])
@@ -585,6 +595,18 @@ def build_summary(r, sc):
         lost = {k: v - logged.get(k, 0) for k, v in pub.items() if logged.get(k, 0) != v}
         s['failures'].append(f'the log is incomplete (published - logged per channel: {lost}; '
                              f'recorder {r.logger_kind})')
+    s['logger_flush_interval_ms'] = LOGGER_FLUSH_MS
+    s['logger_death'] = _logger_death(r) if r.logger_died_wall_us is not None else None
+    if s['logger_death']:
+        d = s['logger_death']
+        s['failures'].append(
+            f"the bus recorder died mid-run ({d['exit']}): the log reads back "
+            f"{d['log_events']} events up to {d['log_ends_ms_before_death_noticed']} ms before "
+            f"its death was noticed (flush interval {LOGGER_FLUSH_MS} ms)"
+            + (f", a partly written last event of {d['log_truncated_tail_bytes']} bytes ignored"
+               if d['log_truncated_tail_bytes'] else '')
+            if d['log_readable'] else f"the bus recorder died mid-run ({d['exit']}) and the log "
+            f"does not read back: {d['log_error']}")
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
     # what the firmware runs where it differs (Q15.16), with the largest relative difference
     s['scenario_effective_values'] = {k: {'value': e, 'relative_difference': rel}
@@ -614,6 +636,25 @@ def build_summary(r, sc):
         s['failures'].append(f"expected {sc['expect']}: {why}")
     s['ok'] = not s['failures']
     return s, rl
+
+
+def _logger_death(r):
+    """What is left of the log of a recorder that died mid-run: events that read back, the
+    wall time of the last one against the moment tools/run saw the recorder dead (within one
+    pass of its 10 ms loop), a partly written last event."""
+    from . import logread
+    d = {'exit': r.children['logger'].exit_desc(), 'noticed_wall_us': r.logger_died_wall_us,
+         'flush_interval_ms': LOGGER_FLUSH_MS}
+    try:
+        n, last_us, tail = logread.tail_info(r.log_file)
+    except (OSError, ValueError) as e:
+        d.update(log_readable=False, log_error=f'{type(e).__name__}: {e}')
+        return d
+    d.update(log_readable=True, log_events=n, log_last_event_wall_us=last_us,
+             log_truncated_tail_bytes=tail,
+             log_ends_ms_before_death_noticed=(round((r.logger_died_wall_us - last_us) / 1e3, 1)
+                                               if last_us is not None else None))
+    return d
 
 
 def _expectation(s, expect):

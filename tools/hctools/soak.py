@@ -25,14 +25,16 @@ counters so far), then reads the log and reports:
   network namespace of its own, so the counters are this run's alone; off, they are the
   host's, and other programs' traffic counts too (the summary says which).
 
-Pass rule (exit status): 0 when the run went through (tools/run's verdict OK: no crash, no
-safe stop, the scenario's expectation met), no channel has a sequence gap and every channel's
-published count equals its logged count; 1 otherwise; 2 bad input. Deadline misses are a
-property of the machine (a shared 2-core VM without a real-time kernel): they are reported
-against --miss-threshold (default 1 % of ticks) as `within` / `ABOVE` and do not change the
-exit status; UDP error deltas are reported, and fail the run only through what they cause (a
-lost datagram on the firmware's or the sim's socket shows as a gap or a safe stop, on the
-recorder's as a drop).
+Pass rule (exit status): 0 when no channel has a sequence gap, every channel's published
+count equals its logged count, and tools/run saw no process fail (a crash or early exit, the
+recorder's death, a missing final status, the wall timeout); 1 otherwise; 2 bad input.
+Reported without deciding: the scenario's expectation (the soak passes expect=NO_SAFE_STOP
+unless told otherwise; a machine that delays a state past the 20 ms watchdog ends the run in
+SAFE_STOP, which is the firmware doing its job, and the traffic and its check go on), the
+deadline misses against --miss-threshold (default 1 % of ticks: `within` / `ABOVE`; a shared
+2-core VM without a real-time kernel misses some), and the UDP counter deltas (a datagram lost
+on the firmware's or the sim's socket shows as a safe stop or in the sim's counts, on the
+recorder's as a drop, which decides).
 
 Writes DIR/soak.json (every figure above, the pass rule and its verdict) and DIR/soak.png
 (tick jitter histogram and over time, deadline misses over time, message rate per second per
@@ -265,17 +267,30 @@ def analyse(outdir, run_rc, summary, udp_before, udp_after, isolated, miss_pct, 
             if c['seq_missing'] or c['seq_repeated_or_backward']}
     drops = {ch: c['dropped'] for ch, c in chans.items() if c['dropped']}
     reasons = []
-    if not out['run_ok']:
-        reasons.append('tools/run: ' + '; '.join(out['run_failures'] or [f'exit {run_rc}']))
+    # tools/run's verdict, split: the scenario's expectation (a safe stop when a loaded
+    # machine delays a state past the watchdog, a field run that did not reach its goal on
+    # time) is the control outcome, reported; anything else (a process crashed or exited
+    # early, the recorder died, no final status, a wall timeout, an incomplete log) decides
+    out['expect'] = summary.get('expect')
+    out['expect_met'] = summary.get('expect_met')
+    out['safe_stops'] = summary.get('safe_stops')
+    out['stop_reason'] = summary.get('stop_reason')
+    out['stop_detail'] = summary.get('stop_detail')
+    out['first_safe_stop_s'] = summary.get('first_safe_stop_s')
+    hard = [f for f in out['run_failures'] if not f.startswith('expected ')]
+    if hard or (run_rc != 0 and not out['run_failures']):
+        reasons.append('tools/run: ' + '; '.join(hard or [f'exit {run_rc}']))
     if gaps:
         reasons.append(f'sequence gaps (missing numbers per channel): {gaps}')
     if drops:
         reasons.append(f'drops (published - logged per channel): {drops}')
     if not pub:
         reasons.append('no published counts (no final status from sim or firmware)')
-    out['pass_rule'] = ('pass = tools/run OK and, on every channel, no sequence gap and '
-                        'published == logged; deadline misses are reported against the '
-                        'threshold, UDP counter deltas reported, neither decides')
+    out['pass_rule'] = ('pass = on every channel no sequence gap and published == logged, '
+                        'and tools/run saw no process fail (crash, early exit, recorder death, '
+                        'missing final status, timeout); the scenario expectation (e.g. a safe '
+                        'stop on a starved machine), deadline misses (against the threshold) '
+                        'and UDP counter deltas are reported and do not decide')
     out['passed'] = not reasons
     out['fail_reasons'] = reasons
     return out, (jit_t, jit, ctrl, per, t0)
@@ -337,7 +352,7 @@ def plot(outdir, s, series):
     if ctrl:
         c = np.array(ctrl)
         a.plot(c[:, 0], c[:, 1], drawstyle='steps-post')
-    a.set_title(f"deadline misses (firmware, cumulative): {s['deadline_misses']} of {s['ticks']} "
+    a.set_title(f"deadline misses (firmware, cumulative)\n{s['deadline_misses']} of {s['ticks']} "
                 f"ticks = {s['deadline_miss_pct'] or 0:.3f} % (threshold "
                 f"{s['deadline_miss_threshold_pct']:g} %)")
     a.set_xlabel('wall s')
@@ -374,6 +389,10 @@ def print_report(s):
         print(f"  {ch:18s} published {c['published'] if c['published'] is not None else '-':>7} "
               f"logged {c['logged']:>7}  dropped {c['dropped'] if c['dropped'] is not None else '-':>3}"
               f"  {seq}")
+    print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}"
+          + (f" ({s['safe_stops']} safe stop(s), {s['stop_reason']}: {s['stop_detail']}, first "
+             f"SAFE_STOP command at t = {s['first_safe_stop_s']:.3f} s; reported, not a failure)"
+             if s.get('safe_stops') and s.get('first_safe_stop_s') is not None else ''))
     pct = s['deadline_miss_pct']
     print(f"deadlines       {s['deadline_misses']} misses in {s['ticks']} ticks = "
           f"{pct if pct is not None else float('nan'):.3f} % "
