@@ -22,7 +22,9 @@ go to the other one. `assert_isolated` checks this (interfaces and routes) befor
 Names are unique per process and call (prefix, pid, random suffix), so parallel runs never
 clash; interface names stay within Linux's 15 characters. Everything created is deleted by
 delete() (also after a failure: use try/finally or addCleanup), and deleting a namespace
-deletes the veth end inside it (and with it the peer).
+deletes the veth end inside it (and with it the peer). A process killed before its cleanup
+leaves its namespaces behind: the next create() with the same prefix deletes those whose
+process is gone.
 Needs root (CAP_SYS_ADMIN) and `ip` (Debian package iproute2); unavailable() says why not.
 """
 import os
@@ -95,6 +97,23 @@ def in_private_netns():
     return True
 
 
+def reap_stale(prefix):
+    """Deletes namespaces named prefix-PID-XXXX whose PID is gone (a run killed before its
+    cleanup); returns their names."""
+    try:
+        names = [ln.split()[0] for ln in _run(['ip', 'netns', 'list']).splitlines() if ln.strip()]
+    except NetnsError:
+        return []
+    gone = []
+    for n in names:
+        parts = n.rsplit('-', 2)
+        if len(parts) == 3 and parts[0] == prefix and parts[1].isdigit() and \
+                not os.path.exists(f'/proc/{parts[1]}'):
+            subprocess.run(['ip', 'netns', 'del', n], capture_output=True)
+            gone.append(n)
+    return gone
+
+
 class Namespace:
     def __init__(self, name):
         self.name = name
@@ -104,6 +123,7 @@ class Namespace:
     def create(cls, prefix, route_group_via_lo=True):
         """A new namespace with `lo` up; with route_group_via_lo the LCM multicast group is
         routed via lo (one host inside the namespace, as tools/lo-route does on the host)."""
+        reap_stale(prefix)
         name = unique(prefix)
         _run(['ip', 'netns', 'add', name])
         ns = cls(name)
