@@ -60,6 +60,7 @@ SEQ_CHANNELS = ('ARM_STATE', 'ARM_COMMAND', 'CONTROLLER_STATUS', 'SIM_STATUS', '
 UDP_KEYS = ('InDatagrams', 'NoPorts', 'InErrors', 'OutDatagrams', 'RcvbufErrors',
             'SndbufErrors', 'InCsumErrors')
 PROGRESS_S = 10.0
+DROPS_SAMPLE_S = 1.0      # s between looks at the per-socket drop counters
 PROBE_DELAY_S = 2.0       # s after tools/run starts: the jitter probe joins the bus
 NETNS_PORT = 7667         # the run's own namespace has no other LCM traffic
 DEFAULT_SCENARIO = 'unmodelled'
@@ -67,6 +68,7 @@ DEFAULT_MISS_PCT = 1.0
 
 
 SO_TIMESTAMPNS = 35       # Linux <asm-generic/socket.h>; the control message has the same type
+SO_RCVBUFFORCE = 33
 CLONE_NEWNET = 0x40000000
 
 
@@ -87,7 +89,10 @@ def _probe(port, netns_name, stop, sink, err):
             os.close(fd)
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
+        try:    # root may exceed net.core.rmem_max: ~30 s of the bus, for a starved thread
+            s.setsockopt(socket.SOL_SOCKET, SO_RCVBUFFORCE, 64 << 20)
+        except OSError:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
         s.bind(('', port))
         s.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP,
                      struct.pack('4s4s', socket.inet_aton(nsmod.GROUP), socket.inet_aton('0.0.0.0')))
@@ -122,6 +127,70 @@ def _snmp(ns):
     except (OSError, nsmod.NetnsError):
         return {}
     return nsmod.udp_counters(text)
+
+
+def _descendants(pid):
+    parent = {}
+    for d in os.listdir('/proc'):
+        if d.isdigit():
+            try:
+                with open(f'/proc/{d}/stat') as fh:
+                    parent[int(d)] = int(fh.read().rsplit(')', 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                pass
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        kids = [c for c, pp in parent.items() if pp == p]
+        out += kids
+        todo += kids
+    return out
+
+
+def _owner(pid):
+    try:
+        with open(f'/proc/{pid}/cmdline', 'rb') as fh:
+            cl = fh.read().decode(errors='replace')
+    except OSError:
+        return None
+    if pid == os.getpid():
+        return 'soak probe'
+    for key, name in (('lcm-logger', 'recorder'), ('buslog', 'recorder'),
+                      ('bin/firmware', 'firmware'), ('bin/sim', 'sim'), ('tools/run', 'tools/run')):
+        if key in cl:
+            return name
+    return 'other'
+
+
+def udp_socket_drops(ns, root_pid, seen):
+    """The per-socket `drops` column of /proc/net/udp (datagrams the kernel discarded because
+    that socket's receive buffer was full), attributed to the run's processes through their
+    socket inodes; seen[(owner, inode)] keeps the largest count (sockets close at the end)."""
+    try:
+        text = ns.read('/proc/net/udp') if ns else open('/proc/net/udp').read()
+    except (OSError, nsmod.NetnsError):
+        return
+    drops = {}
+    for ln in text.splitlines()[1:]:
+        f = ln.split()
+        if len(f) >= 13 and f[-1].isdigit():
+            drops[f[9]] = int(f[-1])
+    for pid in _descendants(root_pid) + [os.getpid()]:
+        try:
+            fds = os.listdir(f'/proc/{pid}/fd')
+        except OSError:
+            continue
+        owner = None
+        for fd in fds:
+            try:
+                link = os.readlink(f'/proc/{pid}/fd/{fd}')
+            except OSError:
+                continue
+            if link.startswith('socket:[') and link[8:-1] in drops:
+                owner = owner or _owner(pid)
+                if owner:
+                    k = (owner, link[8:-1])
+                    seen[k] = max(seen.get(k, 0), drops[link[8:-1]])
 
 
 def _delta(a, b):
@@ -411,6 +480,9 @@ def print_report(s):
     d = s['udp_delta']
     print('kernel UDP      ' + ', '.join(f'{k} +{v}' for k, v in d.items())
           + f"  ({s['udp_counters_scope']})")
+    if s.get('udp_socket_drops') is not None:
+        print('                drops per socket (/proc/net/udp): ' +
+              ', '.join(f'{k} {v}' for k, v in s['udp_socket_drops'].items()))
     print(f"verdict         {'PASS' if s['passed'] else 'FAIL'}: {s['pass_rule']}")
     for r in s['fail_reasons']:
         print(f'FAILED: {r}')
@@ -472,7 +544,7 @@ def main(argv=None):
             else ['expect=NO_SAFE_STOP']
         argv = [sys.executable, RUN, a.scenario, 'clock=realtime', f'duration={a.duration:g}',
                 f'lcm_port={port}', *expect, *a.overrides, '--out', outdir, '--no-plot']
-        probe, probe_err = [], []
+        probe, probe_err, sock_drops = [], [], {}
         pt = threading.Thread(target=_probe, args=(port, ns.name if ns else None, stop_probe,
                                                    probe, probe_err), daemon=True)
         if ns:
@@ -486,7 +558,12 @@ def main(argv=None):
             # the probe starts once tools/run has checked its port (it warns about a bound one)
             if not stop.wait(PROBE_DELAY_S):
                 pt.start()
-            while not stop.wait(PROGRESS_S):
+            last = time.monotonic()
+            while not stop.wait(DROPS_SAMPLE_S):
+                udp_socket_drops(ns, p.pid, sock_drops)
+                if time.monotonic() - last < PROGRESS_S:
+                    continue
+                last = time.monotonic()
                 d = _delta(before, _snmp(ns))
                 print(f"soak: {time.monotonic() - t_start:6.0f} / {a.duration:g} s, UDP "
                       f"InErrors +{d.get('InErrors', 0)}, RcvbufErrors +{d.get('RcvbufErrors', 0)}"
@@ -521,6 +598,14 @@ def main(argv=None):
     print('soak: reading the log ...', flush=True)
     s, series = analyse(outdir, rc, summary, before, after, ns is not None, a.miss_threshold,
                         a.duration, probe)
+    by_owner = collections.Counter()
+    for (owner, _), n in sock_drops.items():
+        by_owner[owner] += n
+    s['udp_socket_drops'] = {o: by_owner.get(o, 0) for o in
+                             ('recorder', 'firmware', 'sim', 'tools/run', 'soak probe')}
+    s['udp_socket_drops_note'] = ('/proc/net/udp drops per socket, sampled every '
+                                  f'{DROPS_SAMPLE_S:g} s while the run lasts (the last second '
+                                  'before a socket closes can be missed)')
     if probe_err:
         s['jitter_probe_errors'] = probe_err
         print(f'soak: warning: {probe_err[0]}', file=sys.stderr)
