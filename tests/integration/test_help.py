@@ -21,6 +21,7 @@ COMMANDS = {
     'tools/plot': True,
     'tools/replay': True,
     'tools/simctl': True,
+    'tools/soak': False,              # no arguments: a 10-minute soak
     'tools/spy': False,
     'tools/bench': False,
     'tools/deps': False,
