@@ -332,8 +332,9 @@ def analyse(outdir, run_rc, summary, udp_before, udp_after, isolated, miss_pct, 
                                  else 'the whole host (other programs count too)')
     out['udp_before'], out['udp_after'] = udp_before, udp_after
     out['udp_delta'] = _delta(udp_before, udp_after)
-    gaps = {ch: c['seq_missing'] for ch, c in chans.items()
-            if c['seq_missing'] or c['seq_repeated_or_backward']}
+    gaps = {ch: c['seq_missing'] for ch, c in chans.items() if c['seq_missing']}
+    back = {ch: c['seq_repeated_or_backward'] for ch, c in chans.items()
+            if c['seq_repeated_or_backward']}
     drops = {ch: c['dropped'] for ch, c in chans.items() if c['dropped']}
     reasons = []
     # tools/run's verdict, split: the scenario's expectation (a safe stop when a loaded
@@ -351,6 +352,8 @@ def analyse(outdir, run_rc, summary, udp_before, udp_after, isolated, miss_pct, 
         reasons.append('tools/run: ' + '; '.join(hard or [f'exit {run_rc}']))
     if gaps:
         reasons.append(f'sequence gaps (missing numbers per channel): {gaps}')
+    if back:
+        reasons.append(f'repeated or backward sequence numbers per channel: {back}')
     if drops:
         reasons.append(f'drops (published - logged per channel): {drops}')
     if not pub:
