@@ -315,7 +315,10 @@ class Runner:
             self.port, self.port_fd = pick_port()
         self.url = sc.lcm_url(self.port)
         self.log_file = os.path.join(self.outdir, 'run.lcmlog')
-        self.lc = lcm.LCM(self.url)
+        # its own socket gets every datagram of the bus too (it reads two channels): a big
+        # buffer, so a tools/run descheduled for a second does not overflow it (the kernel
+        # counts that in /proc/net/snmp RcvbufErrors, which make soak reports)
+        self.lc = lcm.LCM(self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=8388608')
         self.lc.subscribe('CONTROLLER_STATUS', self._on_ctrl)
         self.lc.subscribe('SIM_STATUS', self._on_sim)
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM,

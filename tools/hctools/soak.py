@@ -175,7 +175,7 @@ def udp_socket_drops(ns, root_pid, seen):
         f = ln.split()
         if len(f) >= 13 and f[-1].isdigit():
             drops[f[9]] = int(f[-1])
-    for pid in _descendants(root_pid) + [os.getpid()]:
+    for pid in [root_pid] + _descendants(root_pid) + [os.getpid()]:
         try:
             fds = os.listdir(f'/proc/{pid}/fd')
         except OSError:
