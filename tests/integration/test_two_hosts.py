@@ -29,9 +29,10 @@ from hctools import netns  # noqa: E402
 SCENARIO = ('free_space', 'duration=3', 'expect=NO_SAFE_STOP')
 # summary.json keys that depend on the wall clock or the run's place, not on the physics and
 # the controller (status messages go out at 50 Hz / 10 Hz of wall time; the firmware's tick
-# counter and tick times, the real-time factor); every other key must be equal
+# counter and tick times, the real-time factor; whether tools/run's shutdown found the
+# firmware still running and sent it a second SIGINT); every other key must be equal
 WALL_KEYS = {'lcm_url', 'log_file', 'wall_seconds', 'realtime_factor', 'ticks', 'max_tick_us',
-             'messages_published', 'messages_logged', 'sim'}
+             'messages_published', 'messages_logged', 'sim', 'signals_sent'}
 SIM_WALL_KEYS = {'realtime_factor'}
 
 WHY_NOT = netns.unavailable()
