@@ -43,8 +43,12 @@ INTERACTIVE_PORT = int(os.environ.get('HC_SPY_PORT') or 7667)
 # drops silently beyond (see tools/hctools/buslog.py, the default logger); a higher priority
 # (nice -10, root only) makes that rarer, not impossible.
 LOGGER_NICE = -10
+# Both recorders flush their file to the kernel at most LOGGER_FLUSH_MS after an event
+# (lcm-logger --flush-interval, its default is 100; buslog --flush-interval): a recorder that
+# is killed (SIGKILL) loses at most that much of the bus, and the file reads back up to there.
+LOGGER_FLUSH_MS = 50
 # On SIGINT lcm-logger discards what its write thread has not written yet: wait until the
-# file has stopped growing (flush interval 50 ms) before stopping it.
+# file has stopped growing (a few flush intervals) before stopping it.
 LOGGER_QUIET_S = 0.25
 LOCK_DIR = '/tmp/hc-lcm-ports'
 
@@ -213,6 +217,7 @@ class Runner:
         self.fw_ready = False
         self.fw_killed_at = None        # sim time (s) when fault_kill_firmware_at struck
         self.sim_killed_at = None       # sim time (s) when fault_kill_sim_at struck
+        self.logger_died_wall_us = None  # wall time (us) at which the recorder was seen dead
         self.port_fd = None
         self.hc = use_generated_types()
 
@@ -285,6 +290,8 @@ class Runner:
 
     def _early_exit(self, who):
         c = self.children[who]
+        if who == 'logger' and self.logger_died_wall_us is None:
+            self.logger_died_wall_us = int(time.time() * 1e6)
         why = ''
         try:                                  # the process's own last words (its refusal)
             with open(c.log_path, 'rb') as fh:
@@ -312,7 +319,10 @@ class Runner:
             self.port, self.port_fd = pick_port()
         self.url = sc.lcm_url(self.port)
         self.log_file = os.path.join(self.outdir, 'run.lcmlog')
-        self.lc = lcm.LCM(self.url)
+        # its own socket gets every datagram of the bus too (it reads two channels): a big
+        # buffer, so a tools/run descheduled for a second does not overflow it (the kernel
+        # counts that in /proc/net/snmp RcvbufErrors, which make soak reports)
+        self.lc = lcm.LCM(self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=8388608')
         self.lc.subscribe('CONTROLLER_STATUS', self._on_ctrl)
         self.lc.subscribe('SIM_STATUS', self._on_sim)
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM,
@@ -379,14 +389,15 @@ class Runner:
         # descheduled for a moment must not drop datagrams (capped by net.core.rmem_max).
         logger_url = self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=8388608'
         if self.logger_kind == 'lcm-logger':
-            argv = [LOGGER_BIN, f'--lcm-url={logger_url}', '-f', '--flush-interval=50',
-                    self.log_file]
+            argv = [LOGGER_BIN, f'--lcm-url={logger_url}', '-f',
+                    f'--flush-interval={LOGGER_FLUSH_MS}', self.log_file]
             # Above sim and firmware when they run SCHED_FIFO: a recorder preempted by them
             # for 30 ms overflows liblcm's 30-message queue (seen under load in make test).
             prio = self._prio()
             nice = ('fifo', prio[1] + 1) if prio else LOGGER_NICE
         else:
-            argv = [sys.executable, BUSLOG, '--lcm-url', logger_url, self.log_file]
+            argv = [sys.executable, BUSLOG, '--lcm-url', logger_url,
+                    '--flush-interval', str(LOGGER_FLUSH_MS), self.log_file]
             # its receive thread (liblcm, C) fills an unlimited queue from an 8 MB socket
             # buffer; a higher priority (root only) on the realtime clock keeps the Python
             # writer from falling seconds behind on a loaded machine
@@ -522,6 +533,8 @@ class Runner:
                 self.t_sim_end = ch['sim'].t_exit or time.monotonic()
         if 'firmware' in ch:
             self._stop(ch['firmware'], signal.SIGINT, 5.0)
+            if self.final_ctrl is None:
+                self.pump(0.1)        # its final status may still wait in the socket
         if 'logger' in ch:
             if ch['logger'].running and self.logger_kind == 'lcm-logger':
                 self._logger_drain(ch['logger'])
@@ -612,6 +625,18 @@ def build_summary(r, sc):
         lost = {k: v - logged.get(k, 0) for k, v in pub.items() if logged.get(k, 0) != v}
         s['failures'].append(f'the log is incomplete (published - logged per channel: {lost}; '
                              f'recorder {r.logger_kind})')
+    s['logger_flush_interval_ms'] = LOGGER_FLUSH_MS
+    s['logger_death'] = _logger_death(r) if r.logger_died_wall_us is not None else None
+    if s['logger_death']:
+        d = s['logger_death']
+        s['failures'].append(
+            f"the bus recorder died mid-run ({d['exit']}): the log reads back "
+            f"{d['log_events']} events up to {d['log_ends_ms_before_death_noticed']} ms before "
+            f"its death was noticed (flush interval {LOGGER_FLUSH_MS} ms)"
+            + (f", a partly written last event of {d['log_truncated_tail_bytes']} bytes ignored"
+               if d['log_truncated_tail_bytes'] else '')
+            if d['log_readable'] else f"the bus recorder died mid-run ({d['exit']}) and the log "
+            f"does not read back: {d['log_error']}")
     s['scenario_values'] = {k: scn.KEYS[k].format(v) for k, v in sc.as_dict().items()}
     # what the firmware runs where it differs (Q15.16), with the largest relative difference
     s['scenario_effective_values'] = {k: {'value': e, 'relative_difference': rel}
@@ -660,6 +685,25 @@ def _signed_figures(s, r, last_c, last_s):
                         'rejected': {why: int(n) for why, n in zip(signing.REASONS,
                                                                    m.signed_rejected)}}
     s['signed_messages'] = sm
+
+
+def _logger_death(r):
+    """What is left of the log of a recorder that died mid-run: events that read back, the
+    wall time of the last one against the moment tools/run saw the recorder dead (within one
+    pass of its 10 ms loop), a partly written last event."""
+    from . import logread
+    d = {'exit': r.children['logger'].exit_desc(), 'noticed_wall_us': r.logger_died_wall_us,
+         'flush_interval_ms': LOGGER_FLUSH_MS}
+    try:
+        n, last_us, tail = logread.tail_info(r.log_file)
+    except (OSError, ValueError) as e:
+        d.update(log_readable=False, log_error=f'{type(e).__name__}: {e}')
+        return d
+    d.update(log_readable=True, log_events=n, log_last_event_wall_us=last_us,
+             log_truncated_tail_bytes=tail,
+             log_ends_ms_before_death_noticed=(round((r.logger_died_wall_us - last_us) / 1e3, 1)
+                                               if last_us is not None else None))
+    return d
 
 
 def _expectation(s, expect):
@@ -1100,6 +1144,7 @@ def main(argv=None):
     a = ap.parse_intermixed_args(argv)
     try:
         sc = scn.load(a.scenario, a.overrides, a.make_var)
+        scn.lcm_ttl()                   # HC_LCM_TTL: refused outside a private namespace
     except scn.ScenarioError as e:
         print(f'run: error: {e}'.replace('\n', '\nrun: error: '), file=sys.stderr)
         print('run: nothing started (keys and values: docs/scenarios.md)', file=sys.stderr)
