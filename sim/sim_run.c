@@ -1013,6 +1013,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         return SIM_EXIT_STARTUP;
     }
     sim_cmdq_init(&r.cmdq);
+    char keyline[HAL_SIGN_PATH_MAX + 128] = "";
     {   /* --- signed messages: the bus key (docs/signing.md); a bad key file is fatal --- */
         char path[HAL_SIGN_PATH_MAX], err[700];
         if (hal_sign_key_path(args->bus_key, path, sizeof(path), err, sizeof(err)) != 0 ||
@@ -1022,9 +1023,10 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
             return SIM_EXIT_STARTUP;
         }
         hal_sign_rx_init(&r.rx_control, &r.key, CH_CONTROL, __hc_sim_control_t_get_hash());
-        printf("sim: bus key %s (key id %d%s): SIM_CONTROL%s verified\n", r.key.path,
-               (int)r.key.id, r.key.created ? ", generated now" : "",
-               args->wrist_passive ? " and WRIST_CONFIG" : "");
+        /* printed after the banner, which stays the first line (the tests read it there) */
+        snprintf(keyline, sizeof(keyline), "sim: bus key %s (key id %d%s): SIM_CONTROL%s verified\n",
+                 r.key.path, (int)r.key.id, r.key.created ? ", generated now" : "",
+                 args->wrist_passive ? " and WRIST_CONFIG" : "");
     }
     r.lcm = lcm_create(args->lcm_url);
     if (!r.lcm) {
@@ -1076,6 +1078,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
            args->clock == SIM_CLOCK_LOCKSTEP ? "lockstep" : "realtime", (int)args->physics_hz,
            (int)args->control_hz, args->duration, args->theta0[0], args->theta0[1],
            args->tau_max[0], args->tau_max[1], args->lcm_url, plant);
+    fputs(keyline, stdout);
     fflush(stdout);
 
     r.wall_start = now_s();
