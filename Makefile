@@ -96,6 +96,13 @@ $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -lm -o $@
 
+# build/bin/tickbench: the firmware's hal_main.c around loop_step on a recorded ARM_STATE
+# sequence, for callgrind (make bench; tools/tickbench/tickbench.c).
+TICKBENCH := $(B)/bin/tickbench
+$(TICKBENCH): $(B)/obj/tools/tickbench/tickbench.o $(call obj,$(filter-out firmware/hal/hal_main.c,$(HAL_SRC))) $(CORE_LIB) $(GEN_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
+
 # Unit tests: one cmocka binary per tests/unit/test_*.c, linked with the core
 # (and the sim library for tests of sim modules).
 $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)

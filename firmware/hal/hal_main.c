@@ -62,6 +62,9 @@ typedef struct {
     int32_t max_tick_relax_us;
     int64_t timed_ticks;
     int64_t sum_tick_ns;
+    uint32_t hist_late[HIST_BINS]; /* realtime: tick start minus its release time, 1 us bins */
+    int64_t late_ticks;
+    int32_t max_late_us;
     int64_t next_status_ns, status_period_ns;
     loop_mode_t prev_mode;
     int64_t next_field_ns, field_period_ns, field_seq;
@@ -272,6 +275,17 @@ static void note_tick_time(fw_t *fw, int64_t dt_ns)
     }
 }
 
+/* Realtime: how late a tick started after its release time (jitter, make bench). */
+static void note_start_late(fw_t *fw, int64_t late_ns)
+{
+    const int32_t us = ns_to_us32(late_ns < 0 ? 0 : late_ns);
+    fw->hist_late[us < HIST_BINS - 1 ? us : HIST_BINS - 1]++;
+    fw->late_ticks++;
+    if (us > fw->max_late_us) {
+        fw->max_late_us = us;
+    }
+}
+
 /* Smallest duration (us) that at least frac_permille/1000 of the n ticks counted in hist
  * do not exceed. */
 static int hist_percentile(const uint32_t *hist, int64_t n, int frac_permille)
@@ -453,6 +467,7 @@ static void run_realtime(fw_t *fw)
         loop_output_t out;
         hc_arm_command_t c;
         const int64_t t0 = hal_now_ns();
+        note_start_late(fw, t0 - release);        /* release = this tick's release time */
         loop_step(&fw->loop, &in, &out);
         fill_command(fw, &out, utime, state_seq, fw->last_tick_us, &c);
         hal_lcm_publish_command(&fw->io, &c);
@@ -705,6 +720,13 @@ int main(int argc, char **argv)
                 (int)l->nav.tick_work_max, (long long)l->cfg.nav.tick_budget,
                 relax_percentile(fw, 500), relax_percentile(fw, 990), (int)fw->max_tick_relax_us,
                 (int)l->nav.n_learned, (double)l->nav.h->residual / (double)HQ30_ONE);
+    }
+    if (fw->late_ticks > 0) {   /* realtime: tick-start jitter (make bench parses this line) */
+        fprintf(stderr, "firmware: tick start late us: p50 %d p99 %d p999 %d max %d (%lld ticks)\n",
+                hist_percentile(fw->hist_late, fw->late_ticks, 500),
+                hist_percentile(fw->hist_late, fw->late_ticks, 990),
+                hist_percentile(fw->hist_late, fw->late_ticks, 999), (int)fw->max_late_us,
+                (long long)fw->late_ticks);
     }
     /* Every timed tick's duration (tools/plot's histogram in lockstep, where tick_us is 0 on
      * the wire): the non-empty 1 us bins as us:count; the last bin holds all longer ticks. */
