@@ -103,6 +103,12 @@ $(TICKBENCH): $(B)/obj/tools/tickbench/tickbench.o $(call obj,$(filter-out firmw
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
 
+# build/bin/busping: loopback round trips, ARM_STATE -> firmware -> ARM_COMMAND and plain UDP
+BUSPING := $(B)/bin/busping
+$(BUSPING): $(B)/obj/tools/busping/busping.o $(GEN_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
+
 # Unit tests: one cmocka binary per tests/unit/test_*.c, linked with the core
 # (and the sim library for tests of sim modules).
 $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
@@ -153,7 +159,7 @@ fuzz: fuzz-build
 # Variables given on the make command line other than the Makefile's own (`make sim
 # duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
-MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS
+MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS QUICK
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all
@@ -181,11 +187,17 @@ test: deps
 spy: all
 	tools/spy
 
-# Lockstep run vs a trivial responder (tools/bench), then the harmonic solvers vs Jacobi
-# (build/bin/harmonic bench); each a ratio against a reference measured in the same run.
-bench: all
-	$(PY) tools/bench
-	$(B)/bin/harmonic bench
+# The performance figures (tools/bench, docs/performance.md): a table and out/bench/bench.json,
+# each figure against a reference measured in the same run. QUICK=1: shorter runs (<= 1 min).
+# Not part of `make test`. The bench-only Python packages (tools/requirements-bench.txt, when
+# present) are installed into .venv once (stamp .venv/.bench-requirements).
+QUICK ?=
+BENCH_REQ := $(wildcard tools/requirements-bench.txt)
+.venv/.bench-requirements: $(BENCH_REQ) | deps
+	$(if $(BENCH_REQ),$(PY) -m pip install -q --disable-pip-version-check -r $(BENCH_REQ))
+	@touch $@
+bench: all $(TICKBENCH) $(BUSPING) .venv/.bench-requirements
+	$(PY) tools/bench $(if $(QUICK),--quick)
 
 firmware-size: deps
 	@tools/firmware-size

@@ -13,6 +13,7 @@ The file is read by lcm.EventLog, lcm-logplayer and lcm-spy like any lcm-logger 
 Time stamps are the wall time (microseconds) at which this process handled the message.
 """
 import argparse
+import os
 import signal
 import sys
 import time
@@ -66,7 +67,9 @@ def main(argv=None):
         except OSError:
             pass
     log.close()
-    print(f'buslog: {n[0]} messages written, stopped by {signal.Signals(stop[0]).name}',
+    t = os.times()       # CPU seconds of this process (make bench's wall-clock split)
+    print(f'buslog: {n[0]} messages written, stopped by {signal.Signals(stop[0]).name}; '
+          f'cpu {t.user + t.system:.3f} s (user {t.user:.3f}, system {t.system:.3f})',
           file=sys.stderr, flush=True)
     return 0
 
