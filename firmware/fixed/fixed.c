@@ -37,49 +37,6 @@ static void count_sat(fix_sat_t *sat)
     }
 }
 
-/* Scaling and overflow: input any int64 interpreted as Q47.16; output
- * clipped to [Q16_MIN, Q16_MAX]; one count per clip. No rounding. */
-q16_t q16_sat_from_q32_16(int64_t x, fix_sat_t *sat)
-{
-    if (x > (int64_t)Q16_MAX) {
-        count_sat(sat);
-        return Q16_MAX;
-    }
-    if (x < (int64_t)Q16_MIN) {
-        count_sat(sat);
-        return Q16_MIN;
-    }
-    return (q16_t)x;
-}
-
-/* Scaling and overflow: works on |x| in uint64 (|x| <= 2^63, plus half
- * <= 2^63 + 2^61 < 2^64: no wrap); result magnitude <= 2^62, never
- * overflows. Ties away from zero. shift outside [1, 62] is clamped into it. */
-int64_t fix_rshift_round_s64(int64_t x, unsigned shift)
-{
-    uint64_t m;
-    if (shift < 1u) {
-        shift = 1u;
-    } else if (shift > 62u) {
-        shift = 62u;
-    }
-    m = mag_u64(x);
-    m = (m + ((uint64_t)1 << (shift - 1u))) >> shift;
-    return from_mag(x < 0, m);
-}
-
-/* Scaling and overflow: sum in int64 (|a+b| <= 2^32, exact), saturated. */
-q16_t q16_sadd(q16_t a, q16_t b, fix_sat_t *sat)
-{
-    return q16_sat_from_q32_16((int64_t)a + (int64_t)b, sat);
-}
-
-/* Scaling and overflow: difference in int64 (exact), saturated. */
-q16_t q16_ssub(q16_t a, q16_t b, fix_sat_t *sat)
-{
-    return q16_sat_from_q32_16((int64_t)a - (int64_t)b, sat);
-}
-
 /* Scaling and overflow: only -Q16_MIN overflows; it saturates to Q16_MAX. */
 q16_t q16_sneg(q16_t a, fix_sat_t *sat)
 {
@@ -91,15 +48,6 @@ q16_t q16_sabs(q16_t a, fix_sat_t *sat)
 {
     int64_t w = a;
     return q16_sat_from_q32_16(w < 0 ? -w : w, sat);
-}
-
-/* Scaling and overflow: Q15.16 x Q15.16 = Q30.32 in int64 (|a*b| <= 2^62,
- * exact); rounded shift by 16 (ties away from zero); saturated. Error of an
- * unsaturated result <= 0.5 LSB. */
-q16_t q16_smul(q16_t a, q16_t b, fix_sat_t *sat)
-{
-    int64_t p = (int64_t)a * (int64_t)b;
-    return q16_sat_from_q32_16(fix_rshift_round_s64(p, 16u), sat);
 }
 
 /* Scaling and overflow: two Q30.32 products, each |p| <= 2^62; their sum can

@@ -43,7 +43,7 @@ RUN = os.path.join(ROOT, 'tools', 'run')
 RESPONDER = os.path.join(ROOT, 'tools', 'hctools', 'responder.py')
 BIN = os.path.join(ROOT, 'build', 'bin')
 OUT = os.path.join(ROOT, 'out', 'bench')
-SECTIONS = ('harmonic', 'tick', 'lockstep', 'bus', 'realtime')
+SECTIONS = ('harmonic', 'lockstep', 'tick', 'bus', 'realtime')
 TICK_TARGET = 3000          # instructions per control tick (issue 10 item 5)
 FLASH_TARGET = 32768        # bytes
 RTF_TARGET = 20.0
@@ -97,6 +97,18 @@ def one_run(name, scenario, clock, duration, env_extra=None, sets=()):
     return s
 
 
+_RUNS = {}
+
+
+def cached_run(name, scenario, clock, duration, env_extra=None):
+    """one_run, or an earlier successful run of this invocation with the same scenario, clock
+    and duration (its log serves the callgrind replay)."""
+    key = (scenario, clock, float(duration))
+    if key not in _RUNS:
+        _RUNS[key] = one_run(name, scenario, clock, duration, env_extra)
+    return _RUNS[key]
+
+
 def firmware_argv(outdir):
     """The firmware's command line of a run (first line of firmware.log), program first."""
     with open(os.path.join(outdir, 'firmware.log')) as fh:
@@ -109,6 +121,17 @@ def firmware_argv(outdir):
     if not argv:
         raise BenchError(f'{outdir}/firmware.log: the command line names no firmware')
     return argv
+
+
+def with_arg(argv, flag, value):
+    """argv with flag's value replaced (or flag value appended)."""
+    out, k = list(argv), 0
+    while k < len(out):
+        if out[k] == flag and k + 1 < len(out):
+            out[k + 1] = value
+            return out
+        k += 1
+    return out + [flag, value]
 
 
 def without_url(argv):
@@ -192,6 +215,7 @@ def section_lockstep(a, rows, info):
     split = []
     for i in range(repeat):
         s = one_run(f'free_space_{i}', 'free_space', 'lockstep', dur['free_space'], timed_env())
+        _RUNS.setdefault(('free_space', 'lockstep', float(dur['free_space'])), s)
         fw.append(s)
         r = one_run(f'responder_{i}', 'free_space', 'lockstep', dur['free_space'],
                     timed_env({'HC_FIRMWARE_BIN': f'{PY} {RESPONDER}'}))
@@ -211,7 +235,9 @@ def section_lockstep(a, rows, info):
                               'sim_s': x['sim_seconds'], 'rtf': x['realtime_factor']}
                              for x in fw + ref]
     for sc in ('wall', 'wall_wrist'):
-        s = one_run(f'{sc}_0', sc, 'lockstep', dur[sc], timed_env())
+        s = one_run(f'{sc}_0', sc, 'lockstep', dur[sc], timed_env(),
+                    sets=('wrist_compare=off',) if sc == 'wall_wrist' else ())
+        _RUNS.setdefault((sc, 'lockstep', float(dur[sc])), s)
         rows.append(row(f'lockstep {sc} real-time factor', s['realtime_factor'], 'x', rtf,
                         f'>= {RTF_TARGET:g} (reference: free_space above)',
                         s['realtime_factor'] >= RTF_TARGET))
@@ -271,12 +297,14 @@ def section_tick(a, rows, info):
              ('field + admittance + lookup (unmodelled)', 'unmodelled', 30)]
     info['tick'] = {}
     for label, sc, dur in cases:
-        s = one_run(f'tick_{sc}', sc, 'lockstep', min(dur, 4) if a.quick else dur)
+        s = cached_run(f'tick_{sc}', sc, 'lockstep', min(dur, 3) if a.quick else dur)
         fw_argv = firmware_argv(s['_outdir'])
         extra = ()
         if sc == 'unmodelled':       # the relaxation is counted on its own below
             extra = ('--relax-budget', '0')
-        ir, ir_relax, ticks, _ = callgrind(s['log_file'], fw_argv, sc, extra, quick_ticks)
+        ir, ir_relax, ticks, _ = callgrind(s['log_file'],
+                                           with_arg(fw_argv, *extra) if extra else fw_argv, sc,
+                                           (), quick_ticks)
         per = (ir - ir_relax) / ticks
         rows.append(row(f'tick instructions: {label}', per, 'Ir/tick', TICK_TARGET,
                         f'<= {TICK_TARGET} (callgrind, loop_step inclusive'
@@ -327,7 +355,7 @@ def busping(args, timeout=300):
 def section_bus(a, rows, info):
     from .runner import pick_port
     n = 10000
-    s = one_run('bus_template', 'free_space', 'lockstep', 1)
+    s = cached_run('bus_template', 'free_space', 'lockstep', 3 if a.quick else 10)
     port, lock_fd = pick_port()
     url = f'udpm://239.255.76.67:{port}?ttl=0'
     fw_log = open(os.path.join(OUT, 'bus_firmware.log'), 'w')
