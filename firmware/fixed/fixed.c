@@ -141,14 +141,17 @@ fix_err_t q16_div(q16_t a, q16_t b, q16_t *out, fix_sat_t *sat)
 }
 
 /* Scaling and overflow: floor square root by the bitwise (digit-by-digit)
- * method on uint64; the root is < 2^32; no multiplication, no overflow. */
+ * method on uint64; the root is < 2^32; no multiplication, no overflow. The
+ * first digit is the largest power of 4 <= x, found with count-leading-zeros
+ * (one CLZ on the Cortex-M3) instead of a loop of up to 31 shifts. */
 uint32_t fix_isqrt_u64(uint64_t x)
 {
     uint64_t res = 0;
-    uint64_t bit = (uint64_t)1 << 62;
-    while (bit > x) {
-        bit >>= 2;
+    uint64_t bit;
+    if (x == 0u) {
+        return 0;
     }
+    bit = (uint64_t)1 << ((63u - (unsigned)__builtin_clzll(x)) & ~1u);
     while (bit != 0u) {
         if (x >= res + bit) {
             x -= res + bit;

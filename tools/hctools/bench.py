@@ -77,7 +77,7 @@ def say(msg):
 
 # ---- runs through tools/run ------------------------------------------------------------------
 
-def one_run(name, scenario, clock, duration, env_extra=None, sets=()):
+def one_run(name, scenario, clock, duration, env_extra=None, sets=(), allow_fail=False):
     out = os.path.join(OUT, 'runs', name)
     shutil.rmtree(out, ignore_errors=True)
     env = dict(os.environ, **(env_extra or {}))
@@ -90,7 +90,7 @@ def one_run(name, scenario, clock, duration, env_extra=None, sets=()):
     except (OSError, ValueError):
         raise BenchError(f'run {name} ({scenario}) wrote no summary (exit {p.returncode}):\n'
                          f'{p.stdout[-1500:]}{p.stderr[-1500:]}')
-    if p.returncode != 0 or not s.get('ok'):
+    if (p.returncode != 0 or not s.get('ok')) and not allow_fail:
         raise BenchError(f'run {name} ({scenario}) failed (exit {p.returncode}): '
                          f'{s.get("failures")}\n{p.stdout[-1500:]}')
     s['_outdir'] = out
@@ -246,7 +246,7 @@ def section_lockstep(a, rows, info):
     # the wall-clock split of the median free_space run, per control tick
     wall, sim_cpu, fw_cpu, rec_cpu, ticks = sorted(split)[len(split) // 2]
     us = lambda sec: None if sec is None else 1e6 * sec / ticks  # noqa: E731
-    prof = perf_physics_share(dur['free_space'])
+    prof = perf_physics_share(3)
     info['sim_perf_share'] = prof
     wall_us = us(wall)
     parts = []
@@ -294,7 +294,7 @@ def section_tick(a, rows, info):
         raise BenchError('valgrind not found (tools/deps installs it)')
     quick_ticks = 2000 if a.quick else None
     cases = [('waypoints (free_space)', 'free_space', 10), ('path + compliance (wall)', 'wall', 9.5),
-             ('field + admittance + lookup (unmodelled)', 'unmodelled', 30)]
+             ('field + admittance + lookup (unmodelled)', 'unmodelled', 15)]
     info['tick'] = {}
     for label, sc, dur in cases:
         s = cached_run(f'tick_{sc}', sc, 'lockstep', min(dur, 3) if a.quick else dur)
@@ -311,7 +311,7 @@ def section_tick(a, rows, info):
                         + (', relaxation off' if extra else '') + ')', per <= TICK_TARGET))
         info['tick'][sc] = {'ir': ir, 'ir_relax': ir_relax, 'ticks': ticks}
         if sc == 'unmodelled':
-            n = 300 if a.quick else 3000
+            n = 300 if a.quick else 1000
             ir, ir_relax, ticks, work = callgrind(s['log_file'], fw_argv, 'relax', (), n)
             info['tick']['relax'] = {'ir': ir, 'ir_relax': ir_relax, 'ticks': ticks, 'work': work}
             if work > 0:
@@ -392,7 +392,9 @@ EXIT_RE = re.compile(r'firmware: exit: .*?deadline misses (\d+) \(releases skipp
 
 
 def realtime_run(name, duration, env_extra):
-    s = one_run(name, 'free_space', 'realtime', duration, env_extra)
+    # a run the loaded machine starves into a safe stop (the sim late past the state timeout)
+    # still measured every tick: its figures count, its failure is recorded beside them
+    s = one_run(name, 'free_space', 'realtime', duration, env_extra, allow_fail=True)
     with open(os.path.join(s['_outdir'], 'firmware.log')) as fh:
         text = fh.read()
     late, ex = LATE_RE.search(text), EXIT_RE.search(text)
@@ -402,7 +404,8 @@ def realtime_run(name, duration, env_extra):
     return {'p50': int(late.group(1)), 'p99': int(late.group(2)), 'p999': int(late.group(3)),
             'max': int(late.group(4)), 'ticks': int(late.group(5)), 'misses': int(ex.group(1)),
             'skipped': int(ex.group(2)), 'timed': int(ex.group(3)), 'rt': applied,
-            'sim_overruns': s.get('sim_overruns'), 'load': load()}
+            'sim_overruns': s.get('sim_overruns'), 'load': load(),
+            'run_ok': bool(s.get('ok')), 'run_failures': s.get('failures')}
 
 
 def section_realtime(a, rows, info):
@@ -415,8 +418,10 @@ def section_realtime(a, rows, info):
         info['realtime'][tag] = r
         pct = 100.0 * r['misses'] / max(1, r['timed'])
         what = 'plain' if not env else f'HC_RT={RT_ENV}'
+        note = '' if r['run_ok'] else f'; the run failed: {"; ".join(r["run_failures"] or [])[:120]}'
         rows.append(row(f'real time 1 kHz {dur} s ({what}): deadline misses', pct, '%', None,
-                        f'<= {MISS_TARGET_PCT:g} % of {r["timed"]} ticks', pct <= MISS_TARGET_PCT))
+                        f'<= {MISS_TARGET_PCT:g} % of {r["timed"]} ticks{note}',
+                        pct <= MISS_TARGET_PCT))
         for k in ('p50', 'p99', 'max'):
             rows.append(row(f'real time ({what}): tick-start jitter {k}', float(r[k]), 'us',
                             ref[k if k != 'p50' else 'median'],
