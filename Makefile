@@ -46,12 +46,14 @@ SIM_LIB   := $(B)/lib/libhcsim.a
 FIRMWARE  := $(B)/bin/firmware
 SIMBIN    := $(B)/bin/sim
 CLIS      := $(patsubst tools/cli/%.c,$(B)/bin/%,$(CLI_SRC))
+TICKBENCH := $(B)/bin/tickbench
+BUSPING   := $(B)/bin/busping
 UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
 .PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build
-all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
+all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
 
 deps:
 	@tools/deps
@@ -98,13 +100,11 @@ $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 
 # build/bin/tickbench: the firmware's hal_main.c around loop_step on a recorded ARM_STATE
 # sequence, for callgrind (make bench; tools/tickbench/tickbench.c).
-TICKBENCH := $(B)/bin/tickbench
 $(TICKBENCH): $(B)/obj/tools/tickbench/tickbench.o $(call obj,$(filter-out firmware/hal/hal_main.c,$(HAL_SRC))) $(CORE_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
 
 # build/bin/busping: loopback round trips, ARM_STATE -> firmware -> ARM_COMMAND and plain UDP
-BUSPING := $(B)/bin/busping
 $(BUSPING): $(B)/obj/tools/busping/busping.o $(GEN_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@

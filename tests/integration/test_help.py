@@ -16,6 +16,8 @@ COMMANDS = {
     'build/bin/hbound': True,
     'build/bin/accdesign': True,
     'build/bin/sim': False,            # every flag has a default
+    'build/bin/busping': True,
+    'build/bin/tickbench': True,
     'tools/run': True,
     'tools/sweep': True,
     'tools/plot': True,

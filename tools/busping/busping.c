@@ -242,6 +242,14 @@ static int run_sleep(long seconds)
 
 int main(int argc, char **argv)
 {
+    if (argc == 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+        printf("usage: busping lcm URL N | busping udp N | busping sleep SECONDS\n"
+               "  lcm URL N      N ARM_STATE -> ARM_COMMAND round trips through a lockstep firmware on URL\n"
+               "  udp N          N plain UDP ping-pongs on 127.0.0.1 (the reference)\n"
+               "  sleep SECONDS  a bare 1 kHz clock_nanosleep(TIMER_ABSTIME) loop: wake-up lateness\n"
+               "prints 'busping: MODE n N median_us M p99_us P max_us X' (make bench)\n");
+        return 0;
+    }
     const int lcm_mode = argc == 4 && strcmp(argv[1], "lcm") == 0;
     const int udp_mode = argc == 3 && strcmp(argv[1], "udp") == 0;
     const int sleep_mode = argc == 3 && strcmp(argv[1], "sleep") == 0;

@@ -36,6 +36,14 @@ static int usage(const char *why)
 
 int main(int argc, char **argv)
 {
+    if (argc == 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+        printf("usage: tickbench [--max-ticks N] LOG -- FIRMWARE-ARGUMENTS...\n"
+               "  every ARM_STATE of the lockstep log LOG through the firmware's loop_step, built\n"
+               "  from the firmware's command line of that run (first line of its firmware.log);\n"
+               "  for valgrind --tool=callgrind --collect-atstart=no (make bench)\n"
+               "prints 'tickbench: ticks N relax_work W final_mode M'\n");
+        return 0;
+    }
     long long max_ticks = -1;
     int k = 1;
     if (k + 1 < argc && strcmp(argv[k], "--max-ticks") == 0) {
