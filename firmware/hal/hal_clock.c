@@ -1,6 +1,7 @@
 /*
  * hal_clock.c - CLOCK_MONOTONIC reads and TIMER_ABSTIME sleeps.
  */
+/* NOLINTNEXTLINE(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp): glibc feature macro */
 #define _GNU_SOURCE   /* sched_setaffinity, CPU_SET (Linux) */
 #include "hal/hal_clock.h"
 
