@@ -47,12 +47,14 @@ SIM_LIB   := $(B)/lib/libhcsim.a
 FIRMWARE  := $(B)/bin/firmware
 SIMBIN    := $(B)/bin/sim
 CLIS      := $(patsubst tools/cli/%.c,$(B)/bin/%,$(CLI_SRC))
+TICKBENCH := $(B)/bin/tickbench
+BUSPING   := $(B)/bin/busping
 UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
 .PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak
-all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(JAR) gen-py
+all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
 
 deps:
 	@tools/deps
@@ -96,6 +98,17 @@ $(SIMBIN): $(call obj,sim/sim_main.c) $(SIM_LIB) $(GEN_LIB)
 $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -lm -o $@
+
+# build/bin/tickbench: the firmware's hal_main.c around loop_step on a recorded ARM_STATE
+# sequence, for callgrind (make bench; tools/tickbench/tickbench.c).
+$(TICKBENCH): $(B)/obj/tools/tickbench/tickbench.o $(call obj,$(filter-out firmware/hal/hal_main.c,$(HAL_SRC))) $(CORE_LIB) $(GEN_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
+
+# build/bin/busping: loopback round trips, ARM_STATE -> firmware -> ARM_COMMAND and plain UDP
+$(BUSPING): $(B)/obj/tools/busping/busping.o $(GEN_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
 
 # Unit tests: one cmocka binary per tests/unit/test_*.c, linked with the core
 # (and the sim library for tests of sim modules).
@@ -151,7 +164,7 @@ fuzz: fuzz-build
 # Variables given on the make command line other than the Makefile's own (`make sim
 # duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
-MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO
+MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all
@@ -179,11 +192,17 @@ test: deps
 spy: all
 	tools/spy
 
-# Lockstep run vs a trivial responder (tools/bench), then the harmonic solvers vs Jacobi
-# (build/bin/harmonic bench); each a ratio against a reference measured in the same run.
-bench: all
-	$(PY) tools/bench
-	$(B)/bin/harmonic bench
+# The performance figures (tools/bench, docs/performance.md): a table and out/bench/bench.json,
+# each figure against a reference measured in the same run. QUICK=1: shorter runs (<= 1 min).
+# Not part of `make test`. The bench-only Python packages (tools/requirements-bench.txt, when
+# present) are installed into .venv once (stamp .venv/.bench-requirements).
+QUICK ?=
+BENCH_REQ := $(wildcard tools/requirements-bench.txt)
+.venv/.bench-requirements: $(BENCH_REQ) | deps
+	$(if $(BENCH_REQ),$(PY) -m pip install -q --disable-pip-version-check -r $(BENCH_REQ))
+	@touch $@
+bench: all $(TICKBENCH) $(BUSPING) .venv/.bench-requirements
+	$(PY) tools/bench $(if $(QUICK),--quick)
 
 # The real-time clock for SOAK_S seconds (default 10 minutes): sequence gaps, drops, deadline
 # misses, tick jitter, the kernel's UDP errors; exit 1 on a gap or drop (docs/reliability.md).

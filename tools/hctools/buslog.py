@@ -21,6 +21,7 @@ file, and a partly written last event is ignored by every reader (lcm.EventLog s
 lcm.EventLog's own writer never flushes before close.
 """
 import argparse
+import os
 import signal
 import struct
 import sys
@@ -117,7 +118,9 @@ def main(argv=None):
         except OSError:
             pass
     log.close()
-    print(f'buslog: {n[0]} messages written, stopped by {signal.Signals(stop[0]).name}',
+    t = os.times()       # CPU seconds of this process (make bench's wall-clock split)
+    print(f'buslog: {n[0]} messages written, stopped by {signal.Signals(stop[0]).name}; '
+          f'cpu {t.user + t.system:.3f} s (user {t.user:.3f}, system {t.system:.3f})',
           file=sys.stderr, flush=True)
     return 0
 
