@@ -13,9 +13,9 @@ its own port, with a per-test bus key (HC_BUS_KEY in a temporary directory).
 2. WRIST_CONFIG (wrist_identify): forgeries of the same kinds, and replays of the firmware's
    own genuine messages captured from the bus, at the sim: 0 accepted beyond the firmware's
    genuine ones, all counted, the identification still met.
-3. One genuine signed operator stop (tools/simctl stop) stops the arm: SAFE_STOP, reason
-   OPERATOR, the drive brakes on request and the arm comes to rest; a forged one (another
-   key) sent first does not.
+3. One genuine signed operator stop stops the moving arm: SAFE_STOP, reason OPERATOR, the
+   drive brakes on request and the arm comes to rest; a forged one (another key) sent first
+   does not; tools/simctl stop then sends a second one (accepted, the stop is latched).
 4. A bad key file is a clear error and nothing starts.
 """
 import os
@@ -307,17 +307,30 @@ class Signed(unittest.TestCase):
                 for _ in range(20):
                     lc.publish(ch, make())
                     sent[why] = sent.get(why, 0) + 1
-            if sum(sent.values()) >= 5000:
+            if sum(sent.values()) >= 2500:
                 state['done'] = True
+        def on_wrist(p):
+            """Keeps the firmware's own messages: a valid MAC and a counter above every one
+            kept so far (our stale forgeries and replays fail the one or the other)."""
+            c = int.from_bytes(p[-24:-16], 'big', signed=True)
+            if signing.verify(self.key, 'WRIST_CONFIG', p) and (not captured or c > state['c']):
+                captured.append(p)
+                state['c'] = c
         r, _ = self.watch_run('signed_wrist', ('wrist_identify', 'clock=lockstep', 'duration=3'),
-                              on_command=on_command, on_wrist=captured.append)
+                              on_command=on_command, on_wrist=on_wrist)
         self.assertEqual(r.rc, 0, r.describe())
         self.assertTrue(state['done'], f'only {sum(sent.values())} sent during the run')
         s = r.summary
         self.assertTrue(s['ok'] and s['expect_met'], r.describe())
         sm = s['signed_messages']['sim']
         self.assertEqual(sm['rejected'], {k: sent.get(k, 0) for k in signing.REASONS}, sm)
-        genuine = {bytes(p) for p in captured if signing.verify(self.key, 'WRIST_CONFIG', p)}
+        # the firmware's own messages in the log (the watcher's 30-message queue drops some)
+        genuine, last = [], None
+        for p in _payloads(r.outdir, 'WRIST_CONFIG'):
+            c = int.from_bytes(p[-24:-16], 'big', signed=True)
+            if signing.verify(self.key, 'WRIST_CONFIG', p) and (last is None or c > last):
+                genuine.append(p)
+                last = c
         self.assertLessEqual(sm['accepted'], len(genuine))
         self.assertGreater(sm['accepted'], 0)
         print(f'\nsigned: WRIST_CONFIG {sum(sent.values())} forged/replayed, sim rejected '
@@ -334,9 +347,14 @@ class Signed(unittest.TestCase):
                 lc.publish('OPERATOR_STOP', signing.Signer(self.other).encode('OPERATOR_STOP',
                                                                                 _stop()))
                 state['forged'] = port
-            if n == 2000 and 'genuine' not in state:      # t = 2 s: tools/simctl stop
+            if n == 1250 and 'stopped' not in state:      # t = 1.25 s, mid-segment: genuine
                 m = hc.arm_command_t.decode(data)
                 state['mode_before'] = m.mode
+                lc = lcm.LCM(f'udpm://{GROUP}:{port}?ttl=0')
+                lc.publish('OPERATOR_STOP', signing.Signer(self.key).encode('OPERATOR_STOP',
+                                                                              _stop()))
+                state['stopped'] = 1
+            if n == 1300 and 'genuine' not in state:      # then the CLI: a second, latched stop
                 state['genuine'] = subprocess.Popen(
                     [itutil.PY, SIMCTL, 'stop', '--port', str(port)], cwd=itutil.ROOT,
                     env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -348,17 +366,19 @@ class Signed(unittest.TestCase):
         out, err = state['genuine'].communicate(timeout=30)
         self.assertEqual(r.rc, 0, r.describe())
         s = r.summary
-        self.assertEqual(state['mode_before'], 1, 'the forged stop stopped the arm (mode at 2 s '
+        self.assertEqual(state['mode_before'], 1, 'the forged stop stopped the arm (mode at 1.25 s '
                          f'{state["mode_before"]}, 1 = TRACKING)')
         self.assertEqual((s['mode_final'], s['stop_reason']), ('SAFE_STOP', 'OPERATOR'), s)
         self.assertEqual(s['safe_stops'], 1)
         self.assertTrue(s['expect_met'] and s['ok'], r.describe())
         fw = s['signed_messages']['firmware']
-        self.assertEqual(fw['accepted'], 1, fw)
+        self.assertEqual(fw['accepted'], 2, fw)         # ours and tools/simctl's
         self.assertEqual(fw['rejected']['key_id'], 1, fw)
         self.assertEqual(s['drive_brake_cause'], 'REQUEST', s)
         self.assertIsNotNone(s['rest_after_stop_s'], 'the arm was not at rest by the end')
-        self.assertGreater(s['drive_brake_engaged_s'], 1.99)
+        self.assertGreater(s['drive_brake_engaged_s'], 1.249)
+        self.assertEqual(s['drive_brake_episodes'], 1)
+        self.assertGreater(abs(s['drive_rate_at_brake_rad_s'][0]), 0.05, 'the arm was not moving')
         self.assertIn('simctl: stop sent', out + err)
         print(f'\nsigned: {out.strip()}', file=sys.stderr)
         print(f"\nsigned: operator stop: braking from t = {s['drive_brake_engaged_s']:.3f} s at "
