@@ -103,7 +103,7 @@ $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 # sequence, for callgrind (make bench; tools/tickbench/tickbench.c).
 $(TICKBENCH): $(B)/obj/tools/tickbench/tickbench.o $(call obj,$(filter-out firmware/hal/hal_main.c,$(HAL_SRC))) $(CORE_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -lm -o $@
+	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) $(SODIUM_LIBS) -lm -o $@
 
 # build/bin/busping: loopback round trips, ARM_STATE -> firmware -> ARM_COMMAND and plain UDP
 $(BUSPING): $(B)/obj/tools/busping/busping.o $(GEN_LIB)
