@@ -217,8 +217,14 @@ static int url_ok(const char *s)
         return -1;                                                                         \
     } while (0)
 
-/* One flag with its value. */
-static int apply(sim_args_t *a, const char *flag, const char *val, char *err, size_t errlen)
+/* The flags are applied by four functions of one group each (process; plant; wall and
+ * obstacles; faults, drive, wrist and the rest): 0 applied, -1 refused (err set),
+ * NOT_MINE another group's flag. Split so cppcheck's value flow stays fast (one 47-branch
+ * chain took it 2 minutes). */
+#define NOT_MINE 1
+
+/* Process flags. */
+static int apply_process(sim_args_t *a, const char *flag, const char *val, char *err, size_t errlen)
 {
     long long iv;
     if (strcmp(flag, "--lcm-url") == 0) {
@@ -249,7 +255,17 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--tau-max") == 0) {
         if (parse_pair(val, 1e-3, 1000.0, 0, a->tau_max) != 0)
             BAD("two limits a,b in N m, each in [0.001, 1000]");
-    } else if (strcmp(flag, "--joint-damping") == 0) {
+    } else {
+        return NOT_MINE;
+    }
+    return 0;
+}
+
+/* Plant and sensing flags. */
+static int apply_plant(sim_args_t *a, const char *flag, const char *val, char *err, size_t errlen)
+{
+    long long iv;
+    if (strcmp(flag, "--joint-damping") == 0) {
         if (parse_pair(val, 0.0, 100.0, 1, a->plant.joint_damping) != 0)
             BAD("b or b1,b2 in N m s/rad, each in [0, 100]");
         a->plant_set |= SIM_ARGS_SET_DAMPING;
@@ -301,7 +317,16 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
         if (parse_int(val, 0, SIM_CMDQ_MAX_DELAY, &iv) != 0)
             BAD("an integer number of control periods in [0, 10]");
         a->command_delay = (int32_t)iv;
-    } else if (strcmp(flag, "--wall-x") == 0) {
+    } else {
+        return NOT_MINE;
+    }
+    return 0;
+}
+
+/* Wall and obstacle flags. */
+static int apply_world(sim_args_t *a, const char *flag, const char *val, char *err, size_t errlen)
+{
+    if (strcmp(flag, "--wall-x") == 0) {
         if (parse_range(val, -2.0, 2.0, &a->wall.x) != 0)
             BAD("the end point's x at contact in m, in [-2, 2]");
         a->wall_enabled = 1;
@@ -341,7 +366,17 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
     } else if (strcmp(flag, "--obstacle-max-penetration") == 0) {
         if (parse_open_closed(val, 0.0, 0.1, &a->obstacles.max_penetration) != 0)
             BAD("a depth in m in (0, 0.1]");
-    } else if (strcmp(flag, "--tau-ext-noise") == 0) {
+    } else {
+        return NOT_MINE;
+    }
+    return 0;
+}
+
+/* Fault, drive, run-control, wrist and key flags; an unknown flag is refused here. */
+static int apply_other(sim_args_t *a, const char *flag, const char *val, char *err, size_t errlen)
+{
+    long long iv;
+    if (strcmp(flag, "--tau-ext-noise") == 0) {
         if (parse_range(val, 0.0, 100.0, &a->tau_ext_noise) != 0)
             BAD("a standard deviation in N m in [0, 100]");
     } else if (strcmp(flag, "--fault-silence-at") == 0) {
@@ -416,6 +451,19 @@ static int apply(sim_args_t *a, const char *flag, const char *val, char *err, si
         return -1;
     }
     return 0;
+}
+
+/* One flag with its value. */
+static int apply(sim_args_t *a, const char *flag, const char *val, char *err, size_t errlen)
+{
+    int rc = apply_process(a, flag, val, err, errlen);
+    if (rc == NOT_MINE)
+        rc = apply_plant(a, flag, val, err, errlen);
+    if (rc == NOT_MINE)
+        rc = apply_world(a, flag, val, err, errlen);
+    if (rc == NOT_MINE)
+        rc = apply_other(a, flag, val, err, errlen);
+    return rc;
 }
 
 /* Settings not given explicitly take the preset's values. */
