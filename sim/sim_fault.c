@@ -295,14 +295,14 @@ void sim_fault_pass(sim_fault_chan_t *c, int64_t period, double t, const void *m
             c->injected[SIM_FAULT_REORDER]++;
         } else {
             put(out, &it);
+            for (int k = 0; k < dups; k++) {   /* copies go with a message delivered now */
+                put(out, &it);
+                c->injected[SIM_FAULT_DUP]++;
+            }
             if (c->have_held) {        /* the second of a pair, then the first */
                 put(out, &c->held);
                 c->have_held = 0;
             }
-        }
-        for (int k = 0; k < dups; k++) {
-            put(out, &it);
-            c->injected[SIM_FAULT_DUP]++;
         }
     }
     if (replay > 0 && c->hist_n > replay) {

@@ -9,7 +9,8 @@
  *   loss     each message is lost with probability PARAM % (default 5, (0, 100])
  *   delay    each message is delivered PARAM periods late (default 5, [1, SIM_FAULT_DELAY_MAX]);
  *            at the window's end the late ones still arrive, after newer ones (reordering)
- *   dup      each message is delivered 1 + PARAM times (default 1, [1, SIM_FAULT_DUP_MAX])
+ *   dup      each message is delivered 1 + PARAM times (default 1, [1, SIM_FAULT_DUP_MAX]);
+ *            not a message that a delay or reorder window holds back at the same time
  *   reorder  messages are swapped in pairs: the first is held and delivered after the second
  *   replay   after each message, the one of PARAM periods earlier is delivered again, unchanged
  *            (default 100, [1, SIM_FAULT_HIST - 1])
