@@ -20,6 +20,7 @@ its own port, with a per-test bus key (HC_BUS_KEY in a temporary directory).
 """
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -42,7 +43,41 @@ BATCH = 250            # messages per burst
 # rate follows what the receivers manage on a loaded machine instead of overflowing socket
 # buffers (with a load average of 12 on 2 cores, blasting at full speed lost 12 % in the
 # kernel). STALL_S without progress ends the blast (the test then fails on the counts).
+# The bus recorder is a third receiver: it logs every flood message too (nothing may be lost,
+# tools/run fails a run whose log is short), so its count, read from the log file it flushes
+# every 50 ms, is held within WINDOW + LOG_SLACK of what was sent (a loaded machine starved the
+# Python recorder into dropping 20 % of an unthrottled flood in the kernel).
 WINDOW, STALL_S = 1500, 20.0
+LOG_SLACK = 1500
+_LOG_HEAD = struct.Struct('>IqqII')   # lcm-logger event: magic, number, utime, channel, data
+
+
+class LogCounter:
+    """Counts the events on the given channels of a growing lcm-logger file, incrementally."""
+
+    def __init__(self, path, channels):
+        self.path, self.channels = path, {c.encode() for c in channels}
+        self.off, self.n, self.buf = 0, 0, b''
+
+    def count(self):
+        try:
+            with open(self.path, 'rb') as fh:
+                fh.seek(self.off)
+                chunk = fh.read()
+        except OSError:
+            return self.n
+        self.off += len(chunk)
+        b, i = self.buf + chunk, 0
+        while len(b) - i >= _LOG_HEAD.size:
+            _, _, _, lc, ld = _LOG_HEAD.unpack_from(b, i)
+            end = i + _LOG_HEAD.size + lc + ld
+            if end > len(b):
+                break
+            if b[i + _LOG_HEAD.size:i + _LOG_HEAD.size + lc] in self.channels:
+                self.n += 1
+            i = end
+        self.buf = b[i:]
+        return self.n
 RECEIVER = {'OPERATOR_STOP': 'firmware', 'SIM_CONTROL': 'sim', 'WRIST_CONFIG': 'sim'}
 # Both runs of test 1 get a 5 s watchdog and a 3 s lockstep re-send: the flood costs the
 # 2-core machine (five sockets read every datagram) stalls of the lockstep exchange beyond the
@@ -106,6 +141,7 @@ class Blaster(threading.Thread):
         self.port, self.genuine = port, genuine
         self.counted = {'firmware': 0, 'sim': 0}   # updated by the watcher from the statuses
         self.to = {'firmware': 0, 'sim': 0}        # sent to each receiver
+        self.log = None                            # LogCounter of the recorder's file, if set
         self.waits = 0
         self.msgs = []
         for n in range(N_BLAST):
@@ -129,12 +165,19 @@ class Blaster(threading.Thread):
             if self.genuine:
                 self.to['sim'] += 1
             for i in range(0, N_BLAST, BATCH):
-                last_progress, seen = time.monotonic(), dict(self.counted)
-                while any(self.to[p] - self.counted[p] > WINDOW for p in self.to):
+                last_progress = time.monotonic()
+                seen = dict(self.counted, log=self.log.n if self.log else 0)
+                def behind():
+                    if any(self.to[p] - self.counted[p] > WINDOW for p in self.to):
+                        return True
+                    return (self.log is not None and
+                            sum(self.to.values()) - self.log.count() > WINDOW + LOG_SLACK)
+                while behind():
                     self.waits += 1
                     time.sleep(0.002)
-                    if self.counted != seen:
-                        last_progress, seen = time.monotonic(), dict(self.counted)
+                    now_seen = dict(self.counted, log=self.log.n if self.log else 0)
+                    if now_seen != seen:
+                        last_progress, seen = time.monotonic(), now_seen
                     if time.monotonic() - last_progress > STALL_S:
                         raise RuntimeError(f'the receivers stopped counting: sent {self.to}, '
                                            f'counted {self.counted}')
@@ -229,6 +272,8 @@ class Signed(unittest.TestCase):
         plan = [('SIM_CONTROL', v) for v in f.kinds('SIM_CONTROL', _quit(), genuine).values()]
         plan += [('OPERATOR_STOP', v) for v in f.kinds('OPERATOR_STOP', _stop()).values()]
         blast = Blaster(None, plan, genuine=('SIM_CONTROL', genuine))
+        blast.log = LogCounter(os.path.join(itutil.IT_DIR, 'signed_attacked', 'run.lcmlog'),
+                               ('SIM_CONTROL', 'OPERATOR_STOP'))
 
         def on_command(port, n, data):
             if n == 200 and not blast.is_alive():
