@@ -8,6 +8,8 @@
  * 2^30, omega_q24 < 2^25) is < 2^55; the projected result fits int32 by
  * construction. Nothing here can saturate; the fix_sat_t counter stays 0.
  */
+#include <string.h>
+
 #include "harmonic/harmonic_internal.h"
 
 #define PHASE_IDLE 0
@@ -279,6 +281,7 @@ void harmonic_label(harmonic_t *h)
     if (h->source >= 0) {
         h->phi_n[h->source] = HQ30_ONE;
     }
+    harmonic_kernel_runs(h);
     h->topo_dirty = 0;
     h->relabels++;
 #if HARMONIC_WITH_MULTIGRID
@@ -297,6 +300,39 @@ hq30_t harmonic_cell_phi(const harmonic_t *h, int32_t i)
 {
     int64_t v = (int64_t)h->k * h->phi_d[i] + (int64_t)(HQ30_ONE - h->k) * h->phi_n[i];
     return (hq30_t)fix_rshift_round_s64(v, HQ30_FRAC_BITS);
+}
+
+void hnbrs(const harmonic_t *h, int32_t r, int32_t c, int32_t nb[4])
+{
+    int32_t ru = hnb(r, -1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
+    int32_t rd = hnb(r, 1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
+    int32_t cl = hnb(c, -1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
+    int32_t cr = hnb(c, 1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
+    nb[0] = ru < 0 ? -1 : ru * h->cols + c;
+    nb[1] = rd < 0 ? -1 : rd * h->cols + c;
+    nb[2] = cl < 0 ? -1 : r * h->cols + cl;
+    nb[3] = cr < 0 ? -1 : r * h->cols + cr;
+}
+
+void hrow(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c,
+                        int64_t *s, int32_t *den)
+{
+    int32_t nb[4];
+    int64_t sum = 0;
+    int32_t n = 0;
+    hnbrs(h, r, c, nb);
+    for (int q = 0; q < 4; q++) {
+        int32_t j = nb[q];
+        if (f == HFIELD_D) {
+            sum += j < 0 ? (int64_t)HQ30_ONE : (int64_t)v[j];
+            n++;
+        } else if (j >= 0 && hcell_type(h->cell[j]) != HARMONIC_OBSTACLE) {
+            sum += v[j];
+            n++;
+        }
+    }
+    *s = sum;
+    *den = n;
 }
 
 /* First field to relax at or after f (given the mask), or 2 if none. */
@@ -332,28 +368,25 @@ static inline hq30_t jac_old(const harmonic_t *h, const hq30_t *v, int32_t rr, i
 }
 
 /* Jacobi update of (r, c) from the old values; returns the old residual. */
-static hq30_t jacobi_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32_t c)
+hq30_t harmonic_jacobi_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32_t c)
 {
-    int32_t ru = hnb(r, -1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
-    int32_t rd = hnb(r, 1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
-    int32_t cl = hnb(c, -1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
-    int32_t cr = hnb(c, 1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
-    int32_t nr[4] = { ru, rd, r, r };
-    int32_t nc[4] = { c, c, cl, cr };
+    int32_t nb[4];
+    hnbrs(h, r, c, nb);
     int64_t s = 0;
     int32_t den = 0;
     for (int q = 0; q < 4; q++) {
-        if (nr[q] < 0 || nc[q] < 0) {
+        int32_t j = nb[q];
+        if (j < 0) {
             if (f == HFIELD_D) {
                 s += HQ30_ONE;
                 den++;
             }
             continue;
         }
-        if (f == HFIELD_N && hcell_type(h->cell[nr[q] * h->cols + nc[q]]) == HARMONIC_OBSTACLE) {
+        if (f == HFIELD_N && hcell_type(h->cell[j]) == HARMONIC_OBSTACLE) {
             continue;
         }
-        s += jac_old(h, v, nr[q], nc[q], r);
+        s += jac_old(h, v, j / h->cols, j % h->cols, r);
         den++;
     }
     int64_t old = h->line_cur[c];
@@ -361,7 +394,7 @@ static hq30_t jacobi_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32_t c)
     return hres4(s - (int64_t)den * old);
 }
 
-static hq30_t check_cell(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c)
+hq30_t harmonic_check_cell(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c)
 {
     int64_t s;
     int32_t den;
@@ -381,7 +414,7 @@ static hq30_t residual_pass(const harmonic_t *h)
         for (int32_t r = 0; r < h->rows; r++) {
             for (int32_t c = 0; c < h->cols; c++) {
                 if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
-                    hq30_t x = check_cell(h, f, v, r, c);
+                    hq30_t x = harmonic_check_cell(h, f, v, r, c);
                     res = x > res ? x : res;
                 }
             }
@@ -448,36 +481,27 @@ static int64_t fine_work(harmonic_t *h, int64_t left)
     if (cu->phase == PHASE_SWEEP && jacobi && c == 0) {
         /* row start: keep the old values of this row (and of row 0) */
         const hq30_t *row = v + r * h->cols;
-        for (int32_t q = 0; q < h->cols; q++) {
-            if (r > 0) {
-                h->line_prev[q] = h->line_cur[q];
-            }
-            h->line_cur[q] = row[q];
-            if (r == 0) {
-                h->line_first[q] = row[q];
-            }
+        size_t bytes = (size_t)h->cols * sizeof(hq30_t);
+        if (r > 0) {
+            memcpy(h->line_prev, h->line_cur, bytes);
+        }
+        memcpy(h->line_cur, row, bytes);
+        if (r == 0) {
+            memcpy(h->line_first, row, bytes);
         }
     }
-    int64_t spent = 0;
-    int32_t base = r * h->cols;
-    for (; c < h->cols && spent < left; c += step) {
-        spent++;
-        if (!hcell_relaxed(h->cell[base + c], f)) {
-            continue;
-        }
-        hq30_t res;
-        if (cu->phase == PHASE_CHECK) {
-            res = check_cell(h, f, v, r, c);
-            if (res > cu->chk) {
-                cu->chk = res;
-            }
-            continue;
-        }
-        res = jacobi ? jacobi_cell(h, f, v, r, c) : hsor_cell(h, f, v, r, c, h->omega_q24[f]);
-        if (res > cu->est) {
-            cu->est = res;
-        }
+    /* positions c, c + step, ... below cols, at most `left` of them */
+    int32_t maxlen = (h->cols - c + step - 1) >> (step - 1);   /* step is 1 or 2 */
+    int64_t spent = left < maxlen ? left : maxlen;
+    int32_t e = (int32_t)(c + (spent - 1) * step + 1);
+    int kind = cu->phase == PHASE_CHECK ? HKERN_CHECK : HKERN_SWEEP;
+    hq30_t res = harmonic_kernel_row(h, kind, f, r, c, e, step, h->omega_q24[f], 0);
+    if (kind == HKERN_CHECK) {
+        cu->chk = res > cu->chk ? res : cu->chk;
+    } else {
+        cu->est = res > cu->est ? res : cu->est;
     }
+    c = (int32_t)(c + spent * step);
     cu->c = c;
     if (c >= h->cols) {
         end_row(h, jacobi);

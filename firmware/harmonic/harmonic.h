@@ -97,10 +97,11 @@
  * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
  * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
  * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
- *   MAX_DIM 256: 1 309 088 B (593 024 without multigrid)
- *   MAX_DIM 128:   332 704 B (149 120)
- *   MAX_DIM  64:    86 176 B  (37 760)
- *   MAX_DIM  32:    23 328 B   (9 728)
+ *   MAX_DIM 256: 1 440 160 B (724 096 without multigrid)
+ *   MAX_DIM 128:   365 472 B (181 888)
+ *   MAX_DIM  64:    94 368 B  (45 952)
+ *   MAX_DIM  32:    25 376 B  (11 776)
+ * (2 bytes per cell of that are the run lengths of the row kernels.)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no heap allocation, no libc I/O.
@@ -114,7 +115,7 @@
 
 #ifndef HARMONIC_MAX_DIM
 #if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
-#define HARMONIC_MAX_DIM 64     /* Cortex-M (tools/firmware-size): 84 KiB with multigrid */
+#define HARMONIC_MAX_DIM 64     /* Cortex-M (tools/firmware-size): 92 KiB with multigrid */
 #else
 #define HARMONIC_MAX_DIM 256
 #endif
@@ -177,6 +178,11 @@ typedef struct {
     uint8_t cell[HARMONIC_MAX_CELLS];
     hq30_t phi_d[HARMONIC_MAX_CELLS];   /* Q1.30 Dirichlet field; obstacles 1, goals 0 */
     hq30_t phi_n[HARMONIC_MAX_CELLS];   /* Q1.30 Neumann field; goals 0, source 1, obstacles 1 (unused) */
+    /* run[f][i]: cells, 0..255, of the run of "simple" cells of field f that
+     * starts at i in its row (relaxed, off the outer ring, for phi_N no
+     * obstacle neighbour: the plain 5-point update applies), set by the
+     * labelling; read by the row kernels (harmonic_kernel.c) */
+    uint8_t run[2][HARMONIC_MAX_CELLS];
     /* parameters */
     hq30_t k;                       /* Q1.30 blend weight of phi_D, [0, 1] */
     hq30_t tol;                     /* Q1.30 stop when residual <= tol (default 1e-6 = 1074 LSB) */

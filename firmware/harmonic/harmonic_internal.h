@@ -45,17 +45,7 @@ static inline int32_t hnb(int32_t i, int32_t d, int32_t n, int wrap)
 
 /* The four neighbour indices (up, down, left, right) of (r, c), -1 at a
  * bounded edge. */
-static inline void hnbrs(const harmonic_t *h, int32_t r, int32_t c, int32_t nb[4])
-{
-    int32_t ru = hnb(r, -1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
-    int32_t rd = hnb(r, 1, h->rows, (h->wrap & HARMONIC_WRAP_Y) != 0u);
-    int32_t cl = hnb(c, -1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
-    int32_t cr = hnb(c, 1, h->cols, (h->wrap & HARMONIC_WRAP_X) != 0u);
-    nb[0] = ru < 0 ? -1 : ru * h->cols + c;
-    nb[1] = rd < 0 ? -1 : rd * h->cols + c;
-    nb[2] = cl < 0 ? -1 : r * h->cols + cl;
-    nb[3] = cr < 0 ? -1 : r * h->cols + cr;
-}
+void hnbrs(const harmonic_t *h, int32_t r, int32_t c, int32_t nb[4]);   /* harmonic.c */
 
 /* Which fields the blend needs: bit f set if field f has a non-zero weight. */
 static inline unsigned hfields(const harmonic_t *h)
@@ -76,27 +66,9 @@ static inline const hq30_t *hfield_c(const harmonic_t *h, int f) { return f == H
  * *s = sum of the neighbour values the update averages (phi_D: all four, an
  * edge counted as 1; phi_N: the non-obstacle ones), *den = their count, so
  * that mean = s / den and residual*4 = s - den*v[i] (exact: for phi_N the
- * mirror terms cancel). 0 <= s <= 4 * 2^30. */
-static inline void hrow(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c,
-                        int64_t *s, int32_t *den)
-{
-    int32_t nb[4];
-    int64_t sum = 0;
-    int32_t n = 0;
-    hnbrs(h, r, c, nb);
-    for (int q = 0; q < 4; q++) {
-        int32_t j = nb[q];
-        if (f == HFIELD_D) {
-            sum += j < 0 ? (int64_t)HQ30_ONE : (int64_t)v[j];
-            n++;
-        } else if (j >= 0 && hcell_type(h->cell[j]) != HARMONIC_OBSTACLE) {
-            sum += v[j];
-            n++;
-        }
-    }
-    *s = sum;
-    *den = n;
-}
+ * mirror terms cancel). 0 <= s <= 4 * 2^30. Out of line (harmonic.c): only
+ * the cells the row kernels do not cover take it, and one copy saves flash. */
+void hrow(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c, int64_t *s, int32_t *den);
 
 /* Rounded quotient of a non-negative numerator by den in 1..4. */
 static inline int64_t hdiv_small(int64_t s, int32_t den)
@@ -159,6 +131,21 @@ static inline hq30_t hsor_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32
     }
     return hres4(s - (int64_t)den * old);
 }
+
+/* harmonic.c: the generic (any cell) Jacobi update and residual of (r, c). */
+hq30_t harmonic_jacobi_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32_t c);
+hq30_t harmonic_check_cell(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c);
+
+/* Row kernels (harmonic_kernel.c). kind HKERN_SWEEP updates the relaxed cells
+ * of field f at columns c, c + step, ... < e of row r (step 1: Jacobi from the
+ * line buffers; step 2: red-black, omega om in Q8.24, 1 << 24 = Gauss-Seidel),
+ * HKERN_CHECK only measures; returns max(est, the largest residual met), Q1.30. */
+#define HKERN_SWEEP 0
+#define HKERN_CHECK 1
+hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                           int32_t om, hq30_t est);
+/* Fill h->run from the cell flags (end of harmonic_label). */
+void harmonic_kernel_runs(harmonic_t *h);
 
 /* Multigrid (harmonic_mg.c). */
 void harmonic_mg_build(harmonic_t *h);

@@ -212,15 +212,10 @@ void harmonic_mg_build(harmonic_t *h)
 /* Red-black Gauss-Seidel sweep on the fine field, colours in the given order. */
 static void fine_gs(harmonic_t *h, int f, int first_colour)
 {
-    hq30_t *v = hfield(h, f);
     for (int k = 0; k < 2; k++) {
         int colour = first_colour ^ k;
         for (int32_t r = 0; r < h->rows; r++) {
-            for (int32_t c = (r + colour) & 1; c < h->cols; c += 2) {
-                if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
-                    (void)hsor_cell(h, f, v, r, c, 1 << 24);
-                }
-            }
+            (void)harmonic_kernel_row(h, HKERN_SWEEP, f, r, (r + colour) & 1, h->cols, 2, 1 << 24, 0);
         }
     }
 }

@@ -6,6 +6,7 @@
  *                      [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]
  *                      [--max-sweeps N] [--seeds N] [--omega W]
  *   harmonic bench [--quick] [--full] [--sizes 64,128,256]
+ *   harmonic kernel MAP [--solver jacobi|gs|sor] [--k K] [--sweeps N] [--periodic x|y|xy]
  *     times Jacobi, SOR and multigrid to tol 1e-6 on the maps/rooms_N layout
  *     (k = 1 at every size, k = 0.98 at the first size; --full: at all) and
  *     prints the speed-up over Jacobi measured in the same run
@@ -71,6 +72,7 @@ static int usage(FILE *f)
             "                          [--periodic x|y|xy] [--csv FILE] [--png FILE] [--json]\n"
             "                          [--max-sweeps N] [--seeds N] [--omega W]\n"
             "       harmonic bench [--quick] [--full] [--sizes N,N,...]\n"
+            "       harmonic kernel MAP [--solver jacobi|gs|sor] [--k K] [--sweeps N] [--periodic x|y|xy]\n"
             "       harmonic cspace [--rows N] [--cols N] [--box x0,y0,x1,y1]... [--segment ax,ay,bx,by,r]...\n"
             "                       [--goal-ws x,y,r] [--goal-joint a0,a1,b0,b1] [--start t1,t3] [--det-min D]\n"
             "                       [--link-radius R] [--limits lo1,hi1,lo3,hi3] [--out FILE]\n"
@@ -780,6 +782,112 @@ static int cmd_cspace(int argc, char **argv)
     return 0;
 }
 
+/* --- kernel ----------------------------------------------------------------- */
+
+/* harmonic kernel MAP [--solver jacobi|gs|sor] [--k K] [--sweeps N] [--periodic x|y|xy]
+ * N full sweeps of one kernel on MAP (after the labelling, tol 1 LSB so that no
+ * residual check runs), timed, beside N memcpy's of the same field(s); one JSON
+ * line. The sweeps run inside kernel_sweeps() so that callgrind can count
+ * exactly them: valgrind --tool=callgrind --toggle-collect=kernel_sweeps
+ * (tools/hctools/bench_harmonic.py). */
+static hq30_t g_copy[2][HARMONIC_MAX_CELLS];
+
+__attribute__((noinline)) static void kernel_sweeps(harmonic_t *h, int64_t budget, harmonic_report_t *rep)
+{
+    harmonic_relax(h, budget, rep);
+}
+
+__attribute__((noinline)) static void kernel_memcpy(harmonic_t *h, int n, int nf)
+{
+    size_t bytes = (size_t)h->rows * h->cols * sizeof(hq30_t);
+    for (int s = 0; s < n; s++) {
+        for (int f = 0; f < nf; f++) {
+            memcpy(g_copy[(s + f) & 1], f == 0 ? h->phi_d : h->phi_n, bytes);
+            __asm__ volatile("" : : "r"(g_copy) : "memory");
+        }
+    }
+}
+
+static int cmd_kernel(int argc, char **argv)
+{
+    const char *map = NULL, *solver = "gs";
+    double k = 1.0, sweeps = 20;
+    uint8_t wrap = 0;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (a[0] != '-') {
+            map = a;
+        } else if (strcmp(a, "--solver") == 0 && v != NULL) {
+            solver = argv[++i];
+            if (strcmp(solver, "jacobi") != 0 && strcmp(solver, "gs") != 0 && strcmp(solver, "sor") != 0) {
+                return bad_value(a, solver, "jacobi, gs (red-black Gauss-Seidel) or sor");
+            }
+        } else if (strcmp(a, "--k") == 0 && v != NULL) {
+            if (!cli_parse_double(argv[++i], &k) || k < 0 || k > 1) {
+                return bad_value(a, v, "a number in [0, 1]");
+            }
+        } else if (strcmp(a, "--sweeps") == 0 && v != NULL) {
+            if (!cli_parse_double(argv[++i], &sweeps) || sweeps < 1 || sweeps > 1e6 || sweeps != floor(sweeps)) {
+                return bad_value(a, v, "an integer in [1, 1000000]");
+            }
+        } else if (strcmp(a, "--periodic") == 0 && v != NULL) {
+            i++;
+            wrap = (uint8_t)((strchr(v, 'x') ? HARMONIC_WRAP_X : 0u) | (strchr(v, 'y') ? HARMONIC_WRAP_Y : 0u));
+            if (wrap == 0u || strspn(v, "xy") != strlen(v)) {
+                return bad_value(a, v, "x, y or xy");
+            }
+        } else {
+            fprintf(stderr, "harmonic: unknown or incomplete kernel flag '%s'\n", a);
+            return usage(stderr);
+        }
+    }
+    if (map == NULL) {
+        fprintf(stderr, "harmonic: kernel needs a MAP file\n");
+        return usage(stderr);
+    }
+    mapinfo_t mi;
+    int rc = load_map(map, wrap, &mi);
+    if (rc != 0) {
+        return rc;
+    }
+    harmonic_t *h = &g_h;
+    hq30_t kq = (hq30_t)llround(k * Q30);
+    harmonic_set_k(h, kq);
+    harmonic_set_tol(h, 1);
+    harmonic_set_solver(h, strcmp(solver, "jacobi") == 0 ? HARMONIC_JACOBI : HARMONIC_SOR);
+    if (strcmp(solver, "gs") == 0) {
+        harmonic_set_omega(h, 1 << 24);
+    }
+    harmonic_report_t rep;
+    harmonic_relax(h, 1, &rep);   /* labels; one visit */
+    harmonic_reset_field(h);
+    int nf = (kq > 0) + (kq < HQ30_ONE);
+    int64_t cells = (int64_t)mi.rows * mi.cols;
+    int64_t relaxed = 0;
+    for (int64_t i = 0; i < cells; i++) {
+        int fr = harmonic_get_cell(h, (int32_t)(i / mi.cols), (int32_t)(i % mi.cols)) == HARMONIC_FREE &&
+                 !harmonic_cell_no_path(h, (int32_t)i);
+        relaxed += (kq > 0 && fr) + (kq < HQ30_ONE && fr && i != h->source);
+    }
+    int n = (int)sweeps;
+    double t0 = now_s();
+    kernel_sweeps(h, (int64_t)n * cells * nf, &rep);
+    double ts = now_s() - t0;
+    t0 = now_s();
+    kernel_memcpy(h, n, nf);
+    double tm = now_s() - t0;
+    double upd = (double)relaxed * n;
+    printf("{\"map\":");
+    json_str(stdout, map);
+    printf(",\"rows\":%d,\"cols\":%d,\"solver\":\"%s\",\"k\":%.6g,\"fields\":%d,\"sweeps\":%d,"
+           "\"completed_sweeps\":%d,\"relaxed_cells\":%lld,\"updates\":%.0f,\"seconds\":%.6f,"
+           "\"updates_per_s\":%.6g,\"memcpy_seconds\":%.6f,\"memcpy_cells_per_s\":%.6g,\"clamps\":%lld}\n",
+           mi.rows, mi.cols, solver, k, nf, n, rep.sweeps, (long long)relaxed, upd, ts, ts > 0 ? upd / ts : 0.0, tm,
+           tm > 0 ? (double)cells * n * nf / tm : 0.0, (long long)h->clamps);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
@@ -800,6 +908,9 @@ int main(int argc, char **argv)
     if (strcmp(argv[1], "cspace") == 0) {
         return cmd_cspace(argc - 2, argv + 2);
     }
-    fprintf(stderr, "harmonic: unknown command '%s' (solve, bench, cspace)\n", argv[1]);
+    if (strcmp(argv[1], "kernel") == 0) {
+        return cmd_kernel(argc - 2, argv + 2);
+    }
+    fprintf(stderr, "harmonic: unknown command '%s' (solve, bench, cspace, kernel)\n", argv[1]);
     return usage(stderr);
 }
