@@ -410,14 +410,9 @@ static hq30_t residual_pass(const harmonic_t *h)
         if ((hfields(h) & (1u << f)) == 0u) {
             continue;
         }
-        const hq30_t *v = hfield_c(h, f);
         for (int32_t r = 0; r < h->rows; r++) {
-            for (int32_t c = 0; c < h->cols; c++) {
-                if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
-                    hq30_t x = harmonic_check_cell(h, f, v, r, c);
-                    res = x > res ? x : res;
-                }
-            }
+            /* the check kind only reads (h is not const for the kernel's signature) */
+            res = harmonic_kernel_row((harmonic_t *)(uintptr_t)h, HKERN_CHECK, f, r, 0, h->cols, 1, 1 << 24, res);
         }
     }
     return res;
