@@ -63,7 +63,8 @@
  *              sweeps instead of 2861 with the Dirichlet omega). The
  *              over-relaxation excess is truncated toward zero, so SOR
  *              reaches a 1-LSB residual like Jacobi (harmonic_internal.h).
- *   MULTIGRID  V-cycles of an aggregation multigrid: 2 x 2 aggregates,
+ *   MULTIGRID  W-cycles (harmonic_mg.c MG_GAMMA; counted in "vcycles") of
+ *              an aggregation multigrid: 2 x 2 aggregates,
  *              piecewise-constant transfer and the Galerkin coarse operator
  *              P^T A P, which is again a 5-point stencil with small integer
  *              weights and takes obstacles, goals, the source, Neumann faces
@@ -71,8 +72,8 @@
  *              red-black Gauss-Seidel smoothing, coarse correction scaled by
  *              the energy-minimising step (E.R)/(E^T A_c E), computed on the
  *              coarse level. Convergence is guaranteed (symmetric smoother,
- *              energy-non-increasing coarse correction). Weak on mazes (see
- *              docs/harmonic.md).
+ *              energy-non-increasing coarse correction). Weak for phi_N on
+ *              mazes and dense clutter (see docs/harmonic.md).
  *
  * Anytime operation. harmonic_relax() takes a budget in cell visits (one
  * visit = one cell position of one field looked at by a sweep or a residual

@@ -43,6 +43,15 @@
 #if HARMONIC_WITH_MULTIGRID
 
 #define MG_SUM_LIMIT ((int64_t)1 << 60)
+/* Cycle index: each coarse level solves its correction problem with MG_GAMMA
+ * recursive cycles (1 = V-cycle, 2 = W-cycle). W: the piecewise-constant
+ * aggregates are poor on thin Neumann corridors (an aggregate may join two
+ * corridors across a wall), and the second coarse pass at every level makes
+ * up much of that (maps/bench, k = 0.98: maze_64 638 -> 204 cycles,
+ * clutter_64 78 -> 23) for about twice the work of the coarse levels. */
+#ifndef MG_GAMMA
+#define MG_GAMMA 2
+#endif
 
 static int64_t sat_add(harmonic_t *h, int64_t a, int64_t b)
 {
@@ -164,8 +173,12 @@ int64_t harmonic_mg_cycle_cost(const harmonic_t *h)
 {
     int64_t cost = 0;
     int L = h->mg_nlevels;
+    int64_t visits = 1;   /* times level l is visited per cycle: MG_GAMMA^(l-1) for l >= 1 */
     for (int l = 0; l < L; l++) {
-        int64_t n = (int64_t)h->mg_level[l].rows * h->mg_level[l].cols;
+        if (l >= 2) {
+            visits *= MG_GAMMA;
+        }
+        int64_t n = (int64_t)h->mg_level[l].rows * h->mg_level[l].cols * visits;
         cost += l == L - 1 ? n * HARMONIC_MG_COARSEST : n * (HARMONIC_MG_NU1 + HARMONIC_MG_NU2 + 2);
         if (l > 0) {
             cost += 2 * n;   /* the two passes of the step length */
@@ -375,6 +388,7 @@ static void coarse_cycle(harmonic_t *h, int f, int l)
     for (int s = 0; s < HARMONIC_MG_NU1; s++) {
         coarse_gs(h, f, l, 0);
     }
+    for (int g = 0; g < MG_GAMMA; g++) {
     zero_level(h, l + 1);
     for (int32_t r = 0; r < lv->rows; r++) {
         for (int32_t c = 0; c < lv->cols; c++) {
@@ -399,6 +413,7 @@ static void coarse_cycle(harmonic_t *h, int f, int l)
     }
     for (int s = 0; s < HARMONIC_MG_NU2; s++) {
         coarse_gs(h, f, l, 1);
+    }
     }
 }
 
