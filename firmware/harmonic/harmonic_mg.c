@@ -431,8 +431,17 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
     }
     zero_level(h, 1);
     for (int32_t r = 0; r < h->rows; r++) {
+        const uint8_t *run = h->run[f] + r * h->cols;
         for (int32_t c = 0; c < h->cols; c++) {
             int32_t i = r * h->cols + c;
+            if (run[c] > 0) {
+                /* simple cells: plain 5-point residual (as hrow with den 4); a
+                 * level-1 sum of four |res| <= 2^40 cannot reach the saturation limit */
+                const hq30_t *q = v + i;
+                int64_t rs = (int64_t)q[-1] + q[1] + q[-h->cols] + q[h->cols] - 4 * (int64_t)q[0];
+                h->mg_r[parent(h, 0, r, c)] += rs * ((int64_t)1 << HARMONIC_MG_XBITS);
+                continue;
+            }
             if (!hcell_relaxed(h->cell[i], f)) {
                 continue;
             }
