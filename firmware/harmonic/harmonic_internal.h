@@ -7,6 +7,20 @@
 
 #include "harmonic/harmonic.h"
 
+/* HARMONIC_KERNEL_COMPACT (default on M-profile ARM, where flash is the
+ * limit): one red-black kernel (the SOR one, exact for omega = 1 too: the
+ * multigrid smoother and the SOR budget remainder the firmware runs), and the
+ * generic update for Jacobi and for the residual check; the host build adds a
+ * Gauss-Seidel, a Jacobi and a check kernel. Same results either way (and the multigrid restriction
+ * takes the generic residual). */
+#ifndef HARMONIC_KERNEL_COMPACT
+#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
+#define HARMONIC_KERNEL_COMPACT 1
+#else
+#define HARMONIC_KERNEL_COMPACT 0
+#endif
+#endif
+
 #define HCELL_TYPE 3u        /* bits 0-1: harmonic_cell_t */
 #define HCELL_REACHED 4u     /* component holds a goal (goals themselves too) */
 #define HCELL_SOURCE 8u      /* the Neumann source */

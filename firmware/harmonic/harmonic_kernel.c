@@ -29,18 +29,7 @@
  */
 #include "harmonic/harmonic_internal.h"
 
-/* HARMONIC_KERNEL_COMPACT (default on M-profile ARM, where flash is the
- * limit): one red-black kernel (the SOR one, exact for omega = 1 too: the
- * multigrid smoother and the SOR budget remainder the firmware runs), and the
- * generic update for Jacobi and for the residual check; the host build adds a
- * Gauss-Seidel, a Jacobi and a check kernel. Same results either way. */
-#ifndef HARMONIC_KERNEL_COMPACT
-#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
-#define HARMONIC_KERNEL_COMPACT 1
-#else
-#define HARMONIC_KERNEL_COMPACT 0
-#endif
-#endif
+/* HARMONIC_KERNEL_COMPACT: harmonic_internal.h */
 
 /* Running extremes of d4 over a row: max |d4| = max(hi, -lo); tracking both
  * costs two compare-and-move pairs per cell, one less than |d4| then max. */
