@@ -43,6 +43,15 @@
 #if HARMONIC_WITH_MULTIGRID
 
 #define MG_SUM_LIMIT ((int64_t)1 << 60)
+/* Cycle index: each coarse level solves its correction problem with MG_GAMMA
+ * recursive cycles (1 = V-cycle, 2 = W-cycle). W: the piecewise-constant
+ * aggregates are poor on thin Neumann corridors (an aggregate may join two
+ * corridors across a wall), and the second coarse pass at every level makes
+ * up much of that (maps/bench, k = 0.98: maze_64 638 -> 204 cycles,
+ * clutter_64 78 -> 23) for about twice the work of the coarse levels. */
+#ifndef MG_GAMMA
+#define MG_GAMMA 2
+#endif
 
 static int64_t sat_add(harmonic_t *h, int64_t a, int64_t b)
 {
@@ -164,8 +173,12 @@ int64_t harmonic_mg_cycle_cost(const harmonic_t *h)
 {
     int64_t cost = 0;
     int L = h->mg_nlevels;
+    int64_t visits = 1;   /* times level l is visited per cycle: MG_GAMMA^(l-1) for l >= 1 */
     for (int l = 0; l < L; l++) {
-        int64_t n = (int64_t)h->mg_level[l].rows * h->mg_level[l].cols;
+        if (l >= 2) {
+            visits *= MG_GAMMA;
+        }
+        int64_t n = (int64_t)h->mg_level[l].rows * h->mg_level[l].cols * visits;
         cost += l == L - 1 ? n * HARMONIC_MG_COARSEST : n * (HARMONIC_MG_NU1 + HARMONIC_MG_NU2 + 2);
         if (l > 0) {
             cost += 2 * n;   /* the two passes of the step length */
@@ -212,15 +225,10 @@ void harmonic_mg_build(harmonic_t *h)
 /* Red-black Gauss-Seidel sweep on the fine field, colours in the given order. */
 static void fine_gs(harmonic_t *h, int f, int first_colour)
 {
-    hq30_t *v = hfield(h, f);
     for (int k = 0; k < 2; k++) {
         int colour = first_colour ^ k;
         for (int32_t r = 0; r < h->rows; r++) {
-            for (int32_t c = (r + colour) & 1; c < h->cols; c += 2) {
-                if (hcell_relaxed(h->cell[r * h->cols + c], f)) {
-                    (void)hsor_cell(h, f, v, r, c, 1 << 24);
-                }
-            }
+            (void)harmonic_kernel_row(h, HKERN_SWEEP, f, r, (r + colour) & 1, h->cols, 2, 1 << 24, 0);
         }
     }
 }
@@ -380,6 +388,7 @@ static void coarse_cycle(harmonic_t *h, int f, int l)
     for (int s = 0; s < HARMONIC_MG_NU1; s++) {
         coarse_gs(h, f, l, 0);
     }
+    for (int g = 0; g < MG_GAMMA; g++) {
     zero_level(h, l + 1);
     for (int32_t r = 0; r < lv->rows; r++) {
         for (int32_t c = 0; c < lv->cols; c++) {
@@ -405,6 +414,7 @@ static void coarse_cycle(harmonic_t *h, int f, int l)
     for (int s = 0; s < HARMONIC_MG_NU2; s++) {
         coarse_gs(h, f, l, 1);
     }
+    }
 }
 
 int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
@@ -421,8 +431,17 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
     }
     zero_level(h, 1);
     for (int32_t r = 0; r < h->rows; r++) {
+        const uint8_t *run = h->run[f] + r * h->cols;
         for (int32_t c = 0; c < h->cols; c++) {
             int32_t i = r * h->cols + c;
+            if (!HARMONIC_KERNEL_COMPACT && run[c] > 0) {
+                /* simple cells: plain 5-point residual (as hrow with den 4); a
+                 * level-1 sum of four |res| <= 2^40 cannot reach the saturation limit */
+                const hq30_t *q = v + i;
+                int64_t rs = (int64_t)q[-1] + q[1] + q[-h->cols] + q[h->cols] - 4 * (int64_t)q[0];
+                h->mg_r[parent(h, 0, r, c)] += rs * ((int64_t)1 << HARMONIC_MG_XBITS);
+                continue;
+            }
             if (!hcell_relaxed(h->cell[i], f)) {
                 continue;
             }
