@@ -373,22 +373,12 @@ static void zero_level(harmonic_t *h, int l)
     }
 }
 
-/* Correction cycle on coarse level l >= 1: mg_r holds the right-hand side,
- * mg_e starts at 0. */
-static void coarse_cycle(harmonic_t *h, int f, int l)
+/* Restriction from coarse level l to l + 1: zeroes level l + 1, then sums the residual of
+ * level l's correction problem into its parents. */
+static void coarse_restrict(harmonic_t *h, int f, int l)
 {
     const harmonic_level_t *lv = &h->mg_level[l];
     const int32_t *diag = h->mg_diag[f];
-    if (l == h->mg_nlevels - 1) {
-        for (int s = 0; s < HARMONIC_MG_COARSEST; s++) {
-            coarse_gs(h, f, l, s & 1);
-        }
-        return;
-    }
-    for (int s = 0; s < HARMONIC_MG_NU1; s++) {
-        coarse_gs(h, f, l, 0);
-    }
-    for (int g = 0; g < MG_GAMMA; g++) {
     zero_level(h, l + 1);
     for (int32_t r = 0; r < lv->rows; r++) {
         for (int32_t c = 0; c < lv->cols; c++) {
@@ -400,7 +390,13 @@ static void coarse_cycle(harmonic_t *h, int f, int l)
             }
         }
     }
-    coarse_cycle(h, f, l + 1);
+}
+
+/* Prolongation of level l + 1's correction into level l, with its step length. */
+static void coarse_prolong(harmonic_t *h, int f, int l)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    const int32_t *diag = h->mg_diag[f];
     int64_t alpha = step_q16(h, f, l + 1);
     for (int32_t r = 0; r < lv->rows; r++) {
         for (int32_t c = 0; c < lv->cols; c++) {
@@ -411,9 +407,56 @@ static void coarse_cycle(harmonic_t *h, int f, int l)
             }
         }
     }
-    for (int s = 0; s < HARMONIC_MG_NU2; s++) {
-        coarse_gs(h, f, l, 1);
-    }
+}
+
+/* The correction cycle on the coarse levels 1 .. L-1 (L = mg_nlevels >= 2): mg_r of level 1
+ * holds the right-hand side, mg_e of level 1 starts at 0. A visit of level l < L-1 is NU1
+ * pre-smoothing sweeps, then MG_GAMMA times: restrict to l + 1, visit l + 1, prolong, NU2
+ * post-smoothing sweeps; a visit of L-1 is HARMONIC_MG_COARSEST sweeps. Written as a loop over
+ * an explicit level index and per-level visit counts instead of recursion (the core does not
+ * recurse, docs/architecture.md); it ends after sum over l of MG_GAMMA^(l-1) level visits,
+ * L <= HARMONIC_MG_MAX_LEVELS. */
+static void coarse_cycle(harmonic_t *h, int f)
+{
+    const int last = h->mg_nlevels - 1;
+    int done[HARMONIC_MG_MAX_LEVELS] = { 0 };   /* corrections applied in the current visit of l */
+    int l = 1;
+    int entering = 1;                           /* 1: arriving at l from l - 1; 0: from l + 1 */
+    for (;;) {
+        if (entering && l == last) {
+            for (int s = 0; s < HARMONIC_MG_COARSEST; s++) {
+                coarse_gs(h, f, l, s & 1);
+            }
+            if (l == 1) {
+                return;
+            }
+            entering = 0;
+            l--;
+            continue;
+        }
+        if (entering) {
+            for (int s = 0; s < HARMONIC_MG_NU1; s++) {
+                coarse_gs(h, f, l, 0);
+            }
+            done[l] = 0;
+            coarse_restrict(h, f, l);
+            l++;
+            continue;
+        }
+        coarse_prolong(h, f, l);
+        for (int s = 0; s < HARMONIC_MG_NU2; s++) {
+            coarse_gs(h, f, l, 1);
+        }
+        if (++done[l] < MG_GAMMA) {
+            coarse_restrict(h, f, l);
+            entering = 1;
+            l++;
+            continue;
+        }
+        if (l == 1) {
+            return;
+        }
+        l--;
     }
 }
 
@@ -453,7 +496,7 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
             h->mg_r[P] = sat_add(h, h->mg_r[P], res);
         }
     }
-    coarse_cycle(h, f, 1);
+    coarse_cycle(h, f);
     int64_t alpha = step_q16(h, f, 1);
     for (int32_t r = 0; r < h->rows; r++) {
         for (int32_t c = 0; c < h->cols; c++) {
