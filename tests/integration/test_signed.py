@@ -84,7 +84,10 @@ RECEIVER = {'OPERATOR_STOP': 'firmware', 'SIM_CONTROL': 'sim', 'WRIST_CONFIG': '
 # 250 ms lockstep watchdog (measured: one of 251 ms, sent without flow control), which would stop
 # the arm, as it should when the bus is flooded (a denial of service signing cannot prevent,
 # docs/signing.md). The test measures the signatures, not the machine's load.
-FLOOD_KEYS = ('state_timeout_ms=5000', 'resend_ms=3000')
+# duration=40: the flood must meet a running firmware and sim from start to end; at a
+# lockstep real-time factor of 3 (a quiet machine) 10 s of free_space lasted 4 s of wall time,
+# shorter than 10^5 messages take at the ~10^4/s the receivers and the recorder keep up with.
+FLOOD_KEYS = ('state_timeout_ms=5000', 'resend_ms=3000', 'duration=40')
 SIMCTL = os.path.join(itutil.ROOT, 'tools', 'simctl')
 
 
