@@ -87,7 +87,7 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
         lo = d4 < lo ? d4 : lo;
         int64_t delta = (d4 + 2) >> 2;
         int64_t ex = delta * w;
-        ex = (ex + ((ex >> 63) & (((int64_t)1 << 24) - 1))) >> 24;   /* truncated toward zero */
+        ex = (ex + (ex < 0 ? ((int64_t)1 << 24) - 1 : 0)) >> 24;   /* truncated toward zero */
         int64_t y = old + delta + ex;
         nclamp += (y < 0) + (y > (int64_t)HQ30_ONE);
         y = y < 0 ? 0 : y;
