@@ -18,32 +18,17 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 import unittest
 
 import itutil
 
+sys.path.insert(0, os.path.join(itutil.ROOT, 'tools'))
+from hctools.soak import descendants  # noqa: E402
+
 SCHED_ALLOWANCE_MS = 50.0
 KILL_AFTER_BYTES = 350_000       # about a second of free_space traffic (350 kB/s)
-
-
-def _children(pid):
-    """Every descendant pid of pid (from /proc/*/stat)."""
-    parent = {}
-    for d in os.listdir('/proc'):
-        if d.isdigit():
-            try:
-                with open(f'/proc/{d}/stat') as fh:
-                    parent[int(d)] = int(fh.read().rsplit(')', 1)[1].split()[1])
-            except (OSError, ValueError, IndexError):
-                pass
-    out, todo = [], [pid]
-    while todo:
-        p = todo.pop()
-        kids = [c for c, pp in parent.items() if pp == p]
-        out += kids
-        todo += kids
-    return out
 
 
 def _cmdline(pid):
@@ -70,7 +55,7 @@ class LoggerKill(unittest.TestCase):
             end = time.monotonic() + 60
             while time.monotonic() < end and p.poll() is None:
                 if pid is None:
-                    for c in _children(p.pid):
+                    for c in descendants(p.pid):
                         cl = _cmdline(c)
                         if log.encode() in cl and any(marker in x for x in cl):
                             pid = c

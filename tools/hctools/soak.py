@@ -129,7 +129,8 @@ def _snmp(ns):
     return nsmod.udp_counters(text)
 
 
-def _descendants(pid):
+def descendants(pid):
+    """Every descendant pid of pid (from /proc/*/stat); also used by test_logger_kill."""
     parent = {}
     for d in os.listdir('/proc'):
         if d.isdigit():
@@ -175,7 +176,7 @@ def udp_socket_drops(ns, root_pid, seen):
         f = ln.split()
         if len(f) >= 13 and f[-1].isdigit():
             drops[f[9]] = int(f[-1])
-    for pid in [root_pid] + _descendants(root_pid) + [os.getpid()]:
+    for pid in [root_pid] + descendants(root_pid) + [os.getpid()]:
         try:
             fds = os.listdir(f'/proc/{pid}/fd')
         except OSError:
