@@ -164,7 +164,7 @@ fuzz: fuzz-build
 # Variables given on the make command line other than the Makefile's own (`make sim
 # duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
-MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK
+MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK IT
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all
@@ -177,12 +177,18 @@ unit: deps $(UNITS)
 integration: all
 	$(PY) -m unittest discover -s tests/integration -p 'test_*.py' -v
 
-# The integration tests again with the ASan+UBSan builds of sim and firmware (.ci/run).
+# The integration tests again with the ASan+UBSan builds of sim and firmware: every test, or
+# the modules named in IT (IT="test_malformed test_signed"; .ci/run runs such a subset).
+# HC_SANITIZED=1 tells real-time tests that the binaries are slower (tests/integration/itutil.py).
+SAN_ENV = HC_SANITIZED=1 HC_SIM_BIN=build/san/bin/sim HC_FIRMWARE_BIN=build/san/bin/firmware \
+  HC_HBOUND_BIN=build/san/bin/hbound HC_ACCDESIGN_BIN=build/san/bin/accdesign
 integration-san: all
 	@$(MAKE) --no-print-directory SAN=1 build/san/bin/sim build/san/bin/firmware build/san/bin/hbound build/san/bin/accdesign
-	HC_SIM_BIN=build/san/bin/sim HC_FIRMWARE_BIN=build/san/bin/firmware HC_HBOUND_BIN=build/san/bin/hbound \
-	  HC_ACCDESIGN_BIN=build/san/bin/accdesign \
-	  $(PY) -m unittest discover -s tests/integration -p 'test_*.py'
+ifeq ($(strip $(IT)),)
+	$(SAN_ENV) $(PY) -m unittest discover -s tests/integration -p 'test_*.py'
+else
+	$(SAN_ENV) PYTHONPATH=tests/integration $(PY) -m unittest $(IT)
+endif
 
 test: deps
 	@$(MAKE) --no-print-directory unit

@@ -17,6 +17,13 @@ sys.path.insert(0, os.path.join(ROOT, 'tools'))
 
 from hctools import logread  # noqa: E402
 
+# make integration-san sets HC_SANITIZED=1: sim and firmware are the ASan + UBSan builds, two to
+# three times slower per tick. Tests on the real-time clock then loosen what depends on keeping
+# up (the watchdog timeout), never what they check about memory, logs or results.
+SANITIZED = os.environ.get('HC_SANITIZED') == '1'
+# scenario overrides for real-time runs that expect no safe stop: 250 ms is what lockstep uses
+RT_SLACK = ['state_timeout_ms=250'] if SANITIZED else []
+
 _route_done = False
 
 

@@ -85,14 +85,14 @@ class TestBusping(unittest.TestCase):
 class TestRealtimeKnobs(unittest.TestCase):
     def test_hc_rt_is_fail_soft_and_jitter_is_reported(self):
         r = itutil.run('bench_rt_knobs', 'free_space', 'clock=realtime', 'duration=1',
-                       'expect=NO_SAFE_STOP')
+                       'expect=NO_SAFE_STOP', *itutil.RT_SLACK)
         with open(os.path.join(r.outdir, 'firmware.log')) as fh:
             plain = fh.read()
         self.assertRegex(plain, bench.LATE_RE)
         self.assertNotIn('HC_RT', plain)
         env = dict(os.environ, HC_RT='mlock,nonsense,cpu=99999')
         p = subprocess.run([itutil.PY, itutil.RUN, 'free_space', 'clock=realtime', 'duration=1',
-                            'expect=NO_SAFE_STOP', '--out',
+                            'expect=NO_SAFE_STOP', *itutil.RT_SLACK, '--out',
                             os.path.join(itutil.IT_DIR, 'bench_rt_knobs2'), '-q', '--no-plot'],
                            cwd=itutil.ROOT, env=env, capture_output=True, text=True, timeout=120)
         with open(os.path.join(itutil.IT_DIR, 'bench_rt_knobs2', 'firmware.log')) as fh:

@@ -126,8 +126,11 @@ class FreeSpaceRealtimeSmoke(unittest.TestCase):
     Nothing about timing is asserted (the machine is shared); deadline misses are printed."""
 
     def test_realtime_run_completes_and_logs_everything(self):
+        # The sanitized sim overran 540 of 20,000 physics steps in CI and starved the firmware
+        # for 21 ms (timeout 20 ms): under make integration-san the watchdog gets 250 ms, the
+        # value lockstep runs use, so the run still checks everything but keeping up.
         r = itutil.run('free_space_rt', 'free_space', 'clock=realtime', 'duration=2',
-                       'expect=NO_SAFE_STOP')
+                       'expect=NO_SAFE_STOP', *itutil.RT_SLACK)
         self.assertEqual(r.rc, 0, r.describe())
         s = r.summary
         self.assertTrue(s['ok'], s['failures'])

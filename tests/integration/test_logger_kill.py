@@ -47,7 +47,7 @@ class LoggerKill(unittest.TestCase):
         if os.path.exists(log):
             os.remove(log)
         argv = [itutil.PY, itutil.RUN, 'free_space', 'clock=realtime', 'duration=6',
-                'expect=NO_SAFE_STOP', '--logger', logger, '--out', out, '-q', '--no-plot']
+                'expect=NO_SAFE_STOP', *itutil.RT_SLACK, '--logger', logger, '--out', out, '-q', '--no-plot']
         p = subprocess.Popen(argv, cwd=itutil.ROOT, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True)
         pid, t_kill = None, None
