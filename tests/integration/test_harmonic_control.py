@@ -38,6 +38,22 @@ def result(name):
     return _results[name].result()
 
 
+class FieldVerdict(unittest.TestCase):
+    """The summary's one-line goal verdict never contradicts the figures beside it."""
+
+    def test_a_goal_reached_then_left_says_both(self):
+        from hctools.runner import field_verdict
+        self.assertEqual(field_verdict({'reached_goal': True, 'time_to_goal_s': 3.1}),
+                         'reached the goal')
+        self.assertEqual(field_verdict({'reached_goal': False, 'no_path': True}), 'NO PATH')
+        left = field_verdict({'reached_goal': False, 'no_path': False, 'time_to_goal_s': 3.1,
+                              'mode_final': 'SAFE_STOP'})
+        self.assertIn('reached the goal at t = 3.10 s', left)
+        self.assertIn('SAFE_STOP', left)
+        self.assertEqual(field_verdict({'reached_goal': False, 'no_path': False,
+                                        'time_to_goal_s': None}), 'goal not reached')
+
+
 class FieldRun(unittest.TestCase):
     def ok(self, name):
         r = result(name)

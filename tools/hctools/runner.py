@@ -764,6 +764,18 @@ def _compliance_figures(s, sc, rl, last_c, last_s):
                            sc['contact_force'][1]))
 
 
+def field_verdict(s):
+    """One phrase for a field run's goal: the final mode, and a goal left before the end."""
+    if s.get('reached_goal'):
+        return 'reached the goal'
+    if s.get('no_path'):
+        return 'NO PATH'
+    if s.get('time_to_goal_s') is not None:
+        return (f"reached the goal at t = {s['time_to_goal_s']:.2f} s, then left it "
+                f"(final mode {s.get('mode_final')})")
+    return 'goal not reached'
+
+
 def _field_figures(s, sc, rl, last_c):
     """Field runs (harmonic velocity control): goal, path, contact, learning, the field."""
     if not sc.field_mode():
@@ -1055,8 +1067,8 @@ def print_summary(s):
                  else 'n/a'))
     if 'reached_goal' in s:
         ttg = s.get('time_to_goal_s')
-        print(f"field           {'reached the goal' if s['reached_goal'] else 'NO PATH' if s['no_path'] else 'goal not reached'}"
-              + (f" at t = {ttg:.2f} s" if ttg is not None else '')
+        print(f"field           {field_verdict(s)}"
+              + (f" at t = {ttg:.2f} s" if ttg is not None and s['reached_goal'] else '')
               + f", path {s.get('path_length_rad') or 0:.3f} rad, final phi {s.get('final_phi', 0):.3g}; "
               f"contact sensed {s.get('contacts_sensed', 0)} time(s), equipotential "
               f"{s.get('equipotential_ticks', 0)} ticks ({s.get('singular_ticks', 0)} singular), "
