@@ -82,6 +82,10 @@ $(B)/obj/%.o: %.c | $(GEN_C)
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) $(if $(filter sim/% tests/%,$<),$(ODE_CFLAGS)) -c $< -o $@
 
+# The row kernels of the harmonic relaxation (plain C, 32-bit lanes) are built with
+# -O3 so that the host compiler vectorises them (docs/performance_harmonic.md).
+$(B)/obj/firmware/harmonic/harmonic_kernel.o: CFLAGS += -O3
+
 $(CORE_LIB): $(call obj,$(CORE_SRC))
 	@mkdir -p $(dir $@); rm -f $@; ar rcs $@ $^
 $(GEN_LIB): $(call obj,$(GEN_C))

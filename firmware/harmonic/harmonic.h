@@ -121,6 +121,18 @@
 #define HARMONIC_MAX_DIM 256
 #endif
 #endif
+/* HARMONIC_KERNEL_COMPACT (default on M-profile ARM, where flash is the
+ * limit): one red-black row kernel (the SOR one, exact for omega = 1 too),
+ * the generic update everywhere else; the host build adds the Jacobi,
+ * Gauss-Seidel and check kernels and their row buffer (harmonic_kernel.c).
+ * Same results either way. */
+#ifndef HARMONIC_KERNEL_COMPACT
+#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
+#define HARMONIC_KERNEL_COMPACT 1
+#else
+#define HARMONIC_KERNEL_COMPACT 0
+#endif
+#endif
 #ifndef HARMONIC_WITH_MULTIGRID
 #define HARMONIC_WITH_MULTIGRID 1
 #endif
@@ -199,6 +211,9 @@ typedef struct {
     hq30_t line_prev[HARMONIC_MAX_DIM];  /* Jacobi: old values of row r-1 */
     hq30_t line_cur[HARMONIC_MAX_DIM];   /* Jacobi: old values of row r */
     hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
+#if !HARMONIC_KERNEL_COMPACT
+    hq30_t line_tmp[HARMONIC_MAX_DIM];   /* red-black row kernel: the new run, copied back */
+#endif
     /* statistics (since init; never reset by relax) */
     int64_t work;                   /* cell visits spent */
     int64_t sweeps;                 /* completed fine sweeps over all relaxed fields (Jacobi/SOR) */

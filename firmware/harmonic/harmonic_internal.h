@@ -7,19 +7,7 @@
 
 #include "harmonic/harmonic.h"
 
-/* HARMONIC_KERNEL_COMPACT (default on M-profile ARM, where flash is the
- * limit): one red-black kernel (the SOR one, exact for omega = 1 too: the
- * multigrid smoother and the SOR budget remainder the firmware runs), and the
- * generic update for Jacobi and for the residual check; the host build adds a
- * Gauss-Seidel, a Jacobi and a check kernel. Same results either way (and the multigrid restriction
- * takes the generic residual). */
-#ifndef HARMONIC_KERNEL_COMPACT
-#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
-#define HARMONIC_KERNEL_COMPACT 1
-#else
-#define HARMONIC_KERNEL_COMPACT 0
-#endif
-#endif
+/* HARMONIC_KERNEL_COMPACT: harmonic.h */
 
 #define HCELL_TYPE 3u        /* bits 0-1: harmonic_cell_t */
 #define HCELL_REACHED 4u     /* component holds a goal (goals themselves too) */
@@ -158,7 +146,15 @@ hq30_t harmonic_check_cell(const harmonic_t *h, int f, const hq30_t *v, int32_t 
 #define HKERN_CHECK 1
 hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                            int32_t om, hq30_t est);
-/* Fill h->run from the cell flags (end of harmonic_label). */
+/* Fill h->run from the cell flags (end of harmonic_label). run[f][i], per
+ * cell of a row, read left to right from any column:
+ *   HRUN_SIMPLE | n  cells i .. i+n-1 (n 1..127) are simple (the plain 5-point mean)
+ *   HRUN_SKIP | n    cells i .. i+n-1 (n 1..63) are not relaxed in field f
+ *   HRUN_OTHER       cell i is relaxed but not simple (the general update) */
+#define HRUN_SIMPLE 0x80u
+#define HRUN_SKIP 0x40u
+#define HRUN_OTHER 0x01u
+static inline int hrun_simple(uint8_t b) { return b >= HRUN_SIMPLE; }
 void harmonic_kernel_runs(harmonic_t *h);
 
 /* Multigrid (harmonic_mg.c). */

@@ -477,7 +477,7 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
         const uint8_t *run = h->run[f] + r * h->cols;
         for (int32_t c = 0; c < h->cols; c++) {
             int32_t i = r * h->cols + c;
-            if (!HARMONIC_KERNEL_COMPACT && run[c] > 0) {
+            if (!HARMONIC_KERNEL_COMPACT && hrun_simple(run[c])) {
                 /* simple cells: plain 5-point residual (as hrow with den 4); a
                  * level-1 sum of four |res| <= 2^40 cannot reach the saturation limit */
                 const hq30_t *q = v + i;

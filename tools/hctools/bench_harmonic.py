@@ -21,8 +21,8 @@ Standalone:  PYTHONPATH=tools .venv/bin/python -m hctools.bench_harmonic [--quic
    relaxed field), timed against `harmonic solve --solver multigrid` (its own
    "seconds": the relaxation, not the file parsing), and the max |phi - phi_scipy|;
    256^2 (quick: 128^2, rooms only).
-Quick: callgrind and wall clock on maps/rooms_128.map (Jacobi k = 1, Gauss-Seidel
-k = 1 and 0.98, 2 sweeps), multigrid on the 64^2 maps only.
+Quick: callgrind and wall clock on maps/rooms_128.map (Jacobi and red-black
+Gauss-Seidel, k = 1 and 0.98, 2 sweeps), multigrid on the 64^2 maps only.
 Needs build/bin/harmonic; callgrind rows are skipped (met False, value NaN)
 when valgrind is missing, SciPy rows when SciPy is missing
 (tools/requirements-bench.txt).
@@ -83,13 +83,14 @@ def kernel_figures(quick, out_dir):
     figs = []
     mp = os.path.join(ROOT, "maps", "rooms_128.map" if quick else "rooms_256.map")
     mname = os.path.basename(mp)
-    runs = ((("jacobi", 1.0), ("gs", 1.0), ("gs", 0.98)) if quick else
+    runs = ((("jacobi", 1.0), ("jacobi", 0.98), ("gs", 1.0), ("gs", 0.98)) if quick else
             tuple((s, k) for s in ("jacobi", "gs", "sor") for k in (1.0, 0.98)))
     have_vg = shutil.which("valgrind") is not None
     for solver, k in runs:
         if True:
             args = ["kernel", mp, "--solver", solver, "--k", str(k)]
-            label = "%s k=%g (%s)" % (solver, k, "phi_D" if k == 1 else "phi_D + phi_N")
+            label = "%s k=%g (%s)" % ({"gs": "red-black gs", "sor": "red-black sor"}.get(solver, solver), k,
+                                      "phi_D" if k == 1 else "phi_D + phi_N")
             if have_vg:
                 ir, info = _callgrind_ir(args + ["--sweeps", "2" if quick else "4"], out_dir,
                                          "%s_%g" % (solver, k))
