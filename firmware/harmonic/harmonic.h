@@ -98,11 +98,13 @@
  * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
  * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
  * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
- *   MAX_DIM 256: 1 440 160 B (724 096 without multigrid)
- *   MAX_DIM 128:   365 472 B (181 888)
- *   MAX_DIM  64:    94 368 B  (45 952)
- *   MAX_DIM  32:    25 376 B  (11 776)
- * (2 bytes per cell of that are the run lengths of the row kernels.)
+ *   MAX_DIM 256: 1 441 184 B (725 120 without multigrid)
+ *   MAX_DIM 128:   365 984 B (182 400)
+ *   MAX_DIM  64:    94 624 B  (46 208)
+ *   MAX_DIM  32:    25 504 B  (11 904)
+ * (2 bytes per cell of that are the run classes of the row kernels; with
+ * HARMONIC_KERNEL_COMPACT, the M-profile default, 4 x MAX_DIM bytes less:
+ * no red-black row buffer line_tmp, e.g. 94 368 B at 64.)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no heap allocation, no libc I/O.
@@ -191,10 +193,12 @@ typedef struct {
     uint8_t cell[HARMONIC_MAX_CELLS];
     hq30_t phi_d[HARMONIC_MAX_CELLS];   /* Q1.30 Dirichlet field; obstacles 1, goals 0 */
     hq30_t phi_n[HARMONIC_MAX_CELLS];   /* Q1.30 Neumann field; goals 0, source 1, obstacles 1 (unused) */
-    /* run[f][i]: cells, 0..255, of the run of "simple" cells of field f that
-     * starts at i in its row (relaxed, off the outer ring, for phi_N no
-     * obstacle neighbour: the plain 5-point update applies), set by the
-     * labelling; read by the row kernels (harmonic_kernel.c) */
+    /* run[f][i]: the class of cell i for field f and the length of the run
+     * of that class that starts at i in its row (HRUN_* in
+     * harmonic_internal.h): "simple" (relaxed, off the outer ring, for phi_N
+     * no obstacle neighbour: the plain 5-point update applies), not relaxed,
+     * or another relaxed cell; set by the labelling, read by the row kernels
+     * (harmonic_kernel.c) */
     uint8_t run[2][HARMONIC_MAX_CELLS];
     /* parameters */
     hq30_t k;                       /* Q1.30 blend weight of phi_D, [0, 1] */

@@ -84,6 +84,24 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 }
 
 #if !HARMONIC_KERNEL_COMPACT
+/* Host only: GCC on x86-64 also compiles the three 32-bit run kernels for
+ * AVX2 (8 lanes, vpmaxsd, three-operand forms) and picks the version at load
+ * time (target_clones: an ifunc resolver reads CPUID); the C is the same, so
+ * the results are too. Elsewhere (Cortex-M3, clang, other hosts) a plain
+ * function. HARMONIC_KERNEL_CLONES=0 turns it off. */
+#ifndef HARMONIC_KERNEL_CLONES
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define HARMONIC_KERNEL_CLONES 1
+#else
+#define HARMONIC_KERNEL_CLONES 0
+#endif
+#endif
+#if HARMONIC_KERNEL_CLONES
+#define HK_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define HK_CLONES
+#endif
+
 /* The 32-bit cell arithmetic (see the top of the file): from the pair sums u
  * (left + right) and w (up + down) and the old value v, the rounded mean and
  * the two residual terms ceil(s/4) - v and v - floor(s/4). */
@@ -99,7 +117,7 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 /* Jacobi over n contiguous simple cells: old values of the row in cur (cur[-1]
  * and cur[n] are read), of the row above in up, of the row below in dn; the
  * new values go to out. Returns the largest residual (>= *res). */
-static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict cur, const hq30_t *restrict up,
+HK_CLONES static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict cur, const hq30_t *restrict up,
                          const hq30_t *restrict dn, int32_t n, hq30_t res)
 {
     int32_t hi = res, lo = res;
@@ -122,7 +140,7 @@ static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict cur, const
  * (contiguous stores, which vectorise), copied back by the caller. Same
  * result as the in-place update: a cell's four neighbours are of the other
  * colour. */
-static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, const hq30_t *restrict up,
+HK_CLONES static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, const hq30_t *restrict up,
                      const hq30_t *restrict dn, int32_t m, hq30_t res)
 {
     int32_t hi = res, lo = res;
@@ -141,7 +159,7 @@ static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, const hq30_t 
 }
 
 /* Residual over n contiguous simple cells at q (row length rl). */
-static hq30_t check_run(const hq30_t *q, int32_t rl, int32_t n, hq30_t res)
+HK_CLONES static hq30_t check_run(const hq30_t *q, int32_t rl, int32_t n, hq30_t res)
 {
     int32_t hi = res, lo = res;
     for (int32_t j = 0; j < n; j++) {
