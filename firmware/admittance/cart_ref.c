@@ -52,8 +52,8 @@ fix_err_t cart_ref_to_joint(const arm_params_t *p, int elbow_sign, const q16_t x
     if (arm_ik(p, x, elbow_sign, th, sat) != FIX_OK) {
         return FIX_EDOMAIN;
     }
-    q16_t jac[4], thd[ARM_DOF], thdd[ARM_DOF];
-    arm_jacobian(p, th, jac, sat);
+    q16_t jac[4], sc[4], thd[ARM_DOF], thdd[ARM_DOF];
+    arm_jacobian_sc(p, th, jac, sc, sat);
     const int64_t det = (int64_t)jac[0] * jac[3] - (int64_t)jac[1] * jac[2];   /* Q32 m^2 */
     const int64_t det_min = (int64_t)CART_REF_DET_MIN << Q16_FRAC_BITS;
     if (det < det_min && det > -det_min) {
@@ -61,10 +61,10 @@ fix_err_t cart_ref_to_joint(const arm_params_t *p, int elbow_sign, const q16_t x
     }
     int clipped = 0;
     solve2(jac, det, x_dot, thd, &clipped, sat);
-    /* Jdot theta_dot */
-    q16_t s1, c1, s13, c13;
-    q16_sincos(th[0], &s1, &c1);
-    q16_sincos(q16_sadd(th[0], th[1], sat), &s13, &c13);
+    /* Jdot theta_dot, from the Jacobian's sines and cosines (the q16_sadd of theta1 + theta3
+     * there counts a saturation once; it was computed, and counted, twice before) */
+    const q16_t s1 = sc[0], c1 = sc[1], s13 = sc[2], c13 = sc[3];
+    (void)q16_sadd(th[0], th[1], sat);
     const q16_t w1 = thd[0], w13 = q16_sadd(thd[0], thd[1], sat);
     const q16_t a1 = q16_smul(p->l1, q16_smul(w1, w1, sat), sat);     /* l1 w1^2, m/s^2 */
     const q16_t a2 = q16_smul(p->l2, q16_smul(w13, w13, sat), sat);   /* l2 w13^2 */

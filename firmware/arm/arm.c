@@ -54,7 +54,8 @@ void arm_fk(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t xy[2], fix_
     xy[1] = q16_smac2(p->l1, s1, p->l2, s13, sat);
 }
 
-void arm_jacobian(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], fix_sat_t *sat)
+void arm_jacobian_sc(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], q16_t sc[4],
+                     fix_sat_t *sat)
 {
     q16_t s1, c1, s13, c13;
     q16_t nl1 = q16_sneg(p->l1, sat), nl2 = q16_sneg(p->l2, sat);
@@ -64,6 +65,16 @@ void arm_jacobian(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4
     jac[1] = q16_smul(nl2, s13, sat);             /* dx/dtheta3 */
     jac[2] = q16_smac2(p->l1, c1, p->l2, c13, sat); /* dy/dtheta1 */
     jac[3] = q16_smul(p->l2, c13, sat);           /* dy/dtheta3 */
+    sc[0] = s1;
+    sc[1] = c1;
+    sc[2] = s13;
+    sc[3] = c13;
+}
+
+void arm_jacobian(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], fix_sat_t *sat)
+{
+    q16_t sc[4];
+    arm_jacobian_sc(p, theta, jac, sc, sat);
 }
 
 q16_t arm_jacobian_det(const arm_params_t *p, const q16_t theta[ARM_DOF], fix_sat_t *sat)
@@ -82,8 +93,9 @@ static void atan2_args(int64_t y, int64_t x, q16_t *yo, q16_t *xo)
 {
     unsigned sh = 0;
     int64_t m = abs64(y) > abs64(x) ? abs64(y) : abs64(x);
-    while ((m >> sh) >= ((int64_t)1 << 30)) {
-        sh++;
+    /* the least sh with m >> sh < 2^30: bit length of m minus 30 (was a loop of sh++) */
+    if (m >= ((int64_t)1 << 30)) {
+        sh = 64u - (unsigned)__builtin_clzll((uint64_t)m) - 30u;
     }
     if (sh > 0) {
         y = fix_rshift_round_s64(y, sh);
@@ -139,9 +151,9 @@ static q16_t coupling(const arm_params_t *p, fix_sat_t *sat)
     return q16_smul(q16_smul(p->m2, p->l1, sat), p->lc2, sat);
 }
 
-void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], fix_sat_t *sat)
+/* M from h cos(theta3) (q16 kg m^2), C from h sin(theta3) (q16 kg m^2). */
+static void inertia_of(const arm_params_t *p, q16_t hc3, q16_t m[4], fix_sat_t *sat)
 {
-    q16_t hc3 = q16_smul(coupling(p, sat), q16_cos(theta[1]), sat);
     q16_t m22 = q16_sadd(p->i2, q16_smul(q16_smul(p->m2, p->lc2, sat), p->lc2, sat), sat);
     q16_t m11 = q16_sadd(p->i1, m22, sat);
     m11 = q16_sadd(m11, q16_smul(q16_smul(p->m1, p->lc1, sat), p->lc1, sat), sat);
@@ -153,14 +165,37 @@ void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], 
     m[3] = m22;
 }
 
-void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
-                  q16_t c[ARM_DOF], fix_sat_t *sat)
+static void coriolis_of(q16_t hs3, const q16_t theta_dot[ARM_DOF], q16_t c[ARM_DOF], fix_sat_t *sat)
 {
-    q16_t hs3 = q16_smul(coupling(p, sat), q16_sin(theta[1]), sat);
     q16_t w1 = theta_dot[0], w3 = theta_dot[1];
     /* 2 w1 w3 + w3^2 = w3 (2 w1 + w3): one product. */
     q16_t v1 = q16_smul(w3, q16_sadd(q16_sadd(w1, w1, sat), w3, sat), sat);
     q16_t v2 = q16_smul(w1, w1, sat);
     c[0] = q16_sneg(q16_smul(hs3, v1, sat), sat);
     c[1] = q16_smul(hs3, v2, sat);
+}
+
+void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], fix_sat_t *sat)
+{
+    inertia_of(p, q16_smul(coupling(p, sat), q16_cos(theta[1]), sat), m, sat);
+}
+
+void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                  q16_t c[ARM_DOF], fix_sat_t *sat)
+{
+    coriolis_of(q16_smul(coupling(p, sat), q16_sin(theta[1]), sat), theta_dot, c, sat);
+}
+
+/* q16_sincos's cosine is q16_cos's value (both take the same table cell and offset; the
+ * cosine is the sine a quarter turn on), and the saturation count is a sum: the same
+ * results and counts as arm_inertia then arm_coriolis. */
+void arm_inertia_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                          q16_t m[4], q16_t c[ARM_DOF], fix_sat_t *sat)
+{
+    q16_t s3, c3;
+    const q16_t h = coupling(p, sat);
+    (void)coupling(p, sat);   /* arm_coriolis's own product: its saturation counts too */
+    q16_sincos(theta[1], &s3, &c3);
+    inertia_of(p, q16_smul(h, c3, sat), m, sat);
+    coriolis_of(q16_smul(h, s3, sat), theta_dot, c, sat);
 }

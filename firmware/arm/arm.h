@@ -38,6 +38,11 @@ void arm_gains_default(arm_gains_t *g);
 void arm_fk(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t xy[2], fix_sat_t *sat);
 /* Jacobian dp/dtheta, row-major 2x2 (m/rad). */
 void arm_jacobian(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], fix_sat_t *sat);
+/* The same Jacobian, and the sines and cosines it was built from (dimensionless, q16):
+ * sc = { sin theta1, cos theta1, sin(theta1 + theta3), cos(theta1 + theta3) }, for callers
+ * that need them too (one q16_sincos each instead of two). */
+void arm_jacobian_sc(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], q16_t sc[4],
+                     fix_sat_t *sat);
 /* det J (m^2/rad^2) = l1 l2 sin(theta3). */
 q16_t arm_jacobian_det(const arm_params_t *p, const q16_t theta[ARM_DOF], fix_sat_t *sat);
 /* Inverse kinematics: elbow_sign selects the sign of theta3 (+1: theta3 in
@@ -54,6 +59,9 @@ void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], 
 /* Coriolis/centrifugal vector C(theta, theta_dot), N*m. */
 void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                   q16_t c[ARM_DOF], fix_sat_t *sat);
+/* Both (the same values as arm_inertia and arm_coriolis) from one q16_sincos of theta3. */
+void arm_inertia_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                          q16_t m[4], q16_t c[ARM_DOF], fix_sat_t *sat);
 
 /* Reference for one tick. */
 typedef struct {

@@ -30,8 +30,7 @@ void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_
 {
     q16_t m[4], c[ARM_DOF];
     int i;
-    arm_inertia(p, ref->theta, m, sat);
-    arm_coriolis(p, ref->theta, ref->theta_dot, c, sat);
+    arm_inertia_coriolis(p, ref->theta, ref->theta_dot, m, c, sat);
     for (i = 0; i < ARM_DOF; i++) {
         q16_t a[5], b[5];
         a[0] = g->kp[i];

@@ -37,18 +37,15 @@ static void count_sat(fix_sat_t *sat)
     }
 }
 
-/* Scaling and overflow: only -Q16_MIN overflows; it saturates to Q16_MAX. */
-q16_t q16_sneg(q16_t a, fix_sat_t *sat)
-{
-    return q16_sat_from_q32_16(-(int64_t)a, sat);
-}
-
-/* Scaling and overflow: only |Q16_MIN| overflows; it saturates to Q16_MAX. */
-q16_t q16_sabs(q16_t a, fix_sat_t *sat)
-{
-    int64_t w = a;
-    return q16_sat_from_q32_16(w < 0 ? -w : w, sat);
-}
+/* The external definitions of the inline primitives of fixed.h (C99: an inline
+ * definition plus one `extern` declaration in one translation unit). */
+extern inline q16_t q16_sat_from_q32_16(int64_t x, fix_sat_t *sat);
+extern inline int64_t fix_rshift_round_s64(int64_t x, unsigned shift);
+extern inline q16_t q16_sadd(q16_t a, q16_t b, fix_sat_t *sat);
+extern inline q16_t q16_ssub(q16_t a, q16_t b, fix_sat_t *sat);
+extern inline q16_t q16_smul(q16_t a, q16_t b, fix_sat_t *sat);
+extern inline q16_t q16_sneg(q16_t a, fix_sat_t *sat);
+extern inline q16_t q16_sabs(q16_t a, fix_sat_t *sat);
 
 /* Scaling and overflow: two Q30.32 products, each |p| <= 2^62; their sum can
  * reach 2^63 (only a = b = c = d = Q16_MIN), which would overflow int64, so
@@ -140,28 +137,34 @@ fix_err_t q16_div(q16_t a, q16_t b, q16_t *out, fix_sat_t *sat)
     return FIX_OK;
 }
 
-/* Scaling and overflow: floor square root by the bitwise (digit-by-digit)
- * method on uint64; the root is < 2^32; no multiplication, no overflow. The
- * first digit is the largest power of 4 <= x, found with count-leading-zeros
- * (one CLZ on the Cortex-M3) instead of a loop of up to 31 shifts. */
+/* floor(sqrt(x)) by integer Newton steps from above (the digit-by-digit method it replaced
+ * took one iteration per result bit, ~300 instructions per call; docs/performance.md).
+ * Seed: with k = ceil(bits(x) / 2), sqrt(x) = sqrt((x / 2^k) 2^k) <= (x / 2^k + 2^k) / 2
+ * (AM-GM), so r0 = floor((floor(x / 2^k) + 1 + 2^k) / 2) >= floor(sqrt(x)) = s, within 25 %
+ * of sqrt(x). Step: r' = floor((r + floor(x / r)) / 2); for r > s it gives s <= r' < r, for
+ * r = s it gives r' >= r, which ends the loop with r = s. The error shrinks quadratically
+ * (25 % -> 2.8 % -> 4e-4 -> 7e-8 -> below one unit): at most 6 steps (the bound is 8).
+ * Same results as the digit-by-digit root (27 M inputs: every x < 2^24, squares and their
+ * neighbours over all magnitudes, random inputs of every bit length).
+ * Scaling and overflow: k <= 32, so r0 <= 2^32 + 1 and x / r <= 2^32 + 2 for r >= s:
+ * the sum < 2^34 in uint64; r >= s >= 1 (x > 0): no division by zero. */
 uint32_t fix_isqrt_u64(uint64_t x)
 {
-    uint64_t res = 0;
-    uint64_t bit;
+    uint64_t r;
+    unsigned k;
     if (x == 0u) {
         return 0;
     }
-    bit = (uint64_t)1 << ((63u - (unsigned)__builtin_clzll(x)) & ~1u);
-    while (bit != 0u) {
-        if (x >= res + bit) {
-            x -= res + bit;
-            res = (res >> 1) + bit;
-        } else {
-            res >>= 1;
+    k = (65u - (unsigned)__builtin_clzll(x)) >> 1;
+    r = ((x >> k) + 1u + ((uint64_t)1 << k)) >> 1;
+    for (int i = 0; i < 8; i++) {
+        const uint64_t y = (r + x / r) >> 1;
+        if (y >= r) {
+            break;
         }
-        bit >>= 2;
+        r = y;
     }
-    return (uint32_t)res;
+    return (uint32_t)r;
 }
 
 /* Scaling and overflow: sqrt(x / 2^16) * 2^16 = sqrt(x * 2^16); X = x << 16

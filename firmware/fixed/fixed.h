@@ -59,15 +59,19 @@ typedef struct {
     uint32_t count;  /* saturating operations that clipped; wraps at 2^32 */
 } fix_sat_t;
 
-/* The five primitives below are defined here, static inline, so every caller inlines them
- * (they were out-of-line calls in fixed.c: a fifth of the instructions of a tick went to
- * call overhead; docs/performance.md). Same code, same results. */
+/* The seven primitives below are defined here as C99 inline definitions, so every caller
+ * can inline them (they were out-of-line calls in fixed.c: a fifth of the instructions of a
+ * tick went to call overhead; docs/performance.md). Not static: fixed.c holds the one
+ * external definition of each (its `extern` declarations), so a caller that the compiler
+ * does not inline into (-Os on the Cortex-M3) calls that one copy instead of a private copy
+ * per module (they were 12 copies of fix_rshift_round_s64 in the M3 image). Same code, same
+ * results. */
 
 /* Narrowing helper: int64 value in Q47.16 -> q16, saturating; counts into *sat
  * (sat may be NULL: then the event is not counted).
  * Scaling and overflow: input any int64 interpreted as Q47.16; output clipped to
  * [Q16_MIN, Q16_MAX]; one count per clip (uint32_t: wraps at 2^32). No rounding. */
-static inline q16_t q16_sat_from_q32_16(int64_t x, fix_sat_t *sat)
+inline q16_t q16_sat_from_q32_16(int64_t x, fix_sat_t *sat)
 {
     if (x > (int64_t)Q16_MAX) {
         if (sat != NULL) {
@@ -88,7 +92,7 @@ static inline q16_t q16_sat_from_q32_16(int64_t x, fix_sat_t *sat)
  * zero; shift in [1, 62] (outside it is clamped into it).
  * Scaling and overflow: works on |x| in uint64 (|x| <= 2^63, plus half
  * <= 2^63 + 2^61 < 2^64: no wrap); result magnitude <= 2^62, never overflows. */
-static inline int64_t fix_rshift_round_s64(int64_t x, unsigned shift)
+inline int64_t fix_rshift_round_s64(int64_t x, unsigned shift)
 {
     uint64_t m;
     if (shift < 1u) {
@@ -102,13 +106,13 @@ static inline int64_t fix_rshift_round_s64(int64_t x, unsigned shift)
 }
 
 /* Scaling and overflow: sum in int64 (|a+b| <= 2^32, exact), saturated. */
-static inline q16_t q16_sadd(q16_t a, q16_t b, fix_sat_t *sat)
+inline q16_t q16_sadd(q16_t a, q16_t b, fix_sat_t *sat)
 {
     return q16_sat_from_q32_16((int64_t)a + (int64_t)b, sat);
 }
 
 /* Scaling and overflow: difference in int64 (exact), saturated. */
-static inline q16_t q16_ssub(q16_t a, q16_t b, fix_sat_t *sat)
+inline q16_t q16_ssub(q16_t a, q16_t b, fix_sat_t *sat)
 {
     return q16_sat_from_q32_16((int64_t)a - (int64_t)b, sat);
 }
@@ -116,14 +120,25 @@ static inline q16_t q16_ssub(q16_t a, q16_t b, fix_sat_t *sat)
 /* Scaling and overflow: Q15.16 x Q15.16 = Q30.32 in int64 (|a*b| <= 2^62,
  * exact); rounded shift by 16 (ties away from zero); saturated. Error of an
  * unsaturated result <= 0.5 LSB. */
-static inline q16_t q16_smul(q16_t a, q16_t b, fix_sat_t *sat)
+inline q16_t q16_smul(q16_t a, q16_t b, fix_sat_t *sat)
 {
     int64_t p = (int64_t)a * (int64_t)b;
     return q16_sat_from_q32_16(fix_rshift_round_s64(p, 16u), sat);
 }
 
-q16_t q16_sneg(q16_t a, fix_sat_t *sat);      /* -Q16_MIN saturates to Q16_MAX */
-q16_t q16_sabs(q16_t a, fix_sat_t *sat);
+/* Scaling and overflow: only -Q16_MIN overflows; it saturates to Q16_MAX. */
+inline q16_t q16_sneg(q16_t a, fix_sat_t *sat)
+{
+    return q16_sat_from_q32_16(-(int64_t)a, sat);
+}
+
+/* Scaling and overflow: only |Q16_MIN| overflows; it saturates to Q16_MAX. */
+inline q16_t q16_sabs(q16_t a, fix_sat_t *sat)
+{
+    int64_t w = a;
+    return q16_sat_from_q32_16(w < 0 ? -w : w, sat);
+}
+
 /* a*b + c*d with one rounding (int64 accumulation) - the dot-product kernel. */
 q16_t q16_smac2(q16_t a, q16_t b, q16_t c, q16_t d, fix_sat_t *sat);
 /* sum_i a[i]*b[i], int64 accumulation, one rounding, n <= 64. */

@@ -178,11 +178,14 @@ static void sincos_phase_q30(uint64_t phase, int64_t *s, int64_t *c)
     uint32_t quad = (uint32_t)(phase >> 62);
     uint32_t idx = (uint32_t)(phase >> 54) & 0xFFu;
     uint64_t rem = phase & (((uint64_t)1 << 54) - 1u);
-    int64_t d = (int64_t)((((rem >> 22) * TWO_PI_Q28) + ((uint64_t)1 << 39)) >> 40); /* Q30 rad */
-    int64_t d2 = (d * d + ((int64_t)1 << 29)) / ((int64_t)1 << 30);                  /* Q30, >= 0 */
-    int64_t d3 = (d2 * d + ((int64_t)1 << 29)) / ((int64_t)1 << 30);                 /* Q30, >= 0 */
-    int64_t cosd = ((int64_t)1 << 30) - d2 / 2;
-    int64_t sind = d - d3 / 6;
+    /* d, d2, d3 >= 0: unsigned, so the divisions are plain shifts and a multiply (the same
+     * values as the signed divisions they replace) */
+    uint64_t ud = (((rem >> 22) * TWO_PI_Q28) + ((uint64_t)1 << 39)) >> 40;           /* Q30 rad */
+    uint64_t ud2 = (ud * ud + ((uint64_t)1 << 29)) >> 30;                              /* Q30 */
+    uint64_t ud3 = (ud2 * ud + ((uint64_t)1 << 29)) >> 30;                             /* Q30 */
+    int64_t d = (int64_t)ud;
+    int64_t cosd = ((int64_t)1 << 30) - (int64_t)(ud2 >> 1);
+    int64_t sind = d - (int64_t)(ud3 / 6u);
     int64_t sa = SIN_Q30[idx];          /* sin of the cell start */
     int64_t ca = SIN_Q30[256u - idx];   /* cos of the cell start */
     int64_t sin_a = fix_rshift_round_s64(sa * cosd + ca * sind, 30u);

@@ -22,46 +22,47 @@
  */
 #include "harmonic/harmonic_internal.h"
 
-/* Cell-centre value and gradient of field f at cell (r, c), Q1.30. */
-static void cell_vg(const harmonic_t *h, int f, int32_t r, int32_t c, hq30_t *val, hq30_t g[2])
-{
-    const hq30_t *v = hfield_c(h, f);
-    int32_t i = r * h->cols + c;
-    int32_t nb[4];
-    hnbrs(h, r, c, nb);
-    int64_t nv[4];
-    for (int q = 0; q < 4; q++) {
-        int32_t j = nb[q];
-        if (j < 0 || hcell_type(h->cell[j]) == HARMONIC_OBSTACLE) {
-            nv[q] = f == HFIELD_D ? (int64_t)HQ30_ONE : (int64_t)v[i];
-        } else {
-            nv[q] = v[j];
-        }
-    }
-    *val = v[i];
-    g[0] = (hq30_t)fix_rshift_round_s64(nv[1] - nv[0], 1);
-    g[1] = (hq30_t)fix_rshift_round_s64(nv[3] - nv[2], 1);
-}
-
 static hq30_t blend(hq30_t k, hq30_t d, hq30_t n)
 {
     int64_t s = (int64_t)k * d + (int64_t)(HQ30_ONE - k) * n;
     return (hq30_t)fix_rshift_round_s64(s, HQ30_FRAC_BITS);
 }
 
+/* Blended cell-centre value and gradient at cell (r, c), Q1.30: each field's value and
+ * central differences (the field's boundary condition at an obstacle or a bounded edge),
+ * then blended with k. The two fields share the neighbour indices and their obstacle test
+ * (computed once per cell, not once per field: docs/performance.md). */
 static void cell_blend(const harmonic_t *h, int32_t r, int32_t c, hq30_t *val, hq30_t g[2])
 {
-    hq30_t vd = 0, vn = 0, gd[2] = { 0, 0 }, gn[2] = { 0, 0 };
-    unsigned m = hfields(h);
-    if ((m & 1u) != 0u) {
-        cell_vg(h, HFIELD_D, r, c, &vd, gd);
+    const int32_t i = r * h->cols + c;
+    const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+    const int32_t ru = hnb(r, -1, h->rows, wy), rd = hnb(r, 1, h->rows, wy);
+    const int32_t cl = hnb(c, -1, h->cols, wx), cr = hnb(c, 1, h->cols, wx);
+    const int32_t nb[4] = { ru < 0 ? -1 : ru * h->cols + c, rd < 0 ? -1 : rd * h->cols + c,
+                            cl < 0 ? -1 : r * h->cols + cl, cr < 0 ? -1 : r * h->cols + cr };
+    int open[4];
+    for (int q = 0; q < 4; q++) {
+        open[q] = nb[q] >= 0 && hcell_type(h->cell[nb[q]]) != HARMONIC_OBSTACLE;
     }
-    if ((m & 2u) != 0u) {
-        cell_vg(h, HFIELD_N, r, c, &vn, gn);
+    const unsigned m = hfields(h);
+    hq30_t vf[2] = { 0, 0 }, gf[2][2] = { { 0, 0 }, { 0, 0 } };
+    for (int f = 0; f < 2; f++) {
+        if ((m & (1u << f)) == 0u) {
+            continue;
+        }
+        const hq30_t *v = hfield_c(h, f);
+        const int64_t edge = f == HFIELD_D ? (int64_t)HQ30_ONE : (int64_t)v[i];
+        int64_t nv[4];
+        for (int q = 0; q < 4; q++) {
+            nv[q] = open[q] ? (int64_t)v[nb[q]] : edge;
+        }
+        vf[f] = v[i];
+        gf[f][0] = (hq30_t)fix_rshift_round_s64(nv[1] - nv[0], 1);
+        gf[f][1] = (hq30_t)fix_rshift_round_s64(nv[3] - nv[2], 1);
     }
-    *val = blend(h->k, vd, vn);
-    g[0] = blend(h->k, gd[0], gn[0]);
-    g[1] = blend(h->k, gd[1], gn[1]);
+    *val = blend(h->k, vf[HFIELD_D], vf[HFIELD_N]);
+    g[0] = blend(h->k, gf[HFIELD_D][0], gf[HFIELD_N][0]);
+    g[1] = blend(h->k, gf[HFIELD_D][1], gf[HFIELD_N][1]);
 }
 
 /* floor(v) of a q16 value, without right-shifting a negative number. */
@@ -103,23 +104,25 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
     /* corner q = (row bit << 1) | column bit; usable if inside, not an
      * obstacle, in a goal component */
     int use[4];
+    const int32_t ay[2] = { axis_cell(y0, h->rows, wy), axis_cell(y0 + 1, h->rows, wy) };
+    const int32_t ax[2] = { axis_cell(x0, h->cols, wx), axis_cell(x0 + 1, h->cols, wx) };
     for (int q = 0; q < 4; q++) {
-        int32_t ry = axis_cell(y0 + (q >> 1), h->rows, wy);
-        int32_t rx = axis_cell(x0 + (q & 1), h->cols, wx);
+        int32_t ry = ay[q >> 1];
+        int32_t rx = ax[q & 1];
         uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
         use[q] = hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u;
     }
     /* the corner opposite the nearest one is dropped when both side corners
      * are obstacles: the grid is closed there (4-connected), and mixing in
      * the far side's values would pull the streamline into the gap */
-    int qn = (ny != axis_cell(y0, h->rows, wy) ? 2 : 0) | (nx != axis_cell(x0, h->cols, wx) ? 1 : 0);
+    int qn = (ny != ay[0] ? 2 : 0) | (nx != ax[0] ? 1 : 0);
     if (!use[qn ^ 1] && !use[qn ^ 2]) {
         use[qn ^ 3] = 0;
     }
     int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
     for (int q = 0; q < 4; q++) {
-        int32_t ry = axis_cell(y0 + (q >> 1), h->rows, wy);
-        int32_t rx = axis_cell(x0 + (q & 1), h->cols, wx);
+        int32_t ry = ay[q >> 1];
+        int32_t rx = ax[q & 1];
         int64_t w = ((q >> 1) ? fy : 65536 - fy) * ((q & 1) ? fx : 65536 - fx);
         w = (w + 32768) >> 16;
         if (!use[q] || w == 0) {

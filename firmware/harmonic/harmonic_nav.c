@@ -234,10 +234,21 @@ harmonic_status_t hnav_velocity(hnav_t *n, const q16_t theta[2], hq30_t *phi, q1
     const int64_t s3 = (int64_t)n->cfg.cs.hi[1] - n->cfg.cs.lo[1];
     /* |g| <= 2^30, cols <= 2^8, span < 2^20 (16 rad): products < 2^58 */
     int64_t d0 = -(int64_t)g[1] * h->cols * s3, d1 = -(int64_t)g[0] * h->rows * s1;
-    /* normalise: shift both until the larger is below 2^30 */
-    while (d0 > (1 << 30) || d0 < -(1 << 30) || d1 > (1 << 30) || d1 < -(1 << 30)) {
-        d0 /= 2;
-        d1 /= 2;
+    /* normalise: halve both (truncating toward zero) until neither exceeds 2^30 in magnitude.
+     * k halvings truncate |d| to floor(|d| / 2^k), so k is the least k with
+     * floor(max(|d0|, |d1|) / 2^k) <= 2^30, found from the bit length b of the larger
+     * magnitude (k = b - 31, or one more when that leaves more than 2^30) instead of one
+     * loop pass per halving (~25 of them; docs/performance.md). |d| < 2^58. */
+    {
+        const uint64_t a0 = d0 < 0 ? (uint64_t)-d0 : (uint64_t)d0, a1 = d1 < 0 ? (uint64_t)-d1 : (uint64_t)d1;
+        const uint64_t big = a0 > a1 ? a0 : a1;
+        const unsigned b = big == 0u ? 0u : 64u - (unsigned)__builtin_clzll(big);
+        unsigned k = b > 31u ? b - 31u : 0u;
+        if ((big >> k) > ((uint64_t)1 << 30)) {
+            k++;
+        }
+        d0 = d0 < 0 ? -(int64_t)(a0 >> k) : (int64_t)(a0 >> k);
+        d1 = d1 < 0 ? -(int64_t)(a1 >> k) : (int64_t)(a1 >> k);
     }
     const uint64_t m2 = (uint64_t)(d0 * d0) + (uint64_t)(d1 * d1);
     const int64_t m = (int64_t)fix_isqrt_u64(m2);
