@@ -151,20 +151,25 @@ static q16_t coupling(const arm_params_t *p, fix_sat_t *sat)
     return q16_smul(q16_smul(p->m2, p->l1, sat), p->lc2, sat);
 }
 
-/* M from h cos(theta3) (q16 kg m^2), C from h sin(theta3) (q16 kg m^2). */
-static void inertia_of(const arm_params_t *p, q16_t hc3, q16_t m[4], fix_sat_t *sat)
+/* m22 (q16 kg m^2) of M, and m11 without its 2 h cos(theta3) term. */
+static void inertia_const(const arm_params_t *p, q16_t *m22, q16_t *m11c, fix_sat_t *sat)
 {
-    q16_t m22 = q16_sadd(p->i2, q16_smul(q16_smul(p->m2, p->lc2, sat), p->lc2, sat), sat);
-    q16_t m11 = q16_sadd(p->i1, m22, sat);
+    *m22 = q16_sadd(p->i2, q16_smul(q16_smul(p->m2, p->lc2, sat), p->lc2, sat), sat);
+    q16_t m11 = q16_sadd(p->i1, *m22, sat);
     m11 = q16_sadd(m11, q16_smul(q16_smul(p->m1, p->lc1, sat), p->lc1, sat), sat);
-    m11 = q16_sadd(m11, q16_smul(q16_smul(p->m2, p->l1, sat), p->l1, sat), sat);
-    m11 = q16_sadd(m11, q16_sadd(hc3, hc3, sat), sat);
-    m[0] = m11;
+    *m11c = q16_sadd(m11, q16_smul(q16_smul(p->m2, p->l1, sat), p->l1, sat), sat);
+}
+
+/* M from its constant terms and h cos(theta3) (q16 kg m^2). */
+static void inertia_of(q16_t m22, q16_t m11c, q16_t hc3, q16_t m[4], fix_sat_t *sat)
+{
+    m[0] = q16_sadd(m11c, q16_sadd(hc3, hc3, sat), sat);
     m[1] = q16_sadd(m22, hc3, sat);
     m[2] = m[1];
     m[3] = m22;
 }
 
+/* C from h sin(theta3) (q16 kg m^2). */
 static void coriolis_of(q16_t hs3, const q16_t theta_dot[ARM_DOF], q16_t c[ARM_DOF], fix_sat_t *sat)
 {
     q16_t w1 = theta_dot[0], w3 = theta_dot[1];
@@ -177,7 +182,10 @@ static void coriolis_of(q16_t hs3, const q16_t theta_dot[ARM_DOF], q16_t c[ARM_D
 
 void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], fix_sat_t *sat)
 {
-    inertia_of(p, q16_smul(coupling(p, sat), q16_cos(theta[1]), sat), m, sat);
+    q16_t hc3 = q16_smul(coupling(p, sat), q16_cos(theta[1]), sat);
+    q16_t m22, m11c;
+    inertia_const(p, &m22, &m11c, sat);
+    inertia_of(m22, m11c, hc3, m, sat);
 }
 
 void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
@@ -186,16 +194,28 @@ void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t
     coriolis_of(q16_smul(coupling(p, sat), q16_sin(theta[1]), sat), theta_dot, c, sat);
 }
 
+/* The terms arm_inertia and arm_coriolis form from p alone: coupling() in each, and
+ * M's constant terms; their clips counted once here, added per call below. */
+void arm_model_init(const arm_params_t *p, arm_model_t *mdl)
+{
+    fix_sat_t sat = { 0 };
+    mdl->h = coupling(p, &sat);
+    (void)coupling(p, &sat);   /* arm_coriolis's own product */
+    inertia_const(p, &mdl->m22, &mdl->m11c, &sat);
+    mdl->sat_count = sat.count;
+}
+
 /* q16_sincos's cosine is q16_cos's value (both take the same table cell and offset; the
- * cosine is the sine a quarter turn on), and the saturation count is a sum: the same
- * results and counts as arm_inertia then arm_coriolis. */
-void arm_inertia_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+ * cosine is the sine a quarter turn on; identical on all 2^32 inputs), and the saturation
+ * count is a sum: the same results and counts as arm_inertia then arm_coriolis. */
+void arm_inertia_coriolis(const arm_model_t *mdl, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                           q16_t m[4], q16_t c[ARM_DOF], fix_sat_t *sat)
 {
     q16_t s3, c3;
-    const q16_t h = coupling(p, sat);
-    (void)coupling(p, sat);   /* arm_coriolis's own product: its saturation counts too */
+    if (sat != NULL) {
+        sat->count += mdl->sat_count;
+    }
     q16_sincos(theta[1], &s3, &c3);
-    inertia_of(p, q16_smul(h, c3, sat), m, sat);
-    coriolis_of(q16_smul(h, s3, sat), theta_dot, c, sat);
+    inertia_of(mdl->m22, mdl->m11c, q16_smul(mdl->h, c3, sat), m, sat);
+    coriolis_of(q16_smul(mdl->h, s3, sat), theta_dot, c, sat);
 }

@@ -59,8 +59,21 @@ void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], 
 /* Coriolis/centrifugal vector C(theta, theta_dot), N*m. */
 void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                   q16_t c[ARM_DOF], fix_sat_t *sat);
-/* Both (the same values as arm_inertia and arm_coriolis) from one q16_sincos of theta3. */
-void arm_inertia_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+/* The configuration-only terms of M and C, computed once (arm_model_init) instead of in
+ * every tick: products of the parameters, q16 kg m^2. sat_count: how many of the
+ * saturating operations that form them clip (0 for any physical arm); arm_inertia_coriolis
+ * adds it to the caller's count on every call, so the counts equal those of the per-call
+ * computation it replaces. */
+typedef struct {
+    q16_t    h;          /* kg m^2: m2 l1 lc2, the coupling coefficient */
+    q16_t    m22;        /* kg m^2: i2 + m2 lc2^2 */
+    q16_t    m11c;       /* kg m^2: i1 + m22 + m1 lc1^2 + m2 l1^2 */
+    uint32_t sat_count;  /* clips per call of the above (counted) */
+} arm_model_t;
+void arm_model_init(const arm_params_t *p, arm_model_t *mdl);
+/* M and C (the same values and saturation counts as arm_inertia then arm_coriolis) from
+ * the model and one q16_sincos of theta3. */
+void arm_inertia_coriolis(const arm_model_t *mdl, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                           q16_t m[4], q16_t c[ARM_DOF], fix_sat_t *sat);
 
 /* Reference for one tick. */
@@ -76,6 +89,10 @@ typedef struct {
 void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_t *ref,
                      const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                      q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat);
+/* The same with the model's configuration-only terms precomputed (arm_model_init of p). */
+void arm_torque_eq29_m(const arm_model_t *mdl, const arm_gains_t *g, const arm_ref_t *ref,
+                       const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                       q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat);
 
 /* Stability bound of eq. (39) at one configuration: sigma_min(J Kp^-1 J^T), m/N.
  * (Implemented in arm_bound.c; sigma_max and the bound along a path: arm_bound.h.)

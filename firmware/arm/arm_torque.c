@@ -28,9 +28,18 @@ void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_
                      const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                      q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat)
 {
+    arm_model_t mdl;
+    arm_model_init(p, &mdl);
+    arm_torque_eq29_m(&mdl, g, ref, theta, theta_dot, tau, clamps, sat);
+}
+
+void arm_torque_eq29_m(const arm_model_t *mdl, const arm_gains_t *g, const arm_ref_t *ref,
+                       const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                       q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat)
+{
     q16_t m[4], c[ARM_DOF];
     int i;
-    arm_inertia_coriolis(p, ref->theta, ref->theta_dot, m, c, sat);
+    arm_inertia_coriolis(mdl, ref->theta, ref->theta_dot, m, c, sat);
     for (i = 0; i < ARM_DOF; i++) {
         q16_t a[5], b[5];
         a[0] = g->kp[i];

@@ -97,6 +97,26 @@ fix_err_t traj_init(traj_t *t, const traj_waypoint_t *wp, int n)
     }
     t->n = n;
     t->total = (q16_t)cum;
+    /* the per-segment values traj_eval used to compute in every call, the same way */
+    cum = 0;
+    prev_end = 0;
+    for (k = 0; k < TRAJ_MAX_WAYPOINTS; k++) {
+        t->end_us[k] = 0;
+        for (i = 0; i < ARM_DOF; i++) {
+            t->r1[k][i] = 0;
+            t->r2[k][i] = 0;
+        }
+        if (k == 0 || k >= n) {
+            continue;
+        }
+        cum += wp[k].duration;
+        t->end_us[k] = end_us(cum);
+        for (i = 0; i < ARM_DOF; i++) {
+            rates((int64_t)wp[k].theta[i] - wp[k - 1].theta[i], t->end_us[k] - prev_end, &t->r1[k][i],
+                  &t->r2[k][i]);
+        }
+        prev_end = t->end_us[k];
+    }
     return FIX_OK;
 }
 
@@ -112,16 +132,15 @@ static void hold(const traj_waypoint_t *w, arm_ref_t *ref)
 
 int traj_eval(const traj_t *t, int64_t t_us, arm_ref_t *ref, fix_sat_t *sat)
 {
-    int64_t cum = 0, start = 0, end = 0;
+    int64_t start = 0, end = 0;
     int k, i;
     if (t_us < 0) {
         hold(&t->wp[0], ref);
         return t->n > 1;
     }
     for (k = 1; k < t->n; k++) {
-        cum += t->wp[k].duration;
         start = end;
-        end = end_us(cum);
+        end = t->end_us[k];
         if (t_us < end) {
             break;
         }
@@ -148,11 +167,9 @@ int traj_eval(const traj_t *t, int64_t t_us, arm_ref_t *ref, fix_sat_t *sat)
         s2 = 60 * mul_q(w, TRAJ_ONE - 2 * u);
         for (i = 0; i < ARM_DOF; i++) {
             int64_t delta = (int64_t)b->theta[i] - a->theta[i];
-            int64_t r1, r2;
-            rates(delta, seg, &r1, &r2);
             ref->theta[i] = q16_sat_from_q32_16((int64_t)a->theta[i] + mul_q(delta, s), sat);
-            ref->theta_dot[i] = q16_sat_from_q32_16(mul_q(r1, s1), sat);
-            ref->theta_ddot[i] = q16_sat_from_q32_16(mul_q(r2, s2), sat);
+            ref->theta_dot[i] = q16_sat_from_q32_16(mul_q(t->r1[k][i], s1), sat);
+            ref->theta_ddot[i] = q16_sat_from_q32_16(mul_q(t->r2[k][i], s2), sat);
         }
     }
     return 1;

@@ -83,6 +83,19 @@ q16_t q16_sdot(const q16_t *a, const q16_t *b, size_t n, fix_sat_t *sat)
     if (n > ((size_t)1 << 17)) {
         n = (size_t)1 << 17;
     }
+    /* Fast path: when the running int64 sum never overflows it is the exact sum, and
+     * fix_rshift_round_s64 rounds it as the split below does (to nearest, ties away from
+     * zero): the same result in a third of the instructions (docs/performance.md). */
+    {
+        int64_t acc = 0;
+        int ovf = 0;
+        for (i = 0; i < n; i++) {
+            ovf |= __builtin_add_overflow(acc, (int64_t)a[i] * (int64_t)b[i], &acc);
+        }
+        if (!ovf) {
+            return q16_sat_from_q32_16(fix_rshift_round_s64(acc, 16u), sat);
+        }
+    }
     for (i = 0; i < n; i++) {
         int64_t p = (int64_t)a[i] * (int64_t)b[i];
         int64_t l = (int64_t)((uint64_t)p & 0xFFFFu);

@@ -366,6 +366,7 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
         b[k] = 0;
     }
     l->cfg = *cfg;
+    arm_model_init(&cfg->arm, &l->arm_model);
     l->mode = LOOP_MODE_IDLE;
     l->stop_reason = LOOP_STOP_NONE;
     l->stop_detail = "";
@@ -507,7 +508,7 @@ static void track(loop_t *l, q16_t tau[ARM_DOF])
     if (!check_tracking(l, &near)) {
         return;
     }
-    arm_torque_eq29(&c->arm, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
+    arm_torque_eq29_m(&l->arm_model, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
     if (!moving && near && l->mode == LOOP_MODE_TRACKING) {
         l->mode = LOOP_MODE_AT_GOAL;
     }
@@ -584,7 +585,7 @@ static void track_path(loop_t *l, q16_t tau[ARM_DOF])
     if (!check_tracking(l, &near)) {
         return;
     }
-    arm_torque_eq29(&c->arm, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
+    arm_torque_eq29_m(&l->arm_model, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
     if (l->comp.contact) {
         l->mode = LOOP_MODE_CONTACT;
     } else if (l->mode == LOOP_MODE_CONTACT) {

@@ -128,6 +128,7 @@ typedef struct {
     int64_t  states_received, states_rejected;
     uint32_t torque_clamps;
     fix_sat_t sat;
+    arm_model_t arm_model;          /* cfg.arm's configuration-only M and C terms (loop_init) */
     /* added by loop.c */
     int64_t  traj_t_us;             /* us: trajectory clock, time since TRACKING began (not
                                        advanced by wait ticks) */

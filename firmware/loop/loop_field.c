@@ -288,7 +288,7 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
     if (!check_tracking(l, &near)) {
         return;
     }
-    arm_torque_eq29(&c->arm, &c->gains, &l->ref, l->theta, l->theta_dot, tau, &l->torque_clamps,
+    arm_torque_eq29_m(&l->arm_model, &c->gains, &l->ref, l->theta, l->theta_dot, tau, &l->torque_clamps,
                     &l->sat);
     learn_update(l);
 
