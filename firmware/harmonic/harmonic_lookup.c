@@ -35,11 +35,8 @@ static hq30_t blend(hq30_t k, hq30_t d, hq30_t n)
 static void cell_blend(const harmonic_t *h, int32_t r, int32_t c, hq30_t *val, hq30_t g[2])
 {
     const int32_t i = r * h->cols + c;
-    const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
-    const int32_t ru = hnb(r, -1, h->rows, wy), rd = hnb(r, 1, h->rows, wy);
-    const int32_t cl = hnb(c, -1, h->cols, wx), cr = hnb(c, 1, h->cols, wx);
-    const int32_t nb[4] = { ru < 0 ? -1 : ru * h->cols + c, rd < 0 ? -1 : rd * h->cols + c,
-                            cl < 0 ? -1 : r * h->cols + cl, cr < 0 ? -1 : r * h->cols + cr };
+    int32_t nb[4];
+    hnbrs(h, r, c, nb);
     int open[4];
     for (int q = 0; q < 4; q++) {
         open[q] = nb[q] >= 0 && hcell_type(h->cell[nb[q]]) != HARMONIC_OBSTACLE;
