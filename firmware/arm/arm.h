@@ -38,6 +38,11 @@ void arm_gains_default(arm_gains_t *g);
 void arm_fk(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t xy[2], fix_sat_t *sat);
 /* Jacobian dp/dtheta, row-major 2x2 (m/rad). */
 void arm_jacobian(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], fix_sat_t *sat);
+/* The same Jacobian, and the sines and cosines it was built from (dimensionless, q16):
+ * sc = { sin theta1, cos theta1, sin(theta1 + theta3), cos(theta1 + theta3) }, for callers
+ * that need them too (one q16_sincos each instead of two). */
+void arm_jacobian_sc(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t jac[4], q16_t sc[4],
+                     fix_sat_t *sat);
 /* det J (m^2/rad^2) = l1 l2 sin(theta3). */
 q16_t arm_jacobian_det(const arm_params_t *p, const q16_t theta[ARM_DOF], fix_sat_t *sat);
 /* Inverse kinematics: elbow_sign selects the sign of theta3 (+1: theta3 in
@@ -54,6 +59,22 @@ void arm_inertia(const arm_params_t *p, const q16_t theta[ARM_DOF], q16_t m[4], 
 /* Coriolis/centrifugal vector C(theta, theta_dot), N*m. */
 void arm_coriolis(const arm_params_t *p, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                   q16_t c[ARM_DOF], fix_sat_t *sat);
+/* The configuration-only terms of M and C, computed once (arm_model_init) instead of in
+ * every tick: products of the parameters, q16 kg m^2. sat_count: how many of the
+ * saturating operations that form them clip (0 for any physical arm); arm_inertia_coriolis
+ * adds it to the caller's count on every call, so the counts equal those of the per-call
+ * computation it replaces. */
+typedef struct {
+    q16_t    h;          /* kg m^2: m2 l1 lc2, the coupling coefficient */
+    q16_t    m22;        /* kg m^2: i2 + m2 lc2^2 */
+    q16_t    m11c;       /* kg m^2: i1 + m22 + m1 lc1^2 + m2 l1^2 */
+    uint32_t sat_count;  /* clips per call of the above (counted) */
+} arm_model_t;
+void arm_model_init(const arm_params_t *p, arm_model_t *mdl);
+/* M and C (the same values and saturation counts as arm_inertia then arm_coriolis) from
+ * the model and one q16_sincos of theta3. */
+void arm_inertia_coriolis(const arm_model_t *mdl, const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                          q16_t m[4], q16_t c[ARM_DOF], fix_sat_t *sat);
 
 /* Reference for one tick. */
 typedef struct {
@@ -68,6 +89,10 @@ typedef struct {
 void arm_torque_eq29(const arm_params_t *p, const arm_gains_t *g, const arm_ref_t *ref,
                      const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
                      q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat);
+/* The same with the model's configuration-only terms precomputed (arm_model_init of p). */
+void arm_torque_eq29_m(const arm_model_t *mdl, const arm_gains_t *g, const arm_ref_t *ref,
+                       const q16_t theta[ARM_DOF], const q16_t theta_dot[ARM_DOF],
+                       q16_t tau[ARM_DOF], uint32_t *clamps, fix_sat_t *sat);
 
 /* Stability bound of eq. (39) at one configuration: sigma_min(J Kp^-1 J^T), m/N.
  * (Implemented in arm_bound.c; sigma_max and the bound along a path: arm_bound.h.)
