@@ -38,7 +38,7 @@ class _Common:
 
     def test_the_drive_brakes_once_and_the_arm_comes_to_rest_in_time(self):
         s = self.s
-        if self.exact_episodes:
+        if self.exact_episodes and not self.descheduled():
             self.assertEqual(s['drive_brake_episodes'], 1)
         else:
             self.assertGreaterEqual(s['drive_brake_episodes'], 1)
@@ -58,6 +58,13 @@ class _Common:
 
     def test_every_published_message_is_in_the_log(self):
         itutil.assert_published_equals_logged(self, self.r)
+
+    def descheduled(self):
+        """Lockstep: True when a process was descheduled long enough for the sim to re-send a
+        state (resend_ms) or for the firmware's 250 ms watchdog: an earlier stop, and its brake
+        episode, of its own (seen in CI with the sanitized binaries at load 10)."""
+        s = self.r.summary
+        return bool((s.get('sim') or {}).get('command_timeouts')) or s.get('safe_stops', 0) > 1
 
     def starved(self):
         """On the real-time clock: '<overruns> overruns of <periods> periods' when the sim missed
