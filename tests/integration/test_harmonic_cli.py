@@ -69,7 +69,7 @@ class HarmonicCli(unittest.TestCase):
         self.assertEqual((d['rows'], d['cols']), (256, 256))
         self.assertTrue(d['converged'])
         self.assertLessEqual(d['residual'], 1e-6)
-        print(f"\n    rooms_256 multigrid: {d['vcycles']} V-cycles ({d['sweeps']} sweep "
+        print(f"\n    rooms_256 multigrid: {d['vcycles']} W-cycles ({d['sweeps']} sweep "
               f"equivalents), {d['seconds']:.3f} s")
 
 
