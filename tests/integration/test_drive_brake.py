@@ -144,7 +144,10 @@ class KilledFirmwareDriveWatchdog(_Common, unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.r = itutil.run('drive_kill', 'kill_fault', 'clock=realtime')
+        # sanitized binaries: the 250 ms watchdog, or the slow firmware stops on a 21 ms gap
+        # at start-up and its brake requests hold one episode from then on (CI: braked at
+        # 0.452 s, 19 episodes, STATE_TIMEOUT at 0.415 s)
+        cls.r = itutil.run('drive_kill', 'kill_fault', 'clock=realtime', *itutil.RT_SLACK)
 
     def test_killed_then_braked_then_at_rest(self):
         s = self.s
