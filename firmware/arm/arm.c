@@ -95,7 +95,7 @@ static void atan2_args(int64_t y, int64_t x, q16_t *yo, q16_t *xo)
     int64_t m = abs64(y) > abs64(x) ? abs64(y) : abs64(x);
     /* the least sh with m >> sh < 2^30: bit length of m minus 30 (was a loop of sh++) */
     if (m >= ((int64_t)1 << 30)) {
-        sh = 64u - (unsigned)__builtin_clzll((uint64_t)m) - 30u;
+        sh = fix_bitlen_u64((uint64_t)m) - 30u;
     }
     if (sh > 0) {
         y = fix_rshift_round_s64(y, sh);

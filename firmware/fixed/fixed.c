@@ -46,6 +46,7 @@ extern inline q16_t q16_ssub(q16_t a, q16_t b, fix_sat_t *sat);
 extern inline q16_t q16_smul(q16_t a, q16_t b, fix_sat_t *sat);
 extern inline q16_t q16_sneg(q16_t a, fix_sat_t *sat);
 extern inline q16_t q16_sabs(q16_t a, fix_sat_t *sat);
+extern inline unsigned fix_bitlen_u64(uint64_t x);
 
 /* Scaling and overflow: two Q30.32 products, each |p| <= 2^62; their sum can
  * reach 2^63 (only a = b = c = d = Q16_MIN), which would overflow int64, so
@@ -168,7 +169,7 @@ uint32_t fix_isqrt_u64(uint64_t x)
     if (x == 0u) {
         return 0;
     }
-    k = (65u - (unsigned)__builtin_clzll(x)) >> 1;
+    k = (fix_bitlen_u64(x) + 1u) >> 1;
     r = ((x >> k) + 1u + ((uint64_t)1 << k)) >> 1;
     for (int i = 0; i < 8; i++) {
         const uint64_t y = (r + x / r) >> 1;

@@ -151,6 +151,17 @@ q16_t q16_clamp(q16_t x, q16_t lo, q16_t hi);
 /* Integer square root of a 64-bit value: floor(sqrt(x)). */
 uint32_t fix_isqrt_u64(uint64_t x);
 
+/* Number of significant bits of x: the least n with x < 2^n (0 for 0), from the
+ * count-leading-zeros instruction (one CLZ on the Cortex-M3 and x86-64) instead of a loop
+ * of one shift per bit. The one bit-length primitive of the core (fixed_mat.c's matrix
+ * scaling, the multigrid's step length, the navigation's normalisation, atan2's argument
+ * scaling, fix_isqrt_u64's first guess). An inline definition like those above; fixed.c
+ * holds its external definition. */
+inline unsigned fix_bitlen_u64(uint64_t x)
+{
+    return x == 0u ? 0u : 64u - (unsigned)__builtin_clzll(x);
+}
+
 /* exp(-num/den) in Q30 (*out = round(2^30 exp(-x)), x = num/den), for the exact
  * zero-order-hold coefficients of first-order filters (exp(-P/T)). Domain:
  * 0 <= num < 2^31, 0 < den < 2^31, x <= 16 (else FIX_EDOMAIN, out unaltered).

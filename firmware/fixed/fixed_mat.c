@@ -43,16 +43,6 @@ static int dims_ok(int n)
     return n >= 1 && n <= FIX_MAT_MAX;
 }
 
-/* Number of significant bits of x (0 for 0). */
-static unsigned bitlen_u64(uint64_t x)
-{
-    unsigned n = 0;
-    while (x != 0u) {
-        x >>= 1;
-        n++;
-    }
-    return n;
-}
 
 /* Square root of x rounded to nearest. */
 static uint64_t isqrt_round(uint64_t x)
@@ -269,7 +259,7 @@ static unsigned acc128_bitlen(acc128_t acc)
         acc.lo = ~acc.lo + 1u;
         acc.hi = ~acc.hi + (acc.lo == 0u ? 1u : 0u);
     }
-    return acc.hi != 0u ? 64u + bitlen_u64(acc.hi) : bitlen_u64(acc.lo);
+    return acc.hi != 0u ? 64u + fix_bitlen_u64(acc.hi) : fix_bitlen_u64(acc.lo);
 }
 
 /* Solve the factored system for one right-hand side y (Q31.32, permuted and
@@ -429,7 +419,7 @@ fix_err_t q16_mat_solve(const q16_t *a, const q16_t *b, q16_t *x, int n, int m, 
                 break;                                  /* exact already */
             }
             /* y = r * 2^s in Q32 with max|y| ~ max|b|: sh = s - 16 */
-            sh = (int)bitlen_u64(bmax) - (int)rbits;
+            sh = (int)fix_bitlen_u64(bmax) - (int)rbits;
             if (sh > 46) {
                 sh = 46;                                /* s <= 62 */
             } else if (sh < -16) {
@@ -526,7 +516,7 @@ void q16_sym2_eig(q16_t a, q16_t b, q16_t c, q16_t *lo, q16_t *hi, fix_sat_t *sa
             k = -1;
             sq = u1 * u1 + v1 * v1 + u1 * (u & 1u) + v1 * (v & 1u);
         } else {
-            k = 31 - (int)bitlen_u64(mx);   /* 0..30 */
+            k = 31 - (int)fix_bitlen_u64(mx);   /* 0..30 */
             u <<= k;
             v <<= k;
             sq = u * u + v * v;
@@ -566,7 +556,7 @@ static int jacobi_rotation(int64_t app, int64_t aqq, int64_t apq,
     uint64_t ud = mag_u64(d);
     uint64_t ua = 2u * mag_u64(apq);
     uint64_t mx = ud > ua ? ud : ua;
-    unsigned sh = bitlen_u64(mx) > 31u ? bitlen_u64(mx) - 31u : 0u;
+    unsigned sh = fix_bitlen_u64(mx) > 31u ? fix_bitlen_u64(mx) - 31u : 0u;
     uint64_t root;
     uint64_t den;
     uint64_t ut;
@@ -640,7 +630,7 @@ fix_err_t q16_sym_eig(const q16_t *a, q16_t *eig, int n, fix_sat_t *sat)
         }
         return FIX_OK;
     }
-    shift = (unsigned)(EIG_TOP_BIT + 1) - bitlen_u64(amax);   /* >= 12 */
+    shift = (unsigned)(EIG_TOP_BIT + 1) - fix_bitlen_u64(amax);   /* >= 12 */
     for (i = 0; i < n; i++) {
         for (j = 0; j < n; j++) {
             w[i][j] *= (int64_t)1 << shift;

@@ -279,15 +279,7 @@ static void coarse_gs(harmonic_t *h, int f, int l, int first_colour)
     }
 }
 
-static int bitlen(uint64_t x)
-{
-    int n = 0;
-    while (x != 0u) {
-        n++;
-        x >>= 1;
-    }
-    return n;
-}
+static int bitlen(uint64_t x) { return (int)fix_bitlen_u64(x); }
 
 /* Energy-minimising step for the coarse correction E of level l (its
  * right-hand side R still in mg_r): alpha = (E . R) / (E^T A_l E), which is

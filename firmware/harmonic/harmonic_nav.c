@@ -242,7 +242,7 @@ harmonic_status_t hnav_velocity(hnav_t *n, const q16_t theta[2], hq30_t *phi, q1
     {
         const uint64_t a0 = d0 < 0 ? (uint64_t)-d0 : (uint64_t)d0, a1 = d1 < 0 ? (uint64_t)-d1 : (uint64_t)d1;
         const uint64_t big = a0 > a1 ? a0 : a1;
-        const unsigned b = big == 0u ? 0u : 64u - (unsigned)__builtin_clzll(big);
+        const unsigned b = fix_bitlen_u64(big);
         unsigned k = b > 31u ? b - 31u : 0u;
         if ((big >> k) > ((uint64_t)1 << 30)) {
             k++;
