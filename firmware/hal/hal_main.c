@@ -417,7 +417,7 @@ static void publish_status(fw_t *fw, int is_final)
         st.signed_rejected[i] = g_opstop.rx.rejected[i];
     }
     hal_lcm_publish_status(&fw->io, &st);
-    hal_wrist_publish(&g_wrist, fw->io.lcm, l->t_us);   /* --- wrist --- */
+    hal_wrist_publish_repeat(&g_wrist, fw->io.lcm, l->t_us);   /* --- wrist --- */
 }
 
 /* HARMONIC_FIELD: the grid, cell types (learned and no-path cells marked), phi. */
@@ -507,6 +507,7 @@ static void run_realtime(fw_t *fw)
         note_start_late(fw, t0 - release);        /* release = this tick's release time */
         loop_step(&fw->loop, &in, &out);
         fill_command(fw, &out, utime, state_seq, fw->last_tick_us, &c);
+        hal_wrist_publish_first(&g_wrist, fw->io.lcm, utime);   /* --- wrist: before it --- */
         hal_lcm_publish_command(&fw->io, &c);
         const int64_t t1 = hal_now_ns();
         note_tick_time(fw, t1 - t0);
@@ -558,6 +559,7 @@ static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick
     const int64_t t0 = hal_now_ns();
     loop_step(&fw->loop, &in, &out);
     fill_command(fw, &out, s->utime, s->seq, 0, &fw->answer);
+    hal_wrist_publish_first(&g_wrist, fw->io.lcm, s->utime);   /* --- wrist: before it --- */
     hal_lcm_publish_command(&fw->io, &fw->answer);
     const int64_t t1 = hal_now_ns();
     note_tick_time(fw, t1 - t0);

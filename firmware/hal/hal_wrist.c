@@ -76,7 +76,7 @@ void hal_wrist_set_key(hal_wrist_t *w, const hal_sign_key_t *k)
     hal_sign_tx_init(&w->tx, k);
 }
 
-void hal_wrist_publish(hal_wrist_t *w, lcm_t *lcm, int64_t utime)
+static void publish(hal_wrist_t *w, lcm_t *lcm, int64_t utime)
 {
     static uint8_t buf[4096];
     if (!w->active || w->tx.key == NULL) {
@@ -87,5 +87,19 @@ void hal_wrist_publish(hal_wrist_t *w, lcm_t *lcm, int64_t utime)
     if (n > 0 && hal_sign_seal(&w->tx, HAL_CH_WRIST_CONFIG, buf, (size_t)n) == 0 &&
         lcm_publish(lcm, HAL_CH_WRIST_CONFIG, buf, (unsigned)n) == 0) {
         w->published++;
+    }
+}
+
+void hal_wrist_publish_first(hal_wrist_t *w, lcm_t *lcm, int64_t utime)
+{
+    if (w->published == 0) {
+        publish(w, lcm, utime);
+    }
+}
+
+void hal_wrist_publish_repeat(hal_wrist_t *w, lcm_t *lcm, int64_t utime)
+{
+    if (w->published > 0) {
+        publish(w, lcm, utime);
     }
 }

@@ -2,8 +2,12 @@
  * hal_wrist.h - the passive wrist's side of the firmware process: at start-up the requested
  * task-space accommodation (--wrist-task, --wrist-center) goes through the core's synthesis
  * (firmware/wrist: eq. (17), the dominance test, eqs. (2)-(3)); a dominant design becomes a
- * WRIST_CONFIG message, published with every CONTROLLER_STATUS (the same seq: the sim
- * acknowledges it in WRIST_STATE.config_seq); a refused one is reported on stderr with the
+ * WRIST_CONFIG message, published once just before the first ARM_COMMAND and then with every
+ * CONTROLLER_STATUS (the same seq: the sim acknowledges it in WRIST_STATE.config_seq). The
+ * first copy travels on the same socket ahead of the command the sim steps on, so in lockstep
+ * the dampers are set before the first physics step in every run (bit-reproducible runs); the
+ * status copies (only after that first one, so none can overtake it) are for receivers that
+ * join late. A refused one is reported on stderr with the
  * failing row and its deficit, and nothing is ever published.
  */
 #ifndef HC_HAL_WRIST_H
@@ -33,7 +37,10 @@ typedef struct {
 int hal_wrist_setup(hal_wrist_t *w, const hal_args_t *a);
 /* Signs WRIST_CONFIG with key k (not owned; outlives w). */
 void hal_wrist_set_key(hal_wrist_t *w, const hal_sign_key_t *k);
-/* Publish WRIST_CONFIG, signed, if active. */
-void hal_wrist_publish(hal_wrist_t *w, lcm_t *lcm, int64_t utime);
+/* Publish WRIST_CONFIG, signed, if active and nothing was published yet: call it just before
+ * publishing ARM_COMMAND. */
+void hal_wrist_publish_first(hal_wrist_t *w, lcm_t *lcm, int64_t utime);
+/* Publish it again (with CONTROLLER_STATUS), if active and the first copy went out. */
+void hal_wrist_publish_repeat(hal_wrist_t *w, lcm_t *lcm, int64_t utime);
 
 #endif

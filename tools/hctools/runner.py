@@ -991,8 +991,10 @@ CONTACT_FIELDS = ('contact_verdict', 'normal_force_mean_N', 'normal_force_pp_N',
 def _wrist_compare(s, sc, a, outdir):
     """wrist_compare = rigid: the same scenario again with the wrist rigid, into OUT/rigid/;
     both contact outcomes into s; the run is OK only if the repeat met wrist_compare_expect."""
-    over = list(a.overrides) + ['wrist=rigid', 'wrist_compare=off',
-                                f"expect={sc['wrist_compare_expect']}"]
+    # the repeat's own keys replace the caller's (a command-line expect= is the passive run's)
+    mine = ('wrist', 'wrist_compare', 'expect')
+    over = [o for o in a.overrides if o.split('=', 1)[0].strip() not in mine]
+    over += ['wrist=rigid', 'wrist_compare=off', f"expect={sc['wrist_compare_expect']}"]
     sc2 = scn.load(a.scenario, over)
     out2 = _outdir(sc.name + '-rigid', os.path.join(outdir, 'rigid'))
     if not a.quiet:
