@@ -101,6 +101,9 @@ fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
     h->mg_nlevels = 1;
     h->mg_cost = 0;
     h->mg_dirty = 1;
+#if !HARMONIC_KERNEL_COMPACT
+    h->mg_generic = 0;
+#endif
 #endif
     return FIX_OK;
 }

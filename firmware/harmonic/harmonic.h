@@ -98,13 +98,15 @@
  * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
  * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
  * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
- *   MAX_DIM 256: 1 441 184 B (725 120 without multigrid)
- *   MAX_DIM 128:   365 984 B (182 400)
- *   MAX_DIM  64:    94 624 B  (46 208)
- *   MAX_DIM  32:    25 504 B  (11 904)
- * (2 bytes per cell of that are the run classes of the row kernels; with
- * HARMONIC_KERNEL_COMPACT, the M-profile default, 4 x MAX_DIM bytes less:
- * no red-black row buffer line_tmp, e.g. 94 368 B at 64.)
+ *   MAX_DIM 256: 1 843 832 B (725 120 without multigrid)
+ *   MAX_DIM 128:   469 112 B (182 400)
+ *   MAX_DIM  64:   121 720 B  (46 208)
+ *   MAX_DIM  32:    33 016 B  (11 904)
+ * (2 bytes per cell of that are the run classes of the row kernels, and 18
+ * bytes per coarse cell the reciprocals of the multigrid's host fast path;
+ * with HARMONIC_KERNEL_COMPACT, the M-profile default, neither the
+ * reciprocals nor the red-black row buffer line_tmp (4 x MAX_DIM bytes):
+ * 94 368 B at 64.)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no heap allocation, no libc I/O.
@@ -238,6 +240,15 @@ typedef struct {
     int64_t mg_e[HARMONIC_MG_CELLS];      /* correction, Q1.30 LSB << HARMONIC_MG_XBITS */
     int64_t mg_r[HARMONIC_MG_CELLS];      /* restricted residual, same scale */
     int mg_dirty;                   /* coarse operators out of date */
+#if !HARMONIC_KERNEL_COMPACT
+    /* Host fast path of the coarse levels (harmonic_mg.c): per field and coarse
+     * cell, the exact reciprocal of diag (m = ceil(2^sh / diag), sh = 62 +
+     * ceil(log2 diag); 0 where diag = 0), so that the Gauss-Seidel division is
+     * a multiplication. mg_generic = 1 (tests) runs the generic code instead. */
+    uint64_t mg_rcp[2][HARMONIC_MG_CELLS];
+    uint8_t mg_rsh[2][HARMONIC_MG_CELLS];
+    uint8_t mg_generic;
+#endif
 #endif
 } harmonic_t;
 

@@ -169,6 +169,10 @@ static void build_coarser(harmonic_t *h, int f, int l)
     }
 }
 
+#if !HARMONIC_KERNEL_COMPACT
+static void build_rcp(harmonic_t *h, int f);
+#endif
+
 int64_t harmonic_mg_cycle_cost(const harmonic_t *h)
 {
     int64_t cost = 0;
@@ -217,6 +221,11 @@ void harmonic_mg_build(harmonic_t *h)
             }
             lv[l].unknowns[f] = n;
         }
+#if !HARMONIC_KERNEL_COMPACT
+        if (L > 1) {
+            build_rcp(h, f);
+        }
+#endif
     }
     h->mg_cost = harmonic_mg_cycle_cost(h) * hnfields(h);
     h->mg_dirty = 0;
@@ -262,18 +271,164 @@ static inline int64_t coarse_nsum(const harmonic_t *h, int f, int l, int32_t r, 
     return s;
 }
 
-static void coarse_gs(harmonic_t *h, int f, int l, int first_colour)
+/* Gauss-Seidel update of coarse cell (r, c) of level l (any cell: wrap, edges, diag 0). */
+static inline void coarse_gs_cell(harmonic_t *h, int f, int l, int32_t r, int32_t c)
 {
     const harmonic_level_t *lv = &h->mg_level[l];
-    const int32_t *diag = h->mg_diag[f];
+    int32_t I = lv->off + r * lv->cols + c;
+    int32_t d = h->mg_diag[f][I];
+    if (d > 0) {
+        h->mg_e[I] = hdiv_round(h->mg_r[I] + coarse_nsum(h, f, l, r, c), d);
+    }
+}
+
+#if !HARMONIC_KERNEL_COMPACT
+/* Host fast path of the coarse levels (h->mg_generic = 0, levels with rows, cols >= 3): the
+ * same sums and quotients as the generic code, without its per-cell wrap tests and division.
+ *
+ * Rows: each row of a level is read through row pointers (mg_row_t) to the correction of the
+ * row itself and of its north and south rows (the wrapped ones on a periodic y axis) and to
+ * the three rows of couplings; a missing neighbour row (bounded y) points at zero couplings.
+ * Columns lo .. hi of the row take the straight formula: all of them when x is bounded (the
+ * east coupling of the last column is 0 there, so the row-major neighbours I - 1 and I + 1
+ * of the first and the last column, in the previous and the next row, enter with weight 0),
+ * except the very first and last cells of the coarse arrays; 1 .. cols-2 when x wraps. The
+ * other columns take the generic cell. A cell with diag 0 has no relaxed children, hence
+ * e = r = 0 and no couplings: it goes through the straight formulas (they give 0 again)
+ * without a test.
+ *
+ * Division: hdiv_round(n, d) = sign(n) floor(a / d), a = |n| + floor(d/2), as
+ * floor(a m / 2^sh) with m = ceil(2^sh / d), sh = 62 + lg, lg = ceil(log2 d) (mg_rcp,
+ * mg_rsh = lg, harmonic_mg_build): m d - 2^sh = e in [0, d), so a m / 2^sh = a/d +
+ * a e / (d 2^sh) and the extra term is < 2^62 / 2^sh <= 1/d for a < 2^62, which cannot carry
+ * floor(a/d) over the next integer (the fraction of a/d is at most (d-1)/d): exact for every
+ * a < 2^62, larger a (never on a legal grid: |n| <= 2^61) divides. m <= 2^63; formed as
+ * the high word of (4 a) m (< 2^127) shifted by lg. */
+__extension__ typedef unsigned __int128 mg_u128;
+
+static const uint16_t mg_zero_w[HARMONIC_MAX_DIM];
+
+typedef struct {
+    int64_t *e;                 /* correction of the row (column 0) */
+    const int64_t *en, *es;     /* of the north and south rows (the row itself when missing) */
+    const int64_t *rr;          /* right-hand side of the row */
+    const uint16_t *we, *ws;    /* east and south couplings of the row */
+    const uint16_t *wn;         /* south couplings of the north row (zeros when missing) */
+    const int32_t *dg;          /* diagonal */
+    const uint64_t *m;          /* reciprocal of the diagonal */
+    const uint8_t *lg;          /* its shift */
+    int32_t lo, hi;             /* columns of the straight formula */
+} mg_row_t;
+
+static inline int mg_fast(const harmonic_t *h, int l)
+{
+    return h->mg_generic == 0u && h->mg_level[l].rows >= 3 && h->mg_level[l].cols >= 3;
+}
+
+static void mg_row(harmonic_t *h, int f, int l, int32_t r, mg_row_t *w)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    const int32_t cols = lv->cols, base = lv->off + r * cols;
+    int32_t rn = hnb(r, -1, lv->rows, wrap_y(h));
+    int32_t rs = hnb(r, 1, lv->rows, wrap_y(h));
+    w->e = h->mg_e + base;
+    w->rr = h->mg_r + base;
+    w->we = h->mg_we[f] + base;
+    w->ws = rs >= 0 ? h->mg_ws[f] + base : mg_zero_w;
+    w->es = rs >= 0 ? h->mg_e + lv->off + rs * cols : w->e;
+    w->wn = rn >= 0 ? h->mg_ws[f] + lv->off + rn * cols : mg_zero_w;
+    w->en = rn >= 0 ? h->mg_e + lv->off + rn * cols : w->e;
+    w->dg = h->mg_diag[f] + base;
+    w->m = h->mg_rcp[f] + base;
+    w->lg = h->mg_rsh[f] + base;
+    if (wrap_x(h)) {
+        w->lo = 1;
+        w->hi = cols - 2;
+    } else {
+        w->lo = base == 0 ? 1 : 0;
+        w->hi = base + cols >= HARMONIC_MG_CELLS ? cols - 2 : cols - 1;
+    }
+}
+
+/* coarse_nsum of column c (lo <= c <= hi) of the row. */
+static inline int64_t row_nsum(const mg_row_t *w, int32_t c)
+{
+    return (int64_t)w->we[c] * w->e[c + 1] + (int64_t)w->we[c - 1] * w->e[c - 1] + (int64_t)w->ws[c] * w->es[c] +
+           (int64_t)w->wn[c] * w->en[c];
+}
+
+/* Reciprocals of the diagonals of field f (all coarse levels). */
+static void build_rcp(harmonic_t *h, int f)
+{
+    const harmonic_level_t *lt = &h->mg_level[h->mg_nlevels - 1];
+    int32_t n = lt->off + lt->rows * lt->cols;
+    for (int32_t i = 0; i < n; i++) {
+        int32_t d = h->mg_diag[f][i];
+        if (d <= 0) {
+            h->mg_rcp[f][i] = 0;
+            h->mg_rsh[f][i] = 0;
+            continue;
+        }
+        unsigned lg = d == 1 ? 0u : fix_bitlen_u64((uint64_t)d - 1u);   /* ceil(log2 d) */
+        mg_u128 p = (mg_u128)1 << (62u + lg);
+        h->mg_rcp[f][i] = (uint64_t)((p + (mg_u128)(d - 1)) / (mg_u128)d);
+        h->mg_rsh[f][i] = (uint8_t)lg;
+    }
+}
+
+/* Gauss-Seidel updates of columns c, c + 2, ... <= hi of the row. */
+static void gs_row_fast(const mg_row_t *w, int32_t c)
+{
+    int64_t *e = w->e;
+    for (; c <= w->hi; c += 2) {
+        int64_t s = w->rr[c] + row_nsum(w, c);
+        int32_t d = w->dg[c];
+        uint64_t a = (s < 0 ? (uint64_t)0 - (uint64_t)s : (uint64_t)s) + (uint64_t)(uint32_t)(d >> 1);
+        if (a >= ((uint64_t)1 << 62)) {
+            e[c] = d > 0 ? hdiv_round(s, d) : 0;
+            continue;
+        }
+        uint64_t q = (uint64_t)(((mg_u128)(a << 2) * w->m[c]) >> 64) >> w->lg[c];
+        e[c] = s < 0 ? -(int64_t)q : (int64_t)q;
+    }
+}
+
+static void coarse_gs_fast(harmonic_t *h, int f, int l, int first_colour)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    mg_row_t w;
+    for (int k = 0; k < 2; k++) {
+        int colour = first_colour ^ k;
+        for (int32_t r = 0; r < lv->rows; r++) {
+            int32_t c = (r + colour) & 1;
+            mg_row(h, f, l, r, &w);
+            for (; c < w.lo; c += 2) {
+                coarse_gs_cell(h, f, l, r, c);
+            }
+            gs_row_fast(&w, c);
+            c += w.hi >= c ? 2 * ((w.hi - c) / 2 + 1) : 0;
+            for (; c < lv->cols; c += 2) {
+                coarse_gs_cell(h, f, l, r, c);
+            }
+        }
+    }
+}
+#endif
+
+static void coarse_gs(harmonic_t *h, int f, int l, int first_colour)
+{
+#if !HARMONIC_KERNEL_COMPACT
+    if (mg_fast(h, l)) {
+        coarse_gs_fast(h, f, l, first_colour);
+        return;
+    }
+#endif
+    const harmonic_level_t *lv = &h->mg_level[l];
     for (int k = 0; k < 2; k++) {
         int colour = first_colour ^ k;
         for (int32_t r = 0; r < lv->rows; r++) {
             for (int32_t c = (r + colour) & 1; c < lv->cols; c += 2) {
-                int32_t I = lv->off + r * lv->cols + c;
-                if (diag[I] > 0) {
-                    h->mg_e[I] = hdiv_round(h->mg_r[I] + coarse_nsum(h, f, l, r, c), diag[I]);
-                }
+                coarse_gs_cell(h, f, l, r, c);
             }
         }
     }
@@ -305,11 +460,40 @@ static int64_t step_q16(harmonic_t *h, int f, int l)
     if (me == 0u) {
         return 1 << 16;
     }
+#if !HARMONIC_KERNEL_COMPACT
+    const int fast = mg_fast(h, l);
+#endif
     int se = bitlen(me) > 21 ? bitlen(me) - 21 : 0;
     int sr = bitlen(mr) > 25 ? bitlen(mr) - 25 : 0;
     int64_t num = 0, den = 0;
     for (int32_t r = 0; r < lv->rows; r++) {
-        for (int32_t c = 0; c < lv->cols; c++) {
+        int32_t c = 0;
+#if !HARMONIC_KERNEL_COMPACT
+        mg_row_t w;
+        int32_t lo = lv->cols, hi = lv->cols - 1;
+        if (fast) {
+            mg_row(h, f, l, r, &w);
+            lo = w.lo;
+            hi = w.hi;
+        }
+#endif
+        for (; c < lv->cols; c++) {
+#if !HARMONIC_KERNEL_COMPACT
+            if (c == lo) {
+                /* straight formula; diag 0 adds 0 */
+                for (; c <= hi; c++) {
+                    int64_t es = se > 0 ? fix_rshift_round_s64(w.e[c], (unsigned)se) : w.e[c];
+                    int64_t rs = sr > 0 ? fix_rshift_round_s64(w.rr[c], (unsigned)sr) : w.rr[c];
+                    int64_t nsum = row_nsum(&w, c);
+                    int64_t ns = se > 0 ? fix_rshift_round_s64(nsum, (unsigned)se) : nsum;
+                    num += es * rs;
+                    den += es * ((int64_t)w.dg[c] * es - ns);
+                }
+                if (c >= lv->cols) {
+                    break;
+                }
+            }
+#endif
             int32_t I = lv->off + r * lv->cols + c;
             if (diag[I] <= 0) {
                 continue;
@@ -371,9 +555,36 @@ static void coarse_restrict(harmonic_t *h, int f, int l)
 {
     const harmonic_level_t *lv = &h->mg_level[l];
     const int32_t *diag = h->mg_diag[f];
+#if !HARMONIC_KERNEL_COMPACT
+    const harmonic_level_t *pl = &h->mg_level[l + 1];
+    const int fast = mg_fast(h, l);
+#endif
     zero_level(h, l + 1);
     for (int32_t r = 0; r < lv->rows; r++) {
-        for (int32_t c = 0; c < lv->cols; c++) {
+        int32_t c = 0;
+#if !HARMONIC_KERNEL_COMPACT
+        int64_t *pr = h->mg_r + pl->off + (r >> 1) * pl->cols;
+        mg_row_t w;
+        int32_t lo = lv->cols, hi = lv->cols - 1;
+        if (fast) {
+            mg_row(h, f, l, r, &w);
+            lo = w.lo;
+            hi = w.hi;
+        }
+#endif
+        for (; c < lv->cols; c++) {
+#if !HARMONIC_KERNEL_COMPACT
+            if (c == lo) {
+                /* straight formula; diag 0 adds 0 (sat_add of 0 to a sum within the limit) */
+                for (; c <= hi; c++) {
+                    int64_t res = w.rr[c] + row_nsum(&w, c) - (int64_t)w.dg[c] * w.e[c];
+                    pr[c >> 1] = sat_add(h, pr[c >> 1], res);
+                }
+                if (c >= lv->cols) {
+                    break;
+                }
+            }
+#endif
             int32_t I = lv->off + r * lv->cols + c;
             if (diag[I] > 0) {
                 int64_t res = h->mg_r[I] + coarse_nsum(h, f, l, r, c) - (int64_t)diag[I] * h->mg_e[I];
@@ -390,6 +601,19 @@ static void coarse_prolong(harmonic_t *h, int f, int l)
     const harmonic_level_t *lv = &h->mg_level[l];
     const int32_t *diag = h->mg_diag[f];
     int64_t alpha = step_q16(h, f, l + 1);
+#if !HARMONIC_KERNEL_COMPACT
+    const harmonic_level_t *pl = &h->mg_level[l + 1];
+    for (int32_t r = 0; r < lv->rows; r++) {
+        const int64_t *pe = h->mg_e + pl->off + (r >> 1) * pl->cols;
+        int64_t *er = h->mg_e + lv->off + r * lv->cols;
+        const int32_t *dr = diag + lv->off + r * lv->cols;
+        for (int32_t c = 0; c < lv->cols; c++) {
+            if (dr[c] > 0) {
+                er[c] += fix_rshift_round_s64(pe[c >> 1] * alpha, 16);
+            }
+        }
+    }
+#else
     for (int32_t r = 0; r < lv->rows; r++) {
         for (int32_t c = 0; c < lv->cols; c++) {
             int32_t I = lv->off + r * lv->cols + c;
@@ -399,6 +623,7 @@ static void coarse_prolong(harmonic_t *h, int f, int l)
             }
         }
     }
+#endif
 }
 
 /* The correction cycle on the coarse levels 1 .. L-1 (L = mg_nlevels >= 2): mg_r of level 1
@@ -490,6 +715,27 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
     }
     coarse_cycle(h, f);
     int64_t alpha = step_q16(h, f, 1);
+#if !HARMONIC_KERNEL_COMPACT
+    const harmonic_level_t *l1 = &h->mg_level[1];
+    for (int32_t r = 0; r < h->rows; r++) {
+        /* one rounded correction per parent, applied to its (up to two) relaxed cells in row r */
+        const int64_t *pe = h->mg_e + l1->off + (r >> 1) * l1->cols;
+        const uint8_t *cl = h->cell + r * h->cols;
+        hq30_t *vr = v + r * h->cols;
+        for (int32_t C = 0; C < l1->cols; C++) {
+            int64_t d = fix_rshift_round_s64(pe[C] * alpha, 16 + HARMONIC_MG_XBITS);
+            if (d == 0) {
+                continue;
+            }
+            int32_t ce = 2 * C + 2 < h->cols ? 2 * C + 2 : h->cols;
+            for (int32_t c = 2 * C; c < ce; c++) {
+                if (hcell_relaxed(cl[c], f)) {
+                    vr[c] = hproject(h, (int64_t)vr[c] + d);
+                }
+            }
+        }
+    }
+#else
     for (int32_t r = 0; r < h->rows; r++) {
         for (int32_t c = 0; c < h->cols; c++) {
             int32_t i = r * h->cols + c;
@@ -502,6 +748,7 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
             }
         }
     }
+#endif
     for (int s = 0; s < HARMONIC_MG_NU2; s++) {
         fine_gs(h, f, 1);
     }

@@ -1092,6 +1092,48 @@ static void setters_reject_out_of_range_values(void **state)
     }
 }
 
+/* The host fast path of the multigrid's coarse levels (reciprocal division, straight
+ * row formulas, harmonic_mg.c) gives bit for bit the generic path's fields and counters:
+ * odd and even sizes, every wrap, both fields, a fixed budget of cycles (converged or not),
+ * and the 256 x 256 grid whose coarse arrays are nearly full. */
+static void multigrid_fast_path_matches_generic(void **state)
+{
+#if !HARMONIC_KERNEL_COMPACT
+    fixture_t *fx = *state;
+    static const int32_t dims[][2] = { { 37, 53 }, { 64, 64 }, { 9, 130 }, { 256, 256 } };
+    for (size_t d = 0; d < sizeof dims / sizeof dims[0]; d++) {
+        for (uint8_t wrap = 0; wrap < 4; wrap++) {
+            if (d == 3 && wrap != 0 && wrap != 3) {
+                continue;
+            }
+            const int32_t R = dims[d][0], C = dims[d][1];
+            for (int q = 0; q < 2; q++) {
+                harmonic_t *h = q ? &fx->h2 : &fx->h;
+                random_map(h, R, C, 1000 + d * 10 + wrap, wrap);
+                h->mg_generic = (uint8_t)q;
+                set_k(h, 0.98);
+                assert_int_equal(harmonic_set_solver(h, HARMONIC_MULTIGRID), FIX_OK);
+                assert_int_equal(harmonic_set_tol(h, 1), FIX_OK);
+                harmonic_report_t rep;
+                harmonic_relax(h, (int64_t)R * C * 2 * 14 * 6, &rep);   /* about 6 cycles */
+            }
+            const harmonic_t *a = &fx->h, *b = &fx->h2;
+            assert_true(a->vcycles > 0);
+            assert_int_equal(a->vcycles, b->vcycles);
+            assert_int_equal(a->work, b->work);
+            assert_int_equal(a->clamps, b->clamps);
+            assert_int_equal(a->sat.count, b->sat.count);
+            assert_int_equal(a->residual, b->residual);
+            assert_memory_equal(a->phi_d, b->phi_d, (size_t)R * C * sizeof a->phi_d[0]);
+            assert_memory_equal(a->phi_n, b->phi_n, (size_t)R * C * sizeof a->phi_n[0]);
+        }
+    }
+#else
+    (void)state;
+    skip();
+#endif
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1115,6 +1157,7 @@ int main(void)
         cmocka_unit_test_setup(streamlines_descend_to_a_goal_and_avoid_obstacles, setup),
         cmocka_unit_test_setup(streamlines_do_not_cut_obstacle_corners, setup),
         cmocka_unit_test_setup(setters_reject_out_of_range_values, setup),
+        cmocka_unit_test_setup(multigrid_fast_path_matches_generic, setup),
     };
     return cmocka_run_group_tests_name("harmonic", tests, NULL, NULL);
 }
