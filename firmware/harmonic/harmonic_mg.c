@@ -283,12 +283,14 @@ static inline void coarse_gs_cell(harmonic_t *h, int f, int l, int32_t r, int32_
 }
 
 #if !HARMONIC_KERNEL_COMPACT
-/* Host fast path of the coarse levels (h->mg_generic = 0, levels with rows, cols >= 3): the
- * same sums and quotients as the generic code, without its per-cell wrap tests and division.
+/* Host fast path of the coarse levels (h->mg_generic = 0): the same sums and quotients as
+ * the generic code, without its per-cell wrap tests and division.
  *
  * Rows: each row of a level is read through row pointers (mg_row_t) to the correction of the
- * row itself and of its north and south rows (the wrapped ones on a periodic y axis) and to
- * the three rows of couplings; a missing neighbour row (bounded y) points at zero couplings.
+ * row itself and of its north and south rows (the wrapped ones on a periodic y axis, the same
+ * row twice when a periodic level has one or two rows, as in coarse_nsum) and to the three
+ * rows of couplings; a missing neighbour row (bounded y) points at zero couplings. A pass
+ * over the rows in order steps the pointers from row to row (mg_row_at).
  * Columns lo .. hi of the row take the straight formula: all of them when x is bounded (the
  * east coupling of the last column is 0 there, so the row-major neighbours I - 1 and I + 1
  * of the first and the last column, in the previous and the next row, enter with weight 0),
@@ -322,7 +324,8 @@ typedef struct {
 
 static inline int mg_fast(const harmonic_t *h, int l)
 {
-    return h->mg_generic == 0u && h->mg_level[l].rows >= 3 && h->mg_level[l].cols >= 3;
+    (void)l;
+    return h->mg_generic == 0u;
 }
 
 static void mg_row(harmonic_t *h, int f, int l, int32_t r, mg_row_t *w)
@@ -350,11 +353,44 @@ static void mg_row(harmonic_t *h, int f, int l, int32_t r, mg_row_t *w)
     }
 }
 
+/* Row r of a pass over the rows in order (w holds row r - 1 for 1 < r < rows - 1): the
+ * rows between the second and the last have their neighbours one row further on. */
+static inline void mg_row_at(harmonic_t *h, int f, int l, int32_t r, mg_row_t *w)
+{
+    const harmonic_level_t *lv = &h->mg_level[l];
+    if (r <= 1 || r >= lv->rows - 1) {
+        mg_row(h, f, l, r, w);
+        return;
+    }
+    const int32_t n = lv->cols;
+    w->e += n;
+    w->en += n;
+    w->es += n;
+    w->rr += n;
+    w->we += n;
+    w->ws += n;
+    w->wn += n;
+    w->dg += n;
+    w->m += n;
+    w->lg += n;
+}
+
 /* coarse_nsum of column c (lo <= c <= hi) of the row. */
 static inline int64_t row_nsum(const mg_row_t *w, int32_t c)
 {
     return (int64_t)w->we[c] * w->e[c + 1] + (int64_t)w->we[c - 1] * w->e[c - 1] + (int64_t)w->ws[c] * w->es[c] +
            (int64_t)w->wn[c] * w->en[c];
+}
+
+/* s > 0 ? fix_rshift_round_s64(x, s) : x, for 0 <= s <= 62 (rounded half away from 0). */
+static inline int64_t rshr(int64_t x, int s)
+{
+    if (s == 0) {
+        return x;
+    }
+    uint64_t m = x < 0 ? (uint64_t)0 - (uint64_t)x : (uint64_t)x;
+    m = (m + ((uint64_t)1 << (s - 1))) >> s;
+    return x < 0 ? -(int64_t)m : (int64_t)m;
 }
 
 /* Reciprocals of the diagonals of field f (all coarse levels). */
@@ -376,53 +412,85 @@ static void build_rcp(harmonic_t *h, int f)
     }
 }
 
-/* Gauss-Seidel updates of columns c, c + 2, ... <= hi of the row. */
-static void gs_row_fast(const mg_row_t *w, int32_t c)
+/* Gauss-Seidel updates of columns c, c + 2, ... <= hi of the row (the row pointers are
+ * copied to locals: the stores to e could otherwise alias *w and reload them per cell). */
+static inline void gs_row_fast(const mg_row_t *w, int32_t c)
 {
     int64_t *e = w->e;
-    for (; c <= w->hi; c += 2) {
-        int64_t s = w->rr[c] + row_nsum(w, c);
-        int32_t d = w->dg[c];
+    const int64_t *en = w->en, *es = w->es, *rr = w->rr;
+    const uint16_t *we = w->we, *ws = w->ws, *wn = w->wn;
+    const int32_t *dg = w->dg;
+    const uint64_t *m = w->m;
+    const uint8_t *lg = w->lg;
+    const int32_t hi = w->hi;
+    for (; c <= hi; c += 2) {
+        int64_t s = rr[c] + (int64_t)we[c] * e[c + 1] + (int64_t)we[c - 1] * e[c - 1] + (int64_t)ws[c] * es[c] +
+                    (int64_t)wn[c] * en[c];
+        int32_t d = dg[c];
         uint64_t a = (s < 0 ? (uint64_t)0 - (uint64_t)s : (uint64_t)s) + (uint64_t)(uint32_t)(d >> 1);
         if (a >= ((uint64_t)1 << 62)) {
             e[c] = d > 0 ? hdiv_round(s, d) : 0;
             continue;
         }
-        uint64_t q = (uint64_t)(((mg_u128)(a << 2) * w->m[c]) >> 64) >> w->lg[c];
+        uint64_t q = (uint64_t)(((mg_u128)(a << 2) * m[c]) >> 64) >> lg[c];
         e[c] = s < 0 ? -(int64_t)q : (int64_t)q;
     }
 }
 
-static void coarse_gs_fast(harmonic_t *h, int f, int l, int first_colour)
+/* Red-black Gauss-Seidel half sweep of colour `colour` over row r (its pointers in w). */
+static inline void gs_row_colour(harmonic_t *h, int f, int l, int32_t r, const mg_row_t *w, int colour)
+{
+    const int32_t cols = h->mg_level[l].cols;
+    int32_t c = (r + colour) & 1;
+    for (; c < w->lo; c += 2) {
+        coarse_gs_cell(h, f, l, r, c);
+    }
+    gs_row_fast(w, c);
+    c += w->hi >= c ? 2 * ((w->hi - c) / 2 + 1) : 0;
+    for (; c < cols; c += 2) {
+        coarse_gs_cell(h, f, l, r, c);
+    }
+}
+
+/* Rows of a level whose row pointers coarse_gs_fast keeps for all its sweeps (the small
+ * levels of the W-cycle, visited most often: the coarsest one 24 sweeps a visit). */
+#define MG_ROW_CACHE 8
+
+static void coarse_gs_fast(harmonic_t *h, int f, int l, int n, int alt, int first)
 {
     const harmonic_level_t *lv = &h->mg_level[l];
-    mg_row_t w;
-    for (int k = 0; k < 2; k++) {
-        int colour = first_colour ^ k;
+    if (lv->rows <= MG_ROW_CACHE) {
+        mg_row_t wr[MG_ROW_CACHE];
         for (int32_t r = 0; r < lv->rows; r++) {
-            int32_t c = (r + colour) & 1;
-            mg_row(h, f, l, r, &w);
-            for (; c < w.lo; c += 2) {
-                coarse_gs_cell(h, f, l, r, c);
+            mg_row(h, f, l, r, &wr[r]);
+        }
+        for (int s = 0; s < n; s++) {
+            int first_colour = alt ? (s & 1) : first;
+            for (int k = 0; k < 2; k++) {
+                for (int32_t r = 0; r < lv->rows; r++) {
+                    gs_row_colour(h, f, l, r, &wr[r], first_colour ^ k);
+                }
             }
-            gs_row_fast(&w, c);
-            c += w.hi >= c ? 2 * ((w.hi - c) / 2 + 1) : 0;
-            for (; c < lv->cols; c += 2) {
-                coarse_gs_cell(h, f, l, r, c);
+        }
+        return;
+    }
+    mg_row_t w = { 0 };
+    for (int s = 0; s < n; s++) {
+        int first_colour = alt ? (s & 1) : first;
+        for (int k = 0; k < 2; k++) {
+            for (int32_t r = 0; r < lv->rows; r++) {
+                mg_row_at(h, f, l, r, &w);
+                gs_row_colour(h, f, l, r, &w, first_colour ^ k);
             }
         }
     }
 }
 #endif
 
+/* One red-black Gauss-Seidel sweep on coarse level l, colour first_colour first (the
+ * generic code; the host's fast path runs whole sweep sequences, coarse_gs_fast). */
 static void coarse_gs(harmonic_t *h, int f, int l, int first_colour)
 {
-#if !HARMONIC_KERNEL_COMPACT
-    if (mg_fast(h, l)) {
-        coarse_gs_fast(h, f, l, first_colour);
-        return;
-    }
-#endif
     const harmonic_level_t *lv = &h->mg_level[l];
     for (int k = 0; k < 2; k++) {
         int colour = first_colour ^ k;
@@ -449,96 +517,106 @@ static int64_t step_q16(harmonic_t *h, int f, int l)
     const int32_t *diag = h->mg_diag[f];
     uint64_t me = 0, mr = 0;
     int32_t n = lv->rows * lv->cols;
-    for (int32_t i = lv->off; i < lv->off + n; i++) {
-        if (diag[i] > 0) {
-            uint64_t ae = (uint64_t)(h->mg_e[i] < 0 ? -h->mg_e[i] : h->mg_e[i]);
-            uint64_t ar = (uint64_t)(h->mg_r[i] < 0 ? -h->mg_r[i] : h->mg_r[i]);
-            me = ae > me ? ae : me;
-            mr = ar > mr ? ar : mr;
-        }
-    }
-    if (me == 0u) {
-        return 1 << 16;
-    }
 #if !HARMONIC_KERNEL_COMPACT
     const int fast = mg_fast(h, l);
-#endif
-    int se = bitlen(me) > 21 ? bitlen(me) - 21 : 0;
-    int sr = bitlen(mr) > 25 ? bitlen(mr) - 25 : 0;
-    int64_t num = 0, den = 0;
-    for (int32_t r = 0; r < lv->rows; r++) {
-        int32_t c = 0;
-#if !HARMONIC_KERNEL_COMPACT
-        mg_row_t w;
-        int32_t lo = lv->cols, hi = lv->cols - 1;
-        if (fast) {
-            mg_row(h, f, l, r, &w);
-            lo = w.lo;
-            hi = w.hi;
+    if (fast) {
+        /* only bitlen(max) and max == 0 are used: the OR of the magnitudes has both; the
+         * cells with diag 0 hold e = r = 0 */
+        const int64_t *e = h->mg_e + lv->off, *rr = h->mg_r + lv->off;
+        for (int32_t i = 0; i < n; i++) {
+            me |= (uint64_t)(e[i] < 0 ? -e[i] : e[i]);
+            mr |= (uint64_t)(rr[i] < 0 ? -rr[i] : rr[i]);
         }
+    } else
 #endif
-        for (; c < lv->cols; c++) {
-#if !HARMONIC_KERNEL_COMPACT
-            if (c == lo) {
-                /* straight formula; diag 0 adds 0 */
-                for (; c <= hi; c++) {
-                    int64_t es = se > 0 ? fix_rshift_round_s64(w.e[c], (unsigned)se) : w.e[c];
-                    int64_t rs = sr > 0 ? fix_rshift_round_s64(w.rr[c], (unsigned)sr) : w.rr[c];
-                    int64_t nsum = row_nsum(&w, c);
-                    int64_t ns = se > 0 ? fix_rshift_round_s64(nsum, (unsigned)se) : nsum;
-                    num += es * rs;
-                    den += es * ((int64_t)w.dg[c] * es - ns);
-                }
-                if (c >= lv->cols) {
-                    break;
+    {
+            for (int32_t i = lv->off; i < lv->off + n; i++) {
+                if (diag[i] > 0) {
+                    uint64_t ae = (uint64_t)(h->mg_e[i] < 0 ? -h->mg_e[i] : h->mg_e[i]);
+                    uint64_t ar = (uint64_t)(h->mg_r[i] < 0 ? -h->mg_r[i] : h->mg_r[i]);
+                    me = ae > me ? ae : me;
+                    mr = ar > mr ? ar : mr;
                 }
             }
-#endif
-            int32_t I = lv->off + r * lv->cols + c;
-            if (diag[I] <= 0) {
-                continue;
-            }
-            /* A E at I from the scaled copies (coarse_nsum on scaled values) */
-            int64_t es = se > 0 ? fix_rshift_round_s64(h->mg_e[I], (unsigned)se) : h->mg_e[I];
-            int64_t rs = sr > 0 ? fix_rshift_round_s64(h->mg_r[I], (unsigned)sr) : h->mg_r[I];
-            int64_t nsum = coarse_nsum(h, f, l, r, c);
-            int64_t ns = se > 0 ? fix_rshift_round_s64(nsum, (unsigned)se) : nsum;
-            num += es * rs;
-            den += es * ((int64_t)diag[I] * es - ns);
         }
+        if (me == 0u) {
+            return 1 << 16;
+        }
+        int se = bitlen(me) > 21 ? bitlen(me) - 21 : 0;
+        int sr = bitlen(mr) > 25 ? bitlen(mr) - 25 : 0;
+        int64_t num = 0, den = 0;
+    #if !HARMONIC_KERNEL_COMPACT
+        mg_row_t w = { 0 };
+    #endif
+        for (int32_t r = 0; r < lv->rows; r++) {
+            int32_t c = 0;
+    #if !HARMONIC_KERNEL_COMPACT
+            int32_t lo = lv->cols, hi = lv->cols - 1;
+            if (fast) {
+                mg_row_at(h, f, l, r, &w);
+                lo = w.lo;
+                hi = w.hi;
+            }
+    #endif
+            for (; c < lv->cols; c++) {
+    #if !HARMONIC_KERNEL_COMPACT
+                if (c == lo) {
+                    /* straight formula; diag 0 adds 0 */
+                    for (; c <= hi; c++) {
+                        int64_t es = rshr(w.e[c], se), rs = rshr(w.rr[c], sr), ns = rshr(row_nsum(&w, c), se);
+                        num += es * rs;
+                        den += es * ((int64_t)w.dg[c] * es - ns);
+                    }
+                    if (c >= lv->cols) {
+                        break;
+                    }
+                }
+    #endif
+                int32_t I = lv->off + r * lv->cols + c;
+                if (diag[I] <= 0) {
+                    continue;
+                }
+                /* A E at I from the scaled copies (coarse_nsum on scaled values) */
+                int64_t es = se > 0 ? fix_rshift_round_s64(h->mg_e[I], (unsigned)se) : h->mg_e[I];
+                int64_t rs = sr > 0 ? fix_rshift_round_s64(h->mg_r[I], (unsigned)sr) : h->mg_r[I];
+                int64_t nsum = coarse_nsum(h, f, l, r, c);
+                int64_t ns = se > 0 ? fix_rshift_round_s64(nsum, (unsigned)se) : nsum;
+                num += es * rs;
+                den += es * ((int64_t)diag[I] * es - ns);
+            }
+        }
+        if (num <= 0) {
+            return 0;   /* E does not descend (E.R <= 0): skip the correction */
+        }
+        if (den <= 0) {
+            return 1 << 16;   /* only round-off can make E^T A E <= 0 */
+        }
+        /* alpha = num / den * 2^(sr - se), in Q16: mantissas < 2^31, then one
+         * division of (nm << 31) / dm and a shift by the exponent. */
+        int ex = 16 + sr - se;
+        while (num >= ((int64_t)1 << 31)) {
+            num >>= 1;
+            ex++;
+        }
+        while (den >= ((int64_t)1 << 31)) {
+            den >>= 1;
+            ex--;
+        }
+        if (den == 0) {
+            return 2 << 16;
+        }
+        int64_t q = (num << 31) / den;   /* ratio * 2^31, < 2^62 */
+        ex -= 31;
+        if (ex >= 0) {
+            q = (ex > 20 || q > ((int64_t)(2 << 16) >> (ex > 20 ? 0 : ex))) ? (2 << 16) : q << ex;
+        } else {
+            q = ex < -62 ? 0 : q >> (-ex);
+        }
+        if (q > (2 << 16)) {
+            q = 2 << 16;
+        }
+        return q < 1 ? 1 : q;
     }
-    if (num <= 0) {
-        return 0;   /* E does not descend (E.R <= 0): skip the correction */
-    }
-    if (den <= 0) {
-        return 1 << 16;   /* only round-off can make E^T A E <= 0 */
-    }
-    /* alpha = num / den * 2^(sr - se), in Q16: mantissas < 2^31, then one
-     * division of (nm << 31) / dm and a shift by the exponent. */
-    int ex = 16 + sr - se;
-    while (num >= ((int64_t)1 << 31)) {
-        num >>= 1;
-        ex++;
-    }
-    while (den >= ((int64_t)1 << 31)) {
-        den >>= 1;
-        ex--;
-    }
-    if (den == 0) {
-        return 2 << 16;
-    }
-    int64_t q = (num << 31) / den;   /* ratio * 2^31, < 2^62 */
-    ex -= 31;
-    if (ex >= 0) {
-        q = (ex > 20 || q > ((int64_t)(2 << 16) >> (ex > 20 ? 0 : ex))) ? (2 << 16) : q << ex;
-    } else {
-        q = ex < -62 ? 0 : q >> (-ex);
-    }
-    if (q > (2 << 16)) {
-        q = 2 << 16;
-    }
-    return q < 1 ? 1 : q;
-}
 
 static void zero_level(harmonic_t *h, int l)
 {
@@ -560,14 +638,16 @@ static void coarse_restrict(harmonic_t *h, int f, int l)
     const int fast = mg_fast(h, l);
 #endif
     zero_level(h, l + 1);
+#if !HARMONIC_KERNEL_COMPACT
+    mg_row_t w = { 0 };
+#endif
     for (int32_t r = 0; r < lv->rows; r++) {
         int32_t c = 0;
 #if !HARMONIC_KERNEL_COMPACT
         int64_t *pr = h->mg_r + pl->off + (r >> 1) * pl->cols;
-        mg_row_t w;
         int32_t lo = lv->cols, hi = lv->cols - 1;
         if (fast) {
-            mg_row(h, f, l, r, &w);
+            mg_row_at(h, f, l, r, &w);
             lo = w.lo;
             hi = w.hi;
         }
@@ -602,18 +682,22 @@ static void coarse_prolong(harmonic_t *h, int f, int l)
     const int32_t *diag = h->mg_diag[f];
     int64_t alpha = step_q16(h, f, l + 1);
 #if !HARMONIC_KERNEL_COMPACT
-    const harmonic_level_t *pl = &h->mg_level[l + 1];
-    for (int32_t r = 0; r < lv->rows; r++) {
-        const int64_t *pe = h->mg_e + pl->off + (r >> 1) * pl->cols;
-        int64_t *er = h->mg_e + lv->off + r * lv->cols;
-        const int32_t *dr = diag + lv->off + r * lv->cols;
-        for (int32_t c = 0; c < lv->cols; c++) {
-            if (dr[c] > 0) {
-                er[c] += fix_rshift_round_s64(pe[c >> 1] * alpha, 16);
+    if (h->mg_generic == 0u) {
+        /* the parent row through a pointer */
+        const harmonic_level_t *pl = &h->mg_level[l + 1];
+        for (int32_t r = 0; r < lv->rows; r++) {
+            const int64_t *pe = h->mg_e + pl->off + (r >> 1) * pl->cols;
+            int64_t *er = h->mg_e + lv->off + r * lv->cols;
+            const int32_t *dr = diag + lv->off + r * lv->cols;
+            for (int32_t c = 0; c < lv->cols; c++) {
+                if (dr[c] > 0) {
+                    er[c] += fix_rshift_round_s64(pe[c >> 1] * alpha, 16);
+                }
             }
         }
+        return;
     }
-#else
+#endif
     for (int32_t r = 0; r < lv->rows; r++) {
         for (int32_t c = 0; c < lv->cols; c++) {
             int32_t I = lv->off + r * lv->cols + c;
@@ -623,7 +707,6 @@ static void coarse_prolong(harmonic_t *h, int f, int l)
             }
         }
     }
-#endif
 }
 
 /* The correction cycle on the coarse levels 1 .. L-1 (L = mg_nlevels >= 2): mg_r of level 1
@@ -641,8 +724,15 @@ static void coarse_cycle(harmonic_t *h, int f)
     int entering = 1;                           /* 1: arriving at l from l - 1; 0: from l + 1 */
     for (;;) {
         if (entering && l == last) {
-            for (int s = 0; s < HARMONIC_MG_COARSEST; s++) {
-                coarse_gs(h, f, l, s & 1);
+#if !HARMONIC_KERNEL_COMPACT
+            if (mg_fast(h, l)) {
+                coarse_gs_fast(h, f, l, HARMONIC_MG_COARSEST, 1, 0);
+            } else
+#endif
+            {
+                for (int s = 0; s < HARMONIC_MG_COARSEST; s++) {
+                    coarse_gs(h, f, l, s & 1);
+                }
             }
             if (l == 1) {
                 return;
@@ -652,8 +742,15 @@ static void coarse_cycle(harmonic_t *h, int f)
             continue;
         }
         if (entering) {
-            for (int s = 0; s < HARMONIC_MG_NU1; s++) {
-                coarse_gs(h, f, l, 0);
+#if !HARMONIC_KERNEL_COMPACT
+            if (mg_fast(h, l)) {
+                coarse_gs_fast(h, f, l, HARMONIC_MG_NU1, 0, 0);
+            } else
+#endif
+            {
+                for (int s = 0; s < HARMONIC_MG_NU1; s++) {
+                    coarse_gs(h, f, l, 0);
+                }
             }
             done[l] = 0;
             coarse_restrict(h, f, l);
@@ -661,8 +758,15 @@ static void coarse_cycle(harmonic_t *h, int f)
             continue;
         }
         coarse_prolong(h, f, l);
-        for (int s = 0; s < HARMONIC_MG_NU2; s++) {
-            coarse_gs(h, f, l, 1);
+#if !HARMONIC_KERNEL_COMPACT
+        if (mg_fast(h, l)) {
+            coarse_gs_fast(h, f, l, HARMONIC_MG_NU2, 0, 1);
+        } else
+#endif
+        {
+            for (int s = 0; s < HARMONIC_MG_NU2; s++) {
+                coarse_gs(h, f, l, 1);
+            }
         }
         if (++done[l] < MG_GAMMA) {
             coarse_restrict(h, f, l);
@@ -677,6 +781,97 @@ static void coarse_cycle(harmonic_t *h, int f)
     }
 }
 
+#if !HARMONIC_KERNEL_COMPACT
+/* Plain 5-point residual (as hrow with den 4) of simple cell c of the row vr (C columns). */
+static inline int64_t res5(const hq30_t *vr, int32_t c, int32_t C)
+{
+    const hq30_t *q = vr + c;
+    return (int64_t)q[-1] + q[1] + q[-C] + q[C] - 4 * (int64_t)q[0];
+}
+
+/* The fine residual summed into level 1 (mg_r zeroed), row by row along the run classes:
+ * simple runs by the plain 5-point residual, two cells of one parent added together;
+ * skipped runs jumped; the other relaxed cells by hrow. A level-1 sum of four residuals
+ * |res| <= 2^41 cannot reach the saturation limit, so the order of the additions does not
+ * matter: the same sums as the generic loop. */
+static void fine_restrict_fast(harmonic_t *h, int f, const hq30_t *v)
+{
+    const int32_t R = h->rows, C = h->cols;
+    const harmonic_level_t *l1 = &h->mg_level[1];
+    const int64_t x = (int64_t)1 << HARMONIC_MG_XBITS;
+    for (int32_t r = 0; r < R; r++) {
+        const uint8_t *run = h->run[f] + r * C;
+        const hq30_t *vr = v + r * C;
+        int64_t *pr = h->mg_r + l1->off + (r >> 1) * l1->cols;
+        int32_t c = 0;
+        while (c < C) {
+            unsigned b = run[c];
+            if (hrun_simple((uint8_t)b)) {
+                int32_t e = c + (int32_t)(b & 0x7fu);
+                if ((c & 1) != 0) {
+                    pr[c >> 1] += res5(vr, c, C) * x;
+                    c++;
+                }
+                for (; c + 1 < e; c += 2) {
+                    pr[c >> 1] += (res5(vr, c, C) + res5(vr, c + 1, C)) * x;
+                }
+                if (c < e) {
+                    pr[c >> 1] += res5(vr, c, C) * x;
+                    c++;
+                }
+                continue;
+            }
+            if ((b & HRUN_SKIP) != 0u) {
+                c += (int32_t)(b & 0x3fu);
+                continue;
+            }
+            int64_t s;
+            int32_t den;
+            hrow(h, f, v, r, c, &s, &den);
+            pr[c >> 1] = sat_add(h, pr[c >> 1], (s - (int64_t)den * vr[c]) * x);
+            c++;
+        }
+    }
+}
+
+/* The level-1 correction times alpha added to the relaxed fine cells (the simple and the
+ * other runs; skipped runs are not relaxed), one rounded correction per parent and row
+ * pair, projected where it is not 0: as the generic loop. */
+static void fine_prolong_fast(harmonic_t *h, int f, hq30_t *v, int64_t alpha)
+{
+    const int32_t R = h->rows, C = h->cols;
+    const harmonic_level_t *l1 = &h->mg_level[1];
+    int64_t d[(HARMONIC_MAX_DIM + 1) / 2] = { 0 };   /* (all set below: l1->cols = ceil(C / 2)) */
+    for (int32_t r = 0; r < R; r++) {
+        if ((r & 1) == 0) {
+            const int64_t *pe = h->mg_e + l1->off + (r >> 1) * l1->cols;
+            for (int32_t k = 0; k < l1->cols; k++) {
+                d[k] = fix_rshift_round_s64(pe[k] * alpha, 16 + HARMONIC_MG_XBITS);
+            }
+        }
+        const uint8_t *run = h->run[f] + r * C;
+        hq30_t *vr = v + r * C;
+        int32_t c = 0;
+        while (c < C) {
+            unsigned b = run[c];
+            int32_t e = c + 1;
+            if (hrun_simple((uint8_t)b)) {
+                e = c + (int32_t)(b & 0x7fu);
+            } else if ((b & HRUN_SKIP) != 0u) {
+                c += (int32_t)(b & 0x3fu);
+                continue;
+            }
+            for (; c < e; c++) {
+                int64_t dc = d[c >> 1];
+                if (dc != 0) {
+                    vr[c] = hproject(h, (int64_t)vr[c] + dc);
+                }
+            }
+        }
+    }
+}
+#endif
+
 int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
 {
     hq30_t *v = hfield(h, f);
@@ -690,65 +885,57 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f)
         fine_gs(h, f, 0);
     }
     zero_level(h, 1);
-    for (int32_t r = 0; r < h->rows; r++) {
-        const uint8_t *run = h->run[f] + r * h->cols;
-        for (int32_t c = 0; c < h->cols; c++) {
-            int32_t i = r * h->cols + c;
-            if (!HARMONIC_KERNEL_COMPACT && hrun_simple(run[c])) {
-                /* simple cells: plain 5-point residual (as hrow with den 4); a
-                 * level-1 sum of four |res| <= 2^40 cannot reach the saturation limit */
-                const hq30_t *q = v + i;
-                int64_t rs = (int64_t)q[-1] + q[1] + q[-h->cols] + q[h->cols] - 4 * (int64_t)q[0];
-                h->mg_r[parent(h, 0, r, c)] += rs * ((int64_t)1 << HARMONIC_MG_XBITS);
-                continue;
+#if !HARMONIC_KERNEL_COMPACT
+    if (h->mg_generic == 0u) {
+        fine_restrict_fast(h, f, v);
+    } else
+#endif
+    {
+        for (int32_t r = 0; r < h->rows; r++) {
+            const uint8_t *run = h->run[f] + r * h->cols;
+            for (int32_t c = 0; c < h->cols; c++) {
+                int32_t i = r * h->cols + c;
+                if (!HARMONIC_KERNEL_COMPACT && hrun_simple(run[c])) {
+                    /* simple cells: plain 5-point residual (as hrow with den 4); a
+                     * level-1 sum of four |res| <= 2^40 cannot reach the saturation limit */
+                    const hq30_t *q = v + i;
+                    int64_t rs = (int64_t)q[-1] + q[1] + q[-h->cols] + q[h->cols] - 4 * (int64_t)q[0];
+                    h->mg_r[parent(h, 0, r, c)] += rs * ((int64_t)1 << HARMONIC_MG_XBITS);
+                    continue;
+                }
+                if (!hcell_relaxed(h->cell[i], f)) {
+                    continue;
+                }
+                int64_t s;
+                int32_t den;
+                hrow(h, f, v, r, c, &s, &den);
+                int64_t res = (s - (int64_t)den * v[i]) * ((int64_t)1 << HARMONIC_MG_XBITS);
+                int32_t P = parent(h, 0, r, c);
+                h->mg_r[P] = sat_add(h, h->mg_r[P], res);
             }
-            if (!hcell_relaxed(h->cell[i], f)) {
-                continue;
-            }
-            int64_t s;
-            int32_t den;
-            hrow(h, f, v, r, c, &s, &den);
-            int64_t res = (s - (int64_t)den * v[i]) * ((int64_t)1 << HARMONIC_MG_XBITS);
-            int32_t P = parent(h, 0, r, c);
-            h->mg_r[P] = sat_add(h, h->mg_r[P], res);
         }
     }
     coarse_cycle(h, f);
     int64_t alpha = step_q16(h, f, 1);
 #if !HARMONIC_KERNEL_COMPACT
-    const harmonic_level_t *l1 = &h->mg_level[1];
-    for (int32_t r = 0; r < h->rows; r++) {
-        /* one rounded correction per parent, applied to its (up to two) relaxed cells in row r */
-        const int64_t *pe = h->mg_e + l1->off + (r >> 1) * l1->cols;
-        const uint8_t *cl = h->cell + r * h->cols;
-        hq30_t *vr = v + r * h->cols;
-        for (int32_t C = 0; C < l1->cols; C++) {
-            int64_t d = fix_rshift_round_s64(pe[C] * alpha, 16 + HARMONIC_MG_XBITS);
-            if (d == 0) {
-                continue;
-            }
-            int32_t ce = 2 * C + 2 < h->cols ? 2 * C + 2 : h->cols;
-            for (int32_t c = 2 * C; c < ce; c++) {
-                if (hcell_relaxed(cl[c], f)) {
-                    vr[c] = hproject(h, (int64_t)vr[c] + d);
-                }
-            }
-        }
-    }
-#else
-    for (int32_t r = 0; r < h->rows; r++) {
-        for (int32_t c = 0; c < h->cols; c++) {
-            int32_t i = r * h->cols + c;
-            if (hcell_relaxed(h->cell[i], f)) {
-                int64_t ec = h->mg_e[parent(h, 0, r, c)];
-                int64_t d = fix_rshift_round_s64(ec * alpha, 16 + HARMONIC_MG_XBITS);
-                if (d != 0) {
-                    v[i] = hproject(h, (int64_t)v[i] + d);
-                }
-            }
-        }
-    }
+    if (h->mg_generic == 0u) {
+        fine_prolong_fast(h, f, v, alpha);
+    } else
 #endif
+    {
+        for (int32_t r = 0; r < h->rows; r++) {
+            for (int32_t c = 0; c < h->cols; c++) {
+                int32_t i = r * h->cols + c;
+                if (hcell_relaxed(h->cell[i], f)) {
+                    int64_t ec = h->mg_e[parent(h, 0, r, c)];
+                    int64_t d = fix_rshift_round_s64(ec * alpha, 16 + HARMONIC_MG_XBITS);
+                    if (d != 0) {
+                        v[i] = hproject(h, (int64_t)v[i] + d);
+                    }
+                }
+            }
+        }
+    }
     for (int s = 0; s < HARMONIC_MG_NU2; s++) {
         fine_gs(h, f, 1);
     }
