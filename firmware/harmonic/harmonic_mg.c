@@ -295,9 +295,9 @@ static inline void coarse_gs_cell(harmonic_t *h, int f, int l, int32_t r, int32_
  * east coupling of the last column is 0 there, so the row-major neighbours I - 1 and I + 1
  * of the first and the last column, in the previous and the next row, enter with weight 0),
  * except the very first and last cells of the coarse arrays; 1 .. cols-2 when x wraps. The
- * other columns take the generic cell. A cell with diag 0 has no relaxed children, hence
- * e = r = 0 and no couplings: it goes through the straight formulas (they give 0 again)
- * without a test.
+ * other columns take the generic cell. Cells with diag 0 (no relaxed children) are skipped
+ * as in the generic code; they hold e = r = 0 and have no couplings (what the step length's
+ * OR of magnitudes relies on).
  *
  * Division: hdiv_round(n, d) = sign(n) floor(a / d), a = |n| + floor(d/2), as
  * floor(a m / 2^sh) with m = ceil(2^sh / d), sh = 62 + lg, lg = ceil(log2 d) (mg_rcp,
@@ -424,12 +424,15 @@ static inline void gs_row_fast(const mg_row_t *w, int32_t c)
     const uint8_t *lg = w->lg;
     const int32_t hi = w->hi;
     for (; c <= hi; c += 2) {
+        int32_t d = dg[c];
+        if (d <= 0) {
+            continue;   /* no relaxed children (obstacle regions: a test is cheaper than the sum) */
+        }
         int64_t s = rr[c] + (int64_t)we[c] * e[c + 1] + (int64_t)we[c - 1] * e[c - 1] + (int64_t)ws[c] * es[c] +
                     (int64_t)wn[c] * en[c];
-        int32_t d = dg[c];
         uint64_t a = (s < 0 ? (uint64_t)0 - (uint64_t)s : (uint64_t)s) + (uint64_t)(uint32_t)(d >> 1);
         if (a >= ((uint64_t)1 << 62)) {
-            e[c] = d > 0 ? hdiv_round(s, d) : 0;
+            e[c] = hdiv_round(s, d);
             continue;
         }
         uint64_t q = (uint64_t)(((mg_u128)(a << 2) * m[c]) >> 64) >> lg[c];
@@ -530,93 +533,96 @@ static int64_t step_q16(harmonic_t *h, int f, int l)
     } else
 #endif
     {
-            for (int32_t i = lv->off; i < lv->off + n; i++) {
-                if (diag[i] > 0) {
-                    uint64_t ae = (uint64_t)(h->mg_e[i] < 0 ? -h->mg_e[i] : h->mg_e[i]);
-                    uint64_t ar = (uint64_t)(h->mg_r[i] < 0 ? -h->mg_r[i] : h->mg_r[i]);
-                    me = ae > me ? ae : me;
-                    mr = ar > mr ? ar : mr;
-                }
+        for (int32_t i = lv->off; i < lv->off + n; i++) {
+            if (diag[i] > 0) {
+                uint64_t ae = (uint64_t)(h->mg_e[i] < 0 ? -h->mg_e[i] : h->mg_e[i]);
+                uint64_t ar = (uint64_t)(h->mg_r[i] < 0 ? -h->mg_r[i] : h->mg_r[i]);
+                me = ae > me ? ae : me;
+                mr = ar > mr ? ar : mr;
             }
         }
-        if (me == 0u) {
-            return 1 << 16;
-        }
-        int se = bitlen(me) > 21 ? bitlen(me) - 21 : 0;
-        int sr = bitlen(mr) > 25 ? bitlen(mr) - 25 : 0;
-        int64_t num = 0, den = 0;
-    #if !HARMONIC_KERNEL_COMPACT
-        mg_row_t w = { 0 };
-    #endif
-        for (int32_t r = 0; r < lv->rows; r++) {
-            int32_t c = 0;
-    #if !HARMONIC_KERNEL_COMPACT
-            int32_t lo = lv->cols, hi = lv->cols - 1;
-            if (fast) {
-                mg_row_at(h, f, l, r, &w);
-                lo = w.lo;
-                hi = w.hi;
-            }
-    #endif
-            for (; c < lv->cols; c++) {
-    #if !HARMONIC_KERNEL_COMPACT
-                if (c == lo) {
-                    /* straight formula; diag 0 adds 0 */
-                    for (; c <= hi; c++) {
-                        int64_t es = rshr(w.e[c], se), rs = rshr(w.rr[c], sr), ns = rshr(row_nsum(&w, c), se);
-                        num += es * rs;
-                        den += es * ((int64_t)w.dg[c] * es - ns);
-                    }
-                    if (c >= lv->cols) {
-                        break;
-                    }
-                }
-    #endif
-                int32_t I = lv->off + r * lv->cols + c;
-                if (diag[I] <= 0) {
-                    continue;
-                }
-                /* A E at I from the scaled copies (coarse_nsum on scaled values) */
-                int64_t es = se > 0 ? fix_rshift_round_s64(h->mg_e[I], (unsigned)se) : h->mg_e[I];
-                int64_t rs = sr > 0 ? fix_rshift_round_s64(h->mg_r[I], (unsigned)sr) : h->mg_r[I];
-                int64_t nsum = coarse_nsum(h, f, l, r, c);
-                int64_t ns = se > 0 ? fix_rshift_round_s64(nsum, (unsigned)se) : nsum;
-                num += es * rs;
-                den += es * ((int64_t)diag[I] * es - ns);
-            }
-        }
-        if (num <= 0) {
-            return 0;   /* E does not descend (E.R <= 0): skip the correction */
-        }
-        if (den <= 0) {
-            return 1 << 16;   /* only round-off can make E^T A E <= 0 */
-        }
-        /* alpha = num / den * 2^(sr - se), in Q16: mantissas < 2^31, then one
-         * division of (nm << 31) / dm and a shift by the exponent. */
-        int ex = 16 + sr - se;
-        while (num >= ((int64_t)1 << 31)) {
-            num >>= 1;
-            ex++;
-        }
-        while (den >= ((int64_t)1 << 31)) {
-            den >>= 1;
-            ex--;
-        }
-        if (den == 0) {
-            return 2 << 16;
-        }
-        int64_t q = (num << 31) / den;   /* ratio * 2^31, < 2^62 */
-        ex -= 31;
-        if (ex >= 0) {
-            q = (ex > 20 || q > ((int64_t)(2 << 16) >> (ex > 20 ? 0 : ex))) ? (2 << 16) : q << ex;
-        } else {
-            q = ex < -62 ? 0 : q >> (-ex);
-        }
-        if (q > (2 << 16)) {
-            q = 2 << 16;
-        }
-        return q < 1 ? 1 : q;
     }
+    if (me == 0u) {
+        return 1 << 16;
+    }
+    int se = bitlen(me) > 21 ? bitlen(me) - 21 : 0;
+    int sr = bitlen(mr) > 25 ? bitlen(mr) - 25 : 0;
+    int64_t num = 0, den = 0;
+#if !HARMONIC_KERNEL_COMPACT
+    mg_row_t w = { 0 };
+#endif
+    for (int32_t r = 0; r < lv->rows; r++) {
+        int32_t c = 0;
+#if !HARMONIC_KERNEL_COMPACT
+        int32_t lo = lv->cols, hi = lv->cols - 1;
+        if (fast) {
+            mg_row_at(h, f, l, r, &w);
+            lo = w.lo;
+            hi = w.hi;
+        }
+#endif
+        for (; c < lv->cols; c++) {
+#if !HARMONIC_KERNEL_COMPACT
+            if (c == lo) {
+                /* straight formula */
+                for (; c <= hi; c++) {
+                    if (w.dg[c] <= 0) {
+                        continue;
+                    }
+                    int64_t es = rshr(w.e[c], se), rs = rshr(w.rr[c], sr), ns = rshr(row_nsum(&w, c), se);
+                    num += es * rs;
+                    den += es * ((int64_t)w.dg[c] * es - ns);
+                }
+                if (c >= lv->cols) {
+                    break;
+                }
+            }
+#endif
+            int32_t I = lv->off + r * lv->cols + c;
+            if (diag[I] <= 0) {
+                continue;
+            }
+            /* A E at I from the scaled copies (coarse_nsum on scaled values) */
+            int64_t es = se > 0 ? fix_rshift_round_s64(h->mg_e[I], (unsigned)se) : h->mg_e[I];
+            int64_t rs = sr > 0 ? fix_rshift_round_s64(h->mg_r[I], (unsigned)sr) : h->mg_r[I];
+            int64_t nsum = coarse_nsum(h, f, l, r, c);
+            int64_t ns = se > 0 ? fix_rshift_round_s64(nsum, (unsigned)se) : nsum;
+            num += es * rs;
+            den += es * ((int64_t)diag[I] * es - ns);
+        }
+    }
+    if (num <= 0) {
+        return 0;   /* E does not descend (E.R <= 0): skip the correction */
+    }
+    if (den <= 0) {
+        return 1 << 16;   /* only round-off can make E^T A E <= 0 */
+    }
+    /* alpha = num / den * 2^(sr - se), in Q16: mantissas < 2^31, then one
+     * division of (nm << 31) / dm and a shift by the exponent. */
+    int ex = 16 + sr - se;
+    while (num >= ((int64_t)1 << 31)) {
+        num >>= 1;
+        ex++;
+    }
+    while (den >= ((int64_t)1 << 31)) {
+        den >>= 1;
+        ex--;
+    }
+    if (den == 0) {
+        return 2 << 16;
+    }
+    int64_t q = (num << 31) / den;   /* ratio * 2^31, < 2^62 */
+    ex -= 31;
+    if (ex >= 0) {
+        q = (ex > 20 || q > ((int64_t)(2 << 16) >> (ex > 20 ? 0 : ex))) ? (2 << 16) : q << ex;
+    } else {
+        q = ex < -62 ? 0 : q >> (-ex);
+    }
+    if (q > (2 << 16)) {
+        q = 2 << 16;
+    }
+    return q < 1 ? 1 : q;
+}
 
 static void zero_level(harmonic_t *h, int l)
 {
@@ -655,8 +661,11 @@ static void coarse_restrict(harmonic_t *h, int f, int l)
         for (; c < lv->cols; c++) {
 #if !HARMONIC_KERNEL_COMPACT
             if (c == lo) {
-                /* straight formula; diag 0 adds 0 (sat_add of 0 to a sum within the limit) */
+                /* straight formula */
                 for (; c <= hi; c++) {
+                    if (w.dg[c] <= 0) {
+                        continue;
+                    }
                     int64_t res = w.rr[c] + row_nsum(&w, c) - (int64_t)w.dg[c] * w.e[c];
                     pr[c >> 1] = sat_add(h, pr[c >> 1], res);
                 }
