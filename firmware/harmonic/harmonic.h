@@ -135,6 +135,13 @@
 #define HARMONIC_KERNEL_COMPACT 0
 #endif
 #endif
+/* Cells past the end of the fields and Jacobi line buffers that the host's
+ * vector row kernels may read (harmonic_kernel.c); none with the compact set. */
+#if HARMONIC_KERNEL_COMPACT
+#define HARMONIC_ROW_PAD 0
+#else
+#define HARMONIC_ROW_PAD 16
+#endif
 #ifndef HARMONIC_WITH_MULTIGRID
 #define HARMONIC_WITH_MULTIGRID 1
 #endif
@@ -191,8 +198,9 @@ typedef struct {
     int32_t source;                 /* cell index of the Neumann source, -1 none */
     /* cell[i]: bits 0-1 harmonic_cell_t, bit 2 REACHED (component holds a goal) */
     uint8_t cell[HARMONIC_MAX_CELLS];
-    hq30_t phi_d[HARMONIC_MAX_CELLS];   /* Q1.30 Dirichlet field; obstacles 1, goals 0 */
-    hq30_t phi_n[HARMONIC_MAX_CELLS];   /* Q1.30 Neumann field; goals 0, source 1, obstacles 1 (unused) */
+    /* (HARMONIC_ROW_PAD: cells the host row kernels may read past a run, never change) */
+    hq30_t phi_d[HARMONIC_MAX_CELLS + HARMONIC_ROW_PAD];   /* Q1.30 Dirichlet field; obstacles 1, goals 0 */
+    hq30_t phi_n[HARMONIC_MAX_CELLS + HARMONIC_ROW_PAD];   /* Q1.30 Neumann field; goals 0, source 1, obstacles 1 (unused) */
     /* run[f][i]: the class of cell i for field f and the length of the run
      * of that class that starts at i in its row (HRUN_* in
      * harmonic_internal.h): "simple" (relaxed, off the outer ring, for phi_N
@@ -212,8 +220,8 @@ typedef struct {
     hq30_t estimate;                /* Q1.30 max update residual of the last completed sweep (Jacobi:
                                      * the exact residual of the field before that sweep) */
     harmonic_cursor_t cur;
-    hq30_t line_prev[HARMONIC_MAX_DIM];  /* Jacobi: old values of row r-1 */
-    hq30_t line_cur[HARMONIC_MAX_DIM];   /* Jacobi: old values of row r */
+    hq30_t line_prev[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];  /* Jacobi: old values of row r-1 */
+    hq30_t line_cur[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];   /* Jacobi: old values of row r */
     hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
 #if !HARMONIC_KERNEL_COMPACT
     hq30_t line_tmp[HARMONIC_MAX_DIM];   /* red-black row kernel: the new run, copied back */

@@ -84,11 +84,11 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 }
 
 #if !HARMONIC_KERNEL_COMPACT
-/* Host only: GCC on x86-64 also compiles the three 32-bit run kernels for
- * AVX2 (8 lanes, vpmaxsd, three-operand forms) and picks the version at load
- * time (target_clones: an ifunc resolver reads CPUID); the C is the same, so
- * the results are too. Elsewhere (Cortex-M3, clang, other hosts) a plain
- * function. HARMONIC_KERNEL_CLONES=0 turns it off. */
+/* Host only: with GCC on x86-64 Linux the row loop has an AVX2 version
+ * written with intrinsics (hk_row_avx2 below), chosen per call when the CPU
+ * has AVX2 (__builtin_cpu_supports); the plain C kernels are the fallback
+ * (and the only version elsewhere: Cortex-M3, clang, other hosts).
+ * HARMONIC_KERNEL_CLONES=0 turns the AVX2 version off. */
 #ifndef HARMONIC_KERNEL_CLONES
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #define HARMONIC_KERNEL_CLONES 1
@@ -96,11 +96,7 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 #define HARMONIC_KERNEL_CLONES 0
 #endif
 #endif
-#if HARMONIC_KERNEL_CLONES
-#define HK_CLONES __attribute__((target_clones("avx2", "default")))
-#else
 #define HK_CLONES
-#endif
 
 /* The 32-bit cell arithmetic (see the top of the file): from the pair sums u
  * (left + right) and w (up + down) and the old value v, the rounded mean and
@@ -270,11 +266,183 @@ static hq30_t other_cell(harmonic_t *h, int kind, int f, hq30_t *v, const hk_row
     }
     return hres4(s - (int64_t)den * old);
 }
+
+#if HARMONIC_KERNEL_CLONES
+#include <immintrin.h>
+
+/* AVX2 row loop (host only). Same runs, same arithmetic (HK_CELL32 on 8
+ * lanes), same results; what differs is the overhead: no scalar remainder
+ * (the last chunk of a run is computed whole and kept only on the run's own
+ * cells: a lane mask on the residual, a blend on the stores), one vector of
+ * residual maxima for the whole row (reduced once), and red-black runs in
+ * place with two contiguous loads per row and operand (de-interleaved by
+ * shuffles, re-interleaved for the stores: no row buffer, no copy back). The
+ * last chunk reads up to 16 cells past a run: HARMONIC_ROW_PAD pads the
+ * fields and line buffers; cells past the run are stored back unchanged. */
+#define HK_AVX2 __attribute__((target("avx2")))
+#define HK_LD(ptr) _mm256_loadu_si256((const __m256i *)(const void *)(ptr))
+#define HK_ST(ptr, x) _mm256_storeu_si256((__m256i *)(void *)(ptr), (x))
+
+/* hk_first + 8 - k: the lane mask of the first k lanes (1 <= k <= 8) */
+static const int32_t hk_first[16] = { -1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0 };
+
+/* Lanes 0..7 of the even (c = 0x88) or odd (0xDD) cells of the 16 at a, b:
+ * a[0] a[2] b[0] b[2] | a[4] a[6] b[4] b[6] (per 128-bit half, so that
+ * unpacking with the other colour restores a and b). */
+#define HK_EVEN(a, b) \
+    _mm256_castps_si256(_mm256_shuffle_ps(_mm256_castsi256_ps(a), _mm256_castsi256_ps(b), 0x88))
+#define HK_ODD(a, b) \
+    _mm256_castps_si256(_mm256_shuffle_ps(_mm256_castsi256_ps(a), _mm256_castsi256_ps(b), 0xDD))
+
+/* HK_CELL32 on 8 lanes: returns the rounded means, *res = the residuals
+ * max(ceil(s/4) - v, v - floor(s/4)) (>= 0). */
+HK_AVX2 static inline __m256i hk8_cell(__m256i l, __m256i rt, __m256i up, __m256i dn, __m256i v, __m256i *res)
+{
+    const __m256i one = _mm256_set1_epi32(1);
+    __m256i u = _mm256_add_epi32(l, rt);
+    __m256i w = _mm256_add_epi32(up, dn);
+    __m256i x = _mm256_xor_si256(u, w);
+    __m256i a = _mm256_add_epi32(_mm256_and_si256(u, w), _mm256_srli_epi32(x, 1));
+    __m256i a1 = _mm256_add_epi32(a, one);
+    __m256i hi = _mm256_sub_epi32(_mm256_srli_epi32(_mm256_add_epi32(a1, _mm256_and_si256(x, one)), 1), v);
+    __m256i lo = _mm256_sub_epi32(v, _mm256_srli_epi32(a, 1));
+    *res = _mm256_max_epi32(hi, lo);
+    return _mm256_srli_epi32(a1, 1);
+}
+
+/* Jacobi over n contiguous simple cells (as jacobi_run); acc: lane maxima. */
+HK_AVX2 static inline __m256i hk8_jacobi(hq30_t *out, const hq30_t *cur, const hq30_t *up, const hq30_t *dn,
+                                         int32_t n, __m256i acc)
+{
+    int32_t j = 0;
+    __m256i res, mean;
+    for (; j + 8 <= n; j += 8) {
+        mean = hk8_cell(HK_LD(cur + j - 1), HK_LD(cur + j + 1), HK_LD(up + j), HK_LD(dn + j), HK_LD(cur + j), &res);
+        acc = _mm256_max_epi32(acc, res);
+        HK_ST(out + j, mean);
+    }
+    if (j < n) {
+        __m256i keep = HK_LD(hk_first + 8 - (n - j));
+        mean = hk8_cell(HK_LD(cur + j - 1), HK_LD(cur + j + 1), HK_LD(up + j), HK_LD(dn + j), HK_LD(cur + j), &res);
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        HK_ST(out + j, _mm256_blendv_epi8(HK_LD(out + j), mean, keep));
+    }
+    return acc;
+}
+
+/* Gauss-Seidel in place over the m cells q[0], q[2], ..., q[2m - 2] (as
+ * gs_run), rows above and below at up and dn. */
+HK_AVX2 static inline __m256i hk8_gs(hq30_t *q, const hq30_t *up, const hq30_t *dn, int32_t m, __m256i acc)
+{
+    const __m256i idx = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);   /* cell of each lane */
+    for (int32_t k = 0; k < m; k += 8) {
+        hq30_t *z = q + 2 * k;
+        __m256i a = HK_LD(z), b = HK_LD(z + 8);
+        __m256i v = HK_EVEN(a, b), rt = HK_ODD(a, b);
+        __m256i lt = HK_EVEN(HK_LD(z - 1), HK_LD(z + 7));
+        __m256i uu = HK_EVEN(HK_LD(up + 2 * k), HK_LD(up + 2 * k + 8));
+        __m256i dd = HK_EVEN(HK_LD(dn + 2 * k), HK_LD(dn + 2 * k + 8));
+        __m256i res;
+        __m256i mean = hk8_cell(lt, rt, uu, dd, v, &res);
+        if (m - k < 8) {
+            __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(m - k), idx);
+            res = _mm256_and_si256(res, keep);
+            mean = _mm256_blendv_epi8(v, mean, keep);
+        }
+        acc = _mm256_max_epi32(acc, res);
+        HK_ST(z, _mm256_unpacklo_epi32(mean, rt));
+        HK_ST(z + 8, _mm256_unpackhi_epi32(mean, rt));
+    }
+    return acc;
+}
+
+/* Residual over n contiguous simple cells at q (row length rl), as check_run. */
+HK_AVX2 static inline __m256i hk8_check(const hq30_t *q, int32_t rl, int32_t n, __m256i acc)
+{
+    int32_t j = 0;
+    __m256i res;
+    for (; j + 8 <= n; j += 8) {
+        (void)hk8_cell(HK_LD(q + j - 1), HK_LD(q + j + 1), HK_LD(q + j - rl), HK_LD(q + j + rl), HK_LD(q + j), &res);
+        acc = _mm256_max_epi32(acc, res);
+    }
+    if (j < n) {
+        __m256i keep = HK_LD(hk_first + 8 - (n - j));
+        (void)hk8_cell(HK_LD(q + j - 1), HK_LD(q + j + 1), HK_LD(q + j - rl), HK_LD(q + j + rl), HK_LD(q + j), &res);
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+    }
+    return acc;
+}
+
+/* Largest lane. */
+HK_AVX2 static inline int32_t hk8_max(__m256i a)
+{
+    __m128i m = _mm_max_epi32(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
+    m = _mm_max_epi32(m, _mm_shuffle_epi32(m, 0x4E));
+    m = _mm_max_epi32(m, _mm_shuffle_epi32(m, 0xB1));
+    return _mm_cvtsi128_si32(m);
+}
+
+/* harmonic_kernel_row (host part) with the AVX2 run kernels. */
+HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                                  int32_t om, hq30_t est)
+{
+    hq30_t *v = hfield(h, f);
+    const int32_t n = h->cols;
+    const int32_t base = r * n;
+    hq30_t *p = v + base;
+    const uint8_t *run = h->run[f] + base;
+    const int64_t w = (int64_t)om - (1 << 24);
+    hk_ext_t x = { 0, 0 };
+    int jacobi = kind == HKERN_SWEEP && step == 1;
+    hk_rows_t rw;
+    rows_of(h, v, r, jacobi, &rw);
+    __m256i acc = _mm256_setzero_si256();
+    while (c < e) {
+        unsigned b = run[c];
+        if (b >= HRUN_SIMPLE) {
+            int32_t len = (int32_t)(b - HRUN_SIMPLE);
+            int32_t end = c + len < e ? c + len : e;
+            if (kind != HKERN_SWEEP) {
+                if (step == 1) {
+                    acc = hk8_check(p + c, n, end - c, acc);
+                } else {
+                    check_run_strided(p, n, c, end, step, &x);
+                }
+            } else if (step == 1) {
+                acc = hk8_jacobi(p + c, h->line_cur + c, h->line_prev + c, p + n + c, end - c, acc);
+            } else if (w != 0) {
+                sor_run(p, n, c, end, w, &x, &h->clamps);
+            } else {
+                acc = hk8_gs(p + c, p + c - n, p + c + n, (end - c + 1) >> 1, acc);
+            }
+            c += step == 1 ? end - c : (end - c + 1) & ~1;   /* first column of the stride at or after end */
+            continue;
+        }
+        if (b >= HRUN_SKIP) {
+            int32_t len = (int32_t)(b - HRUN_SKIP);
+            c += step == 1 ? len : (len + 1) & ~1;
+            continue;
+        }
+        hq30_t res = other_cell(h, kind, f, v, &rw, r, c, step, om);
+        est = res > est ? res : est;
+        c += step;
+    }
+    hq30_t am = hk8_max(acc);
+    est = am > est ? am : est;
+    hq30_t rm = res_of(&x);
+    return rm > est ? rm : est;
+}
+#endif
 #endif
 
 hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                            int32_t om, hq30_t est)
 {
+#if HARMONIC_KERNEL_CLONES
+    if (__builtin_cpu_supports("avx2")) {
+        return hk_row_avx2(h, kind, f, r, c, e, step, om, est);
+    }
+#endif
     hq30_t *v = hfield(h, f);
     const int32_t n = h->cols;
     const int32_t base = r * n;
