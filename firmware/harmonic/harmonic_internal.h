@@ -150,7 +150,9 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
  * cell of a row, read left to right from any column:
  *   HRUN_SIMPLE | n  cells i .. i+n-1 (n 1..127) are simple (the plain 5-point mean)
  *   HRUN_SKIP | n    cells i .. i+n-1 (n 1..63) are not relaxed in field f
- *   HRUN_OTHER       cell i is relaxed but not simple (the general update) */
+ *   HRUN_OTHER       cell i is relaxed but not simple (the general update); on
+ *                    the host ORed with m << 1, m bits 0-3: the neighbours up,
+ *                    down, left, right that are in the operator row */
 #define HRUN_SIMPLE 0x80u
 #define HRUN_SKIP 0x40u
 #define HRUN_OTHER 0x01u

@@ -267,6 +267,40 @@ static hq30_t other_cell(harmonic_t *h, int kind, int f, hq30_t *v, const hk_row
     return hres4(s - (int64_t)den * old);
 }
 
+/* other_cell from the neighbour mask that the labelling stored in the run
+ * byte (HRUN_OTHER | mask << 1, bit q for up, down, left, right: the
+ * neighbour is in the operator row), branch-free sums; w->vu and w->vd must
+ * point at a row (any, when absent). The same s and den as other_cell, so the
+ * same update. */
+static inline hq30_t other_fast(harmonic_t *h, int kind, int f, hq30_t *p, const hk_rows_t *w, int32_t c,
+                                unsigned b, int32_t step, int32_t om)
+{
+    const int32_t C = h->cols;
+    int32_t cl = c == 0 ? C - 1 : c - 1, cr = c == C - 1 ? 0 : c + 1;
+    int64_t fill = f == HFIELD_D ? HQ30_ONE : 0;
+    int64_t s = ((b & 2u) != 0u ? (int64_t)w->vu[c] : fill) + ((b & 4u) != 0u ? (int64_t)w->vd[c] : fill) +
+                ((b & 8u) != 0u ? (int64_t)w->vc[cl] : fill) + ((b & 16u) != 0u ? (int64_t)w->vc[cr] : fill);
+    int32_t den = f == HFIELD_D ? 4 : (int32_t)((b >> 1) & 1u) + (int32_t)((b >> 2) & 1u) +
+                                         (int32_t)((b >> 3) & 1u) + (int32_t)((b >> 4) & 1u);
+    hq30_t *cell = p + c;
+    if (kind != HKERN_SWEEP) {
+        return hres4(s - (int64_t)den * *cell);
+    }
+    if (step == 1) {
+        int64_t old = h->line_cur[c];
+        *cell = hproject(h, hdiv_small(s, den));
+        return hres4(s - (int64_t)den * old);
+    }
+    int64_t old = *cell;
+    int64_t delta = hdiv_small(s, den) - old;
+    if (delta != 0) {
+        int64_t ex = delta * (int64_t)(om - (1 << 24));
+        ex = ex >= 0 ? ex >> 24 : -((-ex) >> 24);
+        *cell = hproject(h, old + delta + ex);
+    }
+    return hres4(s - (int64_t)den * old);
+}
+
 #if HARMONIC_KERNEL_CLONES
 #include <immintrin.h>
 
@@ -396,6 +430,8 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
     int jacobi = kind == HKERN_SWEEP && step == 1;
     hk_rows_t rw;
     rows_of(h, v, r, jacobi, &rw);
+    rw.vu = rw.vu != NULL ? rw.vu : rw.vc;   /* absent: masked out by other_fast */
+    rw.vd = rw.vd != NULL ? rw.vd : rw.vc;
     __m256i acc = _mm256_setzero_si256();
     while (c < e) {
         unsigned b = run[c];
@@ -423,7 +459,7 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
             c += step == 1 ? len : (len + 1) & ~1;
             continue;
         }
-        hq30_t res = other_cell(h, kind, f, v, &rw, r, c, step, om);
+        hq30_t res = other_fast(h, kind, f, p, &rw, c, b, step, om);
         est = res > est ? res : est;
         c += step;
     }
@@ -518,6 +554,22 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
     return rm > est ? rm : est;
 }
 
+#if !HARMONIC_KERNEL_COMPACT
+/* Which of the four neighbours (bits 0-3: up, down, left, right) are in the
+ * operator row of relaxed cell (r, c) of field f (as in other_cell). */
+static unsigned other_mask(const harmonic_t *h, int f, int32_t r, int32_t c)
+{
+    int32_t nb[4];
+    hnbrs(h, r, c, nb);
+    unsigned m = 0;
+    for (int q = 0; q < 4; q++) {
+        int in = nb[q] >= 0 && (f == HFIELD_D || hcell_type(h->cell[nb[q]]) != HARMONIC_OBSTACLE);
+        m |= in ? 1u << q : 0u;
+    }
+    return m;
+}
+#endif
+
 /* Run classes of the cells of both fields (after the labelling). */
 void harmonic_kernel_runs(harmonic_t *h)
 {
@@ -541,7 +593,11 @@ void harmonic_kernel_runs(harmonic_t *h)
                 int32_t cap = cls == HRUN_SIMPLE ? 127 : 63;
                 len = cls == prev && len < cap ? len + 1 : 1;
                 prev = cls;
+#if HARMONIC_KERNEL_COMPACT
                 run[i] = (uint8_t)(cls == HRUN_OTHER ? HRUN_OTHER : cls | (unsigned)len);
+#else
+                run[i] = (uint8_t)(cls == HRUN_OTHER ? HRUN_OTHER | other_mask(h, f, r, c) << 1 : cls | (unsigned)len);
+#endif
             }
         }
     }
