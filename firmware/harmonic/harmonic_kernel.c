@@ -267,40 +267,6 @@ static hq30_t other_cell(harmonic_t *h, int kind, int f, hq30_t *v, const hk_row
     return hres4(s - (int64_t)den * old);
 }
 
-/* other_cell from the neighbour mask that the labelling stored in the run
- * byte (HRUN_OTHER | mask << 1, bit q for up, down, left, right: the
- * neighbour is in the operator row), branch-free sums; w->vu and w->vd must
- * point at a row (any, when absent). The same s and den as other_cell, so the
- * same update. */
-static inline hq30_t other_fast(harmonic_t *h, int kind, int f, hq30_t *p, const hk_rows_t *w, int32_t c,
-                                unsigned b, int32_t step, int32_t om)
-{
-    const int32_t C = h->cols;
-    int32_t cl = c == 0 ? C - 1 : c - 1, cr = c == C - 1 ? 0 : c + 1;
-    int64_t fill = f == HFIELD_D ? HQ30_ONE : 0;
-    int64_t s = ((b & 2u) != 0u ? (int64_t)w->vu[c] : fill) + ((b & 4u) != 0u ? (int64_t)w->vd[c] : fill) +
-                ((b & 8u) != 0u ? (int64_t)w->vc[cl] : fill) + ((b & 16u) != 0u ? (int64_t)w->vc[cr] : fill);
-    int32_t den = f == HFIELD_D ? 4 : (int32_t)((b >> 1) & 1u) + (int32_t)((b >> 2) & 1u) +
-                                         (int32_t)((b >> 3) & 1u) + (int32_t)((b >> 4) & 1u);
-    hq30_t *cell = p + c;
-    if (kind != HKERN_SWEEP) {
-        return hres4(s - (int64_t)den * *cell);
-    }
-    if (step == 1) {
-        int64_t old = h->line_cur[c];
-        *cell = hproject(h, hdiv_small(s, den));
-        return hres4(s - (int64_t)den * old);
-    }
-    int64_t old = *cell;
-    int64_t delta = hdiv_small(s, den) - old;
-    if (delta != 0) {
-        int64_t ex = delta * (int64_t)(om - (1 << 24));
-        ex = ex >= 0 ? ex >> 24 : -((-ex) >> 24);
-        *cell = hproject(h, old + delta + ex);
-    }
-    return hres4(s - (int64_t)den * old);
-}
-
 #if HARMONIC_KERNEL_CLONES
 #include <immintrin.h>
 
@@ -348,44 +314,59 @@ HK_AVX2 static inline __m256i hk8_cell(__m256i l, __m256i rt, __m256i up, __m256
 HK_AVX2 static inline __m256i hk8_jacobi(hq30_t *out, const hq30_t *cur, const hq30_t *up, const hq30_t *dn,
                                          int32_t n, __m256i acc)
 {
-    int32_t j = 0;
+    const hq30_t *const end = cur + (n & ~7);
+    const ptrdiff_t dout = out - cur, dup = up - cur, ddn = dn - cur;
     __m256i res, mean;
-    for (; j + 8 <= n; j += 8) {
-        mean = hk8_cell(HK_LD(cur + j - 1), HK_LD(cur + j + 1), HK_LD(up + j), HK_LD(dn + j), HK_LD(cur + j), &res);
+    for (; cur < end; cur += 8) {
+        mean = hk8_cell(HK_LD(cur - 1), HK_LD(cur + 1), HK_LD(cur + dup), HK_LD(cur + ddn), HK_LD(cur), &res);
         acc = _mm256_max_epi32(acc, res);
-        HK_ST(out + j, mean);
+        HK_ST(cur + dout, mean);
     }
-    if (j < n) {
-        __m256i keep = HK_LD(hk_first + 8 - (n - j));
-        mean = hk8_cell(HK_LD(cur + j - 1), HK_LD(cur + j + 1), HK_LD(up + j), HK_LD(dn + j), HK_LD(cur + j), &res);
+    if ((n & 7) != 0) {
+        __m256i keep = HK_LD(hk_first + 8 - (n & 7));
+        mean = hk8_cell(HK_LD(cur - 1), HK_LD(cur + 1), HK_LD(cur + dup), HK_LD(cur + ddn), HK_LD(cur), &res);
         acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
-        HK_ST(out + j, _mm256_blendv_epi8(HK_LD(out + j), mean, keep));
+        HK_ST(cur + dout, _mm256_blendv_epi8(HK_LD(cur + dout), mean, keep));
     }
     return acc;
+}
+
+/* 8 red-black cells z[0], z[2], ..., z[14] (rows above and below at z + du,
+ * z + dd): the means and residuals in the lane order of HK_EVEN, the
+ * untouched other colour in *rt. */
+HK_AVX2 static inline __m256i hk8_gs16(const hq30_t *z, ptrdiff_t du, ptrdiff_t dd, __m256i *v, __m256i *rt,
+                                       __m256i *res)
+{
+    __m256i a = HK_LD(z), b = HK_LD(z + 8);
+    *v = HK_EVEN(a, b);
+    *rt = HK_ODD(a, b);
+    __m256i lt = HK_EVEN(HK_LD(z - 1), HK_LD(z + 7));
+    __m256i uu = HK_EVEN(HK_LD(z + du), HK_LD(z + du + 8));
+    __m256i dn = HK_EVEN(HK_LD(z + dd), HK_LD(z + dd + 8));
+    return hk8_cell(lt, *rt, uu, dn, *v, res);
 }
 
 /* Gauss-Seidel in place over the m cells q[0], q[2], ..., q[2m - 2] (as
  * gs_run), rows above and below at up and dn. */
 HK_AVX2 static inline __m256i hk8_gs(hq30_t *q, const hq30_t *up, const hq30_t *dn, int32_t m, __m256i acc)
 {
-    const __m256i idx = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);   /* cell of each lane */
-    for (int32_t k = 0; k < m; k += 8) {
-        hq30_t *z = q + 2 * k;
-        __m256i a = HK_LD(z), b = HK_LD(z + 8);
-        __m256i v = HK_EVEN(a, b), rt = HK_ODD(a, b);
-        __m256i lt = HK_EVEN(HK_LD(z - 1), HK_LD(z + 7));
-        __m256i uu = HK_EVEN(HK_LD(up + 2 * k), HK_LD(up + 2 * k + 8));
-        __m256i dd = HK_EVEN(HK_LD(dn + 2 * k), HK_LD(dn + 2 * k + 8));
-        __m256i res;
-        __m256i mean = hk8_cell(lt, rt, uu, dd, v, &res);
-        if (m - k < 8) {
-            __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(m - k), idx);
-            res = _mm256_and_si256(res, keep);
-            mean = _mm256_blendv_epi8(v, mean, keep);
-        }
+    hq30_t *const end = q + 2 * (m & ~7);
+    const ptrdiff_t du = up - q, dd = dn - q;
+    __m256i v, rt, res, mean;
+    for (; q < end; q += 16) {
+        mean = hk8_gs16(q, du, dd, &v, &rt, &res);
         acc = _mm256_max_epi32(acc, res);
-        HK_ST(z, _mm256_unpacklo_epi32(mean, rt));
-        HK_ST(z + 8, _mm256_unpackhi_epi32(mean, rt));
+        HK_ST(q, _mm256_unpacklo_epi32(mean, rt));
+        HK_ST(q + 8, _mm256_unpackhi_epi32(mean, rt));
+    }
+    if ((m & 7) != 0) {
+        const __m256i idx = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);   /* cell of each lane */
+        __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(m & 7), idx);
+        mean = hk8_gs16(q, du, dd, &v, &rt, &res);
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        mean = _mm256_blendv_epi8(v, mean, keep);
+        HK_ST(q, _mm256_unpacklo_epi32(mean, rt));
+        HK_ST(q + 8, _mm256_unpackhi_epi32(mean, rt));
     }
     return acc;
 }
@@ -407,6 +388,87 @@ HK_AVX2 static inline __m256i hk8_check(const hq30_t *q, int32_t rl, int32_t n, 
     return acc;
 }
 
+/* The other cells of one row call, collected by hk_row_avx2 (the order of
+ * the updates within a call does not matter: Jacobi reads the old values,
+ * a red-black half sweep the other colour), in one loop per mode (HK_M_*)
+ * and field, from the neighbour mask in the run byte (HRUN_OTHER | m << 1,
+ * m bits 0-3 for up, down, left, right: that neighbour is in the operator
+ * row). The same s and den as other_cell, so the same update, branch-free:
+ * all four neighbours are loaded (vu and vd point at some row when absent,
+ * the columns wrap) and the mask selects. The rounded quotient s / den is
+ * (s + den/2) * M[den] >> 33 with M = 2^33 / den rounded up, exact for
+ * s + den/2 < 2^32 (den 3; den 1, 2, 4 are shifts). The means lie in
+ * [0, 1] (s <= den), so only SOR can project. */
+#define HK_M_CHECK 0
+#define HK_M_JACOBI 1
+#define HK_M_GS 2
+#define HK_M_SOR 3
+static const uint64_t hk_recip[5] = { 0, (uint64_t)1 << 33, (uint64_t)1 << 32, 0xAAAAAAABu, (uint64_t)1 << 31 };
+static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4 };
+
+typedef struct {
+    harmonic_t *h;
+    hq30_t *p;                     /* the row, updated */
+    const hq30_t *vu, *vd, *vc;    /* the values read (never NULL) */
+    int32_t C, om;
+} hk_oth_t;
+
+static inline __attribute__((always_inline)) hq30_t hk_others_t(const hk_oth_t *o, const int mode, const int fd,
+                                                                const uint32_t *oc, int32_t no, hq30_t est)
+{
+    hq30_t *const p = o->p;
+    const hq30_t *const vu = o->vu, *const vd = o->vd, *const vc = o->vc;
+    const int32_t C = o->C;
+    const uint32_t fill = fd ? (uint32_t)HQ30_ONE : 0u;
+    for (int32_t i = 0; i < no; i++) {
+        const int32_t c = (int32_t)(oc[i] & 0xFFFFu);
+        const unsigned b = oc[i] >> 16;
+        const int32_t cl = c > 0 ? c - 1 : C - 1, cr = c < C - 1 ? c + 1 : 0;
+        uint32_t su = (uint32_t)vu[c], sd = (uint32_t)vd[c], sl = (uint32_t)vc[cl], sr = (uint32_t)vc[cr];
+        su = (b & 2u) != 0u ? su : fill;
+        sd = (b & 4u) != 0u ? sd : fill;
+        sl = (b & 8u) != 0u ? sl : fill;
+        sr = (b & 16u) != 0u ? sr : fill;
+        const int64_t s = (int64_t)(su + sd) + (int64_t)(sl + sr);   /* pair sums <= 2^31 */
+        const int32_t den = fd ? 4 : hk_den[(b >> 1) & 15u];
+        const int64_t old = mode == HK_M_JACOBI ? vc[c] : p[c];
+        const hq30_t res = hres4(s - (int64_t)den * old);
+        est = res > est ? res : est;
+        if (mode == HK_M_CHECK) {
+            continue;
+        }
+        const int64_t mean = fd ? (s + 2) >> 2
+                                : (int64_t)(((uint64_t)s + (uint64_t)(den >> 1)) * hk_recip[den] >> 33);
+        if (mode != HK_M_SOR) {
+            p[c] = (hq30_t)mean;
+            continue;
+        }
+        int64_t delta = mean - old;
+        if (delta != 0) {
+            int64_t ex = delta * (int64_t)(o->om - (1 << 24));
+            ex = ex >= 0 ? ex >> 24 : -((-ex) >> 24);
+            p[c] = hproject(o->h, old + delta + ex);
+        }
+    }
+    return est;
+}
+
+__attribute__((noinline)) static hq30_t hk_others(const hk_oth_t *o, int mode, int f, const uint32_t *oc, int32_t no,
+                                                  hq30_t est)
+{
+    int fd = f == HFIELD_D;
+    switch (mode * 2 + fd) {
+    case HK_M_CHECK * 2: return hk_others_t(o, HK_M_CHECK, 0, oc, no, est);
+    case HK_M_CHECK * 2 + 1: return hk_others_t(o, HK_M_CHECK, 1, oc, no, est);
+    case HK_M_JACOBI * 2: return hk_others_t(o, HK_M_JACOBI, 0, oc, no, est);
+    case HK_M_JACOBI * 2 + 1: return hk_others_t(o, HK_M_JACOBI, 1, oc, no, est);
+    case HK_M_GS * 2: return hk_others_t(o, HK_M_GS, 0, oc, no, est);
+    case HK_M_GS * 2 + 1: return hk_others_t(o, HK_M_GS, 1, oc, no, est);
+    case HK_M_SOR * 2: return hk_others_t(o, HK_M_SOR, 0, oc, no, est);
+    default: return hk_others_t(o, HK_M_SOR, 1, oc, no, est);
+    }
+}
+
 /* Largest lane. */
 HK_AVX2 static inline int32_t hk8_max(__m256i a)
 {
@@ -422,34 +484,47 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
 {
     hq30_t *v = hfield(h, f);
     const int32_t n = h->cols;
-    const int32_t base = r * n;
-    hq30_t *p = v + base;
-    const uint8_t *run = h->run[f] + base;
-    const int64_t w = (int64_t)om - (1 << 24);
+    hq30_t *p = v + r * n;
+    const uint8_t *run = h->run[f] + r * n;
+    const int mode = kind != HKERN_SWEEP ? HK_M_CHECK : step == 1 ? HK_M_JACOBI : om == 1 << 24 ? HK_M_GS : HK_M_SOR;
+    hk_oth_t o = { h, p, NULL, NULL, NULL, n, om };
+    if (r > 0 && r < h->rows - 1) {
+        o.vu = mode == HK_M_JACOBI ? h->line_prev : p - n;
+        o.vd = p + n;
+        o.vc = mode == HK_M_JACOBI ? h->line_cur : p;
+    } else {
+        hk_rows_t rw;
+        rows_of(h, v, r, mode == HK_M_JACOBI, &rw);
+        o.vc = rw.vc;
+        o.vu = rw.vu != NULL ? rw.vu : rw.vc;   /* absent: masked out */
+        o.vd = rw.vd != NULL ? rw.vd : rw.vc;
+    }
     hk_ext_t x = { 0, 0 };
-    int jacobi = kind == HKERN_SWEEP && step == 1;
-    hk_rows_t rw;
-    rows_of(h, v, r, jacobi, &rw);
-    rw.vu = rw.vu != NULL ? rw.vu : rw.vc;   /* absent: masked out by other_fast */
-    rw.vd = rw.vd != NULL ? rw.vd : rw.vc;
     __m256i acc = _mm256_setzero_si256();
+    uint32_t oc[HARMONIC_MAX_DIM];   /* the other cells met: column | run byte << 16 */
+    int32_t no = 0;
     while (c < e) {
         unsigned b = run[c];
         if (b >= HRUN_SIMPLE) {
             int32_t len = (int32_t)(b - HRUN_SIMPLE);
             int32_t end = c + len < e ? c + len : e;
-            if (kind != HKERN_SWEEP) {
+            switch (mode) {
+            case HK_M_CHECK:
                 if (step == 1) {
                     acc = hk8_check(p + c, n, end - c, acc);
                 } else {
                     check_run_strided(p, n, c, end, step, &x);
                 }
-            } else if (step == 1) {
+                break;
+            case HK_M_JACOBI:
                 acc = hk8_jacobi(p + c, h->line_cur + c, h->line_prev + c, p + n + c, end - c, acc);
-            } else if (w != 0) {
-                sor_run(p, n, c, end, w, &x, &h->clamps);
-            } else {
+                break;
+            case HK_M_GS:
                 acc = hk8_gs(p + c, p + c - n, p + c + n, (end - c + 1) >> 1, acc);
+                break;
+            default:
+                sor_run(p, n, c, end, (int64_t)om - (1 << 24), &x, &h->clamps);
+                break;
             }
             c += step == 1 ? end - c : (end - c + 1) & ~1;   /* first column of the stride at or after end */
             continue;
@@ -459,9 +534,11 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
             c += step == 1 ? len : (len + 1) & ~1;
             continue;
         }
-        hq30_t res = other_fast(h, kind, f, p, &rw, c, b, step, om);
-        est = res > est ? res : est;
+        oc[no++] = (uint32_t)c | (uint32_t)b << 16;
         c += step;
+    }
+    if (no > 0) {
+        est = hk_others(&o, mode, f, oc, no, est);
     }
     hq30_t am = hk8_max(acc);
     est = am > est ? am : est;
@@ -471,14 +548,27 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
 #endif
 #endif
 
+#if HARMONIC_KERNEL_CLONES
+static hq30_t kernel_row_c(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                           int32_t om, hq30_t est);
+
 hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                            int32_t om, hq30_t est)
 {
-#if HARMONIC_KERNEL_CLONES
     if (__builtin_cpu_supports("avx2")) {
         return hk_row_avx2(h, kind, f, r, c, e, step, om, est);
     }
+    return kernel_row_c(h, kind, f, r, c, e, step, om, est);
+}
+
+/* The plain C row loop (no AVX2). */
+__attribute__((noinline)) static hq30_t kernel_row_c(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
+                                                     int32_t e, int32_t step, int32_t om, hq30_t est)
+#else
+hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                           int32_t om, hq30_t est)
 #endif
+{
     hq30_t *v = hfield(h, f);
     const int32_t n = h->cols;
     const int32_t base = r * n;
