@@ -469,6 +469,67 @@ __attribute__((noinline)) static hq30_t hk_others(const hk_oth_t *o, int mode, i
     }
 }
 
+/* A run of other cells with the same neighbour mask (the run byte b) at
+ * columns c, c + step, ..., < c + len, on 8 lanes: the cells in between (the
+ * other colour when step is 2) are computed and not kept. phi_D (den 4): the
+ * absent neighbours read as 1, then HK_CELL32; phi_N (den = 1, 2, 3, from
+ * the mask; the caller sends no other den): s = the masked sum (< 2^32),
+ * mean = (s + den/2) / den as in hk_others (den 3: (s + 1) * M >> 33 on the
+ * even and odd lanes), residual ceil(|s - den v| / 4) with |.| the unsigned
+ * max - min. Jacobi reads vc (the old row), stores to p. */
+HK_AVX2 static inline __m256i hk8_masked(const hk_oth_t *o, int mode, int fd, int32_t c, int32_t len, unsigned b,
+                                         int32_t den, __m256i acc)
+{
+    const hq30_t *vu = o->vu + c, *vd = o->vd + c, *vc = o->vc + c;
+    hq30_t *out = o->p + c;
+    const __m256i mu = _mm256_set1_epi32(-(int32_t)((b >> 1) & 1u)), md = _mm256_set1_epi32(-(int32_t)((b >> 2) & 1u));
+    const __m256i ml = _mm256_set1_epi32(-(int32_t)((b >> 3) & 1u)), mr = _mm256_set1_epi32(-(int32_t)((b >> 4) & 1u));
+    const __m256i colour = mode == HK_M_GS ? _mm256_setr_epi32(-1, 0, -1, 0, -1, 0, -1, 0) : _mm256_set1_epi32(-1);
+    const __m256i onev = _mm256_set1_epi32(HQ30_ONE);
+    const __m256i magic = _mm256_set1_epi32((int32_t)0xAAAAAAABu);
+    for (int32_t j = 0; j < len; j += 8) {
+        __m256i keep = colour;
+        if (len - j < 8) {
+            keep = _mm256_and_si256(keep, HK_LD(hk_first + 8 - (len - j)));
+        }
+        __m256i u = HK_LD(vu + j), d = HK_LD(vd + j), l = HK_LD(vc + j - 1), r = HK_LD(vc + j + 1);
+        __m256i v = HK_LD(vc + j);
+        __m256i mean, res;
+        if (fd) {
+            u = _mm256_blendv_epi8(onev, u, mu);
+            d = _mm256_blendv_epi8(onev, d, md);
+            l = _mm256_blendv_epi8(onev, l, ml);
+            r = _mm256_blendv_epi8(onev, r, mr);
+            mean = hk8_cell(l, r, u, d, v, &res);
+        } else {
+            __m256i sum = _mm256_add_epi32(_mm256_add_epi32(_mm256_and_si256(u, mu), _mm256_and_si256(d, md)),
+                                           _mm256_add_epi32(_mm256_and_si256(l, ml), _mm256_and_si256(r, mr)));
+            __m256i t;
+            if (den == 3) {
+                __m256i x = _mm256_add_epi32(sum, _mm256_set1_epi32(1));
+                __m256i ev = _mm256_srli_epi64(_mm256_mul_epu32(x, magic), 33);
+                __m256i od = _mm256_srli_epi64(_mm256_mul_epu32(_mm256_srli_epi64(x, 32), magic), 33);
+                mean = _mm256_or_si256(ev, _mm256_slli_epi64(od, 32));
+                t = _mm256_add_epi32(v, _mm256_add_epi32(v, v));
+            } else if (den == 2) {
+                mean = _mm256_srli_epi32(_mm256_add_epi32(sum, _mm256_set1_epi32(1)), 1);
+                t = _mm256_add_epi32(v, v);
+            } else {
+                mean = sum;
+                t = v;
+            }
+            __m256i ad = _mm256_sub_epi32(_mm256_max_epu32(sum, t), _mm256_min_epu32(sum, t));
+            res = _mm256_srli_epi32(_mm256_add_epi32(ad, _mm256_set1_epi32(3)), 2);
+        }
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        if (mode != HK_M_CHECK) {
+            __m256i cur = mode == HK_M_JACOBI ? HK_LD(out + j) : v;
+            HK_ST(out + j, _mm256_blendv_epi8(cur, mean, keep));
+        }
+    }
+    return acc;
+}
+
 /* Largest lane. */
 HK_AVX2 static inline int32_t hk8_max(__m256i a)
 {
@@ -533,6 +594,20 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
             int32_t len = (int32_t)(b - HRUN_SKIP);
             c += step == 1 ? len : (len + 1) & ~1;
             continue;
+        }
+        if (mode != HK_M_SOR && c > 0) {
+            /* a run of other cells with the same mask: on 8 lanes if it has two or
+             * more (not in columns 0 and C - 1, whose neighbours may wrap) */
+            int32_t k = c + step;
+            while (k < e && k < n - 1 && run[k] == b) {
+                k += step;
+            }
+            int32_t den = f == HFIELD_D ? 4 : hk_den[(b >> 1) & 15u];
+            if (k - c >= 2 * step && (f == HFIELD_D || (den >= 1 && den <= 3))) {
+                acc = hk8_masked(&o, mode, f == HFIELD_D, c, k - step + 1 - c, b, den, acc);
+                c = k;
+                continue;
+            }
         }
         oc[no++] = (uint32_t)c | (uint32_t)b << 16;
         c += step;
