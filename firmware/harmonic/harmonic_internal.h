@@ -152,10 +152,13 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
  *   HRUN_SKIP | n    cells i .. i+n-1 (n 1..63) are not relaxed in field f
  *   HRUN_OTHER       cell i is relaxed but not simple (the general update); on
  *                    the host ORed with m << 1, m bits 0-3: the neighbours up,
- *                    down, left, right that are in the operator row */
+ *                    down, left, right that are in the operator row, and with
+ *                    HRUN_VEC if cells i + 1 and i + 2 have the same mask (a run
+ *                    for the 8-lane kernel; columns 1 .. C - 2, den 1-3 for phi_N) */
 #define HRUN_SIMPLE 0x80u
 #define HRUN_SKIP 0x40u
 #define HRUN_OTHER 0x01u
+#define HRUN_VEC 0x20u
 static inline int hrun_simple(uint8_t b) { return b >= HRUN_SIMPLE; }
 void harmonic_kernel_runs(harmonic_t *h);
 

@@ -84,6 +84,9 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 }
 
 #if !HARMONIC_KERNEL_COMPACT
+/* hk_den[m]: how many neighbours a mask m (bits 0-3) has: the den of the cell. */
+static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4 };
+
 /* Host only: with GCC on x86-64 Linux the row loop has an AVX2 version
  * written with intrinsics (hk_row_avx2 below), chosen per call when the CPU
  * has AVX2 (__builtin_cpu_supports); the plain C kernels are the fallback
@@ -404,7 +407,6 @@ HK_AVX2 static inline __m256i hk8_check(const hq30_t *q, int32_t rl, int32_t n, 
 #define HK_M_GS 2
 #define HK_M_SOR 3
 static const uint64_t hk_recip[5] = { 0, (uint64_t)1 << 33, (uint64_t)1 << 32, 0xAAAAAAABu, (uint64_t)1 << 31 };
-static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4 };
 
 typedef struct {
     harmonic_t *h;
@@ -595,19 +597,18 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
             c += step == 1 ? len : (len + 1) & ~1;
             continue;
         }
-        if (mode != HK_M_SOR && c > 0) {
-            /* a run of other cells with the same mask: on 8 lanes if it has two or
-             * more (not in columns 0 and C - 1, whose neighbours may wrap) */
+        if ((b & HRUN_VEC) != 0u && mode != HK_M_SOR) {
+            /* a run of other cells with the same mask (not in columns 0 and
+             * C - 1, whose neighbours may wrap): on 8 lanes */
+            unsigned bm = b & ~HRUN_VEC;
             int32_t k = c + step;
-            while (k < e && k < n - 1 && run[k] == b) {
+            while (k < e && k < n - 1 && (run[k] & ~HRUN_VEC) == bm) {
                 k += step;
             }
             int32_t den = f == HFIELD_D ? 4 : hk_den[(b >> 1) & 15u];
-            if (k - c >= 2 * step && (f == HFIELD_D || (den >= 1 && den <= 3))) {
-                acc = hk8_masked(&o, mode, f == HFIELD_D, c, k - step + 1 - c, b, den, acc);
-                c = k;
-                continue;
-            }
+            acc = hk8_masked(&o, mode, f == HFIELD_D, c, k - step + 1 - c, b, den, acc);
+            c = k;
+            continue;
         }
         oc[no++] = (uint32_t)c | (uint32_t)b << 16;
         c += step;
@@ -761,7 +762,13 @@ void harmonic_kernel_runs(harmonic_t *h)
 #if HARMONIC_KERNEL_COMPACT
                 run[i] = (uint8_t)(cls == HRUN_OTHER ? HRUN_OTHER : cls | (unsigned)len);
 #else
-                run[i] = (uint8_t)(cls == HRUN_OTHER ? HRUN_OTHER | other_mask(h, f, r, c) << 1 : cls | (unsigned)len);
+                unsigned byte = cls == HRUN_OTHER ? HRUN_OTHER | other_mask(h, f, r, c) << 1 : cls | (unsigned)len;
+                if (cls == HRUN_OTHER && c >= 1 && c + 2 <= C - 2 && (run[i + 1] & ~HRUN_VEC) == byte &&
+                    (run[i + 2] & ~HRUN_VEC) == byte &&
+                    (f == HFIELD_D || (hk_den[(byte >> 1) & 15u] >= 1 && hk_den[(byte >> 1) & 15u] <= 3))) {
+                    byte |= HRUN_VEC;
+                }
+                run[i] = (uint8_t)byte;
 #endif
             }
         }
