@@ -283,6 +283,9 @@ static hq30_t other_cell(harmonic_t *h, int kind, int f, hq30_t *v, const hk_row
  * last chunk reads up to 16 cells past a run: HARMONIC_ROW_PAD pads the
  * fields and line buffers; cells past the run are stored back unchanged. */
 #define HK_AVX2 __attribute__((target("avx2")))
+#ifndef HK_GATHER_MIN
+#define HK_GATHER_MIN 2
+#endif
 #define HK_LD(ptr) _mm256_loadu_si256((const __m256i *)(const void *)(ptr))
 #define HK_ST(ptr, x) _mm256_storeu_si256((__m256i *)(void *)(ptr), (x))
 
@@ -532,6 +535,65 @@ HK_AVX2 static inline __m256i hk8_masked(const hk_oth_t *o, int mode, int fd, in
     return acc;
 }
 
+/* The collected other cells (column | run byte << 16, as for hk_others) 8
+ * at a time: the neighbours and old values gathered (the columns wrap; vu
+ * and vd point at some row when absent), the same arithmetic as
+ * hk8_masked with per-lane masks (phi_N: den 0-3 per lane, the mean chosen
+ * among s, (s + 1) >> 1 and (s + 1) * M >> 33), the new values stored one by
+ * one. Not for SOR, nor for phi_N cells with den 4 (s may reach 2^32). */
+HK_AVX2 static __m256i hk8_gather(const hk_oth_t *o, int mode, int fd, const uint32_t *oc, int32_t no, __m256i acc)
+{
+    const int *vu = (const int *)o->vu, *vd = (const int *)o->vd, *vc = (const int *)o->vc;
+    const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1), lo16 = _mm256_set1_epi32(0xFFFF);
+    const __m256i last = _mm256_set1_epi32(o->C - 1), onev = _mm256_set1_epi32(HQ30_ONE);
+    const __m256i b2 = _mm256_set1_epi32(2), b4 = _mm256_set1_epi32(4), b8 = _mm256_set1_epi32(8);
+    const __m256i b16 = _mm256_set1_epi32(16), magic = _mm256_set1_epi32((int32_t)0xAAAAAAABu);
+    int32_t out[8];
+    for (int32_t i = 0; i < no; i += 8) {
+        int32_t cnt = no - i < 8 ? no - i : 8;
+        __m256i keep = HK_LD(hk_first + 8 - cnt);
+        __m256i en = _mm256_and_si256(HK_LD(oc + i), keep);   /* lanes past no: column 0, mask 0 */
+        __m256i c = _mm256_and_si256(en, lo16), b = _mm256_srli_epi32(en, 16);
+        __m256i cl = _mm256_blendv_epi8(_mm256_sub_epi32(c, one), last, _mm256_cmpeq_epi32(c, zero));
+        __m256i cr = _mm256_blendv_epi8(_mm256_add_epi32(c, one), zero, _mm256_cmpeq_epi32(c, last));
+        __m256i u = _mm256_i32gather_epi32(vu, c, 4), d = _mm256_i32gather_epi32(vd, c, 4);
+        __m256i l = _mm256_i32gather_epi32(vc, cl, 4), r = _mm256_i32gather_epi32(vc, cr, 4);
+        __m256i v = _mm256_i32gather_epi32(vc, c, 4);
+        __m256i mu = _mm256_cmpeq_epi32(_mm256_and_si256(b, b2), b2), md = _mm256_cmpeq_epi32(_mm256_and_si256(b, b4), b4);
+        __m256i ml = _mm256_cmpeq_epi32(_mm256_and_si256(b, b8), b8);
+        __m256i mr = _mm256_cmpeq_epi32(_mm256_and_si256(b, b16), b16);
+        __m256i mean, res;
+        if (fd) {
+            u = _mm256_blendv_epi8(onev, u, mu);
+            d = _mm256_blendv_epi8(onev, d, md);
+            l = _mm256_blendv_epi8(onev, l, ml);
+            r = _mm256_blendv_epi8(onev, r, mr);
+            mean = hk8_cell(l, r, u, d, v, &res);
+        } else {
+            __m256i sum = _mm256_add_epi32(_mm256_add_epi32(_mm256_and_si256(u, mu), _mm256_and_si256(d, md)),
+                                           _mm256_add_epi32(_mm256_and_si256(l, ml), _mm256_and_si256(r, mr)));
+            __m256i den = _mm256_sub_epi32(zero, _mm256_add_epi32(_mm256_add_epi32(mu, md), _mm256_add_epi32(ml, mr)));
+            __m256i x = _mm256_add_epi32(sum, one);
+            __m256i ev = _mm256_srli_epi64(_mm256_mul_epu32(x, magic), 33);
+            __m256i od = _mm256_srli_epi64(_mm256_mul_epu32(_mm256_srli_epi64(x, 32), magic), 33);
+            __m256i q3 = _mm256_or_si256(ev, _mm256_slli_epi64(od, 32));
+            mean = _mm256_blendv_epi8(sum, _mm256_srli_epi32(x, 1), _mm256_cmpeq_epi32(den, b2));
+            mean = _mm256_blendv_epi8(mean, q3, _mm256_cmpgt_epi32(den, b2));
+            __m256i t = _mm256_mullo_epi32(v, den);
+            __m256i ad = _mm256_sub_epi32(_mm256_max_epu32(sum, t), _mm256_min_epu32(sum, t));
+            res = _mm256_srli_epi32(_mm256_add_epi32(ad, _mm256_set1_epi32(3)), 2);
+        }
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        if (mode != HK_M_CHECK) {
+            HK_ST(out, mean);
+            for (int32_t k = 0; k < cnt; k++) {
+                o->p[oc[i + k] & 0xFFFFu] = out[k];
+            }
+        }
+    }
+    return acc;
+}
+
 /* Largest lane. */
 HK_AVX2 static inline int32_t hk8_max(__m256i a)
 {
@@ -564,8 +626,10 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
     }
     hk_ext_t x = { 0, 0 };
     __m256i acc = _mm256_setzero_si256();
-    uint32_t oc[HARMONIC_MAX_DIM];   /* the other cells met: column | run byte << 16 */
-    int32_t no = 0;
+    /* the other cells met (column | run byte << 16): for hk8_gather (8 slack
+     * entries for its loads) and for hk_others */
+    uint32_t oc[HARMONIC_MAX_DIM + 8], os[HARMONIC_MAX_DIM];
+    int32_t no = 0, ns = 0;
     while (c < e) {
         unsigned b = run[c];
         if (b >= HRUN_SIMPLE) {
@@ -610,11 +674,20 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
             c = k;
             continue;
         }
-        oc[no++] = (uint32_t)c | (uint32_t)b << 16;
+        if (mode == HK_M_SOR || (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4)) {
+            os[ns++] = (uint32_t)c | (uint32_t)b << 16;
+        } else {
+            oc[no++] = (uint32_t)c | (uint32_t)b << 16;
+        }
         c += step;
     }
-    if (no > 0) {
+    if (no >= HK_GATHER_MIN) {
+        acc = hk8_gather(&o, mode, f == HFIELD_D, oc, no, acc);
+    } else if (no > 0) {
         est = hk_others(&o, mode, f, oc, no, est);
+    }
+    if (ns > 0) {
+        est = hk_others(&o, mode, f, os, ns, est);
     }
     hq30_t am = hk8_max(acc);
     est = am > est ? am : est;
