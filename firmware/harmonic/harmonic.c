@@ -473,6 +473,26 @@ static int64_t fine_work(harmonic_t *h, int64_t left)
         end_row(h, jacobi);
         return 0;
     }
+#if !HARMONIC_KERNEL_COMPACT
+    if (cu->c == 0 && r + 1 < h->rows) {
+        /* host: the whole rows before the last one that the budget covers, in
+         * one call (the same row steps as below, one by one) */
+        int kind_ = cu->phase == PHASE_CHECK ? HKERN_CHECK : HKERN_SWEEP;
+        int64_t used = 0;
+        hq30_t m = 0;
+        int32_t done = harmonic_kernel_rows(h, kind_, f, r, h->rows - 1, step, cu->colour, h->omega_q24[f], left,
+                                            &used, &m);
+        if (done > 0) {
+            cu->r += done;
+            if (kind_ == HKERN_CHECK) {
+                cu->chk = m > cu->chk ? m : cu->chk;
+            } else {
+                cu->est = m > cu->est ? m : cu->est;
+            }
+            return used;
+        }
+    }
+#endif
     if (cu->phase == PHASE_SWEEP && jacobi && c == 0) {
         /* row start: keep the old values of this row (and of row 0) */
         const hq30_t *row = v + r * h->cols;

@@ -146,6 +146,15 @@ hq30_t harmonic_check_cell(const harmonic_t *h, int f, const hq30_t *v, int32_t 
 #define HKERN_CHECK 1
 hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                            int32_t om, hq30_t est);
+#if !HARMONIC_KERNEL_COMPACT
+/* Host: the whole rows r, r + 1, ... < lim of field f (as fine_work would
+ * take them one by one from the cursor at the start of row r: positions
+ * of colour `colour` for step 2, the Jacobi row-start copies of the line
+ * buffers for a Jacobi sweep) while the budget `left` covers each row. Returns
+ * the rows done; *spent = their visits, *est = max(*est, their residuals). */
+int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t lim, int32_t step, int colour,
+                             int32_t om, int64_t left, int64_t *spent, hq30_t *est);
+#endif
 /* Fill h->run from the cell flags (end of harmonic_label). run[f][i], per
  * cell of a row, read left to right from any column:
  *   HRUN_SIMPLE | n  cells i .. i+n-1 (n 1..127) are simple (the plain 5-point mean)

@@ -84,6 +84,20 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 }
 
 #if !HARMONIC_KERNEL_COMPACT
+/* Jacobi row start (as fine_work): keep the old values of row r of field f (and of row 0). */
+static void hk_line_start(harmonic_t *h, int f, int32_t r)
+{
+    const hq30_t *row = hfield(h, f) + r * h->cols;
+    size_t bytes = (size_t)h->cols * sizeof(hq30_t);
+    if (r > 0) {
+        memcpy(h->line_prev, h->line_cur, bytes);
+    }
+    memcpy(h->line_cur, row, bytes);
+    if (r == 0) {
+        memcpy(h->line_first, row, bytes);
+    }
+}
+
 /* hk_den[m]: how many neighbours a mask m (bits 0-3) has: the den of the cell. */
 static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4 };
 
@@ -604,7 +618,7 @@ HK_AVX2 static inline int32_t hk8_max(__m256i a)
 }
 
 /* harmonic_kernel_row (host part) with the AVX2 run kernels. */
-HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                                   int32_t om, hq30_t est)
 {
     hq30_t *v = hfield(h, f);
@@ -694,6 +708,41 @@ HK_AVX2 static hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int
     hq30_t rm = res_of(&x);
     return rm > est ? rm : est;
 }
+
+/* One row, out of line (harmonic_kernel_row). */
+HK_AVX2 __attribute__((noinline)) static hq30_t hk_row1_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
+                                                             int32_t e, int32_t step, int32_t om, hq30_t est)
+{
+    return hk_row_avx2(h, kind, f, r, c, e, step, om, est);
+}
+
+/* harmonic_kernel_rows with the AVX2 row loop inlined (one call for the rows:
+ * the set-up of the call and of fine_work once, not per row). */
+HK_AVX2 __attribute__((noinline)) static int32_t hk_rows_avx2(harmonic_t *h, int kind, int f, int32_t r,
+                                                              int32_t lim, int32_t step, int colour, int32_t om,
+                                                              int64_t left, int64_t *spent, hq30_t *est)
+{
+    int32_t r0 = r;
+    int64_t used = 0;
+    hq30_t m = *est;
+    for (; r < lim; r++) {
+        int32_t c0 = step == 2 ? (r + colour) & 1 : 0;
+        int32_t len = c0 >= h->cols ? 0 : (h->cols - c0 + step - 1) >> (step - 1);
+        if (len > left - used) {
+            break;
+        }
+        if (kind == HKERN_SWEEP && step == 1) {
+            hk_line_start(h, f, r);
+        }
+        if (len > 0) {
+            m = hk_row_avx2(h, kind, f, r, c0, c0 + (len - 1) * step + 1, step, om, m);
+        }
+        used += len;
+    }
+    *spent = used;
+    *est = m;
+    return r - r0;
+}
 #endif
 #endif
 
@@ -705,7 +754,7 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
                            int32_t om, hq30_t est)
 {
     if (__builtin_cpu_supports("avx2")) {
-        return hk_row_avx2(h, kind, f, r, c, e, step, om, est);
+        return hk_row1_avx2(h, kind, f, r, c, e, step, om, est);
     }
     return kernel_row_c(h, kind, f, r, c, e, step, om, est);
 }
@@ -847,3 +896,33 @@ void harmonic_kernel_runs(harmonic_t *h)
         }
     }
 }
+
+#if !HARMONIC_KERNEL_COMPACT
+int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t lim, int32_t step, int colour,
+                             int32_t om, int64_t left, int64_t *spent, hq30_t *est)
+{
+#if HARMONIC_KERNEL_CLONES
+    if (__builtin_cpu_supports("avx2")) {
+        return hk_rows_avx2(h, kind, f, r, lim, step, colour, om, left, spent, est);
+    }
+#endif
+    int32_t r0 = r;
+    int64_t used = 0;
+    for (; r < lim; r++) {
+        int32_t c0 = step == 2 ? (r + colour) & 1 : 0;
+        int32_t len = c0 >= h->cols ? 0 : (h->cols - c0 + step - 1) >> (step - 1);
+        if (len > left - used) {
+            break;
+        }
+        if (kind == HKERN_SWEEP && step == 1) {
+            hk_line_start(h, f, r);
+        }
+        if (len > 0) {
+            *est = harmonic_kernel_row(h, kind, f, r, c0, c0 + (len - 1) * step + 1, step, om, *est);
+        }
+        used += len;
+    }
+    *spent = used;
+    return r - r0;
+}
+#endif
