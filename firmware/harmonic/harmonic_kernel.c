@@ -32,6 +32,16 @@
  * (floor((t + 2)/4) = floor((floor(t/2) + 1)/2) for t >= 0), and both
  * residual terms are in [-2^30, 2^30]. The SOR kernel keeps int64 (the
  * product delta (omega - 1) needs 55 bits).
+ *
+ * Host with AVX2 (GCC, x86-64 Linux, chosen at run time): the row loop
+ * hk_row_avx2 in intrinsics, for the overhead around the arithmetic: whole
+ * 8-lane chunks with a masked last one (no scalar remainder; the fields and
+ * line buffers have HARMONIC_ROW_PAD cells of slack for the reads past a run),
+ * red-black runs in place (two contiguous loads per row and operand,
+ * de-interleaved by shuffles), runs of other cells with one neighbour mask on
+ * 8 lanes, the remaining other cells of a row 8 at a time with gathers, and
+ * harmonic_kernel_rows taking all the whole rows of a half sweep that the
+ * budget covers in one call. docs/performance_harmonic.md, "Kernel, round 3".
  */
 #include <string.h>
 
@@ -113,7 +123,6 @@ static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3,
 #define HARMONIC_KERNEL_CLONES 0
 #endif
 #endif
-#define HK_CLONES
 
 /* The 32-bit cell arithmetic (see the top of the file): from the pair sums u
  * (left + right) and w (up + down) and the old value v, the rounded mean and
@@ -130,7 +139,7 @@ static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3,
 /* Jacobi over n contiguous simple cells: old values of the row in cur (cur[-1]
  * and cur[n] are read), of the row above in up, of the row below in dn; the
  * new values go to out. Returns the largest residual (>= *res). */
-HK_CLONES static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict cur, const hq30_t *restrict up,
+static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict cur, const hq30_t *restrict up,
                          const hq30_t *restrict dn, int32_t n, hq30_t res)
 {
     int32_t hi = res, lo = res;
@@ -153,7 +162,7 @@ HK_CLONES static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict 
  * (contiguous stores, which vectorise), copied back by the caller. Same
  * result as the in-place update: a cell's four neighbours are of the other
  * colour. */
-HK_CLONES static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, const hq30_t *restrict up,
+static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, const hq30_t *restrict up,
                      const hq30_t *restrict dn, int32_t m, hq30_t res)
 {
     int32_t hi = res, lo = res;
@@ -172,7 +181,7 @@ HK_CLONES static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, con
 }
 
 /* Residual over n contiguous simple cells at q (row length rl). */
-HK_CLONES static hq30_t check_run(const hq30_t *q, int32_t rl, int32_t n, hq30_t res)
+static hq30_t check_run(const hq30_t *q, int32_t rl, int32_t n, hq30_t res)
 {
     int32_t hi = res, lo = res;
     for (int32_t j = 0; j < n; j++) {
