@@ -419,7 +419,8 @@ HK_AVX2 static inline __m256i hk8_check(const hq30_t *q, int32_t rl, int32_t n, 
 
 /* The other cells of one row call, collected by hk_row_avx2 (the order of
  * the updates within a call does not matter: Jacobi reads the old values,
- * a red-black half sweep the other colour), in one loop per mode (HK_M_*)
+ * a red-black half sweep the other colour, except across an odd x seam:
+ * hk_row_avx2), in one loop per mode (HK_M_*)
  * and field, from the neighbour mask in the run byte (HRUN_OTHER | m << 1,
  * m bits 0-3 for up, down, left, right: that neighbour is in the operator
  * row). The same s and den as other_cell, so the same update, branch-free:
@@ -649,6 +650,11 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
     }
     hk_ext_t x = { 0, 0 };
     __m256i acc = _mm256_setzero_si256();
+    /* With an odd number of columns wrapped in x, cells 0 and C - 1 are
+     * neighbours of one colour: the update of C - 1 reads the new value of 0
+     * (as in the generic order), so C - 1 goes to the scalar list, after the
+     * gathers. */
+    const int seam = step == 2 && (h->wrap & HARMONIC_WRAP_X) != 0u && (n & 1) != 0;
     /* the other cells met (column | run byte << 16): for hk8_gather (8 slack
      * entries for its loads) and for hk_others */
     uint32_t oc[HARMONIC_MAX_DIM + 8], os[HARMONIC_MAX_DIM];
@@ -697,7 +703,7 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
             c = k;
             continue;
         }
-        if (mode == HK_M_SOR || (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4)) {
+        if (mode == HK_M_SOR || (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4) || (c == n - 1 && seam)) {
             os[ns++] = (uint32_t)c | (uint32_t)b << 16;
         } else {
             oc[no++] = (uint32_t)c | (uint32_t)b << 16;
