@@ -97,6 +97,9 @@ fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
     h->clamps = 0;
     h->relabels = 0;
     h->sat.count = 0;
+#if !HARMONIC_KERNEL_COMPACT
+    h->plain_kernels = 0;
+#endif
 #if HARMONIC_WITH_MULTIGRID
     h->mg_nlevels = 1;
     h->mg_cost = 0;

@@ -226,6 +226,8 @@ typedef struct {
     hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
 #if !HARMONIC_KERNEL_COMPACT
     hq30_t line_tmp[HARMONIC_MAX_DIM];   /* red-black row kernel: the new run, copied back */
+    uint8_t plain_kernels;          /* host: 1 = the plain C row kernels even where the CPU has
+                                     * AVX2 (0 after init; the tests compare the two) */
 #endif
     /* statistics (since init; never reset by relax) */
     int64_t work;                   /* cell visits spent */

@@ -653,8 +653,7 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
     /* With an odd number of columns wrapped in x, cells 0 and C - 1 are
      * neighbours of one colour: the update of C - 1 reads the new value of 0
      * (as in the generic order), so C - 1 goes to the scalar list, after the
-     * gathers. */
-    const int seam = step == 2 && (h->wrap & HARMONIC_WRAP_X) != 0u && (n & 1) != 0;
+     * gathers (below the loop). */
     /* the other cells met (column | run byte << 16): for hk8_gather (8 slack
      * entries for its loads) and for hk_others */
     uint32_t oc[HARMONIC_MAX_DIM + 8], os[HARMONIC_MAX_DIM];
@@ -703,12 +702,15 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
             c = k;
             continue;
         }
-        if (mode == HK_M_SOR || (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4) || (c == n - 1 && seam)) {
+        if (mode == HK_M_SOR || (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4)) {
             os[ns++] = (uint32_t)c | (uint32_t)b << 16;
         } else {
             oc[no++] = (uint32_t)c | (uint32_t)b << 16;
         }
         c += step;
+    }
+    if (step == 2 && (h->wrap & HARMONIC_WRAP_X) != 0u && (n & 1) != 0 && no > 0 && (oc[no - 1] & 0xFFFFu) == (uint32_t)(n - 1)) {
+        os[ns++] = oc[--no];   /* the odd x seam: column C - 1 after column 0 */
     }
     if (no >= HK_GATHER_MIN) {
         acc = hk8_gather(&o, mode, f == HFIELD_D, oc, no, acc);
@@ -768,7 +770,7 @@ static hq30_t kernel_row_c(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
 hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                            int32_t om, hq30_t est)
 {
-    if (__builtin_cpu_supports("avx2")) {
+    if (h->plain_kernels == 0u && __builtin_cpu_supports("avx2")) {
         return hk_row1_avx2(h, kind, f, r, c, e, step, om, est);
     }
     return kernel_row_c(h, kind, f, r, c, e, step, om, est);
@@ -917,7 +919,7 @@ int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t 
                              int32_t om, int64_t left, int64_t *spent, hq30_t *est)
 {
 #if HARMONIC_KERNEL_CLONES
-    if (__builtin_cpu_supports("avx2")) {
+    if (h->plain_kernels == 0u && __builtin_cpu_supports("avx2")) {
         return hk_rows_avx2(h, kind, f, r, lim, step, colour, om, left, spent, est);
     }
 #endif

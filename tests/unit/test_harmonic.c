@@ -806,6 +806,100 @@ static void relax_never_exceeds_the_budget(void **state)
     }
 }
 
+/* Host: the vector row kernels (AVX2, where the CPU has it) against the plain
+ * C ones, bit for bit, call by call: random maps (odd and 1-cell-wide sizes,
+ * every wrap, sparse to dense obstacles), every solver, several k and omega,
+ * small to large budgets (partial rows), an obstacle change mid-relaxation.
+ * Without AVX2 both sides run the plain kernels and the test is trivial. */
+static void host_vector_kernels_match_plain_c(void **state)
+{
+#if !HARMONIC_KERNEL_COMPACT
+    fixture_t *fx = *state;
+    harmonic_t *hs[2] = { &fx->h, &fx->h2 };
+    for (int cs = 0; cs < 160; cs++) {
+        uint64_t seed = 12345 + (uint64_t)cs * 7919u;
+        int64_t budget = 0;
+        int ncall = 0;
+        for (int q = 0; q < 2; q++) {
+            harmonic_t *h = hs[q];
+            g_rng = seed;
+            int32_t R = 1 + (int32_t)(rnd() % 60u), C = 1 + (int32_t)(rnd() % 60u);
+            if (rnd() % 8u == 0) {
+                R = 1 + (int32_t)(rnd() % 3u);
+            }
+            if (rnd() % 8u == 0) {
+                C = 1 + (int32_t)(rnd() % 3u);
+            }
+            assert_int_equal(harmonic_init(h, R, C, (uint8_t)(rnd() % 4u)), FIX_OK);
+            int dens = (int)(rnd() % 50u);
+            for (int32_t i = 0; i < R * C; i++) {
+                if ((int)(rnd() % 100u) < dens) {
+                    harmonic_set_cell(h, i / C, i % C, HARMONIC_OBSTACLE);
+                }
+            }
+            for (int b = (int)(rnd() % 6u); b > 0; b--) {
+                int32_t r0 = (int32_t)(rnd() % (uint32_t)R), c0 = (int32_t)(rnd() % (uint32_t)C);
+                int32_t hh = 1 + (int32_t)(rnd() % 8u), ww = 1 + (int32_t)(rnd() % 8u);
+                for (int32_t i = r0; i < r0 + hh && i < R; i++) {
+                    for (int32_t j = c0; j < c0 + ww && j < C; j++) {
+                        harmonic_set_cell(h, i, j, HARMONIC_OBSTACLE);
+                    }
+                }
+            }
+            for (int g = 1 + (int)(rnd() % 3u); g > 0; g--) {
+                harmonic_set_cell(h, (int32_t)(rnd() % (uint32_t)R), (int32_t)(rnd() % (uint32_t)C), HARMONIC_GOAL);
+            }
+            if (rnd() % 4u != 0) {
+                int32_t sr = (int32_t)(rnd() % (uint32_t)R), sc = (int32_t)(rnd() % (uint32_t)C);
+                harmonic_set_cell(h, sr, sc, HARMONIC_FREE);
+                assert_int_equal(harmonic_set_source(h, sr, sc), FIX_OK);
+            }
+            static const hq30_t ks[4] = { 0, HQ30_ONE / 2, HQ30_RATIO(98, 100), HQ30_ONE };
+            hq30_t k = rnd() % 5u == 0 ? (hq30_t)(rnd() % (uint32_t)HQ30_ONE) : ks[rnd() % 4u];
+            assert_int_equal(harmonic_set_k(h, k), FIX_OK);
+            assert_int_equal(harmonic_set_solver(h, (harmonic_solver_t)(rnd() % 3u)), FIX_OK);
+            assert_int_equal(harmonic_set_tol(h, (hq30_t)(1 + rnd() % 3000u)), FIX_OK);
+            if (rnd() % 3u == 0) {
+                assert_int_equal(harmonic_set_omega(h, (1 << 24) + (int32_t)(rnd() % (1u << 24))), FIX_OK);
+            }
+            uint32_t bk = rnd() % 3u;
+            budget = bk == 0 ? 1 + (int64_t)(rnd() % 50u) : bk == 1 ? 1 + (int64_t)(rnd() % 3000u)
+                                                             : 1 + (int64_t)(rnd() % 200000u);
+            ncall = 1 + (int)(rnd() % 200u);
+            h->plain_kernels = (uint8_t)q;
+        }
+        harmonic_t *a = hs[0], *b = hs[1];
+        const size_t bytes = (size_t)a->rows * (size_t)a->cols * sizeof(hq30_t);
+        for (int call = 0; call < ncall; call++) {
+            harmonic_report_t ra, rb;
+            int da = harmonic_relax(a, budget, &ra), db = harmonic_relax(b, budget, &rb);
+            assert_int_equal(da, db);
+            assert_int_equal(ra.work, rb.work);
+            assert_true(memcmp(a->phi_d, b->phi_d, bytes) == 0);
+            assert_true(memcmp(a->phi_n, b->phi_n, bytes) == 0);
+            assert_int_equal(a->sweeps, b->sweeps);
+            assert_int_equal(a->vcycles, b->vcycles);
+            assert_int_equal(a->clamps, b->clamps);
+            assert_int_equal(a->residual, b->residual);
+            assert_int_equal(a->estimate, b->estimate);
+            if (call == 5) {   /* an obstacle change mid-relaxation (same cell in both) */
+                int32_t i = (int32_t)(rnd() % (uint32_t)(a->rows * a->cols));
+                harmonic_cell_t t = harmonic_get_cell(a, i / a->cols, i % a->cols) == HARMONIC_OBSTACLE
+                                        ? HARMONIC_FREE : HARMONIC_OBSTACLE;
+                harmonic_set_cell(a, i / a->cols, i % a->cols, t);
+                harmonic_set_cell(b, i / b->cols, i % b->cols, t);
+            }
+            if (da && call > 5) {
+                break;
+            }
+        }
+        assert_int_equal(harmonic_residual(a), harmonic_residual(b));
+    }
+#else
+    (void)state;
+#endif
+}
+
 /* Legal inputs never saturate: random, periodic, degenerate maps (1 x 1,
  * all goal, all obstacle, one free cell), every solver and k; all values stay
  * in [0, 1]; lookups and streamlines do not count saturation either. */
@@ -1109,6 +1203,7 @@ int main(void)
         cmocka_unit_test_setup(incremental_obstacles_converge_to_fresh_solve, setup),
         cmocka_unit_test_setup(sor_reaches_a_one_lsb_residual, setup),
         cmocka_unit_test_setup(relax_never_exceeds_the_budget, setup),
+        cmocka_unit_test_setup(host_vector_kernels_match_plain_c, setup),
         cmocka_unit_test_setup(saturation_never_happens_on_legal_inputs, setup),
         cmocka_unit_test_setup(precision_k1_loses_gradient_in_corridor_blend_keeps_it, setup),
         cmocka_unit_test_setup(sample_interpolates_cell_values_and_central_differences, setup),
