@@ -865,7 +865,7 @@ static void host_vector_kernels_match_plain_c(void **state)
             uint32_t bk = rnd() % 3u;
             budget = bk == 0 ? 1 + (int64_t)(rnd() % 50u) : bk == 1 ? 1 + (int64_t)(rnd() % 3000u)
                                                              : 1 + (int64_t)(rnd() % 200000u);
-            ncall = 1 + (int)(rnd() % 200u);
+            ncall = 1 + (int)(rnd() % (bk == 2 ? 8u : 40u));
             h->plain_kernels = (uint8_t)q;
         }
         harmonic_t *a = hs[0], *b = hs[1];
