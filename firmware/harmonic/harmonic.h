@@ -98,14 +98,14 @@
  * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
  * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
  * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
- *   MAX_DIM 256: 1 441 440 B (725 376 without multigrid)
- *   MAX_DIM 128:   366 240 B (182 656)
- *   MAX_DIM  64:    94 880 B  (46 464)
- *   MAX_DIM  32:    25 760 B  (12 160)
+ *   MAX_DIM 256: 1 441 448 B (725 384 without multigrid)
+ *   MAX_DIM 128:   366 248 B (182 664)
+ *   MAX_DIM  64:    94 888 B  (46 472)
+ *   MAX_DIM  32:    25 768 B  (12 168)
  * (2 bytes per cell of that are the run classes of the row kernels; with
- * HARMONIC_KERNEL_COMPACT, the M-profile default, 4 x MAX_DIM + 256 bytes
- * less: no red-black row buffer line_tmp, no HARMONIC_ROW_PAD slack, e.g.
- * 94 368 B at 64.)
+ * HARMONIC_KERNEL_COMPACT, the M-profile default, 4 x MAX_DIM + 264 bytes
+ * less: no red-black row buffer line_tmp, no HARMONIC_ROW_PAD slack, no
+ * plain_kernels, e.g. 94 368 B at 64.)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no heap allocation, no libc I/O.
