@@ -98,15 +98,15 @@
  * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
  * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
  * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
- *   MAX_DIM 256: 1 843 832 B (725 120 without multigrid)
- *   MAX_DIM 128:   469 112 B (182 400)
- *   MAX_DIM  64:   121 720 B  (46 208)
- *   MAX_DIM  32:    33 016 B  (11 904)
+ *   MAX_DIM 256: 1 844 096 B (725 384 without multigrid)
+ *   MAX_DIM 128:   469 376 B (182 664)
+ *   MAX_DIM  64:   121 984 B  (46 472)
+ *   MAX_DIM  32:    33 280 B  (12 168)
  * (2 bytes per cell of that are the run classes of the row kernels, and 18
  * bytes per coarse cell the reciprocals of the multigrid's host fast path;
- * with HARMONIC_KERNEL_COMPACT, the M-profile default, neither the
- * reciprocals nor the red-black row buffer line_tmp (4 x MAX_DIM bytes):
- * 94 368 B at 64.)
+ * with HARMONIC_KERNEL_COMPACT, the M-profile default, none of the
+ * reciprocals, the red-black row buffer line_tmp (4 x MAX_DIM bytes), the
+ * HARMONIC_ROW_PAD slack or plain_kernels: 94 368 B at 64.)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no heap allocation, no libc I/O.
@@ -136,6 +136,13 @@
 #else
 #define HARMONIC_KERNEL_COMPACT 0
 #endif
+#endif
+/* Cells past the end of the fields and Jacobi line buffers that the host's
+ * vector row kernels may read (harmonic_kernel.c); none with the compact set. */
+#if HARMONIC_KERNEL_COMPACT
+#define HARMONIC_ROW_PAD 0
+#else
+#define HARMONIC_ROW_PAD 16
 #endif
 #ifndef HARMONIC_WITH_MULTIGRID
 #define HARMONIC_WITH_MULTIGRID 1
@@ -193,8 +200,9 @@ typedef struct {
     int32_t source;                 /* cell index of the Neumann source, -1 none */
     /* cell[i]: bits 0-1 harmonic_cell_t, bit 2 REACHED (component holds a goal) */
     uint8_t cell[HARMONIC_MAX_CELLS];
-    hq30_t phi_d[HARMONIC_MAX_CELLS];   /* Q1.30 Dirichlet field; obstacles 1, goals 0 */
-    hq30_t phi_n[HARMONIC_MAX_CELLS];   /* Q1.30 Neumann field; goals 0, source 1, obstacles 1 (unused) */
+    /* (HARMONIC_ROW_PAD: cells the host row kernels may read past a run, never change) */
+    hq30_t phi_d[HARMONIC_MAX_CELLS + HARMONIC_ROW_PAD];   /* Q1.30 Dirichlet field; obstacles 1, goals 0 */
+    hq30_t phi_n[HARMONIC_MAX_CELLS + HARMONIC_ROW_PAD];   /* Q1.30 Neumann field; goals 0, source 1, obstacles 1 (unused) */
     /* run[f][i]: the class of cell i for field f and the length of the run
      * of that class that starts at i in its row (HRUN_* in
      * harmonic_internal.h): "simple" (relaxed, off the outer ring, for phi_N
@@ -214,11 +222,13 @@ typedef struct {
     hq30_t estimate;                /* Q1.30 max update residual of the last completed sweep (Jacobi:
                                      * the exact residual of the field before that sweep) */
     harmonic_cursor_t cur;
-    hq30_t line_prev[HARMONIC_MAX_DIM];  /* Jacobi: old values of row r-1 */
-    hq30_t line_cur[HARMONIC_MAX_DIM];   /* Jacobi: old values of row r */
+    hq30_t line_prev[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];  /* Jacobi: old values of row r-1 */
+    hq30_t line_cur[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];   /* Jacobi: old values of row r */
     hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
 #if !HARMONIC_KERNEL_COMPACT
     hq30_t line_tmp[HARMONIC_MAX_DIM];   /* red-black row kernel: the new run, copied back */
+    uint8_t plain_kernels;          /* host: 1 = the plain C row kernels even where the CPU has
+                                     * AVX2 (0 after init; the tests compare the two) */
 #endif
     /* statistics (since init; never reset by relax) */
     int64_t work;                   /* cell visits spent */

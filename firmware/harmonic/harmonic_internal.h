@@ -146,14 +146,28 @@ hq30_t harmonic_check_cell(const harmonic_t *h, int f, const hq30_t *v, int32_t 
 #define HKERN_CHECK 1
 hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                            int32_t om, hq30_t est);
+#if !HARMONIC_KERNEL_COMPACT
+/* Host: the whole rows r, r + 1, ... < lim of field f (as fine_work would
+ * take them one by one from the cursor at the start of row r: positions
+ * of colour `colour` for step 2, the Jacobi row-start copies of the line
+ * buffers for a Jacobi sweep) while the budget `left` covers each row. Returns
+ * the rows done; *spent = their visits, *est = max(*est, their residuals). */
+int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t lim, int32_t step, int colour,
+                             int32_t om, int64_t left, int64_t *spent, hq30_t *est);
+#endif
 /* Fill h->run from the cell flags (end of harmonic_label). run[f][i], per
  * cell of a row, read left to right from any column:
  *   HRUN_SIMPLE | n  cells i .. i+n-1 (n 1..127) are simple (the plain 5-point mean)
  *   HRUN_SKIP | n    cells i .. i+n-1 (n 1..63) are not relaxed in field f
- *   HRUN_OTHER       cell i is relaxed but not simple (the general update) */
+ *   HRUN_OTHER       cell i is relaxed but not simple (the general update); on
+ *                    the host ORed with m << 1, m bits 0-3: the neighbours up,
+ *                    down, left, right that are in the operator row, and with
+ *                    HRUN_VEC if cells i + 1 and i + 2 have the same mask (a run
+ *                    for the 8-lane kernel; columns 1 .. C - 2, den 1-3 for phi_N) */
 #define HRUN_SIMPLE 0x80u
 #define HRUN_SKIP 0x40u
 #define HRUN_OTHER 0x01u
+#define HRUN_VEC 0x20u
 static inline int hrun_simple(uint8_t b) { return b >= HRUN_SIMPLE; }
 void harmonic_kernel_runs(harmonic_t *h);
 

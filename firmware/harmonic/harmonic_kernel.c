@@ -32,6 +32,16 @@
  * (floor((t + 2)/4) = floor((floor(t/2) + 1)/2) for t >= 0), and both
  * residual terms are in [-2^30, 2^30]. The SOR kernel keeps int64 (the
  * product delta (omega - 1) needs 55 bits).
+ *
+ * Host with AVX2 (GCC, x86-64 Linux, chosen at run time): the row loop
+ * hk_row_avx2 in intrinsics, for the overhead around the arithmetic: whole
+ * 8-lane chunks with a masked last one (no scalar remainder; the fields and
+ * line buffers have HARMONIC_ROW_PAD cells of slack for the reads past a run),
+ * red-black runs in place (two contiguous loads per row and operand,
+ * de-interleaved by shuffles), runs of other cells with one neighbour mask on
+ * 8 lanes, the remaining other cells of a row 8 at a time with gathers, and
+ * harmonic_kernel_rows taking all the whole rows of a half sweep that the
+ * budget covers in one call. docs/performance_harmonic.md, "Kernel, round 3".
  */
 #include <string.h>
 
@@ -84,22 +94,34 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 }
 
 #if !HARMONIC_KERNEL_COMPACT
-/* Host only: GCC on x86-64 also compiles the three 32-bit run kernels for
- * AVX2 (8 lanes, vpmaxsd, three-operand forms) and picks the version at load
- * time (target_clones: an ifunc resolver reads CPUID); the C is the same, so
- * the results are too. Elsewhere (Cortex-M3, clang, other hosts) a plain
- * function. HARMONIC_KERNEL_CLONES=0 turns it off. */
+/* Jacobi row start (as fine_work): keep the old values of row r of field f (and of row 0). */
+static void hk_line_start(harmonic_t *h, int f, int32_t r)
+{
+    const hq30_t *row = hfield(h, f) + r * h->cols;
+    size_t bytes = (size_t)h->cols * sizeof(hq30_t);
+    if (r > 0) {
+        memcpy(h->line_prev, h->line_cur, bytes);
+    }
+    memcpy(h->line_cur, row, bytes);
+    if (r == 0) {
+        memcpy(h->line_first, row, bytes);
+    }
+}
+
+/* hk_den[m]: how many neighbours a mask m (bits 0-3) has: the den of the cell. */
+static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4 };
+
+/* Host only: with GCC on x86-64 Linux the row loop has an AVX2 version
+ * written with intrinsics (hk_row_avx2 below), chosen per call when the CPU
+ * has AVX2 (__builtin_cpu_supports); the plain C kernels are the fallback
+ * (and the only version elsewhere: Cortex-M3, clang, other hosts).
+ * HARMONIC_KERNEL_CLONES=0 turns the AVX2 version off. */
 #ifndef HARMONIC_KERNEL_CLONES
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
 #define HARMONIC_KERNEL_CLONES 1
 #else
 #define HARMONIC_KERNEL_CLONES 0
 #endif
-#endif
-#if HARMONIC_KERNEL_CLONES
-#define HK_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define HK_CLONES
 #endif
 
 /* The 32-bit cell arithmetic (see the top of the file): from the pair sums u
@@ -117,7 +139,7 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
 /* Jacobi over n contiguous simple cells: old values of the row in cur (cur[-1]
  * and cur[n] are read), of the row above in up, of the row below in dn; the
  * new values go to out. Returns the largest residual (>= *res). */
-HK_CLONES static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict cur, const hq30_t *restrict up,
+static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict cur, const hq30_t *restrict up,
                          const hq30_t *restrict dn, int32_t n, hq30_t res)
 {
     int32_t hi = res, lo = res;
@@ -140,7 +162,7 @@ HK_CLONES static hq30_t jacobi_run(hq30_t *restrict out, const hq30_t *restrict 
  * (contiguous stores, which vectorise), copied back by the caller. Same
  * result as the in-place update: a cell's four neighbours are of the other
  * colour. */
-HK_CLONES static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, const hq30_t *restrict up,
+static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, const hq30_t *restrict up,
                      const hq30_t *restrict dn, int32_t m, hq30_t res)
 {
     int32_t hi = res, lo = res;
@@ -159,7 +181,7 @@ HK_CLONES static hq30_t gs_run(hq30_t *restrict t, const hq30_t *restrict q, con
 }
 
 /* Residual over n contiguous simple cells at q (row length rl). */
-HK_CLONES static hq30_t check_run(const hq30_t *q, int32_t rl, int32_t n, hq30_t res)
+static hq30_t check_run(const hq30_t *q, int32_t rl, int32_t n, hq30_t res)
 {
     int32_t hi = res, lo = res;
     for (int32_t j = 0; j < n; j++) {
@@ -270,10 +292,497 @@ static hq30_t other_cell(harmonic_t *h, int kind, int f, hq30_t *v, const hk_row
     }
     return hres4(s - (int64_t)den * old);
 }
+
+#if HARMONIC_KERNEL_CLONES
+#include <immintrin.h>
+
+/* AVX2 row loop (host only). Same runs, same arithmetic (HK_CELL32 on 8
+ * lanes), same results; what differs is the overhead: no scalar remainder
+ * (the last chunk of a run is computed whole and kept only on the run's own
+ * cells: a lane mask on the residual, a blend on the stores), one vector of
+ * residual maxima for the whole row (reduced once), and red-black runs in
+ * place with two contiguous loads per row and operand (de-interleaved by
+ * shuffles, re-interleaved for the stores: no row buffer, no copy back). The
+ * last chunk reads up to 16 cells past a run: HARMONIC_ROW_PAD pads the
+ * fields and line buffers; cells past the run are stored back unchanged. */
+#define HK_AVX2 __attribute__((target("avx2")))
+#ifndef HK_GATHER_MIN
+#define HK_GATHER_MIN 2
 #endif
+#define HK_LD(ptr) _mm256_loadu_si256((const __m256i *)(const void *)(ptr))
+#define HK_ST(ptr, x) _mm256_storeu_si256((__m256i *)(void *)(ptr), (x))
+
+/* hk_first + 8 - k: the lane mask of the first k lanes (1 <= k <= 8) */
+static const int32_t hk_first[16] = { -1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0 };
+
+/* Lanes 0..7 of the even (c = 0x88) or odd (0xDD) cells of the 16 at a, b:
+ * a[0] a[2] b[0] b[2] | a[4] a[6] b[4] b[6] (per 128-bit half, so that
+ * unpacking with the other colour restores a and b). */
+#define HK_EVEN(a, b) \
+    _mm256_castps_si256(_mm256_shuffle_ps(_mm256_castsi256_ps(a), _mm256_castsi256_ps(b), 0x88))
+#define HK_ODD(a, b) \
+    _mm256_castps_si256(_mm256_shuffle_ps(_mm256_castsi256_ps(a), _mm256_castsi256_ps(b), 0xDD))
+
+/* HK_CELL32 on 8 lanes: returns the rounded means, *res = the residuals
+ * max(ceil(s/4) - v, v - floor(s/4)) (>= 0). */
+HK_AVX2 static inline __m256i hk8_cell(__m256i l, __m256i rt, __m256i up, __m256i dn, __m256i v, __m256i *res)
+{
+    const __m256i one = _mm256_set1_epi32(1);
+    __m256i u = _mm256_add_epi32(l, rt);
+    __m256i w = _mm256_add_epi32(up, dn);
+    __m256i x = _mm256_xor_si256(u, w);
+    __m256i a = _mm256_add_epi32(_mm256_and_si256(u, w), _mm256_srli_epi32(x, 1));
+    __m256i a1 = _mm256_add_epi32(a, one);
+    __m256i hi = _mm256_sub_epi32(_mm256_srli_epi32(_mm256_add_epi32(a1, _mm256_and_si256(x, one)), 1), v);
+    __m256i lo = _mm256_sub_epi32(v, _mm256_srli_epi32(a, 1));
+    *res = _mm256_max_epi32(hi, lo);
+    return _mm256_srli_epi32(a1, 1);
+}
+
+/* Jacobi over n contiguous simple cells (as jacobi_run); acc: lane maxima. */
+HK_AVX2 static inline __m256i hk8_jacobi(hq30_t *out, const hq30_t *cur, const hq30_t *up, const hq30_t *dn,
+                                         int32_t n, __m256i acc)
+{
+    const hq30_t *const end = cur + (n & ~7);
+    const ptrdiff_t dout = out - cur, dup = up - cur, ddn = dn - cur;
+    __m256i res, mean;
+    for (; cur < end; cur += 8) {
+        mean = hk8_cell(HK_LD(cur - 1), HK_LD(cur + 1), HK_LD(cur + dup), HK_LD(cur + ddn), HK_LD(cur), &res);
+        acc = _mm256_max_epi32(acc, res);
+        HK_ST(cur + dout, mean);
+    }
+    if ((n & 7) != 0) {
+        __m256i keep = HK_LD(hk_first + 8 - (n & 7));
+        mean = hk8_cell(HK_LD(cur - 1), HK_LD(cur + 1), HK_LD(cur + dup), HK_LD(cur + ddn), HK_LD(cur), &res);
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        HK_ST(cur + dout, _mm256_blendv_epi8(HK_LD(cur + dout), mean, keep));
+    }
+    return acc;
+}
+
+/* 8 red-black cells z[0], z[2], ..., z[14] (rows above and below at z + du,
+ * z + dd): the means and residuals in the lane order of HK_EVEN, the
+ * untouched other colour in *rt. */
+HK_AVX2 static inline __m256i hk8_gs16(const hq30_t *z, ptrdiff_t du, ptrdiff_t dd, __m256i *v, __m256i *rt,
+                                       __m256i *res)
+{
+    __m256i a = HK_LD(z), b = HK_LD(z + 8);
+    *v = HK_EVEN(a, b);
+    *rt = HK_ODD(a, b);
+    __m256i lt = HK_EVEN(HK_LD(z - 1), HK_LD(z + 7));
+    __m256i uu = HK_EVEN(HK_LD(z + du), HK_LD(z + du + 8));
+    __m256i dn = HK_EVEN(HK_LD(z + dd), HK_LD(z + dd + 8));
+    return hk8_cell(lt, *rt, uu, dn, *v, res);
+}
+
+/* Gauss-Seidel in place over the m cells q[0], q[2], ..., q[2m - 2] (as
+ * gs_run), rows above and below at up and dn. */
+HK_AVX2 static inline __m256i hk8_gs(hq30_t *q, const hq30_t *up, const hq30_t *dn, int32_t m, __m256i acc)
+{
+    hq30_t *const end = q + 2 * (m & ~7);
+    const ptrdiff_t du = up - q, dd = dn - q;
+    __m256i v, rt, res, mean;
+    for (; q < end; q += 16) {
+        mean = hk8_gs16(q, du, dd, &v, &rt, &res);
+        acc = _mm256_max_epi32(acc, res);
+        HK_ST(q, _mm256_unpacklo_epi32(mean, rt));
+        HK_ST(q + 8, _mm256_unpackhi_epi32(mean, rt));
+    }
+    if ((m & 7) != 0) {
+        const __m256i idx = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);   /* cell of each lane */
+        __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(m & 7), idx);
+        mean = hk8_gs16(q, du, dd, &v, &rt, &res);
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        mean = _mm256_blendv_epi8(v, mean, keep);
+        HK_ST(q, _mm256_unpacklo_epi32(mean, rt));
+        HK_ST(q + 8, _mm256_unpackhi_epi32(mean, rt));
+    }
+    return acc;
+}
+
+/* Residual over n contiguous simple cells at q (row length rl), as check_run. */
+HK_AVX2 static inline __m256i hk8_check(const hq30_t *q, int32_t rl, int32_t n, __m256i acc)
+{
+    int32_t j = 0;
+    __m256i res;
+    for (; j + 8 <= n; j += 8) {
+        (void)hk8_cell(HK_LD(q + j - 1), HK_LD(q + j + 1), HK_LD(q + j - rl), HK_LD(q + j + rl), HK_LD(q + j), &res);
+        acc = _mm256_max_epi32(acc, res);
+    }
+    if (j < n) {
+        __m256i keep = HK_LD(hk_first + 8 - (n - j));
+        (void)hk8_cell(HK_LD(q + j - 1), HK_LD(q + j + 1), HK_LD(q + j - rl), HK_LD(q + j + rl), HK_LD(q + j), &res);
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+    }
+    return acc;
+}
+
+/* The other cells of one row call, collected by hk_row_avx2 (the order of
+ * the updates within a call does not matter: Jacobi reads the old values,
+ * a red-black half sweep the other colour, except across an odd x seam:
+ * hk_row_avx2), in one loop per mode (HK_M_*)
+ * and field, from the neighbour mask in the run byte (HRUN_OTHER | m << 1,
+ * m bits 0-3 for up, down, left, right: that neighbour is in the operator
+ * row). The same s and den as other_cell, so the same update, branch-free:
+ * all four neighbours are loaded (vu and vd point at some row when absent,
+ * the columns wrap) and the mask selects. The rounded quotient s / den is
+ * (s + den/2) * M[den] >> 33 with M = 2^33 / den rounded up, exact for
+ * s + den/2 < 2^32 (den 3; den 1, 2, 4 are shifts). The means lie in
+ * [0, 1] (s <= den), so only SOR can project. */
+#define HK_M_CHECK 0
+#define HK_M_JACOBI 1
+#define HK_M_GS 2
+#define HK_M_SOR 3
+static const uint64_t hk_recip[5] = { 0, (uint64_t)1 << 33, (uint64_t)1 << 32, 0xAAAAAAABu, (uint64_t)1 << 31 };
+
+typedef struct {
+    harmonic_t *h;
+    hq30_t *p;                     /* the row, updated */
+    const hq30_t *vu, *vd, *vc;    /* the values read (never NULL) */
+    int32_t C, om;
+} hk_oth_t;
+
+static inline __attribute__((always_inline)) hq30_t hk_others_t(const hk_oth_t *o, const int mode, const int fd,
+                                                                const uint32_t *oc, int32_t no, hq30_t est)
+{
+    hq30_t *const p = o->p;
+    const hq30_t *const vu = o->vu, *const vd = o->vd, *const vc = o->vc;
+    const int32_t C = o->C;
+    const uint32_t fill = fd ? (uint32_t)HQ30_ONE : 0u;
+    for (int32_t i = 0; i < no; i++) {
+        const int32_t c = (int32_t)(oc[i] & 0xFFFFu);
+        const unsigned b = oc[i] >> 16;
+        const int32_t cl = c > 0 ? c - 1 : C - 1, cr = c < C - 1 ? c + 1 : 0;
+        uint32_t su = (uint32_t)vu[c], sd = (uint32_t)vd[c], sl = (uint32_t)vc[cl], sr = (uint32_t)vc[cr];
+        su = (b & 2u) != 0u ? su : fill;
+        sd = (b & 4u) != 0u ? sd : fill;
+        sl = (b & 8u) != 0u ? sl : fill;
+        sr = (b & 16u) != 0u ? sr : fill;
+        const int64_t s = (int64_t)(su + sd) + (int64_t)(sl + sr);   /* pair sums <= 2^31 */
+        const int32_t den = fd ? 4 : hk_den[(b >> 1) & 15u];
+        const int64_t old = mode == HK_M_JACOBI ? vc[c] : p[c];
+        const hq30_t res = hres4(s - (int64_t)den * old);
+        est = res > est ? res : est;
+        if (mode == HK_M_CHECK) {
+            continue;
+        }
+        const int64_t mean = fd ? (s + 2) >> 2
+                                : (int64_t)(((uint64_t)s + (uint64_t)(den >> 1)) * hk_recip[den] >> 33);
+        if (mode != HK_M_SOR) {
+            p[c] = (hq30_t)mean;
+            continue;
+        }
+        int64_t delta = mean - old;
+        if (delta != 0) {
+            int64_t ex = delta * (int64_t)(o->om - (1 << 24));
+            ex = ex >= 0 ? ex >> 24 : -((-ex) >> 24);
+            p[c] = hproject(o->h, old + delta + ex);
+        }
+    }
+    return est;
+}
+
+__attribute__((noinline)) static hq30_t hk_others(const hk_oth_t *o, int mode, int f, const uint32_t *oc, int32_t no,
+                                                  hq30_t est)
+{
+    int fd = f == HFIELD_D;
+    switch (mode * 2 + fd) {
+    case HK_M_CHECK * 2: return hk_others_t(o, HK_M_CHECK, 0, oc, no, est);
+    case HK_M_CHECK * 2 + 1: return hk_others_t(o, HK_M_CHECK, 1, oc, no, est);
+    case HK_M_JACOBI * 2: return hk_others_t(o, HK_M_JACOBI, 0, oc, no, est);
+    case HK_M_JACOBI * 2 + 1: return hk_others_t(o, HK_M_JACOBI, 1, oc, no, est);
+    case HK_M_GS * 2: return hk_others_t(o, HK_M_GS, 0, oc, no, est);
+    case HK_M_GS * 2 + 1: return hk_others_t(o, HK_M_GS, 1, oc, no, est);
+    case HK_M_SOR * 2: return hk_others_t(o, HK_M_SOR, 0, oc, no, est);
+    default: return hk_others_t(o, HK_M_SOR, 1, oc, no, est);
+    }
+}
+
+/* A run of other cells with the same neighbour mask (the run byte b) at
+ * columns c, c + step, ..., < c + len, on 8 lanes: the cells in between (the
+ * other colour when step is 2) are computed and not kept. phi_D (den 4): the
+ * absent neighbours read as 1, then HK_CELL32; phi_N (den = 1, 2, 3, from
+ * the mask; the caller sends no other den): s = the masked sum (< 2^32),
+ * mean = (s + den/2) / den as in hk_others (den 3: (s + 1) * M >> 33 on the
+ * even and odd lanes), residual ceil(|s - den v| / 4) with |.| the unsigned
+ * max - min. Jacobi reads vc (the old row), stores to p. */
+HK_AVX2 static inline __m256i hk8_masked(const hk_oth_t *o, int mode, int fd, int32_t c, int32_t len, unsigned b,
+                                         int32_t den, __m256i acc)
+{
+    const hq30_t *vu = o->vu + c, *vd = o->vd + c, *vc = o->vc + c;
+    hq30_t *out = o->p + c;
+    const __m256i mu = _mm256_set1_epi32(-(int32_t)((b >> 1) & 1u)), md = _mm256_set1_epi32(-(int32_t)((b >> 2) & 1u));
+    const __m256i ml = _mm256_set1_epi32(-(int32_t)((b >> 3) & 1u)), mr = _mm256_set1_epi32(-(int32_t)((b >> 4) & 1u));
+    const __m256i colour = mode == HK_M_GS ? _mm256_setr_epi32(-1, 0, -1, 0, -1, 0, -1, 0) : _mm256_set1_epi32(-1);
+    const __m256i onev = _mm256_set1_epi32(HQ30_ONE);
+    const __m256i magic = _mm256_set1_epi32((int32_t)0xAAAAAAABu);
+    for (int32_t j = 0; j < len; j += 8) {
+        __m256i keep = colour;
+        if (len - j < 8) {
+            keep = _mm256_and_si256(keep, HK_LD(hk_first + 8 - (len - j)));
+        }
+        __m256i u = HK_LD(vu + j), d = HK_LD(vd + j), l = HK_LD(vc + j - 1), r = HK_LD(vc + j + 1);
+        __m256i v = HK_LD(vc + j);
+        __m256i mean, res;
+        if (fd) {
+            u = _mm256_blendv_epi8(onev, u, mu);
+            d = _mm256_blendv_epi8(onev, d, md);
+            l = _mm256_blendv_epi8(onev, l, ml);
+            r = _mm256_blendv_epi8(onev, r, mr);
+            mean = hk8_cell(l, r, u, d, v, &res);
+        } else {
+            __m256i sum = _mm256_add_epi32(_mm256_add_epi32(_mm256_and_si256(u, mu), _mm256_and_si256(d, md)),
+                                           _mm256_add_epi32(_mm256_and_si256(l, ml), _mm256_and_si256(r, mr)));
+            __m256i t;
+            if (den == 3) {
+                __m256i x = _mm256_add_epi32(sum, _mm256_set1_epi32(1));
+                __m256i ev = _mm256_srli_epi64(_mm256_mul_epu32(x, magic), 33);
+                __m256i od = _mm256_srli_epi64(_mm256_mul_epu32(_mm256_srli_epi64(x, 32), magic), 33);
+                mean = _mm256_or_si256(ev, _mm256_slli_epi64(od, 32));
+                t = _mm256_add_epi32(v, _mm256_add_epi32(v, v));
+            } else if (den == 2) {
+                mean = _mm256_srli_epi32(_mm256_add_epi32(sum, _mm256_set1_epi32(1)), 1);
+                t = _mm256_add_epi32(v, v);
+            } else {
+                mean = sum;
+                t = v;
+            }
+            __m256i ad = _mm256_sub_epi32(_mm256_max_epu32(sum, t), _mm256_min_epu32(sum, t));
+            res = _mm256_srli_epi32(_mm256_add_epi32(ad, _mm256_set1_epi32(3)), 2);
+        }
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        if (mode != HK_M_CHECK) {
+            __m256i cur = mode == HK_M_JACOBI ? HK_LD(out + j) : v;
+            HK_ST(out + j, _mm256_blendv_epi8(cur, mean, keep));
+        }
+    }
+    return acc;
+}
+
+/* The collected other cells (column | run byte << 16, as for hk_others) 8
+ * at a time: the neighbours and old values gathered (the columns wrap; vu
+ * and vd point at some row when absent), the same arithmetic as
+ * hk8_masked with per-lane masks (phi_N: den 0-3 per lane, the mean chosen
+ * among s, (s + 1) >> 1 and (s + 1) * M >> 33), the new values stored one by
+ * one. Not for SOR, nor for phi_N cells with den 4 (s may reach 2^32). */
+HK_AVX2 static __m256i hk8_gather(const hk_oth_t *o, int mode, int fd, const uint32_t *oc, int32_t no, __m256i acc)
+{
+    const int *vu = (const int *)o->vu, *vd = (const int *)o->vd, *vc = (const int *)o->vc;
+    const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1), lo16 = _mm256_set1_epi32(0xFFFF);
+    const __m256i last = _mm256_set1_epi32(o->C - 1), onev = _mm256_set1_epi32(HQ30_ONE);
+    const __m256i b2 = _mm256_set1_epi32(2), b4 = _mm256_set1_epi32(4), b8 = _mm256_set1_epi32(8);
+    const __m256i b16 = _mm256_set1_epi32(16), magic = _mm256_set1_epi32((int32_t)0xAAAAAAABu);
+    int32_t out[8];
+    for (int32_t i = 0; i < no; i += 8) {
+        int32_t cnt = no - i < 8 ? no - i : 8;
+        __m256i keep = HK_LD(hk_first + 8 - cnt);
+        __m256i en = _mm256_and_si256(HK_LD(oc + i), keep);   /* lanes past no: column 0, mask 0 */
+        __m256i c = _mm256_and_si256(en, lo16), b = _mm256_srli_epi32(en, 16);
+        __m256i cl = _mm256_blendv_epi8(_mm256_sub_epi32(c, one), last, _mm256_cmpeq_epi32(c, zero));
+        __m256i cr = _mm256_blendv_epi8(_mm256_add_epi32(c, one), zero, _mm256_cmpeq_epi32(c, last));
+        __m256i u = _mm256_i32gather_epi32(vu, c, 4), d = _mm256_i32gather_epi32(vd, c, 4);
+        __m256i l = _mm256_i32gather_epi32(vc, cl, 4), r = _mm256_i32gather_epi32(vc, cr, 4);
+        __m256i v = _mm256_i32gather_epi32(vc, c, 4);
+        __m256i mu = _mm256_cmpeq_epi32(_mm256_and_si256(b, b2), b2), md = _mm256_cmpeq_epi32(_mm256_and_si256(b, b4), b4);
+        __m256i ml = _mm256_cmpeq_epi32(_mm256_and_si256(b, b8), b8);
+        __m256i mr = _mm256_cmpeq_epi32(_mm256_and_si256(b, b16), b16);
+        __m256i mean, res;
+        if (fd) {
+            u = _mm256_blendv_epi8(onev, u, mu);
+            d = _mm256_blendv_epi8(onev, d, md);
+            l = _mm256_blendv_epi8(onev, l, ml);
+            r = _mm256_blendv_epi8(onev, r, mr);
+            mean = hk8_cell(l, r, u, d, v, &res);
+        } else {
+            __m256i sum = _mm256_add_epi32(_mm256_add_epi32(_mm256_and_si256(u, mu), _mm256_and_si256(d, md)),
+                                           _mm256_add_epi32(_mm256_and_si256(l, ml), _mm256_and_si256(r, mr)));
+            __m256i den = _mm256_sub_epi32(zero, _mm256_add_epi32(_mm256_add_epi32(mu, md), _mm256_add_epi32(ml, mr)));
+            __m256i x = _mm256_add_epi32(sum, one);
+            __m256i ev = _mm256_srli_epi64(_mm256_mul_epu32(x, magic), 33);
+            __m256i od = _mm256_srli_epi64(_mm256_mul_epu32(_mm256_srli_epi64(x, 32), magic), 33);
+            __m256i q3 = _mm256_or_si256(ev, _mm256_slli_epi64(od, 32));
+            mean = _mm256_blendv_epi8(sum, _mm256_srli_epi32(x, 1), _mm256_cmpeq_epi32(den, b2));
+            mean = _mm256_blendv_epi8(mean, q3, _mm256_cmpgt_epi32(den, b2));
+            __m256i t = _mm256_mullo_epi32(v, den);
+            __m256i ad = _mm256_sub_epi32(_mm256_max_epu32(sum, t), _mm256_min_epu32(sum, t));
+            res = _mm256_srli_epi32(_mm256_add_epi32(ad, _mm256_set1_epi32(3)), 2);
+        }
+        acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        if (mode != HK_M_CHECK) {
+            HK_ST(out, mean);
+            for (int32_t k = 0; k < cnt; k++) {
+                o->p[oc[i + k] & 0xFFFFu] = out[k];
+            }
+        }
+    }
+    return acc;
+}
+
+/* Largest lane. */
+HK_AVX2 static inline int32_t hk8_max(__m256i a)
+{
+    __m128i m = _mm_max_epi32(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
+    m = _mm_max_epi32(m, _mm_shuffle_epi32(m, 0x4E));
+    m = _mm_max_epi32(m, _mm_shuffle_epi32(m, 0xB1));
+    return _mm_cvtsi128_si32(m);
+}
+
+/* harmonic_kernel_row (host part) with the AVX2 run kernels. */
+HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                                  int32_t om, hq30_t est)
+{
+    hq30_t *v = hfield(h, f);
+    const int32_t n = h->cols;
+    hq30_t *p = v + r * n;
+    const uint8_t *run = h->run[f] + r * n;
+    const int mode = kind != HKERN_SWEEP ? HK_M_CHECK : step == 1 ? HK_M_JACOBI : om == 1 << 24 ? HK_M_GS : HK_M_SOR;
+    hk_oth_t o = { h, p, NULL, NULL, NULL, n, om };
+    if (r > 0 && r < h->rows - 1) {
+        o.vu = mode == HK_M_JACOBI ? h->line_prev : p - n;
+        o.vd = p + n;
+        o.vc = mode == HK_M_JACOBI ? h->line_cur : p;
+    } else {
+        hk_rows_t rw;
+        rows_of(h, v, r, mode == HK_M_JACOBI, &rw);
+        o.vc = rw.vc;
+        o.vu = rw.vu != NULL ? rw.vu : rw.vc;   /* absent: masked out */
+        o.vd = rw.vd != NULL ? rw.vd : rw.vc;
+    }
+    hk_ext_t x = { 0, 0 };
+    __m256i acc = _mm256_setzero_si256();
+    /* With an odd number of columns wrapped in x, cells 0 and C - 1 are
+     * neighbours of one colour: the update of C - 1 reads the new value of 0
+     * (as in the generic order), so C - 1 goes to the scalar list, after the
+     * gathers (below the loop). */
+    /* the other cells met (column | run byte << 16): for hk8_gather (8 slack
+     * entries for its loads) and for hk_others */
+    uint32_t oc[HARMONIC_MAX_DIM + 8], os[HARMONIC_MAX_DIM];
+    int32_t no = 0, ns = 0;
+    while (c < e) {
+        unsigned b = run[c];
+        if (b >= HRUN_SIMPLE) {
+            int32_t len = (int32_t)(b - HRUN_SIMPLE);
+            int32_t end = c + len < e ? c + len : e;
+            switch (mode) {
+            case HK_M_CHECK:
+                if (step == 1) {
+                    acc = hk8_check(p + c, n, end - c, acc);
+                } else {
+                    check_run_strided(p, n, c, end, step, &x);
+                }
+                break;
+            case HK_M_JACOBI:
+                acc = hk8_jacobi(p + c, h->line_cur + c, h->line_prev + c, p + n + c, end - c, acc);
+                break;
+            case HK_M_GS:
+                acc = hk8_gs(p + c, p + c - n, p + c + n, (end - c + 1) >> 1, acc);
+                break;
+            default:
+                sor_run(p, n, c, end, (int64_t)om - (1 << 24), &x, &h->clamps);
+                break;
+            }
+            c += step == 1 ? end - c : (end - c + 1) & ~1;   /* first column of the stride at or after end */
+            continue;
+        }
+        if (b >= HRUN_SKIP) {
+            int32_t len = (int32_t)(b - HRUN_SKIP);
+            c += step == 1 ? len : (len + 1) & ~1;
+            continue;
+        }
+        if ((b & HRUN_VEC) != 0u && mode != HK_M_SOR) {
+            /* a run of other cells with the same mask (not in columns 0 and
+             * C - 1, whose neighbours may wrap): on 8 lanes */
+            unsigned bm = b & ~HRUN_VEC;
+            int32_t k = c + step;
+            while (k < e && k < n - 1 && (run[k] & ~HRUN_VEC) == bm) {
+                k += step;
+            }
+            int32_t den = f == HFIELD_D ? 4 : hk_den[(b >> 1) & 15u];
+            acc = hk8_masked(&o, mode, f == HFIELD_D, c, k - step + 1 - c, b, den, acc);
+            c = k;
+            continue;
+        }
+        if (mode == HK_M_SOR || (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4)) {
+            os[ns++] = (uint32_t)c | (uint32_t)b << 16;
+        } else {
+            oc[no++] = (uint32_t)c | (uint32_t)b << 16;
+        }
+        c += step;
+    }
+    if (step == 2 && (h->wrap & HARMONIC_WRAP_X) != 0u && (n & 1) != 0 && no > 0 && (oc[no - 1] & 0xFFFFu) == (uint32_t)(n - 1)) {
+        os[ns++] = oc[--no];   /* the odd x seam: column C - 1 after column 0 */
+    }
+    if (no >= HK_GATHER_MIN) {
+        acc = hk8_gather(&o, mode, f == HFIELD_D, oc, no, acc);
+    } else if (no > 0) {
+        est = hk_others(&o, mode, f, oc, no, est);
+    }
+    if (ns > 0) {
+        est = hk_others(&o, mode, f, os, ns, est);
+    }
+    hq30_t am = hk8_max(acc);
+    est = am > est ? am : est;
+    hq30_t rm = res_of(&x);
+    return rm > est ? rm : est;
+}
+
+/* One row, out of line (harmonic_kernel_row). */
+HK_AVX2 __attribute__((noinline)) static hq30_t hk_row1_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
+                                                             int32_t e, int32_t step, int32_t om, hq30_t est)
+{
+    return hk_row_avx2(h, kind, f, r, c, e, step, om, est);
+}
+
+/* harmonic_kernel_rows with the AVX2 row loop inlined (one call for the rows:
+ * the set-up of the call and of fine_work once, not per row). */
+HK_AVX2 __attribute__((noinline)) static int32_t hk_rows_avx2(harmonic_t *h, int kind, int f, int32_t r,
+                                                              int32_t lim, int32_t step, int colour, int32_t om,
+                                                              int64_t left, int64_t *spent, hq30_t *est)
+{
+    int32_t r0 = r;
+    int64_t used = 0;
+    hq30_t m = *est;
+    for (; r < lim; r++) {
+        int32_t c0 = step == 2 ? (r + colour) & 1 : 0;
+        int32_t len = c0 >= h->cols ? 0 : (h->cols - c0 + step - 1) >> (step - 1);
+        if (len > left - used) {
+            break;
+        }
+        if (kind == HKERN_SWEEP && step == 1) {
+            hk_line_start(h, f, r);
+        }
+        if (len > 0) {
+            m = hk_row_avx2(h, kind, f, r, c0, c0 + (len - 1) * step + 1, step, om, m);
+        }
+        used += len;
+    }
+    *spent = used;
+    *est = m;
+    return r - r0;
+}
+#endif
+#endif
+
+#if HARMONIC_KERNEL_CLONES
+static hq30_t kernel_row_c(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                           int32_t om, hq30_t est);
 
 hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                            int32_t om, hq30_t est)
+{
+    if (h->plain_kernels == 0u && __builtin_cpu_supports("avx2")) {
+        return hk_row1_avx2(h, kind, f, r, c, e, step, om, est);
+    }
+    return kernel_row_c(h, kind, f, r, c, e, step, om, est);
+}
+
+/* The plain C row loop (no AVX2). */
+__attribute__((noinline)) static hq30_t kernel_row_c(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
+                                                     int32_t e, int32_t step, int32_t om, hq30_t est)
+#else
+hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                           int32_t om, hq30_t est)
+#endif
 {
     hq30_t *v = hfield(h, f);
     const int32_t n = h->cols;
@@ -350,6 +859,22 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
     return rm > est ? rm : est;
 }
 
+#if !HARMONIC_KERNEL_COMPACT
+/* Which of the four neighbours (bits 0-3: up, down, left, right) are in the
+ * operator row of relaxed cell (r, c) of field f (as in other_cell). */
+static unsigned other_mask(const harmonic_t *h, int f, int32_t r, int32_t c)
+{
+    int32_t nb[4];
+    hnbrs(h, r, c, nb);
+    unsigned m = 0;
+    for (int q = 0; q < 4; q++) {
+        int in = nb[q] >= 0 && (f == HFIELD_D || hcell_type(h->cell[nb[q]]) != HARMONIC_OBSTACLE);
+        m |= in ? 1u << q : 0u;
+    }
+    return m;
+}
+#endif
+
 /* Run classes of the cells of both fields (after the labelling). */
 void harmonic_kernel_runs(harmonic_t *h)
 {
@@ -373,8 +898,48 @@ void harmonic_kernel_runs(harmonic_t *h)
                 int32_t cap = cls == HRUN_SIMPLE ? 127 : 63;
                 len = cls == prev && len < cap ? len + 1 : 1;
                 prev = cls;
+#if HARMONIC_KERNEL_COMPACT
                 run[i] = (uint8_t)(cls == HRUN_OTHER ? HRUN_OTHER : cls | (unsigned)len);
+#else
+                unsigned byte = cls == HRUN_OTHER ? HRUN_OTHER | other_mask(h, f, r, c) << 1 : cls | (unsigned)len;
+                if (cls == HRUN_OTHER && c >= 1 && c + 2 <= C - 2 && (run[i + 1] & ~HRUN_VEC) == byte &&
+                    (run[i + 2] & ~HRUN_VEC) == byte &&
+                    (f == HFIELD_D || (hk_den[(byte >> 1) & 15u] >= 1 && hk_den[(byte >> 1) & 15u] <= 3))) {
+                    byte |= HRUN_VEC;
+                }
+                run[i] = (uint8_t)byte;
+#endif
             }
         }
     }
 }
+
+#if !HARMONIC_KERNEL_COMPACT
+int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t lim, int32_t step, int colour,
+                             int32_t om, int64_t left, int64_t *spent, hq30_t *est)
+{
+#if HARMONIC_KERNEL_CLONES
+    if (h->plain_kernels == 0u && __builtin_cpu_supports("avx2")) {
+        return hk_rows_avx2(h, kind, f, r, lim, step, colour, om, left, spent, est);
+    }
+#endif
+    int32_t r0 = r;
+    int64_t used = 0;
+    for (; r < lim; r++) {
+        int32_t c0 = step == 2 ? (r + colour) & 1 : 0;
+        int32_t len = c0 >= h->cols ? 0 : (h->cols - c0 + step - 1) >> (step - 1);
+        if (len > left - used) {
+            break;
+        }
+        if (kind == HKERN_SWEEP && step == 1) {
+            hk_line_start(h, f, r);
+        }
+        if (len > 0) {
+            *est = harmonic_kernel_row(h, kind, f, r, c0, c0 + (len - 1) * step + 1, step, om, *est);
+        }
+        used += len;
+    }
+    *spent = used;
+    return r - r0;
+}
+#endif
