@@ -54,6 +54,7 @@ int32_t harmonic_omega_opt(int32_t rows, int32_t cols, int neumann)
 
 static void invalidate(harmonic_t *h)
 {
+    h->gen++;                /* cells, values or k changed: sample caches start afresh */
     h->converged = 0;
     h->cur.phase = PHASE_IDLE;
 }
@@ -90,6 +91,7 @@ fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
     h->cur.est = 0;
     h->cur.chk = 0;
     h->converged = 0;
+    h->gen++;                /* (any value: a cache of an earlier field must not match) */
     h->work = 0;
     h->sweeps = 0;
     h->vcycles = 0;
@@ -508,6 +510,9 @@ int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep)
 {
     int64_t left = budget;
     int64_t sweeps0 = h->sweeps, vc0 = h->vcycles;
+    if (h->topo_dirty || !h->converged) {
+        h->gen++;            /* the labelling or the sweeps below change the field */
+    }
     if (h->topo_dirty) {
         harmonic_label(h);
     }

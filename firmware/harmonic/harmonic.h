@@ -212,6 +212,10 @@ typedef struct {
     hq30_t estimate;                /* Q1.30 max update residual of the last completed sweep (Jacobi:
                                      * the exact residual of the field before that sweep) */
     harmonic_cursor_t cur;
+    /* generation of the field: changes (wrapping) whenever a cell, a field value, the
+     * labelling or k may have changed (every setter, the labelling, every relax call that
+     * works); a harmonic_sample_cache_t holds only entries of one generation */
+    uint32_t gen;
     hq30_t line_prev[HARMONIC_MAX_DIM];  /* Jacobi: old values of row r-1 */
     hq30_t line_cur[HARMONIC_MAX_DIM];   /* Jacobi: old values of row r */
     hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
@@ -296,6 +300,26 @@ hq30_t harmonic_cell_phi(const harmonic_t *h, int32_t i);
  * Returns OK, NO_PATH (phi = 1, grad = 0 exactly), IN_OBSTACLE (phi = 1,
  * grad = 0), AT_GOAL (values still filled) or OUTSIDE. */
 harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2]);
+
+/* harmonic_sample with a cache of the four corners' blended cell values and gradients
+ * (the costly part of a lookup): the same results as harmonic_sample, bit for bit. The
+ * entries belong to one 2 x 2 block (y0 = floor(y), x0 = floor(x)) and one field
+ * generation (h->gen); a lookup in another block or after the field changed starts
+ * afresh, and a corner is computed only when a lookup needs it. Between lookups in the
+ * same block of an unchanged field (a controller whose field has converged, sampling at
+ * a slowly moving configuration) only the weights, the sums and the divisions remain.
+ * A cache serves one field: reset it (harmonic_sample_cache_reset) before using it on
+ * another harmonic_t. */
+typedef struct {
+    int32_t  y0, x0;       /* the block (floor of the lookup point, before wrapping) */
+    uint32_t gen;          /* h->gen of the entries */
+    uint32_t have;         /* bit q: corner q's entry is computed; 0: empty */
+    hq30_t   val[4];       /* corner q = (row bit << 1) | column bit: blended value, Q1.30 */
+    hq30_t   g[4][2];      /* and gradient (per row, per column), Q1.30 */
+} harmonic_sample_cache_t;
+void harmonic_sample_cache_reset(harmonic_sample_cache_t *c);
+harmonic_status_t harmonic_sample_cached(const harmonic_t *h, harmonic_sample_cache_t *c, q16_t y, q16_t x,
+                                         hq30_t *phi, hq30_t grad[2]);
 
 /* Streamline by steepest descent from (y0, x0) with step `step` (q16 cells,
  * > 0; 0.25 is a good value), at most max_steps steps. Writes the distinct

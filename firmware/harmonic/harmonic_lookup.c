@@ -78,7 +78,17 @@ static int32_t axis_cell(int32_t i, int32_t n, int wrap)
     return (i < 0 || i >= n) ? -1 : i;
 }
 
-harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2])
+void harmonic_sample_cache_reset(harmonic_sample_cache_t *c)
+{
+    c->y0 = 0;
+    c->x0 = 0;
+    c->gen = 0;
+    c->have = 0;   /* empty: no corner is taken from it */
+}
+
+/* The lookup; cache NULL computes every corner it uses (harmonic_sample). */
+static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *cache, q16_t y, q16_t x,
+                                hq30_t *phi, hq30_t grad[2])
 {
     int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
     *phi = HQ30_ONE;
@@ -97,6 +107,12 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
         return HARMONIC_NO_PATH;   /* the component's cells are exactly 1, gradient 0 */
     }
     int32_t y0 = floor_q16(y), x0 = floor_q16(x);
+    if (cache != NULL && (cache->y0 != y0 || cache->x0 != x0 || cache->gen != h->gen)) {
+        cache->y0 = y0;              /* another block or another field: start afresh */
+        cache->x0 = x0;
+        cache->gen = h->gen;
+        cache->have = 0;
+    }
     int64_t fy = (int64_t)y - (int64_t)y0 * 65536, fx = (int64_t)x - (int64_t)x0 * 65536;
     /* corner q = (row bit << 1) | column bit; usable if inside, not an
      * obstacle, in a goal component */
@@ -126,7 +142,17 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
             continue;
         }
         hq30_t val, g[2];
-        cell_blend(h, ry, rx, &val, g);
+        if (cache == NULL) {
+            cell_blend(h, ry, rx, &val, g);
+        } else {
+            if ((cache->have & (1u << q)) == 0u) {
+                cell_blend(h, ry, rx, &cache->val[q], cache->g[q]);
+                cache->have |= 1u << q;
+            }
+            val = cache->val[q];
+            g[0] = cache->g[q][0];
+            g[1] = cache->g[q][1];
+        }
         sw += w;
         sv += w * val;
         sg0 += w * g[0];
@@ -139,6 +165,17 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
     grad[0] = (hq30_t)hdiv_round(sg0, sw);
     grad[1] = (hq30_t)hdiv_round(sg1, sw);
     return hcell_type(cn) == HARMONIC_GOAL ? HARMONIC_AT_GOAL : HARMONIC_OK;
+}
+
+harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2])
+{
+    return sample(h, NULL, y, x, phi, grad);
+}
+
+harmonic_status_t harmonic_sample_cached(const harmonic_t *h, harmonic_sample_cache_t *c, q16_t y, q16_t x,
+                                         hq30_t *phi, hq30_t grad[2])
+{
+    return sample(h, c, y, x, phi, grad);
 }
 
 static void path_add_cell(harmonic_path_t *p, uint32_t cell)

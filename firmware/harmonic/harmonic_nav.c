@@ -104,6 +104,7 @@ hnav_err_t hnav_build(hnav_t *n, harmonic_t *h, const hnav_config_t *cfg, const 
                       fix_sat_t *sat)
 {
     n->h = h;
+    harmonic_sample_cache_reset(&n->sample_cache);
     n->n_learned = 0;
     n->tick_work_max = 0;
     n->start_converged = 0;
@@ -224,7 +225,7 @@ harmonic_status_t hnav_velocity(hnav_t *n, const q16_t theta[2], hq30_t *phi, q1
     if (hcs_theta_to_cell(&n->cfg.cs, h->rows, h->cols, theta, &y, &x) != FIX_OK) {
         return HARMONIC_OUTSIDE;
     }
-    const harmonic_status_t st = harmonic_sample(h, y, x, phi, g);
+    const harmonic_status_t st = harmonic_sample_cached(h, &n->sample_cache, y, x, phi, g);
     if (st != HARMONIC_OK) {
         return st;
     }

@@ -90,6 +90,9 @@ typedef struct {
     uint32_t learned[HNAV_MAX_LEARNED]; /* cell indices learned, in order */
     int32_t n_learned;
     int64_t tick_work_max;          /* largest cell visits spent in one tick */
+    harmonic_sample_cache_t sample_cache; /* hnav_velocity's corners (harmonic.h): valid while
+                                           * the arm stays in one 2 x 2 block of an unchanged
+                                           * field (h->gen) */
 } hnav_t;
 
 /* Defaults: 64 x 64, hcs defaults with theta3 limits [-2.8, 2.8] and the band
