@@ -78,51 +78,67 @@ static int32_t axis_cell(int32_t i, int32_t n, int wrap)
     return (i < 0 || i >= n) ? -1 : i;
 }
 
+#define HSC_BLOCK 0x10u   /* cache->have: the block's axes and corner cells are filled */
+
 void harmonic_sample_cache_reset(harmonic_sample_cache_t *c)
 {
     c->y0 = 0;
     c->x0 = 0;
     c->gen = 0;
-    c->have = 0;   /* empty: no corner is taken from it */
+    c->have = 0;   /* empty: nothing is taken from it */
 }
 
-/* The lookup; cache NULL computes every corner it uses (harmonic_sample). */
+/* The lookup; cache NULL: a fresh one for this call (harmonic_sample). The block data (the
+ * corners' axis indices and cells) and each corner's blend come from the cache while the
+ * block and h->gen are the same; they are the values a fresh lookup computes. */
 static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *cache, q16_t y, q16_t x,
                                 hq30_t *phi, hq30_t grad[2])
 {
-    int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+    harmonic_sample_cache_t local;
     *phi = HQ30_ONE;
     grad[0] = 0;
     grad[1] = 0;
-    int32_t ny = axis_cell(floor_q16((int64_t)y + Q16_HALF), h->rows, wy);
-    int32_t nx = axis_cell(floor_q16((int64_t)x + Q16_HALF), h->cols, wx);
+    const int32_t y0 = floor_q16(y), x0 = floor_q16(x);
+    if (cache == NULL) {
+        cache = &local;
+        local.have = 0;
+    }
+    if ((cache->have & HSC_BLOCK) == 0u || cache->y0 != y0 || cache->x0 != x0 || cache->gen != h->gen) {
+        /* another block or another field: start afresh. Corner q = (row bit << 1) | column
+         * bit; a corner beyond a bounded axis counts as an obstacle */
+        const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+        cache->y0 = y0;
+        cache->x0 = x0;
+        cache->gen = h->gen;
+        cache->have = HSC_BLOCK;
+        cache->ay[0] = axis_cell(y0, h->rows, wy);
+        cache->ay[1] = axis_cell(y0 + 1, h->rows, wy);
+        cache->ax[0] = axis_cell(x0, h->cols, wx);
+        cache->ax[1] = axis_cell(x0 + 1, h->cols, wx);
+        for (int q = 0; q < 4; q++) {
+            const int32_t ry = cache->ay[q >> 1], rx = cache->ax[q & 1];
+            cache->cell[q] = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
+        }
+    }
+    const int32_t *ay = cache->ay, *ax = cache->ax;
+    const int64_t fy = (int64_t)y - (int64_t)y0 * 65536, fx = (int64_t)x - (int64_t)x0 * 65536;
+    /* the nearest cell, (round(y), round(x)) = (y0 + by, x0 + bx): a corner of the block */
+    const int by = fy >= Q16_HALF, bx = fx >= Q16_HALF;
+    const int32_t ny = ay[by], nx = ax[bx];
     if (ny < 0 || nx < 0) {
         return HARMONIC_OUTSIDE;
     }
-    uint8_t cn = h->cell[ny * h->cols + nx];
+    const uint8_t cn = cache->cell[(by << 1) | bx];
     if (hcell_type(cn) == HARMONIC_OBSTACLE) {
         return HARMONIC_IN_OBSTACLE;
     }
     if ((cn & HCELL_REACHED) == 0u) {
         return HARMONIC_NO_PATH;   /* the component's cells are exactly 1, gradient 0 */
     }
-    int32_t y0 = floor_q16(y), x0 = floor_q16(x);
-    if (cache != NULL && (cache->y0 != y0 || cache->x0 != x0 || cache->gen != h->gen)) {
-        cache->y0 = y0;              /* another block or another field: start afresh */
-        cache->x0 = x0;
-        cache->gen = h->gen;
-        cache->have = 0;
-    }
-    int64_t fy = (int64_t)y - (int64_t)y0 * 65536, fx = (int64_t)x - (int64_t)x0 * 65536;
-    /* corner q = (row bit << 1) | column bit; usable if inside, not an
-     * obstacle, in a goal component */
+    /* corner q usable if inside, not an obstacle, in a goal component */
     int use[4];
-    const int32_t ay[2] = { axis_cell(y0, h->rows, wy), axis_cell(y0 + 1, h->rows, wy) };
-    const int32_t ax[2] = { axis_cell(x0, h->cols, wx), axis_cell(x0 + 1, h->cols, wx) };
     for (int q = 0; q < 4; q++) {
-        int32_t ry = ay[q >> 1];
-        int32_t rx = ax[q & 1];
-        uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
+        const uint8_t cc = cache->cell[q];
         use[q] = hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u;
     }
     /* the corner opposite the nearest one is dropped when both side corners
@@ -134,29 +150,19 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
     }
     int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
     for (int q = 0; q < 4; q++) {
-        int32_t ry = ay[q >> 1];
-        int32_t rx = ax[q & 1];
         int64_t w = ((q >> 1) ? fy : 65536 - fy) * ((q & 1) ? fx : 65536 - fx);
         w = (w + 32768) >> 16;
         if (!use[q] || w == 0) {
             continue;
         }
-        hq30_t val, g[2];
-        if (cache == NULL) {
-            cell_blend(h, ry, rx, &val, g);
-        } else {
-            if ((cache->have & (1u << q)) == 0u) {
-                cell_blend(h, ry, rx, &cache->val[q], cache->g[q]);
-                cache->have |= 1u << q;
-            }
-            val = cache->val[q];
-            g[0] = cache->g[q][0];
-            g[1] = cache->g[q][1];
+        if ((cache->have & (1u << q)) == 0u) {
+            cell_blend(h, ay[q >> 1], ax[q & 1], &cache->val[q], cache->g[q]);
+            cache->have |= 1u << q;
         }
         sw += w;
-        sv += w * val;
-        sg0 += w * g[0];
-        sg1 += w * g[1];
+        sv += w * cache->val[q];
+        sg0 += w * cache->g[q][0];
+        sg1 += w * cache->g[q][1];
     }
     if (sw <= 0) {
         return HARMONIC_IN_OBSTACLE;   /* unreachable: the nearest cell has weight >= 1/4 */

@@ -199,19 +199,33 @@ static void diff_wrapped(const q16_t a[2], const q16_t b[2], q16_t d[2], fix_sat
     d[1] = q16_ssub(a[1], b[1], sat);
 }
 
-q16_t hnav_goal_distance(const hnav_t *n, const q16_t theta[2], fix_sat_t *sat)
+/* Squared joint-space distance (Q32 rad^2, as uint64) from theta to the nearest goal point;
+ * UINT64_MAX without goal points. isqrt is monotone, so the isqrt of the least square is the
+ * least isqrt: hnav_goal_distance's value, and hnav_velocity can compare the square with
+ * slow_radius^2 instead of taking the root far from the goals (floor(sqrt(s)) < r iff
+ * s < r^2 for integers r >= 0). */
+static uint64_t goal_dist2(const hnav_t *n, const q16_t theta[2], fix_sat_t *sat)
 {
-    q16_t best = Q16_MAX;
+    uint64_t best = UINT64_MAX;
     for (int32_t g = 0; g < n->n_goal_theta; g++) {
         q16_t d[2];
         diff_wrapped(theta, n->goal_theta[g], d, sat);
-        const int64_t s = (int64_t)d[0] * d[0] + (int64_t)d[1] * d[1];
-        const int64_t r = (int64_t)fix_isqrt_u64((uint64_t)s);
-        if (r < best) {
-            best = (q16_t)r;
+        const uint64_t s = (uint64_t)((int64_t)d[0] * d[0]) + (uint64_t)((int64_t)d[1] * d[1]);
+        if (s < best) {
+            best = s;
         }
     }
     return best;
+}
+
+q16_t hnav_goal_distance(const hnav_t *n, const q16_t theta[2], fix_sat_t *sat)
+{
+    const uint64_t s = goal_dist2(n, theta, sat);
+    if (s == UINT64_MAX) {
+        return Q16_MAX;
+    }
+    const uint64_t r = fix_isqrt_u64(s);
+    return r < (uint64_t)Q16_MAX ? (q16_t)r : Q16_MAX;
 }
 
 harmonic_status_t hnav_velocity(hnav_t *n, const q16_t theta[2], hq30_t *phi, q16_t v_psi[2],
@@ -257,9 +271,11 @@ harmonic_status_t hnav_velocity(hnav_t *n, const q16_t theta[2], hq30_t *phi, q1
         return HARMONIC_OK;              /* a flat point (saddle): no direction, v_psi = 0 */
     }
     /* speed scaled by min(1, distance / slow_radius) */
-    const q16_t dist = hnav_goal_distance(n, theta, sat);
+    const uint64_t dist2 = goal_dist2(n, theta, sat);
     q16_t sp = n->cfg.speed;
-    if (dist < n->cfg.slow_radius) {
+    if (dist2 < (uint64_t)((int64_t)n->cfg.slow_radius * n->cfg.slow_radius)) {
+        /* closer than slow_radius (<= Q16_MAX): the root fits a q16 */
+        const q16_t dist = (q16_t)fix_isqrt_u64(dist2);
         sp = (q16_t)((int64_t)sp * dist / n->cfg.slow_radius);
     }
     v_psi[0] = (q16_t)((int64_t)sp * d0 / m);
