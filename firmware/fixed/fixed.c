@@ -47,25 +47,7 @@ extern inline q16_t q16_smul(q16_t a, q16_t b, fix_sat_t *sat);
 extern inline q16_t q16_sneg(q16_t a, fix_sat_t *sat);
 extern inline q16_t q16_sabs(q16_t a, fix_sat_t *sat);
 extern inline unsigned fix_bitlen_u64(uint64_t x);
-
-/* Scaling and overflow: two Q30.32 products, each |p| <= 2^62; their sum can
- * reach 2^63 (only a = b = c = d = Q16_MIN), which would overflow int64, so
- * the sum is checked first: if it leaves int64 it is far beyond the q16
- * range and saturates. One rounding (ties away from zero), saturated. */
-q16_t q16_smac2(q16_t a, q16_t b, q16_t c, q16_t d, fix_sat_t *sat)
-{
-    int64_t p1 = (int64_t)a * (int64_t)b;
-    int64_t p2 = (int64_t)c * (int64_t)d;
-    if (p2 > 0 && p1 > INT64_MAX - p2) {
-        count_sat(sat);
-        return Q16_MAX;
-    }
-    if (p2 < 0 && p1 < INT64_MIN - p2) {
-        count_sat(sat);
-        return Q16_MIN;
-    }
-    return q16_sat_from_q32_16(fix_rshift_round_s64(p1 + p2, 16u), sat);
-}
+extern inline q16_t q16_smac2(q16_t a, q16_t b, q16_t c, q16_t d, fix_sat_t *sat);
 
 /* Scaling and overflow: each Q30.32 product p (|p| <= 2^62) is split exactly
  * into p = hi*2^16 + lo with 0 <= lo < 2^16; hi (|hi| <= 2^46) and lo are

@@ -139,8 +139,25 @@ inline q16_t q16_sabs(q16_t a, fix_sat_t *sat)
     return q16_sat_from_q32_16(w < 0 ? -w : w, sat);
 }
 
-/* a*b + c*d with one rounding (int64 accumulation) - the dot-product kernel. */
-q16_t q16_smac2(q16_t a, q16_t b, q16_t c, q16_t d, fix_sat_t *sat);
+/* a*b + c*d with one rounding (int64 accumulation) - the dot-product kernel.
+ * Scaling and overflow: two Q30.32 products, each |p| <= 2^62; their sum can reach 2^63
+ * (only a = b = c = d = Q16_MIN), which would overflow int64: an overflowing sum (the
+ * products then share p2's sign) is far beyond the q16 range and saturates to that side,
+ * counted. Else one rounding (ties away from zero), saturated. An inline definition like
+ * those above (it was a call: the same results and counts as the explicit range tests it
+ * had); fixed.c holds its external definition. */
+inline q16_t q16_smac2(q16_t a, q16_t b, q16_t c, q16_t d, fix_sat_t *sat)
+{
+    const int64_t p1 = (int64_t)a * (int64_t)b, p2 = (int64_t)c * (int64_t)d;
+    int64_t s;
+    if (__builtin_add_overflow(p1, p2, &s)) {
+        if (sat != NULL) {
+            sat->count++;
+        }
+        return p2 > 0 ? Q16_MAX : Q16_MIN;
+    }
+    return q16_sat_from_q32_16(fix_rshift_round_s64(s, 16u), sat);
+}
 /* sum_i a[i]*b[i], int64 accumulation, one rounding, n <= 64. */
 q16_t q16_sdot(const q16_t *a, const q16_t *b, size_t n, fix_sat_t *sat);
 /* a/b; FIX_EDIVZERO if b == 0 (out unaltered); FIX_ESAT if clipped (out = limit). */
