@@ -107,6 +107,23 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         /* another block or another field: start afresh. Corner q = (row bit << 1) | column
          * bit; a corner beyond a bounded axis counts as an obstacle */
         const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+        /* the entries of the previous block of the same field, for the corners both blocks
+         * share (the same cell: a step across one cell edge keeps two, a diagonal step one,
+         * also across a periodic axis' wrap) */
+        hq30_t val[4], g[4][2];
+        int32_t oy[2] = { -1, -1 }, ox[2] = { -1, -1 };
+        const uint32_t old = (cache->have & HSC_BLOCK) != 0u && cache->gen == h->gen ? cache->have : 0u;
+        if (old != 0u) {
+            for (int q = 0; q < 4; q++) {
+                val[q] = cache->val[q];
+                g[q][0] = cache->g[q][0];
+                g[q][1] = cache->g[q][1];
+            }
+            oy[0] = cache->ay[0];
+            oy[1] = cache->ay[1];
+            ox[0] = cache->ax[0];
+            ox[1] = cache->ax[1];
+        }
         cache->y0 = y0;
         cache->x0 = x0;
         cache->gen = h->gen;
@@ -115,6 +132,20 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         cache->ay[1] = axis_cell(y0 + 1, h->rows, wy);
         cache->ax[0] = axis_cell(x0, h->cols, wx);
         cache->ax[1] = axis_cell(x0 + 1, h->cols, wx);
+        for (int q = 0; q < 4; q++) {
+            /* (a corner with an entry lies inside the grid: -1 never matches one) */
+            if ((old & (1u << q)) == 0u) {
+                continue;
+            }
+            for (int n = 0; n < 4; n++) {
+                if (oy[q >> 1] == cache->ay[n >> 1] && ox[q & 1] == cache->ax[n & 1]) {
+                    cache->val[n] = val[q];
+                    cache->g[n][0] = g[q][0];
+                    cache->g[n][1] = g[q][1];
+                    cache->have |= 1u << n;
+                }
+            }
+        }
         for (int q = 0; q < 4; q++) {
             const int32_t ry = cache->ay[q >> 1], rx = cache->ax[q & 1];
             cache->cell[q] = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
