@@ -316,6 +316,7 @@ typedef struct {
     uint32_t have;         /* bit q: corner q's entry is computed; bit 4: the block data; 0: empty */
     int32_t  ay[2], ax[2]; /* the block's row and column indices (wrapped; -1 beyond a bounded axis) */
     uint8_t  cell[4];      /* the corners' cell bytes (an obstacle beyond a bounded axis) */
+    uint8_t  use;          /* bit q: corner q is usable (inside, not an obstacle, reached) */
     hq30_t   val[4];       /* corner q = (row bit << 1) | column bit: blended value, Q1.30 */
     hq30_t   g[4][2];      /* and gradient (per row, per column), Q1.30 */
 } harmonic_sample_cache_t;

@@ -146,9 +146,15 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
                 }
             }
         }
+        cache->use = 0;
         for (int q = 0; q < 4; q++) {
             const int32_t ry = cache->ay[q >> 1], rx = cache->ax[q & 1];
-            cache->cell[q] = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
+            const uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
+            cache->cell[q] = cc;
+            /* usable if inside, not an obstacle, in a goal component */
+            if (hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u) {
+                cache->use |= (uint8_t)(1u << q);
+            }
         }
     }
     const int32_t *ay = cache->ay, *ax = cache->ax;
@@ -166,34 +172,32 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
     if ((cn & HCELL_REACHED) == 0u) {
         return HARMONIC_NO_PATH;   /* the component's cells are exactly 1, gradient 0 */
     }
-    /* corner q usable if inside, not an obstacle, in a goal component */
-    int use[4];
-    for (int q = 0; q < 4; q++) {
-        const uint8_t cc = cache->cell[q];
-        use[q] = hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u;
-    }
     /* the corner opposite the nearest one is dropped when both side corners
      * are obstacles: the grid is closed there (4-connected), and mixing in
      * the far side's values would pull the streamline into the gap */
-    int qn = (ny != ay[0] ? 2 : 0) | (nx != ax[0] ? 1 : 0);
-    if (!use[qn ^ 1] && !use[qn ^ 2]) {
-        use[qn ^ 3] = 0;
+    uint32_t use = cache->use;
+    const int qn = (ny != ay[0] ? 2 : 0) | (nx != ax[0] ? 1 : 0);
+    if ((use & ((1u << (qn ^ 1)) | (1u << (qn ^ 2)))) == 0u) {
+        use &= ~(1u << (qn ^ 3));
     }
-    int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
+    /* the entries the sums need (a corner of weight 0 adds nothing to them, so it may be
+     * computed or not: computed here, the sums below need no test of the weight) */
     for (int q = 0; q < 4; q++) {
-        int64_t w = ((q >> 1) ? fy : 65536 - fy) * ((q & 1) ? fx : 65536 - fx);
-        w = (w + 32768) >> 16;
-        if (!use[q] || w == 0) {
-            continue;
-        }
-        if ((cache->have & (1u << q)) == 0u) {
+        if ((use & ~cache->have & (1u << q)) != 0u) {
             cell_blend(h, ay[q >> 1], ax[q & 1], &cache->val[q], cache->g[q]);
             cache->have |= 1u << q;
         }
-        sw += w;
-        sv += w * cache->val[q];
-        sg0 += w * cache->g[q][0];
-        sg1 += w * cache->g[q][1];
+    }
+    const int64_t wy[2] = { 65536 - fy, fy }, wx[2] = { 65536 - fx, fx };
+    int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
+    for (int q = 0; q < 4; q++) {
+        if ((use & (1u << q)) != 0u) {
+            const int64_t w = (wy[q >> 1] * wx[q & 1] + 32768) >> 16;
+            sw += w;
+            sv += w * cache->val[q];
+            sg0 += w * cache->g[q][0];
+            sg1 += w * cache->g[q][1];
+        }
     }
     if (sw <= 0) {
         return HARMONIC_IN_OBSTACLE;   /* unreachable: the nearest cell has weight >= 1/4 */
