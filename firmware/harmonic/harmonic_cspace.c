@@ -93,32 +93,33 @@ int64_t hcs_dist2_point_segment(q16_t px, q16_t py, q16_t ax, q16_t ay, q16_t bx
     return dot(ex, ey, ex, ey);
 }
 
-static int on_bbox(int64_t px, int64_t py, int64_t ax, int64_t ay, int64_t bx, int64_t by)
+/* p inside the bounding box of the segment a-b (q16 coordinates: compared in 32 bits). */
+static int on_bbox(q16_t px, q16_t py, q16_t ax, q16_t ay, q16_t bx, q16_t by)
 {
     return px >= (ax < bx ? ax : bx) && px <= (ax > bx ? ax : bx) && py >= (ay < by ? ay : by) &&
            py <= (ay > by ? ay : by);
 }
 
+/* The four orientation tests (a b c, a b d, c d a, c d b) as one loop over the points
+ * p = (a, b, c, d): one copy of the 64-bit cross product instead of four (flash; the same
+ * tests and results). */
 static int segments_intersect(q16_t ax, q16_t ay, q16_t bx, q16_t by, q16_t cx, q16_t cy, q16_t dx, q16_t dy)
 {
-    int o1 = sgn(cross((int64_t)bx - ax, (int64_t)by - ay, (int64_t)cx - ax, (int64_t)cy - ay));
-    int o2 = sgn(cross((int64_t)bx - ax, (int64_t)by - ay, (int64_t)dx - ax, (int64_t)dy - ay));
-    int o3 = sgn(cross((int64_t)dx - cx, (int64_t)dy - cy, (int64_t)ax - cx, (int64_t)ay - cy));
-    int o4 = sgn(cross((int64_t)dx - cx, (int64_t)dy - cy, (int64_t)bx - cx, (int64_t)by - cy));
-    if (o1 * o2 < 0 && o3 * o4 < 0) {
+    const q16_t px[4] = { ax, bx, cx, dx }, py[4] = { ay, by, cy, dy };
+    int o[4];
+    for (int k = 0; k < 4; k++) {
+        const int s = k < 2 ? 0 : 2, t = (k < 2 ? 2 : 0) + (k & 1);   /* segment s..s+1, point t */
+        o[k] = sgn(cross((int64_t)px[s + 1] - px[s], (int64_t)py[s + 1] - py[s], (int64_t)px[t] - px[s],
+                         (int64_t)py[t] - py[s]));
+    }
+    if (o[0] * o[1] < 0 && o[2] * o[3] < 0) {
         return 1;
     }
-    if (o1 == 0 && on_bbox(cx, cy, ax, ay, bx, by)) {
-        return 1;
-    }
-    if (o2 == 0 && on_bbox(dx, dy, ax, ay, bx, by)) {
-        return 1;
-    }
-    if (o3 == 0 && on_bbox(ax, ay, cx, cy, dx, dy)) {
-        return 1;
-    }
-    if (o4 == 0 && on_bbox(bx, by, cx, cy, dx, dy)) {
-        return 1;
+    for (int k = 0; k < 4; k++) {
+        const int s = k < 2 ? 0 : 2, t = (k < 2 ? 2 : 0) + (k & 1);
+        if (o[k] == 0 && on_bbox(px[t], py[t], px[s], py[s], px[s + 1], py[s + 1])) {
+            return 1;
+        }
     }
     return 0;
 }
