@@ -155,7 +155,8 @@ static int64_t dist2_point_box(q16_t px, q16_t py, const hcs_box_t *b)
 
 int64_t hcs_dist2_segment_box(q16_t ax, q16_t ay, q16_t bx, q16_t by, const hcs_box_t *b)
 {
-    if (dist2_point_box(ax, ay, b) == 0 || dist2_point_box(bx, by, b) == 0) {
+    const int64_t da = dist2_point_box(ax, ay, b), db = dist2_point_box(bx, by, b);
+    if (da == 0 || db == 0) {
         return 0;
     }
     const q16_t cx[4] = { b->x_min, b->x_max, b->x_max, b->x_min };
@@ -166,7 +167,7 @@ int64_t hcs_dist2_segment_box(q16_t ax, q16_t ay, q16_t bx, q16_t by, const hcs_
         }
     }
     /* disjoint convex sets: the minimum is at a vertex of one and the other set */
-    int64_t d = min64(dist2_point_box(ax, ay, b), dist2_point_box(bx, by, b));
+    int64_t d = min64(da, db);
     for (int e = 0; e < 4; e++) {
         d = min64(d, hcs_dist2_point_segment(cx[e], cy[e], ax, ay, bx, by));
     }
