@@ -107,22 +107,10 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         /* another block or another field: start afresh. Corner q = (row bit << 1) | column
          * bit; a corner beyond a bounded axis counts as an obstacle */
         const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
-        /* the entries of the previous block of the same field, for the corners both blocks
-         * share (the same cell: a step across one cell edge keeps two, a diagonal step one,
-         * also across a periodic axis' wrap) */
-        hq30_t val[4], g[4][2];
-        int32_t oy[2] = { -1, -1 }, ox[2] = { -1, -1 };
-        const uint32_t old = (cache->have & HSC_BLOCK) != 0u && cache->gen == h->gen ? cache->have : 0u;
-        if (old != 0u) {
-            for (int q = 0; q < 4; q++) {
-                val[q] = cache->val[q];
-                g[q][0] = cache->g[q][0];
-                g[q][1] = cache->g[q][1];
+        if ((cache->have & HSC_BLOCK) == 0u || cache->gen != h->gen) {
+            for (int e = 0; e < 4; e++) {
+                cache->er[e] = INT32_MIN;   /* another field (or none yet): no entries */
             }
-            oy[0] = cache->ay[0];
-            oy[1] = cache->ay[1];
-            ox[0] = cache->ax[0];
-            ox[1] = cache->ax[1];
         }
         cache->y0 = y0;
         cache->x0 = x0;
@@ -132,18 +120,15 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         cache->ay[1] = axis_cell(y0 + 1, h->rows, wy);
         cache->ax[0] = axis_cell(x0, h->cols, wx);
         cache->ax[1] = axis_cell(x0 + 1, h->cols, wx);
+        /* the entry of the corner at raw coordinates (r, c) lives in slot (r & 1, c & 1):
+         * the four corners of a block take the four slots, and a corner the new block shares
+         * with the previous one (a step across a cell edge: two, a diagonal step: one) finds
+         * its entry where it was */
+        cache->par = (uint8_t)((((uint32_t)y0 & 1u) << 1) | ((uint32_t)x0 & 1u));
         for (int q = 0; q < 4; q++) {
-            /* (a corner with an entry lies inside the grid: -1 never matches one) */
-            if ((old & (1u << q)) == 0u) {
-                continue;
-            }
-            for (int n = 0; n < 4; n++) {
-                if (oy[q >> 1] == cache->ay[n >> 1] && ox[q & 1] == cache->ax[n & 1]) {
-                    cache->val[n] = val[q];
-                    cache->g[n][0] = g[q][0];
-                    cache->g[n][1] = g[q][1];
-                    cache->have |= 1u << n;
-                }
+            const int e = q ^ cache->par;
+            if (cache->er[e] == y0 + (q >> 1) && cache->ec[e] == x0 + (q & 1)) {
+                cache->have |= 1u << q;
             }
         }
         cache->use = 0;
@@ -182,9 +167,12 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
     }
     /* the entries the sums need (a corner of weight 0 adds nothing to them, so it may be
      * computed or not: computed here, the sums below need no test of the weight) */
-    for (int q = 0; q < 4; q++) {
+    for (int q = 0; q < 4 && (use & ~cache->have) != 0u; q++) {
         if ((use & ~cache->have & (1u << q)) != 0u) {
-            cell_blend(h, ay[q >> 1], ax[q & 1], &cache->val[q], cache->g[q]);
+            const int e = q ^ cache->par;
+            cell_blend(h, ay[q >> 1], ax[q & 1], &cache->val[e], cache->g[e]);
+            cache->er[e] = y0 + (q >> 1);
+            cache->ec[e] = x0 + (q & 1);
             cache->have |= 1u << q;
         }
     }
@@ -193,10 +181,11 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
     for (int q = 0; q < 4; q++) {
         if ((use & (1u << q)) != 0u) {
             const int64_t w = (wy[q >> 1] * wx[q & 1] + 32768) >> 16;
+            const int e = q ^ cache->par;
             sw += w;
-            sv += w * cache->val[q];
-            sg0 += w * cache->g[q][0];
-            sg1 += w * cache->g[q][1];
+            sv += w * cache->val[e];
+            sg0 += w * cache->g[e][0];
+            sg1 += w * cache->g[e][1];
         }
     }
     if (sw <= 0) {
