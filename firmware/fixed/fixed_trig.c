@@ -221,14 +221,16 @@ q16_t q16_sin(q16_t rad)
     return s;
 }
 
-/* cos x = sin(x + quarter turn): the quarter turn is added exactly to the
- * phase (mod 2^64). Scaling and overflow: as q16_sincos. */
+/* cos x: q16_sincos's cosine. (It was the sine of the phase a quarter turn on, which takes
+ * the same table cell and offset and the next quadrant's case: the same value on all 2^32
+ * inputs. One caller of sincos_phase_q30 lets the compiler inline it into q16_sincos.)
+ * Scaling and overflow: as q16_sincos. */
 q16_t q16_cos(q16_t rad)
 {
-    int64_t s30;
-    int64_t c30;
-    sincos_phase_q30(phase_of(rad) + ((uint64_t)1 << 62), &s30, &c30);
-    return (q16_t)fix_rshift_round_s64(s30, 14u);
+    q16_t s;
+    q16_t c;
+    q16_sincos(rad, &s, &c);
+    return c;
 }
 
 /* Scaling and overflow: magnitudes |x|, |y| <= 2^31 in uint64; the ratio
