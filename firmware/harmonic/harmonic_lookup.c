@@ -116,10 +116,10 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         cache->x0 = x0;
         cache->gen = h->gen;
         cache->have = HSC_BLOCK;
-        cache->ay[0] = axis_cell(y0, h->rows, wy);
-        cache->ay[1] = axis_cell(y0 + 1, h->rows, wy);
-        cache->ax[0] = axis_cell(x0, h->cols, wx);
-        cache->ax[1] = axis_cell(x0 + 1, h->cols, wx);
+        for (int t = 0; t < 2; t++) {
+            cache->ay[t] = axis_cell(y0 + t, h->rows, wy);
+            cache->ax[t] = axis_cell(x0 + t, h->cols, wx);
+        }
         /* the entry of the corner at raw coordinates (r, c) lives in slot (r & 1, c & 1):
          * the four corners of a block take the four slots, and a corner the new block shares
          * with the previous one (a step across a cell edge: two, a diagonal step: one) finds
@@ -143,7 +143,8 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         }
     }
     const int32_t *ay = cache->ay, *ax = cache->ax;
-    const int64_t fy = (int64_t)y - (int64_t)y0 * 65536, fx = (int64_t)x - (int64_t)x0 * 65536;
+    /* the offsets in the block, [0, 2^16) (unsigned: y0 * 2^16 may be -2^31) */
+    const uint32_t fy = (uint32_t)y - ((uint32_t)y0 << 16), fx = (uint32_t)x - ((uint32_t)x0 << 16);
     /* the nearest cell, (round(y), round(x)) = (y0 + by, x0 + bx): a corner of the block */
     const int by = fy >= Q16_HALF, bx = fx >= Q16_HALF;
     const int32_t ny = ay[by], nx = ax[bx];
@@ -176,7 +177,7 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
             cache->have |= 1u << q;
         }
     }
-    const int64_t wy[2] = { 65536 - fy, fy }, wx[2] = { 65536 - fx, fx };
+    const int64_t wy[2] = { 65536 - (int64_t)fy, fy }, wx[2] = { 65536 - (int64_t)fx, fx };   /* <= 2^16 */
     int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
     for (int q = 0; q < 4; q++) {
         if ((use & (1u << q)) != 0u) {
