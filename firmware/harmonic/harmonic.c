@@ -195,6 +195,11 @@ fix_err_t harmonic_set_solver(harmonic_t *h, harmonic_solver_t s)
         return FIX_EDOMAIN;
     }
 #endif
+#if !HARMONIC_WITH_JACOBI
+    if (s == HARMONIC_JACOBI) {
+        return FIX_EDOMAIN;
+    }
+#endif
     if (s != h->solver) {
         h->solver = s;
         h->cur.phase = PHASE_IDLE;   /* abandon a partial sweep; the field stays valid */
@@ -462,7 +467,7 @@ static void end_row(harmonic_t *h, int jacobi)
 static int64_t fine_work(harmonic_t *h, int64_t left)
 {
     harmonic_cursor_t *cu = &h->cur;
-    int jacobi = h->solver == HARMONIC_JACOBI;
+    int jacobi = HARMONIC_WITH_JACOBI && h->solver == HARMONIC_JACOBI;
     int f = cu->field;
     hq30_t *v = hfield(h, f);
     int32_t r = cu->r;

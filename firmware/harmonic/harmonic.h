@@ -138,6 +138,17 @@
 #ifndef HARMONIC_WITH_MULTIGRID
 #define HARMONIC_WITH_MULTIGRID 1
 #endif
+/* HARMONIC_WITH_JACOBI (default 1; 0 on M-profile ARM, where flash is the limit): the
+ * Jacobi solver. The firmware relaxes with MULTIGRID (hnav_build) and its red-black SOR
+ * fallback only, so its image leaves Jacobi out; harmonic_set_solver then refuses
+ * HARMONIC_JACOBI (FIX_EDOMAIN). The line buffers stay (harmonic_t keeps its layout). */
+#ifndef HARMONIC_WITH_JACOBI
+#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
+#define HARMONIC_WITH_JACOBI 0
+#else
+#define HARMONIC_WITH_JACOBI 1
+#endif
+#endif
 #define HARMONIC_MAX_CELLS (HARMONIC_MAX_DIM * HARMONIC_MAX_DIM)
 #define HARMONIC_MG_MAX_LEVELS 12
 /* Cells of all coarse levels together: sum_{l>=1} ceil(R/2^l) ceil(C/2^l)

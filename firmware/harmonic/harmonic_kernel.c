@@ -283,7 +283,7 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
     const int64_t w = (int64_t)om - (1 << 24);
     hk_ext_t x = { 0, 0 };
 #if !HARMONIC_KERNEL_COMPACT
-    int jacobi = kind == HKERN_SWEEP && step == 1;
+    int jacobi = HARMONIC_WITH_JACOBI && kind == HKERN_SWEEP && step == 1;
     hk_rows_t rw;
     rows_of(h, v, r, jacobi, &rw);
 #else
