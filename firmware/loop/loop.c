@@ -113,45 +113,52 @@ void fmt_i64(fmt_t *f, int64_t v)
     }
 }
 
+/* "-" if neg, then ip, then "." and the three digits of fp (0..999); trim: trailing zeros
+ * dropped, and the point too when fp is 0. (fmt_q16 and fmt_ms share it.) */
+static void fmt_fixed3(fmt_t *f, int neg, int64_t ip, int fp, int trim)
+{
+    char d[5] = { '.', (char)('0' + fp / 100), (char)('0' + fp / 10 % 10), (char)('0' + fp % 10), '\0' };
+    if (neg) {
+        fmt_str(f, "-");
+    }
+    fmt_u64(f, (uint64_t)ip);
+    if (trim) {
+        int end = 3;
+        while (end > 0 && d[end] == '0') {
+            d[end--] = '\0';
+        }
+        if (end == 0) {
+            d[0] = '\0';
+        }
+    }
+    fmt_str(f, d);
+}
+
 /* q16 as a decimal with 3 digits after the point, rounded to nearest. */
 void fmt_q16(fmt_t *f, q16_t x)
 {
     int64_t a = x;
-    if (a < 0) {
-        fmt_str(f, "-");
+    const int neg = a < 0;
+    if (neg) {
         a = -a;
     }
     int64_t ip = a >> Q16_FRAC_BITS;
-    int64_t fp = ((a & 0xFFFF) * 1000 + 32768) >> Q16_FRAC_BITS;
+    int fp = (int)(((a & 0xFFFF) * 1000 + 32768) >> Q16_FRAC_BITS);
     if (fp >= 1000) {
         ip += 1;
         fp -= 1000;
     }
-    fmt_i64(f, ip);
-    fmt_str(f, ".");
-    char d[4] = { (char)('0' + (int)(fp / 100)), (char)('0' + (int)(fp / 10 % 10)),
-                  (char)('0' + (int)(fp % 10)), '\0' };
-    fmt_str(f, d);
+    fmt_fixed3(f, neg, ip, fp, 0);
 }
 
 /* microseconds as milliseconds, "21 ms" or "20.5 ms" (trailing zeros dropped). */
 void fmt_ms(fmt_t *f, int64_t us)
 {
-    if (us < 0) {
-        fmt_str(f, "-");
+    const int neg = us < 0;
+    if (neg) {
         us = -us;
     }
-    fmt_i64(f, us / 1000);
-    int64_t r = us % 1000;
-    if (r != 0) {
-        char d[5] = { '.', (char)('0' + (int)(r / 100)), (char)('0' + (int)(r / 10 % 10)),
-                      (char)('0' + (int)(r % 10)), '\0' };
-        int end = 3;
-        while (d[end] == '0') {
-            d[end--] = '\0';
-        }
-        fmt_str(f, d);
-    }
+    fmt_fixed3(f, neg, us / 1000, (int)(us % 1000), 1);
     fmt_str(f, " ms");
 }
 
