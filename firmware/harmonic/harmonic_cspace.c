@@ -86,11 +86,14 @@ int64_t hcs_dist2_point_segment(q16_t px, q16_t py, q16_t ax, q16_t ay, q16_t bx
         int64_t ux = (int64_t)px - bx, uy = (int64_t)py - by;
         return dot(ux, uy, ux, uy);
     }
-    /* closest point a + d * num / den (rounded), then the squared distance */
-    int64_t cx = (dx * num + (dx >= 0 ? den / 2 : -den / 2)) / den;
-    int64_t cy = (dy * num + (dy >= 0 ? den / 2 : -den / 2)) / den;
-    int64_t ex = wx - cx, ey = wy - cy;
-    return dot(ex, ey, ex, ey);
+    /* closest point a + d * num / den (rounded), then the squared distance (one loop over
+     * the two axes: one copy of the 64-bit rounding division) */
+    const int64_t dv[2] = { dx, dy }, wv[2] = { wx, wy };
+    int64_t e[2];
+    for (int k = 0; k < 2; k++) {
+        e[k] = wv[k] - (dv[k] * num + (dv[k] >= 0 ? den / 2 : -den / 2)) / den;
+    }
+    return dot(e[0], e[1], e[0], e[1]);
 }
 
 /* p inside the bounding box of the segment a-b (q16 coordinates: compared in 32 bits). */
