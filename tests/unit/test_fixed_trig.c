@@ -81,6 +81,19 @@ static void sincos_full_q16_range_sparse_sweep_error_does_not_grow(void **state)
     assert_true(w.cos_err <= TOL_SINCOS_LSB);
 }
 
+/* q16_cos is q16_sincos's cosine and q16_sin its sine, also across the table's even and
+ * odd cells (the table stores the odd entries as offsets from their neighbours' midpoint). */
+static void sin_cos_agree_with_sincos(void **state)
+{
+    (void)state;
+    for (int64_t x = INT32_MIN; x <= INT32_MAX; x += 40009) {
+        q16_t s, c;
+        q16_sincos((q16_t)x, &s, &c);
+        assert_int_equal(q16_cos((q16_t)x), c);
+        assert_int_equal(q16_sin((q16_t)x), s);
+    }
+}
+
 static void sincos_edge_angles(void **state)
 {
     static const q16_t edges[] = {
@@ -228,6 +241,7 @@ int main(void)
         cmocka_unit_test(sincos_every_7th_angle_in_4pi_within_bound),
         cmocka_unit_test(sincos_full_q16_range_sparse_sweep_error_does_not_grow),
         cmocka_unit_test(sincos_edge_angles),
+        cmocka_unit_test(sin_cos_agree_with_sincos),
         cmocka_unit_test(atan2_dense_circle_sweep_within_bound),
         cmocka_unit_test(atan2_small_integer_grid_and_random_pairs_within_bound),
         cmocka_unit_test(atan2_axes_origin_and_branch_cut),

@@ -957,6 +957,143 @@ static void sample_interpolates_cell_values_and_central_differences(void **state
     assert_int_equal(harmonic_sample(h, -(1 << 16), 0, &phi, g), HARMONIC_OUTSIDE);
 }
 
+/* harmonic_sample_cached gives harmonic_sample's results bit for bit: walks of small steps
+ * through blocks (bounded and periodic axes, over the periodic seam), jumps, points exactly
+ * on cell lines and centres, and field changes in between (cells, relaxation, k). */
+static void sample_cache_matches_the_lookup(void **state)
+{
+    fixture_t *fx = *state;
+    harmonic_t *h = &fx->h;
+    harmonic_sample_cache_t c;
+    harmonic_sample_cache_reset(&c);
+    long kept = 0;
+    for (uint8_t w = 0; w < 4; w++) {
+        const int32_t rows = 24, cols = 30;
+        random_map(h, rows, cols, 40u + w, w);
+        set_k(h, 0.9);
+        solve(h, HARMONIC_MULTIGRID, 2);
+        q16_t y = 12 << 16, x = 15 << 16;
+        for (int t = 0; t < 4000; t++) {
+            const uint32_t r = rnd();
+            if (r % 97 == 0) {
+                y = (q16_t)((int32_t)(rnd() % (uint32_t)((rows + 2) << 16)) - (1 << 16));
+                x = (q16_t)((int32_t)(rnd() % (uint32_t)((cols + 2) << 16)) - (1 << 16));
+            } else if (r % 89 == 0) {
+                y = (q16_t)(((int32_t)(rnd() % (uint32_t)rows) << 16) + (int32_t)(rnd() % 3u) * 32768);
+                x = (q16_t)(((int32_t)(rnd() % (uint32_t)cols) << 16) + (int32_t)(rnd() % 3u) * 32768);
+            } else if (r % 83 == 0) {
+                harmonic_set_cell(h, (int32_t)(rnd() % (uint32_t)rows), (int32_t)(rnd() % (uint32_t)cols),
+                                  (harmonic_cell_t)(rnd() % 3u));
+            } else if (r % 79 == 0) {
+                harmonic_report_t rep;
+                (void)harmonic_relax(h, 1 + (int64_t)(rnd() % 3000u), &rep);
+            } else if (r % 73 == 0) {
+                set_k(h, (rnd() % 100u) / 100.0);
+            } else {
+                y = (q16_t)(y + (int32_t)(rnd() % 6001u) - 3000);
+                x = (q16_t)(x + (int32_t)(rnd() % 6001u) - 3000);
+                if ((w & HARMONIC_WRAP_Y) != 0u && y < -32768) {
+                    y += rows << 16;
+                }
+                if ((w & HARMONIC_WRAP_Y) != 0u && y >= (rows << 16) - 32768) {
+                    y -= rows << 16;
+                }
+                if ((w & HARMONIC_WRAP_X) != 0u && x < -32768) {
+                    x += cols << 16;
+                }
+                if ((w & HARMONIC_WRAP_X) != 0u && x >= (cols << 16) - 32768) {
+                    x -= cols << 16;
+                }
+            }
+            hq30_t p0, g0[2], p1, g1[2];
+            const uint32_t had = c.have;
+            const harmonic_status_t s0 = harmonic_sample(h, y, x, &p0, g0);
+            const harmonic_status_t s1 = harmonic_sample_cached(h, &c, y, x, &p1, g1);
+            kept += (had & c.have & 0xFu) != 0u;
+            assert_int_equal(s1, s0);
+            assert_int_equal(p1, p0);
+            assert_int_equal(g1[0], g0[0]);
+            assert_int_equal(g1[1], g0[1]);
+        }
+    }
+    assert_true(kept > 8000);   /* most lookups found their corners in the cache */
+}
+
+/* The cache keeps a block's corners between lookups and the corners a neighbouring block
+ * shares, and drops them when the field changes: seen by changing a value behind the
+ * field's back (no generation change: the cache must still return the old value) and then
+ * through a setter (generation changes: the new value). */
+static void sample_cache_keeps_shared_corners_and_drops_them_on_a_field_change(void **state)
+{
+    fixture_t *fx = *state;
+    harmonic_t *h = &fx->h;
+    assert_int_equal(harmonic_init(h, 12, 12, 0), FIX_OK);
+    assert_int_equal(harmonic_set_cell(h, 2, 3, HARMONIC_GOAL), FIX_OK);
+    assert_int_equal(harmonic_set_source(h, 9, 9), FIX_OK);
+    set_k(h, 0.5);
+    solve(h, HARMONIC_MULTIGRID, 2);
+    harmonic_sample_cache_t c;
+    harmonic_sample_cache_reset(&c);
+    hq30_t p, g[2], pe, ge[2];
+    /* block (5, 5): all four corners computed */
+    assert_int_equal(harmonic_sample_cached(h, &c, (5 << 16) + 20000, (5 << 16) + 20000, &p, g), HARMONIC_OK);
+    assert_int_equal(c.have & 0xFu, 0xFu);
+    /* the lookup the cache must reproduce in block (5, 6), from the field as it is now */
+    const q16_t y = (5 << 16) + 30000, x = (6 << 16) + 10000;
+    assert_int_equal(harmonic_sample(h, y, x, &pe, ge), HARMONIC_OK);
+    /* change cell (4, 6) behind the field's back: it enters the gradient of (5, 6), a corner
+     * both blocks share, and none of the new block's other corners */
+    const uint32_t gen = h->gen;
+    h->phi_d[4 * 12 + 6] += 1 << 20;
+    h->phi_n[4 * 12 + 6] += 1 << 20;
+    assert_int_equal(harmonic_sample_cached(h, &c, y, x, &p, g), HARMONIC_OK);
+    assert_int_equal(h->gen, gen);
+    assert_int_equal(p, pe);                     /* the shared corner was kept */
+    assert_int_equal(g[0], ge[0]);
+    assert_int_equal(g[1], ge[1]);
+    hq30_t pn, gn[2];
+    assert_int_equal(harmonic_sample(h, y, x, &pn, gn), HARMONIC_OK);
+    assert_true(gn[0] != ge[0]);                 /* (the change shows in a fresh lookup) */
+    /* a setter that changes nothing in the field still starts a new generation */
+    assert_int_equal(harmonic_set_tol(h, 2), FIX_OK);
+    assert_true(h->gen != gen);
+    assert_int_equal(harmonic_sample_cached(h, &c, y, x, &p, g), HARMONIC_OK);
+    assert_int_equal(p, pn);
+    assert_int_equal(g[0], gn[0]);
+    assert_int_equal(g[1], gn[1]);
+}
+
+/* h->gen changes with every change of cells, values or k, and not on a relax call that
+ * finds the field converged and its topology clean. */
+static void field_generation_follows_every_change(void **state)
+{
+    fixture_t *fx = *state;
+    harmonic_t *h = &fx->h;
+    random_map(h, 16, 16, 5, 0);
+    set_k(h, 0.98);
+    solve(h, HARMONIC_MULTIGRID, 2);
+    harmonic_report_t rep;
+    uint32_t g = h->gen;
+    assert_int_equal(harmonic_relax(h, 1000, &rep), 1);       /* converged: nothing changes */
+    assert_int_equal(h->gen, g);
+    assert_int_equal(harmonic_set_cell(h, 8, 8, HARMONIC_OBSTACLE), FIX_OK);
+    assert_true(h->gen != g);
+    g = h->gen;
+    (void)harmonic_relax(h, 1000, &rep);                     /* relabels and sweeps */
+    assert_true(h->gen != g);
+    g = h->gen;
+    set_k(h, 0.5);
+    assert_true(h->gen != g);
+    g = h->gen;
+    set_k(h, 0.5);                                           /* the same k: no change */
+    assert_int_equal(h->gen, g);
+    assert_int_equal(harmonic_set_source(h, -1, 0), FIX_OK);
+    assert_true(h->gen != g);
+    g = h->gen;
+    harmonic_reset_field(h);
+    assert_true(h->gen != g);
+}
+
 /* Streamlines from a lattice of starts on random maps reach a goal, never
  * sample inside an obstacle and descend monotonically. */
 static void streamlines_descend_to_a_goal_and_avoid_obstacles(void **state)
@@ -1112,6 +1249,9 @@ int main(void)
         cmocka_unit_test_setup(saturation_never_happens_on_legal_inputs, setup),
         cmocka_unit_test_setup(precision_k1_loses_gradient_in_corridor_blend_keeps_it, setup),
         cmocka_unit_test_setup(sample_interpolates_cell_values_and_central_differences, setup),
+        cmocka_unit_test_setup(sample_cache_matches_the_lookup, setup),
+        cmocka_unit_test_setup(sample_cache_keeps_shared_corners_and_drops_them_on_a_field_change, setup),
+        cmocka_unit_test_setup(field_generation_follows_every_change, setup),
         cmocka_unit_test_setup(streamlines_descend_to_a_goal_and_avoid_obstacles, setup),
         cmocka_unit_test_setup(streamlines_do_not_cut_obstacle_corners, setup),
         cmocka_unit_test_setup(setters_reject_out_of_range_values, setup),

@@ -175,6 +175,45 @@ static void test_refused_configurations(void **state)
     assert_int_equal(hnav_build(&g_n, &g_h, &bad, start, NULL), HNAV_START_BLOCKED);
 }
 
+/* hnav_velocity's corner cache: after a learned cell (a field change) and after ticks of
+ * relaxation, the velocity is the one a fresh cache gives; within one block of an unchanged
+ * field the cache is used. The goal distance is the root of the least squared distance. */
+static void test_velocity_cache_follows_learning_and_relaxation(void **state)
+{
+    (void)state;
+    hnav_config_t c = small_config();
+    c.tick_budget = 500;
+    const q16_t start[2] = { 0, q(1.2) };
+    assert_int_equal(hnav_build(&g_n, &g_h, &c, start, NULL), HNAV_OK);
+    q16_t th[2] = { q(-1.0), q(1.5) };
+    hq30_t phi, phi2;
+    q16_t v[2], v2[2];
+    for (int t = 0; t < 60; t++) {
+        if (t == 20) {
+            const q16_t f[2] = { q(5.0), q(0.5) };
+            assert_true(hnav_learn(&g_n, th, f, NULL) >= 0);
+            assert_true(g_n.sample_cache.gen != g_h.gen);   /* the field changed */
+        }
+        if (t >= 20) {
+            (void)hnav_relax_tick(&g_n);
+        }
+        th[0] += q(0.004);                                  /* a slow motion: blocks shared */
+        const harmonic_status_t s = hnav_velocity(&g_n, th, &phi, v, NULL);
+        assert_int_equal(g_n.sample_cache.gen, g_h.gen);
+        harmonic_sample_cache_t saved = g_n.sample_cache;
+        harmonic_sample_cache_reset(&g_n.sample_cache);
+        assert_int_equal(hnav_velocity(&g_n, th, &phi2, v2, NULL), s);
+        assert_int_equal(phi2, phi);
+        assert_int_equal(v2[0], v[0]);
+        assert_int_equal(v2[1], v[1]);
+        g_n.sample_cache = saved;
+    }
+    /* the goal distance (theta1 wrapped: -2.0 - 1.5 is 2 pi - 3.5) */
+    const q16_t far[2] = { q(-2.0), q(-1.0) };
+    const double dd = hypot(2 * 3.14159265358979 - 3.5, d(far[1]) - 1.0);
+    assert_near(d(hnav_goal_distance(&g_n, far, NULL)), dd, 1e-4);
+}
+
 static void test_learning_rule(void **state)
 {
     (void)state;
@@ -280,6 +319,7 @@ int main(void)
         cmocka_unit_test(test_enclosed_start_has_no_path),
         cmocka_unit_test(test_refused_configurations),
         cmocka_unit_test(test_learning_rule),
+        cmocka_unit_test(test_velocity_cache_follows_learning_and_relaxation),
         cmocka_unit_test(test_bounded_theta1_edges),
         cmocka_unit_test(test_tick_budget_is_never_exceeded),
     };
