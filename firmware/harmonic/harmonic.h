@@ -330,8 +330,8 @@ typedef struct {
     uint8_t  use;          /* bit q: corner q is usable (inside, not an obstacle, reached) */
     uint8_t  par;          /* (y0 & 1) << 1 | (x0 & 1): corner q's entry is slot q ^ par */
     int32_t  er[4], ec[4]; /* slot e: the raw (unwrapped) row and column of its entry, or
-                            * INT32_MIN: none; slot e holds a corner with row parity e >> 1
-                            * and column parity e & 1 */
+                            * er = INT32_MIN: none; slot e holds a corner with row parity
+                            * e >> 1 and column parity e & 1 */
     hq30_t   val[4];       /* slot e: blended value, Q1.30 */
     hq30_t   g[4][2];      /* and gradient (per row, per column), Q1.30 */
 } harmonic_sample_cache_t;

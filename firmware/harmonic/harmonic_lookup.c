@@ -107,11 +107,9 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         /* another block or another field: start afresh. Corner q = (row bit << 1) | column
          * bit; a corner beyond a bounded axis counts as an obstacle */
         const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
-        if ((cache->have & HSC_BLOCK) == 0u || cache->gen != h->gen) {
-            for (int e = 0; e < 4; e++) {
-                cache->er[e] = INT32_MIN;   /* another field (or none yet): no entries */
-            }
-        }
+        /* the entries are of this field if the last lookup was (else all four are dropped
+         * below: a slot this field's lookups have not written yet must not match) */
+        const int same_field = (cache->have & HSC_BLOCK) != 0u && cache->gen == h->gen;
         cache->y0 = y0;
         cache->x0 = x0;
         cache->gen = h->gen;
@@ -125,20 +123,20 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
          * with the previous one (a step across a cell edge: two, a diagonal step: one) finds
          * its entry where it was */
         cache->par = (uint8_t)((((uint32_t)y0 & 1u) << 1) | ((uint32_t)x0 & 1u));
-        for (int q = 0; q < 4; q++) {
-            const int e = q ^ cache->par;
-            if (cache->er[e] == y0 + (q >> 1) && cache->ec[e] == x0 + (q & 1)) {
-                cache->have |= 1u << q;
-            }
-        }
         cache->use = 0;
         for (int q = 0; q < 4; q++) {
             const int32_t ry = cache->ay[q >> 1], rx = cache->ax[q & 1];
             const uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
+            const int e = q ^ cache->par;
             cache->cell[q] = cc;
             /* usable if inside, not an obstacle, in a goal component */
             if (hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u) {
                 cache->use |= (uint8_t)(1u << q);
+            }
+            if (!same_field) {
+                cache->er[e] = INT32_MIN;   /* an entry of another field (or none): dropped */
+            } else if (cache->er[e] == y0 + (q >> 1) && cache->ec[e] == x0 + (q & 1)) {
+                cache->have |= 1u << q;
             }
         }
     }

@@ -88,19 +88,14 @@ void fmt_str(fmt_t *f, const char *s)
 
 void fmt_u64(fmt_t *f, uint64_t v)
 {
-    char tmp[21];
-    int n = 0;
+    char out[21];          /* the digits from the end, then written from the first one */
+    int n = 20;
+    out[n] = '\0';
     do {
-        tmp[n++] = (char)('0' + (int)(v % 10u));
+        out[--n] = (char)('0' + (int)(v % 10u));
         v /= 10u;
     } while (v != 0u);
-    char out[22];
-    int k = 0;
-    while (n > 0) {
-        out[k++] = tmp[--n];
-    }
-    out[k] = '\0';
-    fmt_str(f, out);
+    fmt_str(f, out + n);
 }
 
 void fmt_i64(fmt_t *f, int64_t v)
