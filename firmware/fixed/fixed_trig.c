@@ -32,12 +32,14 @@
 #include "fixed/fixed.h"
 
 /* The quarter-wave table SIN_Q30[k] = round(2^30 sin(k pi / 512)), k = 0..256, stored as
- * its even entries SIN_EVEN[j] = SIN_Q30[2 j] and, for each odd entry, its distance from
- * the midpoint of its neighbours: SIN_Q30[2 j + 1] = floor((SIN_Q30[2 j] + SIN_Q30[2 j + 2])
- * / 2) + SIN_ODD_R[j] (0 <= SIN_ODD_R[j] < 2^15: the chord's midpoint lies 1 - cos(pi / 512)
- * ~ 1.9e-5 below the sine). Equal to the table on all 257 entries (checked when the data was
- * generated, and by q16_sincos's results on all 2^32 inputs against the plain table): 772
- * bytes instead of 1,028. */
+ * its even entries SIN_EVEN[j] = SIN_Q30[2 j] and, for each odd entry, a small correction:
+ * SIN_Q30[2 j + 1] = m + round(m SIN_K / 2^30) + SIN_ODD_E[j], m = floor((SIN_Q30[2 j] +
+ * SIN_Q30[2 j + 2]) / 2), SIN_K = 20213 ~ 2^30 (1 - cos h) / cos h with h = pi / 512 (the
+ * midpoint of a chord of the sine lies cos h times the sine at the middle), |SIN_ODD_E| <= 1.
+ * Equal to the table on all 257 entries (checked when the data was generated, and by
+ * q16_sincos's results on all 2^32 inputs against the plain table): 644 bytes instead of
+ * 1,028. */
+#define SIN_K 20213u
 static const int32_t SIN_EVEN[129] = {
     0, 13176464, 26350943, 39521455, 52686014, 65842639,
     78989349, 92124163, 105245103, 118350194, 131437462, 144504935,
@@ -62,26 +64,22 @@ static const int32_t SIN_EVEN[129] = {
     1068571464, 1069782521, 1070832474, 1071721163, 1072448455, 1073014240,
     1073418433, 1073660973, 1073741824,
 };
-static const int16_t SIN_ODD_R[128] = {
-    124, 373, 620, 868, 1116, 1363, 1610, 1858, 2105, 2351,
-    2598, 2843, 3088, 3334, 3578, 3822, 4065, 4308, 4550, 4791,
-    5031, 5272, 5510, 5749, 5986, 6223, 6458, 6693, 6927, 7159,
-    7390, 7620, 7850, 8077, 8305, 8530, 8754, 8978, 9199, 9419,
-    9638, 9855, 10071, 10285, 10498, 10709, 10918, 11127, 11333, 11537,
-    11740, 11941, 12140, 12338, 12534, 12727, 12919, 13109, 13297, 13482,
-    13666, 13848, 14027, 14205, 14381, 14553, 14724, 14894, 15060, 15224,
-    15387, 15547, 15703, 15859, 16011, 16161, 16309, 16454, 16597, 16737,
-    16875, 17010, 17143, 17273, 17401, 17526, 17648, 17767, 17884, 17999,
-    18110, 18219, 18325, 18429, 18529, 18626, 18722, 18814, 18903, 18989,
-    19073, 19154, 19231, 19306, 19378, 19448, 19514, 19577, 19637, 19694,
-    19749, 19800, 19849, 19894, 19936, 19975, 20013, 20046, 20076, 20103,
-    20128, 20149, 20167, 20182, 20195, 20204, 20210, 20213,
+static const int8_t SIN_ODD_E[128] = {
+    0, 1, 0, 0, 0, 0, -1, 0, 0, 0, 1, 0, 0, 1, 0, 0,
+    0, 0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0,
+    1, 0, 1, 0, 0, 1, 1, 0, 1, 0, 1, 0, 0, 0, 0, 1,
+    1, 0, 0, 0, 0, 1, 1, 0, 1, 1, 1, 0, 0, 1, 0, 0,
+    1, 0, 0, 1, 0, 0, 1, 1, 0, 1, 0, 0, 0, 0, 0, 0,
+    0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0,
+    1, 1, 0, 0, 1, 1, 0, 0, 0, 1, 1, 1, 0, 0, 1, 0,
+    1, 1, 0, 0, 1, 1, 1, 0, 1, 1, 0, 0, 1, 1, 1, 1,
 };
 
-/* SIN_Q30[2 j + 1], j in [0, 127]. */
+/* SIN_Q30[2 j + 1], j in [0, 127] (m >= 0: unsigned). */
 static inline int64_t sin_odd(uint32_t j)
 {
-    return (((int64_t)SIN_EVEN[j] + SIN_EVEN[j + 1u]) >> 1) + SIN_ODD_R[j];
+    const uint64_t m = ((uint64_t)SIN_EVEN[j] + (uint64_t)SIN_EVEN[j + 1u]) >> 1;
+    return (int64_t)(m + ((m * SIN_K + ((uint64_t)1 << 29)) >> 30)) + SIN_ODD_E[j];
 }
 
 /* sin and cos of the start of cell idx in [0, 255]: SIN_Q30[idx] and SIN_Q30[256 - idx]
