@@ -324,15 +324,11 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
 typedef struct {
     int32_t  y0, x0;       /* the block (floor of the lookup point, before wrapping) */
     uint32_t gen;          /* h->gen of the entries */
-    uint32_t have;         /* bit q: corner q's entry is there; bit 4: the block data; 0: empty */
+    uint32_t have;         /* bit q: corner q's entry is computed; bit 4: the block data; 0: empty */
     int32_t  ay[2], ax[2]; /* the block's row and column indices (wrapped; -1 beyond a bounded axis) */
     uint8_t  cell[4];      /* the corners' cell bytes (an obstacle beyond a bounded axis) */
     uint8_t  use;          /* bit q: corner q is usable (inside, not an obstacle, reached) */
-    uint8_t  par;          /* (y0 & 1) << 1 | (x0 & 1): corner q's entry is slot q ^ par */
-    int32_t  er[4], ec[4]; /* slot e: the raw (unwrapped) row and column of its entry, or
-                            * er = INT32_MIN: none; slot e holds a corner with row parity
-                            * e >> 1 and column parity e & 1 */
-    hq30_t   val[4];       /* slot e: blended value, Q1.30 */
+    hq30_t   val[4];       /* corner q = (row bit << 1) | column bit: blended value, Q1.30 */
     hq30_t   g[4][2];      /* and gradient (per row, per column), Q1.30 */
 } harmonic_sample_cache_t;
 void harmonic_sample_cache_reset(harmonic_sample_cache_t *c);

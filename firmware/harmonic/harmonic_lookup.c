@@ -107,9 +107,6 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
         /* another block or another field: start afresh. Corner q = (row bit << 1) | column
          * bit; a corner beyond a bounded axis counts as an obstacle */
         const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
-        /* the entries are of this field if the last lookup was (else all four are dropped
-         * below: a slot this field's lookups have not written yet must not match) */
-        const int same_field = (cache->have & HSC_BLOCK) != 0u && cache->gen == h->gen;
         cache->y0 = y0;
         cache->x0 = x0;
         cache->gen = h->gen;
@@ -118,25 +115,14 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
             cache->ay[t] = axis_cell(y0 + t, h->rows, wy);
             cache->ax[t] = axis_cell(x0 + t, h->cols, wx);
         }
-        /* the entry of the corner at raw coordinates (r, c) lives in slot (r & 1, c & 1):
-         * the four corners of a block take the four slots, and a corner the new block shares
-         * with the previous one (a step across a cell edge: two, a diagonal step: one) finds
-         * its entry where it was */
-        cache->par = (uint8_t)((((uint32_t)y0 & 1u) << 1) | ((uint32_t)x0 & 1u));
         cache->use = 0;
         for (int q = 0; q < 4; q++) {
             const int32_t ry = cache->ay[q >> 1], rx = cache->ax[q & 1];
             const uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
-            const int e = q ^ cache->par;
             cache->cell[q] = cc;
             /* usable if inside, not an obstacle, in a goal component */
             if (hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u) {
                 cache->use |= (uint8_t)(1u << q);
-            }
-            if (!same_field) {
-                cache->er[e] = INT32_MIN;   /* an entry of another field (or none): dropped */
-            } else if (cache->er[e] == y0 + (q >> 1) && cache->ec[e] == x0 + (q & 1)) {
-                cache->have |= 1u << q;
             }
         }
     }
@@ -168,10 +154,7 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
      * computed or not: computed here, the sums below need no test of the weight) */
     for (int q = 0; q < 4 && (use & ~cache->have) != 0u; q++) {
         if ((use & ~cache->have & (1u << q)) != 0u) {
-            const int e = q ^ cache->par;
-            cell_blend(h, ay[q >> 1], ax[q & 1], &cache->val[e], cache->g[e]);
-            cache->er[e] = y0 + (q >> 1);
-            cache->ec[e] = x0 + (q & 1);
+            cell_blend(h, ay[q >> 1], ax[q & 1], &cache->val[q], cache->g[q]);
             cache->have |= 1u << q;
         }
     }
@@ -180,11 +163,10 @@ static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *ca
     for (int q = 0; q < 4; q++) {
         if ((use & (1u << q)) != 0u) {
             const int64_t w = (wy[q >> 1] * wx[q & 1] + 32768) >> 16;
-            const int e = q ^ cache->par;
             sw += w;
-            sv += w * cache->val[e];
-            sg0 += w * cache->g[e][0];
-            sg1 += w * cache->g[e][1];
+            sv += w * cache->val[q];
+            sg0 += w * cache->g[q][0];
+            sg1 += w * cache->g[q][1];
         }
     }
     if (sw <= 0) {

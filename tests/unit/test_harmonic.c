@@ -1019,11 +1019,11 @@ static void sample_cache_matches_the_lookup(void **state)
     assert_true(kept > 8000);   /* most lookups found their corners in the cache */
 }
 
-/* The cache keeps a block's corners between lookups and the corners a neighbouring block
- * shares, and drops them when the field changes: seen by changing a value behind the
- * field's back (no generation change: the cache must still return the old value) and then
- * through a setter (generation changes: the new value). */
-static void sample_cache_keeps_shared_corners_and_drops_them_on_a_field_change(void **state)
+/* The cache keeps a block's corners between lookups in that block and starts afresh in
+ * another block or when the field changes: seen by changing a value behind the field's back
+ * (no generation change: the same block still gives the old value, another block the new
+ * one) and then through a setter (generation changes: the new value in the same block). */
+static void sample_cache_keeps_a_block_and_drops_it_on_a_move_or_a_field_change(void **state)
 {
     fixture_t *fx = *state;
     harmonic_t *h = &fx->h;
@@ -1034,27 +1034,38 @@ static void sample_cache_keeps_shared_corners_and_drops_them_on_a_field_change(v
     solve(h, HARMONIC_MULTIGRID, 2);
     harmonic_sample_cache_t c;
     harmonic_sample_cache_reset(&c);
-    hq30_t p, g[2], pe, ge[2];
+    hq30_t p, g[2], pe, ge[2], pn, gn[2];
     /* block (5, 5): all four corners computed */
     assert_int_equal(harmonic_sample_cached(h, &c, (5 << 16) + 20000, (5 << 16) + 20000, &p, g), HARMONIC_OK);
     assert_int_equal(c.have & 0xFu, 0xFu);
-    /* the lookup the cache must reproduce in block (5, 6), from the field as it is now */
-    const q16_t y = (5 << 16) + 30000, x = (6 << 16) + 10000;
+    /* another point of the block, from the field as it is now */
+    const q16_t y = (5 << 16) + 30000, x = (5 << 16) + 50000;
     assert_int_equal(harmonic_sample(h, y, x, &pe, ge), HARMONIC_OK);
-    /* change cell (4, 6) behind the field's back: it enters the gradient of (5, 6), a corner
-     * both blocks share, and none of the new block's other corners */
+    /* change cell (4, 6) behind the field's back: it enters the gradient of corner (5, 6) */
     const uint32_t gen = h->gen;
     h->phi_d[4 * 12 + 6] += 1 << 20;
     h->phi_n[4 * 12 + 6] += 1 << 20;
-    assert_int_equal(harmonic_sample_cached(h, &c, y, x, &p, g), HARMONIC_OK);
-    assert_int_equal(h->gen, gen);
-    assert_int_equal(p, pe);                     /* the shared corner was kept */
-    assert_int_equal(g[0], ge[0]);
-    assert_int_equal(g[1], ge[1]);
-    hq30_t pn, gn[2];
     assert_int_equal(harmonic_sample(h, y, x, &pn, gn), HARMONIC_OK);
     assert_true(gn[0] != ge[0]);                 /* (the change shows in a fresh lookup) */
-    /* a setter that changes nothing in the field still starts a new generation */
+    assert_int_equal(harmonic_sample_cached(h, &c, y, x, &p, g), HARMONIC_OK);
+    assert_int_equal(h->gen, gen);
+    assert_int_equal(p, pe);                     /* the same block: the kept corners */
+    assert_int_equal(g[0], ge[0]);
+    assert_int_equal(g[1], ge[1]);
+    /* block (5, 6), which shares corner (5, 6): computed afresh */
+    const q16_t x2 = (6 << 16) + 10000;
+    hq30_t p2, g2[2];
+    assert_int_equal(harmonic_sample(h, y, x2, &p2, g2), HARMONIC_OK);
+    assert_int_equal(harmonic_sample_cached(h, &c, y, x2, &p, g), HARMONIC_OK);
+    assert_int_equal(p, p2);
+    assert_int_equal(g[0], g2[0]);
+    assert_int_equal(g[1], g2[1]);
+    /* back in block (5, 5), changed again behind the back, then a setter that changes
+     * nothing in the field starts a new generation: the fresh value */
+    assert_int_equal(harmonic_sample_cached(h, &c, y, x, &p, g), HARMONIC_OK);
+    h->phi_d[4 * 12 + 6] += 1 << 20;
+    h->phi_n[4 * 12 + 6] += 1 << 20;
+    assert_int_equal(harmonic_sample(h, y, x, &pn, gn), HARMONIC_OK);
     assert_int_equal(harmonic_set_tol(h, 2), FIX_OK);
     assert_true(h->gen != gen);
     assert_int_equal(harmonic_sample_cached(h, &c, y, x, &p, g), HARMONIC_OK);
@@ -1250,7 +1261,7 @@ int main(void)
         cmocka_unit_test_setup(precision_k1_loses_gradient_in_corridor_blend_keeps_it, setup),
         cmocka_unit_test_setup(sample_interpolates_cell_values_and_central_differences, setup),
         cmocka_unit_test_setup(sample_cache_matches_the_lookup, setup),
-        cmocka_unit_test_setup(sample_cache_keeps_shared_corners_and_drops_them_on_a_field_change, setup),
+        cmocka_unit_test_setup(sample_cache_keeps_a_block_and_drops_it_on_a_move_or_a_field_change, setup),
         cmocka_unit_test_setup(field_generation_follows_every_change, setup),
         cmocka_unit_test_setup(streamlines_descend_to_a_goal_and_avoid_obstacles, setup),
         cmocka_unit_test_setup(streamlines_do_not_cut_obstacle_corners, setup),
