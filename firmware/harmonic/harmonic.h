@@ -98,13 +98,13 @@
  * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
  * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
  * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
- *   MAX_DIM 256: 1 441 184 B (725 120 without multigrid)
- *   MAX_DIM 128:   365 984 B (182 400)
- *   MAX_DIM  64:    94 624 B  (46 208)
- *   MAX_DIM  32:    25 504 B  (11 904)
+ *   MAX_DIM 256: 1 441 192 B (725 128 without multigrid)
+ *   MAX_DIM 128:   365 992 B (182 408)
+ *   MAX_DIM  64:    94 632 B  (46 216)
+ *   MAX_DIM  32:    25 512 B  (11 912)
  * (2 bytes per cell of that are the run classes of the row kernels; with
  * HARMONIC_KERNEL_COMPACT, the M-profile default, 4 x MAX_DIM bytes less:
- * no red-black row buffer line_tmp, e.g. 94 368 B at 64.)
+ * no red-black row buffer line_tmp, e.g. 94 376 B at 64.)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no heap allocation, no libc I/O.
