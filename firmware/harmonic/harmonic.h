@@ -106,7 +106,7 @@
  * bytes per coarse cell the reciprocals of the multigrid's host fast path;
  * with HARMONIC_KERNEL_COMPACT, the M-profile default, none of the
  * reciprocals, the red-black row buffer line_tmp (4 x MAX_DIM bytes), the
- * HARMONIC_ROW_PAD slack or plain_kernels: 94 368 B at 64.)
+ * HARMONIC_ROW_PAD slack or plain_kernels: 94 376 B at 64.)
  * The caller owns the struct (static storage: it is too big for a stack).
  *
  * No floating point, no heap allocation, no libc I/O.
@@ -146,6 +146,17 @@
 #endif
 #ifndef HARMONIC_WITH_MULTIGRID
 #define HARMONIC_WITH_MULTIGRID 1
+#endif
+/* HARMONIC_WITH_JACOBI (default 1; 0 on M-profile ARM, where flash is the limit): the
+ * Jacobi solver. The firmware relaxes with MULTIGRID (hnav_build) and its red-black SOR
+ * fallback only, so its image leaves Jacobi out; harmonic_set_solver then refuses
+ * HARMONIC_JACOBI (FIX_EDOMAIN). The line buffers stay (harmonic_t keeps its layout). */
+#ifndef HARMONIC_WITH_JACOBI
+#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
+#define HARMONIC_WITH_JACOBI 0
+#else
+#define HARMONIC_WITH_JACOBI 1
+#endif
 #endif
 #define HARMONIC_MAX_CELLS (HARMONIC_MAX_DIM * HARMONIC_MAX_DIM)
 #define HARMONIC_MG_MAX_LEVELS 12
@@ -222,6 +233,10 @@ typedef struct {
     hq30_t estimate;                /* Q1.30 max update residual of the last completed sweep (Jacobi:
                                      * the exact residual of the field before that sweep) */
     harmonic_cursor_t cur;
+    /* generation of the field: changes (wrapping) whenever a cell, a field value, the
+     * labelling or k may have changed (every setter, the labelling, every relax call that
+     * works); a harmonic_sample_cache_t holds only entries of one generation */
+    uint32_t gen;
     hq30_t line_prev[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];  /* Jacobi: old values of row r-1 */
     hq30_t line_cur[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];   /* Jacobi: old values of row r */
     hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
@@ -317,6 +332,29 @@ hq30_t harmonic_cell_phi(const harmonic_t *h, int32_t i);
  * Returns OK, NO_PATH (phi = 1, grad = 0 exactly), IN_OBSTACLE (phi = 1,
  * grad = 0), AT_GOAL (values still filled) or OUTSIDE. */
 harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2]);
+
+/* harmonic_sample with a cache of the four corners' blended cell values and gradients
+ * (the costly part of a lookup): the same results as harmonic_sample, bit for bit. The
+ * entries belong to one 2 x 2 block (y0 = floor(y), x0 = floor(x)) and one field
+ * generation (h->gen); a lookup in another block or after the field changed starts
+ * afresh, and a corner is computed only when a lookup needs it. Between lookups in the
+ * same block of an unchanged field (a controller whose field has converged, sampling at
+ * a slowly moving configuration) only the weights, the sums and the divisions remain.
+ * A cache serves one field: reset it (harmonic_sample_cache_reset) before using it on
+ * another harmonic_t. */
+typedef struct {
+    int32_t  y0, x0;       /* the block (floor of the lookup point, before wrapping) */
+    uint32_t gen;          /* h->gen of the entries */
+    uint32_t have;         /* bit q: corner q's entry is computed; bit 4: the block data; 0: empty */
+    int32_t  ay[2], ax[2]; /* the block's row and column indices (wrapped; -1 beyond a bounded axis) */
+    uint8_t  cell[4];      /* the corners' cell bytes (an obstacle beyond a bounded axis) */
+    uint8_t  use;          /* bit q: corner q is usable (inside, not an obstacle, reached) */
+    hq30_t   val[4];       /* corner q = (row bit << 1) | column bit: blended value, Q1.30 */
+    hq30_t   g[4][2];      /* and gradient (per row, per column), Q1.30 */
+} harmonic_sample_cache_t;
+void harmonic_sample_cache_reset(harmonic_sample_cache_t *c);
+harmonic_status_t harmonic_sample_cached(const harmonic_t *h, harmonic_sample_cache_t *c, q16_t y, q16_t x,
+                                         hq30_t *phi, hq30_t grad[2]);
 
 /* Streamline by steepest descent from (y0, x0) with step `step` (q16 cells,
  * > 0; 0.25 is a good value), at most max_steps steps. Writes the distinct

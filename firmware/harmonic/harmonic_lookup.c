@@ -78,59 +78,96 @@ static int32_t axis_cell(int32_t i, int32_t n, int wrap)
     return (i < 0 || i >= n) ? -1 : i;
 }
 
-harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2])
+#define HSC_BLOCK 0x10u   /* cache->have: the block's axes and corner cells are filled */
+
+void harmonic_sample_cache_reset(harmonic_sample_cache_t *c)
 {
-    int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+    c->y0 = 0;
+    c->x0 = 0;
+    c->gen = 0;
+    c->have = 0;   /* empty: nothing is taken from it */
+}
+
+/* The lookup; cache NULL: a fresh one for this call (harmonic_sample). The block data (the
+ * corners' axis indices and cells) and each corner's blend come from the cache while the
+ * block and h->gen are the same; they are the values a fresh lookup computes. */
+static harmonic_status_t sample(const harmonic_t *h, harmonic_sample_cache_t *cache, q16_t y, q16_t x,
+                                hq30_t *phi, hq30_t grad[2])
+{
+    harmonic_sample_cache_t local;
     *phi = HQ30_ONE;
     grad[0] = 0;
     grad[1] = 0;
-    int32_t ny = axis_cell(floor_q16((int64_t)y + Q16_HALF), h->rows, wy);
-    int32_t nx = axis_cell(floor_q16((int64_t)x + Q16_HALF), h->cols, wx);
+    const int32_t y0 = floor_q16(y), x0 = floor_q16(x);
+    if (cache == NULL) {
+        cache = &local;
+        local.have = 0;
+    }
+    if ((cache->have & HSC_BLOCK) == 0u || cache->y0 != y0 || cache->x0 != x0 || cache->gen != h->gen) {
+        /* another block or another field: start afresh. Corner q = (row bit << 1) | column
+         * bit; a corner beyond a bounded axis counts as an obstacle */
+        const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u, wx = (h->wrap & HARMONIC_WRAP_X) != 0u;
+        cache->y0 = y0;
+        cache->x0 = x0;
+        cache->gen = h->gen;
+        cache->have = HSC_BLOCK;
+        for (int t = 0; t < 2; t++) {
+            cache->ay[t] = axis_cell(y0 + t, h->rows, wy);
+            cache->ax[t] = axis_cell(x0 + t, h->cols, wx);
+        }
+        cache->use = 0;
+        for (int q = 0; q < 4; q++) {
+            const int32_t ry = cache->ay[q >> 1], rx = cache->ax[q & 1];
+            const uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
+            cache->cell[q] = cc;
+            /* usable if inside, not an obstacle, in a goal component */
+            if (hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u) {
+                cache->use |= (uint8_t)(1u << q);
+            }
+        }
+    }
+    const int32_t *ay = cache->ay, *ax = cache->ax;
+    /* the offsets in the block, [0, 2^16) (unsigned: y0 * 2^16 may be -2^31) */
+    const uint32_t fy = (uint32_t)y - ((uint32_t)y0 << 16), fx = (uint32_t)x - ((uint32_t)x0 << 16);
+    /* the nearest cell, (round(y), round(x)) = (y0 + by, x0 + bx): a corner of the block */
+    const int by = fy >= Q16_HALF, bx = fx >= Q16_HALF;
+    const int32_t ny = ay[by], nx = ax[bx];
     if (ny < 0 || nx < 0) {
         return HARMONIC_OUTSIDE;
     }
-    uint8_t cn = h->cell[ny * h->cols + nx];
+    const uint8_t cn = cache->cell[(by << 1) | bx];
     if (hcell_type(cn) == HARMONIC_OBSTACLE) {
         return HARMONIC_IN_OBSTACLE;
     }
     if ((cn & HCELL_REACHED) == 0u) {
         return HARMONIC_NO_PATH;   /* the component's cells are exactly 1, gradient 0 */
     }
-    int32_t y0 = floor_q16(y), x0 = floor_q16(x);
-    int64_t fy = (int64_t)y - (int64_t)y0 * 65536, fx = (int64_t)x - (int64_t)x0 * 65536;
-    /* corner q = (row bit << 1) | column bit; usable if inside, not an
-     * obstacle, in a goal component */
-    int use[4];
-    const int32_t ay[2] = { axis_cell(y0, h->rows, wy), axis_cell(y0 + 1, h->rows, wy) };
-    const int32_t ax[2] = { axis_cell(x0, h->cols, wx), axis_cell(x0 + 1, h->cols, wx) };
-    for (int q = 0; q < 4; q++) {
-        int32_t ry = ay[q >> 1];
-        int32_t rx = ax[q & 1];
-        uint8_t cc = (ry < 0 || rx < 0) ? (uint8_t)HARMONIC_OBSTACLE : h->cell[ry * h->cols + rx];
-        use[q] = hcell_type(cc) != HARMONIC_OBSTACLE && (cc & HCELL_REACHED) != 0u;
-    }
     /* the corner opposite the nearest one is dropped when both side corners
      * are obstacles: the grid is closed there (4-connected), and mixing in
      * the far side's values would pull the streamline into the gap */
-    int qn = (ny != ay[0] ? 2 : 0) | (nx != ax[0] ? 1 : 0);
-    if (!use[qn ^ 1] && !use[qn ^ 2]) {
-        use[qn ^ 3] = 0;
+    uint32_t use = cache->use;
+    const int qn = (ny != ay[0] ? 2 : 0) | (nx != ax[0] ? 1 : 0);
+    if ((use & ((1u << (qn ^ 1)) | (1u << (qn ^ 2)))) == 0u) {
+        use &= ~(1u << (qn ^ 3));
     }
+    /* the entries the sums need (a corner of weight 0 adds nothing to them, so it may be
+     * computed or not: computed here, the sums below need no test of the weight) */
+    for (int q = 0; q < 4 && (use & ~cache->have) != 0u; q++) {
+        if ((use & ~cache->have & (1u << q)) != 0u) {
+            cell_blend(h, ay[q >> 1], ax[q & 1], &cache->val[q], cache->g[q]);
+            cache->have |= 1u << q;
+        }
+    }
+    const int64_t wy[2] = { 65536 - (int64_t)fy, fy }, wx[2] = { 65536 - (int64_t)fx, fx };   /* <= 2^16 */
     int64_t sw = 0, sv = 0, sg0 = 0, sg1 = 0;
     for (int q = 0; q < 4; q++) {
-        int32_t ry = ay[q >> 1];
-        int32_t rx = ax[q & 1];
-        int64_t w = ((q >> 1) ? fy : 65536 - fy) * ((q & 1) ? fx : 65536 - fx);
-        w = (w + 32768) >> 16;
-        if (!use[q] || w == 0) {
-            continue;
+        if ((use & (1u << q)) != 0u) {
+            const int64_t w = (wy[q >> 1] * wx[q & 1] + 32768) >> 16;
+            sw += w;
+            sv += w * cache->val[q];
+            sg0 += w * cache->g[q][0];
+            sg1 += w * cache->g[q][1];
         }
-        hq30_t val, g[2];
-        cell_blend(h, ry, rx, &val, g);
-        sw += w;
-        sv += w * val;
-        sg0 += w * g[0];
-        sg1 += w * g[1];
     }
     if (sw <= 0) {
         return HARMONIC_IN_OBSTACLE;   /* unreachable: the nearest cell has weight >= 1/4 */
@@ -139,6 +176,17 @@ harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t 
     grad[0] = (hq30_t)hdiv_round(sg0, sw);
     grad[1] = (hq30_t)hdiv_round(sg1, sw);
     return hcell_type(cn) == HARMONIC_GOAL ? HARMONIC_AT_GOAL : HARMONIC_OK;
+}
+
+harmonic_status_t harmonic_sample(const harmonic_t *h, q16_t y, q16_t x, hq30_t *phi, hq30_t grad[2])
+{
+    return sample(h, NULL, y, x, phi, grad);
+}
+
+harmonic_status_t harmonic_sample_cached(const harmonic_t *h, harmonic_sample_cache_t *c, q16_t y, q16_t x,
+                                         hq30_t *phi, hq30_t grad[2])
+{
+    return sample(h, c, y, x, phi, grad);
 }
 
 static void path_add_cell(harmonic_path_t *p, uint32_t cell)
