@@ -2,7 +2,9 @@
  * hal_wrist.h - the passive wrist's side of the firmware process: at start-up the requested
  * task-space accommodation (--wrist-task, --wrist-center) goes through the core's synthesis
  * (firmware/wrist: eq. (17), the dominance test, eqs. (2)-(3)); a dominant design becomes a
- * WRIST_CONFIG message, published once just before the first ARM_COMMAND and then with every
+ * WRIST_CONFIG message, published once just before the first ARM_COMMAND that answers a state
+ * (a lockstep wait tick's mode-change command, state_seq -1, which the sim does not step on,
+ * may precede it) and then with every
  * CONTROLLER_STATUS (the same seq: the sim acknowledges it in WRIST_STATE.config_seq). The
  * first copy travels on the same socket ahead of the command the sim steps on, so in lockstep
  * the dampers are set before the first physics step in every run (bit-reproducible runs); the

@@ -98,10 +98,10 @@
  * cols (default 256 on the host, 64 when compiled for an M-profile ARM, i.e.
  * the Cortex-M3 size build; override with -DHARMONIC_MAX_DIM=N), and
  * -DHARMONIC_WITH_MULTIGRID=0 drops the multigrid arrays. sizeof(harmonic_t):
- *   MAX_DIM 256: 1 844 096 B (725 384 without multigrid)
- *   MAX_DIM 128:   469 376 B (182 664)
- *   MAX_DIM  64:   121 984 B  (46 472)
- *   MAX_DIM  32:    33 280 B  (12 168)
+ *   MAX_DIM 256: 1 844 160 B (725 448 without multigrid)
+ *   MAX_DIM 128:   469 440 B (182 728)
+ *   MAX_DIM  64:   122 048 B  (46 536)
+ *   MAX_DIM  32:    33 344 B  (12 232)
  * (2 bytes per cell of that are the run classes of the row kernels, and 18
  * bytes per coarse cell the reciprocals of the multigrid's host fast path;
  * with HARMONIC_KERNEL_COMPACT, the M-profile default, none of the
@@ -131,7 +131,9 @@
  * Gauss-Seidel and check kernels and their row buffer (harmonic_kernel.c).
  * Same results either way. */
 #ifndef HARMONIC_KERNEL_COMPACT
-#if defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M'
+#if (defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M') || !defined(__SIZEOF_INT128__)
+/* (also on a host without unsigned __int128, e.g. 32-bit: the multigrid's host fast path
+ * forms its reciprocal quotients in 128 bits) */
 #define HARMONIC_KERNEL_COMPACT 1
 #else
 #define HARMONIC_KERNEL_COMPACT 0
@@ -234,12 +236,13 @@ typedef struct {
                                      * the exact residual of the field before that sweep) */
     harmonic_cursor_t cur;
     /* generation of the field: changes (wrapping) whenever a cell, a field value, the
-     * labelling or k may have changed (every setter, the labelling, every relax call that
-     * works); a harmonic_sample_cache_t holds only entries of one generation */
+     * labelling, the source, k or tol may have changed (those setters, init, the labelling,
+     * every relax call that works; not set_solver / set_omega, which change no value);
+     * a harmonic_sample_cache_t holds only entries of one generation */
     uint32_t gen;
     hq30_t line_prev[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];  /* Jacobi: old values of row r-1 */
     hq30_t line_cur[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD];   /* Jacobi: old values of row r */
-    hq30_t line_first[HARMONIC_MAX_DIM]; /* Jacobi: old values of row 0 (periodic y) */
+    hq30_t line_first[HARMONIC_MAX_DIM + HARMONIC_ROW_PAD]; /* Jacobi: old values of row 0 (periodic y) */
 #if !HARMONIC_KERNEL_COMPACT
     hq30_t line_tmp[HARMONIC_MAX_DIM];   /* red-black row kernel: the new run, copied back */
     uint8_t plain_kernels;          /* host: 1 = the plain C row kernels even where the CPU has
@@ -270,9 +273,9 @@ typedef struct {
      * cell, the exact reciprocal of diag (m = ceil(2^sh / diag), sh = 62 +
      * ceil(log2 diag); 0 where diag = 0), so that the Gauss-Seidel division is
      * a multiplication. mg_generic = 1 (tests) runs the generic code instead. */
-    uint64_t mg_rcp[2][HARMONIC_MG_CELLS];
-    uint8_t mg_rsh[2][HARMONIC_MG_CELLS];
-    uint8_t mg_generic;
+    uint64_t mg_rcp[2][HARMONIC_MG_CELLS];  /* m above (<= 2^63) */
+    uint8_t mg_rsh[2][HARMONIC_MG_CELLS];   /* lg = ceil(log2 diag) (sh = 62 + lg), 0..31 */
+    uint8_t mg_generic;             /* 1 = the generic coarse code (tests compare the two) */
 #endif
 #endif
 } harmonic_t;

@@ -81,8 +81,9 @@ static void sincos_full_q16_range_sparse_sweep_error_does_not_grow(void **state)
     assert_true(w.cos_err <= TOL_SINCOS_LSB);
 }
 
-/* q16_cos is q16_sincos's cosine and q16_sin its sine, also across the table's even and
- * odd cells (the table stores the odd entries as offsets from their neighbours' midpoint). */
+/* q16_cos is q16_sincos's cosine and q16_sin its sine (today thin wrappers of it: this keeps
+ * them equal if either gets its own code again); the table entries themselves are checked
+ * one by one in test_fixed_trig_tables.c. */
 static void sin_cos_agree_with_sincos(void **state)
 {
     (void)state;

@@ -1100,17 +1100,22 @@ static void sample_cache_matches_the_lookup(void **state)
                 }
             }
             hq30_t p0, g0[2], p1, g1[2];
-            const uint32_t had = c.have;
+            /* a lookup the cache can serve: its block and generation hold entries */
+            const int servable = (c.have & 0x10u) != 0u && c.y0 == (y >> 16) && c.x0 == (x >> 16) &&
+                                 c.gen == h->gen && (c.have & 0xFu) != 0u;
             const harmonic_status_t s0 = harmonic_sample(h, y, x, &p0, g0);
             const harmonic_status_t s1 = harmonic_sample_cached(h, &c, y, x, &p1, g1);
-            kept += (had & c.have & 0xFu) != 0u;
+            kept += servable;
             assert_int_equal(s1, s0);
             assert_int_equal(p1, p0);
             assert_int_equal(g1[0], g0[0]);
             assert_int_equal(g1[1], g0[1]);
         }
     }
-    assert_true(kept > 8000);   /* most lookups found their corners in the cache */
+    /* most lookups were ones the cache could serve, so the comparison above covers the
+     * cached path, not only fresh blocks (that it does serve them, rather than start
+     * afresh, is the next test's) */
+    assert_true(kept > 8000);
 }
 
 /* The cache keeps a block's corners between lookups in that block and starts afresh in
@@ -1337,7 +1342,8 @@ static void setters_reject_out_of_range_values(void **state)
 /* The host fast path of the multigrid's coarse levels (reciprocal division, straight
  * row formulas, harmonic_mg.c) gives bit for bit the generic path's fields and counters:
  * odd and even sizes, every wrap, both fields, a fixed budget of cycles (converged or not),
- * and the 256 x 256 grid whose coarse arrays are nearly full. */
+ * and the 256 x 256 grid whose coarse arrays are nearly full (there only no wrap and xy,
+ * for time). */
 static void multigrid_fast_path_matches_generic(void **state)
 {
 #if !HARMONIC_KERNEL_COMPACT
