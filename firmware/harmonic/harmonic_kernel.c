@@ -30,8 +30,13 @@
  *   A = floor(s/2) = (u & w) + ((u ^ w) >> 1)   (the carry-free average), b = s & 1 = (u ^ w) & 1
  *   floor(s/4) = A >> 1,  mean = (A + 1) >> 1,  ceil(s/4) = (A + b + 1) >> 1
  * (floor((t + 2)/4) = floor((floor(t/2) + 1)/2) for t >= 0), and both
- * residual terms are in [-2^30, 2^30]. The SOR kernel keeps int64 (the
- * product delta (omega - 1) needs 55 bits).
+ * residual terms are in [-2^30, 2^30]. The scalar SOR kernel (sor_run, the
+ * plain C and Cortex-M3 path) keeps int64: the product delta (omega - 1)
+ * needs 55 bits. The AVX2 path below does the same SOR step in 32-bit lanes
+ * (hk8_sor_step): |delta| <= 2^30 times w << 8 (w = omega_q24 - 2^24 <
+ * 2^24) by vpmuludq, the high halves of the 64-bit products, the sign put
+ * back with vpsignd (truncation toward zero), the projection and its count
+ * by compare masks; bit-for-bit the int64 result.
  *
  * Host with AVX2 (GCC, x86-64 Linux, chosen at run time): the row loop
  * hk_row_avx2 in intrinsics, for the overhead around the arithmetic: whole
@@ -41,7 +46,10 @@
  * de-interleaved by shuffles), runs of other cells with one neighbour mask on
  * 8 lanes, the remaining other cells of a row 8 at a time with gathers, and
  * harmonic_kernel_rows taking all the whole rows of a half sweep that the
- * budget covers in one call. docs/performance_harmonic.md, "Kernel, round 3".
+ * budget covers in one call; one copy of the row loop per mode (check,
+ * Jacobi, Gauss-Seidel, SOR with omega > 1), SOR through the same runs,
+ * masked runs and gathers as Gauss-Seidel. docs/performance_harmonic.md,
+ * "Kernel, round 3" and "Kernel, round 4".
  */
 #include <string.h>
 
@@ -325,9 +333,9 @@ static const int32_t hk_first[16] = { -1, -1, -1, -1, -1, -1, -1, -1, 0, 0, 0, 0
 
 /* HK_CELL32 on 8 lanes: returns the rounded means, *res = the residuals
  * max(ceil(s/4) - v, v - floor(s/4)) (>= 0). */
-HK_AVX2 static inline __m256i hk8_cell(__m256i l, __m256i rt, __m256i up, __m256i dn, __m256i v, __m256i *res)
+HK_AVX2 static inline __m256i hk8_cell1(__m256i l, __m256i rt, __m256i up, __m256i dn, __m256i v, __m256i *res,
+                                        const __m256i one)
 {
-    const __m256i one = _mm256_set1_epi32(1);
     __m256i u = _mm256_add_epi32(l, rt);
     __m256i w = _mm256_add_epi32(up, dn);
     __m256i x = _mm256_xor_si256(u, w);
@@ -338,6 +346,22 @@ HK_AVX2 static inline __m256i hk8_cell(__m256i l, __m256i rt, __m256i up, __m256
     *res = _mm256_max_epi32(hi, lo);
     return _mm256_srli_epi32(a1, 1);
 }
+
+HK_AVX2 static inline __m256i hk8_cell(__m256i l, __m256i rt, __m256i up, __m256i dn, __m256i v, __m256i *res)
+{
+    return hk8_cell1(l, rt, up, dn, v, res, _mm256_set1_epi32(1));
+}
+
+/* x as an opaque value: kept in a register or on the stack, not
+ * rebuilt from an immediate in every block that uses it (GCC does that to
+ * the splatted constants in the last chunk of a run). */
+#define HK_OPAQUE(x) __asm__("" : "+x"(x))
+
+/* The constants of the red-black row loops (HK_OPAQUE, from hk_row_avx2):
+ * 1, 2^30 and w8 (hk8_sor_step) in every lane. */
+typedef struct {
+    __m256i one, onev, w8;
+} hk_k_t;
 
 /* Jacobi over n contiguous simple cells (as jacobi_run); acc: lane maxima. */
 HK_AVX2 static inline __m256i hk8_jacobi(hq30_t *out, const hq30_t *cur, const hq30_t *up, const hq30_t *dn,
@@ -364,7 +388,7 @@ HK_AVX2 static inline __m256i hk8_jacobi(hq30_t *out, const hq30_t *cur, const h
  * z + dd): the means and residuals in the lane order of HK_EVEN, the
  * untouched other colour in *rt. */
 HK_AVX2 static inline __m256i hk8_gs16(const hq30_t *z, ptrdiff_t du, ptrdiff_t dd, __m256i *v, __m256i *rt,
-                                       __m256i *res)
+                                       __m256i *res, const __m256i one)
 {
     __m256i a = HK_LD(z), b = HK_LD(z + 8);
     *v = HK_EVEN(a, b);
@@ -372,27 +396,82 @@ HK_AVX2 static inline __m256i hk8_gs16(const hq30_t *z, ptrdiff_t du, ptrdiff_t 
     __m256i lt = HK_EVEN(HK_LD(z - 1), HK_LD(z + 7));
     __m256i uu = HK_EVEN(HK_LD(z + du), HK_LD(z + du + 8));
     __m256i dn = HK_EVEN(HK_LD(z + dd), HK_LD(z + dd + 8));
-    return hk8_cell(lt, *rt, uu, dn, *v, res);
+    return hk8_cell1(lt, *rt, uu, dn, *v, res, one);
 }
 
-/* Gauss-Seidel in place over the m cells q[0], q[2], ..., q[2m - 2] (as
- * gs_run), rows above and below at up and dn. */
-HK_AVX2 static inline __m256i hk8_gs(hq30_t *q, const hq30_t *up, const hq30_t *dn, int32_t m, __m256i acc)
+/* The SOR step of sor_run on 8 lanes, from the Gauss-Seidel means and the
+ * old values v: delta = mean - v (|delta| <= 2^30), ex = trunc0(delta w /
+ * 2^24) with w = omega_q24 - 2^24 in [1, 2^24): w8 = w << 8 (< 2^32) in
+ * every 32-bit lane; vpmuludq of |delta| by w8 on the even and on the odd
+ * lanes (< 2^62) leaves floor(|delta| w / 2^24) (< 2^30) in the high half of
+ * each 64-bit product, moved down on the even lanes and blended; then the
+ * sign of delta put back (vpsignd: truncation toward zero, 0 when delta is
+ * 0); y = mean + ex in (-2^30, 2^31) (|ex| < |delta|) fits int32 and is
+ * projected onto [0, 2^30]. *eq: -1 in the lanes that were not projected
+ * (the clamps are the other lanes: hk_cnt_t). */
+HK_AVX2 static inline __m256i hk8_sor_step1(__m256i mean, __m256i v, __m256i w8, __m256i *eq, const __m256i onev)
+{
+    const __m256i zero = _mm256_setzero_si256();
+    __m256i delta = _mm256_sub_epi32(mean, v);
+    __m256i ad = _mm256_abs_epi32(delta);
+    __m256i ev = _mm256_srli_epi64(_mm256_mul_epu32(ad, w8), 32);
+    __m256i od = _mm256_mul_epu32(_mm256_srli_epi64(ad, 32), w8);
+    __m256i y = _mm256_add_epi32(mean, _mm256_sign_epi32(_mm256_blend_epi32(ev, od, 0xAA), delta));
+    __m256i yc = _mm256_min_epi32(_mm256_max_epi32(y, zero), onev);
+    *eq = _mm256_cmpeq_epi32(yc, y);
+    return yc;
+}
+
+HK_AVX2 static inline __m256i hk8_sor_step(__m256i mean, __m256i v, __m256i w8, __m256i *eq)
+{
+    return hk8_sor_step1(mean, v, w8, eq, _mm256_set1_epi32(HQ30_ONE));
+}
+
+/* The projections of the SOR updates of a row on 8 lanes: n updates counted,
+ * eq = -(the updates not projected) per lane; clamps = n + the sum of eq. */
+typedef struct {
+    __m256i eq;
+    int32_t n;
+} hk_cnt_t;
+
+/* hk_gs_keep[k]: the lane mask of the first k red-black cells in the lane
+ * order of HK_EVEN (cells 0, 1, 4, 5, 2, 3, 6, 7 of the 8). */
+static const int32_t hk_gs_keep[8][8] = {
+    { 0, 0, 0, 0, 0, 0, 0, 0 },     { -1, 0, 0, 0, 0, 0, 0, 0 },     { -1, -1, 0, 0, 0, 0, 0, 0 },
+    { -1, -1, 0, 0, -1, 0, 0, 0 },  { -1, -1, 0, 0, -1, -1, 0, 0 },  { -1, -1, -1, 0, -1, -1, 0, 0 },
+    { -1, -1, -1, -1, -1, -1, 0, 0 }, { -1, -1, -1, -1, -1, -1, -1, 0 },
+};
+
+/* Gauss-Seidel (sor 0) or SOR (sor 1: the step above with k->w8, the
+ * projections counted in *cn) in place over the m cells q[0], q[2], ...,
+ * q[2m - 2] (as gs_run and sor_run), rows above and below at q + du and
+ * q + dd. */
+HK_AVX2 static inline __m256i hk8_gs(hq30_t *q, ptrdiff_t du, ptrdiff_t dd, int32_t m, __m256i acc,
+                                     const int sor, const hk_k_t *k, hk_cnt_t *cn)
 {
     hq30_t *const end = q + 2 * (m & ~7);
-    const ptrdiff_t du = up - q, dd = dn - q;
-    __m256i v, rt, res, mean;
+    __m256i v, rt, res, mean, cl;
+    if (sor) {
+        cn->n += m;
+    }
     for (; q < end; q += 16) {
-        mean = hk8_gs16(q, du, dd, &v, &rt, &res);
+        mean = hk8_gs16(q, du, dd, &v, &rt, &res, k->one);
         acc = _mm256_max_epi32(acc, res);
+        if (sor) {
+            mean = hk8_sor_step1(mean, v, k->w8, &cl, k->onev);
+            cn->eq = _mm256_add_epi32(cn->eq, cl);
+        }
         HK_ST(q, _mm256_unpacklo_epi32(mean, rt));
         HK_ST(q + 8, _mm256_unpackhi_epi32(mean, rt));
     }
     if ((m & 7) != 0) {
-        const __m256i idx = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);   /* cell of each lane */
-        __m256i keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(m & 7), idx);
-        mean = hk8_gs16(q, du, dd, &v, &rt, &res);
+        __m256i keep = HK_LD(hk_gs_keep[m & 7]);
+        mean = hk8_gs16(q, du, dd, &v, &rt, &res, k->one);
         acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        if (sor) {
+            mean = hk8_sor_step1(mean, v, k->w8, &cl, k->onev);
+            cn->eq = _mm256_add_epi32(cn->eq, _mm256_and_si256(cl, keep));
+        }
         mean = _mm256_blendv_epi8(v, mean, keep);
         HK_ST(q, _mm256_unpacklo_epi32(mean, rt));
         HK_ST(q + 8, _mm256_unpackhi_epi32(mean, rt));
@@ -505,17 +584,23 @@ __attribute__((noinline)) static hq30_t hk_others(const hk_oth_t *o, int mode, i
  * the mask; the caller sends no other den): s = the masked sum (< 2^32),
  * mean = (s + den/2) / den as in hk_others (den 3: (s + 1) * M >> 33 on the
  * even and odd lanes), residual ceil(|s - den v| / 4) with |.| the unsigned
- * max - min. Jacobi reads vc (the old row), stores to p. */
+ * max - min. Jacobi reads vc (the old row), stores to p; SOR: hk8_sor_step
+ * on the means, the projections counted in *cn. */
 HK_AVX2 static inline __m256i hk8_masked(const hk_oth_t *o, int mode, int fd, int32_t c, int32_t len, unsigned b,
-                                         int32_t den, __m256i acc)
+                                         int32_t den, __m256i acc, hk_cnt_t *cn)
 {
     const hq30_t *vu = o->vu + c, *vd = o->vd + c, *vc = o->vc + c;
     hq30_t *out = o->p + c;
     const __m256i mu = _mm256_set1_epi32(-(int32_t)((b >> 1) & 1u)), md = _mm256_set1_epi32(-(int32_t)((b >> 2) & 1u));
     const __m256i ml = _mm256_set1_epi32(-(int32_t)((b >> 3) & 1u)), mr = _mm256_set1_epi32(-(int32_t)((b >> 4) & 1u));
-    const __m256i colour = mode == HK_M_GS ? _mm256_setr_epi32(-1, 0, -1, 0, -1, 0, -1, 0) : _mm256_set1_epi32(-1);
+    const __m256i colour = mode == HK_M_GS || mode == HK_M_SOR ? _mm256_setr_epi32(-1, 0, -1, 0, -1, 0, -1, 0)
+                                                                : _mm256_set1_epi32(-1);
+    const __m256i w8 = _mm256_set1_epi32((int32_t)((uint32_t)(o->om - (1 << 24)) << 8));
     const __m256i onev = _mm256_set1_epi32(HQ30_ONE);
     const __m256i magic = _mm256_set1_epi32((int32_t)0xAAAAAAABu);
+    if (mode == HK_M_SOR) {
+        cn->n += (len + 1) >> 1;
+    }
     for (int32_t j = 0; j < len; j += 8) {
         __m256i keep = colour;
         if (len - j < 8) {
@@ -551,6 +636,11 @@ HK_AVX2 static inline __m256i hk8_masked(const hk_oth_t *o, int mode, int fd, in
             res = _mm256_srli_epi32(_mm256_add_epi32(ad, _mm256_set1_epi32(3)), 2);
         }
         acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        if (mode == HK_M_SOR) {
+            __m256i cl;
+            mean = hk8_sor_step(mean, v, w8, &cl);
+            cn->eq = _mm256_add_epi32(cn->eq, _mm256_and_si256(cl, keep));
+        }
         if (mode != HK_M_CHECK) {
             __m256i cur = mode == HK_M_JACOBI ? HK_LD(out + j) : v;
             HK_ST(out + j, _mm256_blendv_epi8(cur, mean, keep));
@@ -564,15 +654,22 @@ HK_AVX2 static inline __m256i hk8_masked(const hk_oth_t *o, int mode, int fd, in
  * and vd point at some row when absent), the same arithmetic as
  * hk8_masked with per-lane masks (phi_N: den 0-3 per lane, the mean chosen
  * among s, (s + 1) >> 1 and (s + 1) * M >> 33), the new values stored one by
- * one. Not for SOR, nor for phi_N cells with den 4 (s may reach 2^32). */
-HK_AVX2 static __m256i hk8_gather(const hk_oth_t *o, int mode, int fd, const uint32_t *oc, int32_t no, __m256i acc)
+ * one; SOR: hk8_sor_step on the means. Not for phi_N cells with den 4 (s
+ * may reach 2^32). */
+HK_AVX2 static inline __attribute__((always_inline)) __m256i hk8_gather_t(const hk_oth_t *o, const int mode,
+                                                                         const int fd, const uint32_t *oc, int32_t no,
+                                                                         __m256i acc, hk_cnt_t *cn)
 {
     const int *vu = (const int *)o->vu, *vd = (const int *)o->vd, *vc = (const int *)o->vc;
     const __m256i zero = _mm256_setzero_si256(), one = _mm256_set1_epi32(1), lo16 = _mm256_set1_epi32(0xFFFF);
     const __m256i last = _mm256_set1_epi32(o->C - 1), onev = _mm256_set1_epi32(HQ30_ONE);
     const __m256i b2 = _mm256_set1_epi32(2), b4 = _mm256_set1_epi32(4), b8 = _mm256_set1_epi32(8);
     const __m256i b16 = _mm256_set1_epi32(16), magic = _mm256_set1_epi32((int32_t)0xAAAAAAABu);
+    const __m256i w8 = _mm256_set1_epi32((int32_t)((uint32_t)(o->om - (1 << 24)) << 8));
     int32_t out[8];
+    if (mode == HK_M_SOR) {
+        cn->n += no;
+    }
     for (int32_t i = 0; i < no; i += 8) {
         int32_t cnt = no - i < 8 ? no - i : 8;
         __m256i keep = HK_LD(hk_first + 8 - cnt);
@@ -608,6 +705,11 @@ HK_AVX2 static __m256i hk8_gather(const hk_oth_t *o, int mode, int fd, const uin
             res = _mm256_srli_epi32(_mm256_add_epi32(ad, _mm256_set1_epi32(3)), 2);
         }
         acc = _mm256_max_epi32(acc, _mm256_and_si256(res, keep));
+        if (mode == HK_M_SOR) {
+            __m256i pr;
+            mean = hk8_sor_step(mean, v, w8, &pr);
+            cn->eq = _mm256_add_epi32(cn->eq, _mm256_and_si256(pr, keep));
+        }
         if (mode != HK_M_CHECK) {
             HK_ST(out, mean);
             for (int32_t k = 0; k < cnt; k++) {
@@ -616,6 +718,22 @@ HK_AVX2 static __m256i hk8_gather(const hk_oth_t *o, int mode, int fd, const uin
         }
     }
     return acc;
+}
+
+/* hk8_gather_t, one copy per mode and field. */
+HK_AVX2 __attribute__((noinline)) static __m256i hk8_gather(const hk_oth_t *o, int mode, int fd, const uint32_t *oc,
+                                                            int32_t no, __m256i acc, hk_cnt_t *cn)
+{
+    switch (mode * 2 + fd) {
+    case HK_M_CHECK * 2: return hk8_gather_t(o, HK_M_CHECK, 0, oc, no, acc, cn);
+    case HK_M_CHECK * 2 + 1: return hk8_gather_t(o, HK_M_CHECK, 1, oc, no, acc, cn);
+    case HK_M_JACOBI * 2: return hk8_gather_t(o, HK_M_JACOBI, 0, oc, no, acc, cn);
+    case HK_M_JACOBI * 2 + 1: return hk8_gather_t(o, HK_M_JACOBI, 1, oc, no, acc, cn);
+    case HK_M_GS * 2: return hk8_gather_t(o, HK_M_GS, 0, oc, no, acc, cn);
+    case HK_M_GS * 2 + 1: return hk8_gather_t(o, HK_M_GS, 1, oc, no, acc, cn);
+    case HK_M_SOR * 2: return hk8_gather_t(o, HK_M_SOR, 0, oc, no, acc, cn);
+    default: return hk8_gather_t(o, HK_M_SOR, 1, oc, no, acc, cn);
+    }
 }
 
 /* Largest lane. */
@@ -627,17 +745,49 @@ HK_AVX2 static inline int32_t hk8_max(__m256i a)
     return _mm_cvtsi128_si32(m);
 }
 
-/* harmonic_kernel_row (host part) with the AVX2 run kernels. */
-HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
-                                  int32_t om, hq30_t est)
+/* Sum of the lanes (counts). */
+HK_AVX2 static inline int32_t hk8_sum(__m256i a)
 {
-    hq30_t *v = hfield(h, f);
-    const int32_t n = h->cols;
+    __m128i m = _mm_add_epi32(_mm256_castsi256_si128(a), _mm256_extracti128_si256(a, 1));
+    m = _mm_add_epi32(m, _mm_shuffle_epi32(m, 0x4E));
+    m = _mm_add_epi32(m, _mm_shuffle_epi32(m, 0xB1));
+    return _mm_cvtsi128_si32(m);
+}
+
+/* The mode (HK_M_*) of a row call. */
+#define HK_MODE(kind, step, om) \
+    ((kind) != HKERN_SWEEP ? HK_M_CHECK : (step) == 1 ? HK_M_JACOBI : (om) == 1 << 24 ? HK_M_GS : HK_M_SOR)
+
+/* What the row calls of one field and half sweep share, read once (the
+ * stores through int32_t pointers would make the compiler reload them). */
+typedef struct {
+    hq30_t *v;               /* the field */
+    const uint8_t *run;      /* its run bytes */
+    int32_t n, rows;
+    int seam;                /* red-black, wrapped in x, odd number of columns */
+} hk_rc_t;
+
+static inline void hk_rc_init(harmonic_t *h, int f, int32_t step, hk_rc_t *rc)
+{
+    rc->v = hfield(h, f);
+    rc->run = h->run[f];
+    rc->n = h->cols;
+    rc->rows = h->rows;
+    rc->seam = step == 2 && (h->wrap & HARMONIC_WRAP_X) != 0u && (h->cols & 1) != 0;
+}
+
+/* harmonic_kernel_row (host part) with the AVX2 run kernels, for a mode
+ * known at compile time (one copy per mode: hk_row1_avx2, hk_rows_avx2). */
+HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic_t *h, const hk_rc_t *rc,
+                                                                        const int mode, int f, int32_t r, int32_t c,
+                                                                        int32_t e, int32_t step, int32_t om, hq30_t est)
+{
+    hq30_t *v = rc->v;
+    const int32_t n = rc->n;
     hq30_t *p = v + r * n;
-    const uint8_t *run = h->run[f] + r * n;
-    const int mode = kind != HKERN_SWEEP ? HK_M_CHECK : step == 1 ? HK_M_JACOBI : om == 1 << 24 ? HK_M_GS : HK_M_SOR;
+    const uint8_t *run = rc->run + r * n;
     hk_oth_t o = { h, p, NULL, NULL, NULL, n, om };
-    if (r > 0 && r < h->rows - 1) {
+    if (r > 0 && r < rc->rows - 1) {
         o.vu = mode == HK_M_JACOBI ? h->line_prev : p - n;
         o.vd = p + n;
         o.vc = mode == HK_M_JACOBI ? h->line_cur : p;
@@ -650,6 +800,11 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
     }
     hk_ext_t x = { 0, 0 };
     __m256i acc = _mm256_setzero_si256();
+    hk_cnt_t cn = { _mm256_setzero_si256(), 0 };
+    hk_k_t kk = { _mm256_set1_epi32(1), _mm256_set1_epi32(HQ30_ONE),
+                  _mm256_set1_epi32((int32_t)((uint32_t)(om - (1 << 24)) << 8)) };
+    HK_OPAQUE(kk.one);
+    HK_OPAQUE(kk.onev);
     /* With an odd number of columns wrapped in x, cells 0 and C - 1 are
      * neighbours of one colour: the update of C - 1 reads the new value of 0
      * (as in the generic order), so C - 1 goes to the scalar list, after the
@@ -675,10 +830,10 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
                 acc = hk8_jacobi(p + c, h->line_cur + c, h->line_prev + c, p + n + c, end - c, acc);
                 break;
             case HK_M_GS:
-                acc = hk8_gs(p + c, p + c - n, p + c + n, (end - c + 1) >> 1, acc);
+                acc = hk8_gs(p + c, -(ptrdiff_t)n, n, (end - c + 1) >> 1, acc, 0, &kk, &cn);
                 break;
             default:
-                sor_run(p, n, c, end, (int64_t)om - (1 << 24), &x, &h->clamps);
+                acc = hk8_gs(p + c, -(ptrdiff_t)n, n, (end - c + 1) >> 1, acc, 1, &kk, &cn);
                 break;
             }
             c += step == 1 ? end - c : (end - c + 1) & ~1;   /* first column of the stride at or after end */
@@ -689,7 +844,7 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
             c += step == 1 ? len : (len + 1) & ~1;
             continue;
         }
-        if ((b & HRUN_VEC) != 0u && mode != HK_M_SOR) {
+        if ((b & HRUN_VEC) != 0u) {
             /* a run of other cells with the same mask (not in columns 0 and
              * C - 1, whose neighbours may wrap): on 8 lanes */
             unsigned bm = b & ~HRUN_VEC;
@@ -698,27 +853,33 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
                 k += step;
             }
             int32_t den = f == HFIELD_D ? 4 : hk_den[(b >> 1) & 15u];
-            acc = hk8_masked(&o, mode, f == HFIELD_D, c, k - step + 1 - c, b, den, acc);
+            acc = hk8_masked(&o, mode, f == HFIELD_D, c, k - step + 1 - c, b, den, acc, &cn);
             c = k;
             continue;
         }
-        if (mode == HK_M_SOR || (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4)) {
+        if (f == HFIELD_N && hk_den[(b >> 1) & 15u] == 4) {
             os[ns++] = (uint32_t)c | (uint32_t)b << 16;
         } else {
             oc[no++] = (uint32_t)c | (uint32_t)b << 16;
         }
         c += step;
     }
-    if (step == 2 && (h->wrap & HARMONIC_WRAP_X) != 0u && (n & 1) != 0 && no > 0 && (oc[no - 1] & 0xFFFFu) == (uint32_t)(n - 1)) {
+    if (rc->seam && no > 0 && (oc[no - 1] & 0xFFFFu) == (uint32_t)(n - 1)) {
         os[ns++] = oc[--no];   /* the odd x seam: column C - 1 after column 0 */
     }
     if (no >= HK_GATHER_MIN) {
-        acc = hk8_gather(&o, mode, f == HFIELD_D, oc, no, acc);
+        hk_cnt_t g = { _mm256_setzero_si256(), 0 };   /* (cn does not escape) */
+        acc = hk8_gather(&o, mode, f == HFIELD_D, oc, no, acc, &g);
+        cn.eq = _mm256_add_epi32(cn.eq, g.eq);
+        cn.n += g.n;
     } else if (no > 0) {
         est = hk_others(&o, mode, f, oc, no, est);
     }
     if (ns > 0) {
         est = hk_others(&o, mode, f, os, ns, est);
+    }
+    if (mode == HK_M_SOR) {
+        h->clamps += cn.n + hk8_sum(cn.eq);
     }
     hq30_t am = hk8_max(acc);
     est = am > est ? am : est;
@@ -730,35 +891,57 @@ HK_AVX2 static inline __attribute__((always_inline)) hq30_t hk_row_avx2(harmonic
 HK_AVX2 __attribute__((noinline)) static hq30_t hk_row1_avx2(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
                                                              int32_t e, int32_t step, int32_t om, hq30_t est)
 {
-    return hk_row_avx2(h, kind, f, r, c, e, step, om, est);
+    hk_rc_t rc;
+    hk_rc_init(h, f, step, &rc);
+    switch (HK_MODE(kind, step, om)) {
+    case HK_M_CHECK: return hk_row_avx2(h, &rc, HK_M_CHECK, f, r, c, e, step, om, est);
+    case HK_M_JACOBI: return hk_row_avx2(h, &rc, HK_M_JACOBI, f, r, c, e, step, om, est);
+    case HK_M_GS: return hk_row_avx2(h, &rc, HK_M_GS, f, r, c, e, step, om, est);
+    default: return hk_row_avx2(h, &rc, HK_M_SOR, f, r, c, e, step, om, est);
+    }
 }
 
 /* harmonic_kernel_rows with the AVX2 row loop inlined (one call for the rows:
  * the set-up of the call and of fine_work once, not per row). */
-HK_AVX2 __attribute__((noinline)) static int32_t hk_rows_avx2(harmonic_t *h, int kind, int f, int32_t r,
-                                                              int32_t lim, int32_t step, int colour, int32_t om,
-                                                              int64_t left, int64_t *spent, hq30_t *est)
+HK_AVX2 static inline __attribute__((always_inline)) int32_t hk_rows_m(harmonic_t *h, const int mode, int f, int32_t r,
+                                                                       int32_t lim, int32_t step, int colour,
+                                                                       int32_t om, int64_t left, int64_t *spent,
+                                                                       hq30_t *est)
 {
     int32_t r0 = r;
     int64_t used = 0;
     hq30_t m = *est;
+    hk_rc_t rc;
+    hk_rc_init(h, f, step, &rc);
     for (; r < lim; r++) {
         int32_t c0 = step == 2 ? (r + colour) & 1 : 0;
-        int32_t len = c0 >= h->cols ? 0 : (h->cols - c0 + step - 1) >> (step - 1);
+        int32_t len = c0 >= rc.n ? 0 : (rc.n - c0 + step - 1) >> (step - 1);
         if (len > left - used) {
             break;
         }
-        if (kind == HKERN_SWEEP && step == 1) {
+        if (mode == HK_M_JACOBI) {
             hk_line_start(h, f, r);
         }
         if (len > 0) {
-            m = hk_row_avx2(h, kind, f, r, c0, c0 + (len - 1) * step + 1, step, om, m);
+            m = hk_row_avx2(h, &rc, mode, f, r, c0, c0 + (len - 1) * step + 1, step, om, m);
         }
         used += len;
     }
     *spent = used;
     *est = m;
     return r - r0;
+}
+
+HK_AVX2 __attribute__((noinline)) static int32_t hk_rows_avx2(harmonic_t *h, int kind, int f, int32_t r,
+                                                              int32_t lim, int32_t step, int colour, int32_t om,
+                                                              int64_t left, int64_t *spent, hq30_t *est)
+{
+    switch (HK_MODE(kind, step, om)) {
+    case HK_M_CHECK: return hk_rows_m(h, HK_M_CHECK, f, r, lim, step, colour, om, left, spent, est);
+    case HK_M_JACOBI: return hk_rows_m(h, HK_M_JACOBI, f, r, lim, step, colour, om, left, spent, est);
+    case HK_M_GS: return hk_rows_m(h, HK_M_GS, f, r, lim, step, colour, om, left, spent, est);
+    default: return hk_rows_m(h, HK_M_SOR, f, r, lim, step, colour, om, left, spent, est);
+    }
 }
 #endif
 #endif

@@ -811,6 +811,70 @@ static void relax_never_exceeds_the_budget(void **state)
  * every wrap, sparse to dense obstacles), every solver, several k and omega,
  * small to large budgets (partial rows), an obstacle change mid-relaxation.
  * Without AVX2 both sides run the plain kernels and the test is trivial. */
+#if !HARMONIC_KERNEL_COMPACT
+/* One SOR case of host_vector_kernels_match_plain_c: the same map (R x C,
+ * wrap, obstacles: blocks and scattered cells, goals, a source) in both, k,
+ * omega (0: the default of harmonic_init for the grid), relaxed call by call
+ * with the vector kernels (a) and the plain C ones (b); returns a's clamps. */
+static int64_t sor_vector_case(fixture_t *fx, uint64_t seed, int32_t R, int32_t C, uint8_t wrap, hq30_t k,
+                               int32_t omega, int64_t budget)
+{
+    harmonic_t *hs[2] = { &fx->h, &fx->h2 };
+    for (int q = 0; q < 2; q++) {
+        harmonic_t *h = hs[q];
+        g_rng = seed;
+        assert_int_equal(harmonic_init(h, R, C, wrap), FIX_OK);
+        int dens = (int)(rnd() % 12u);
+        for (int32_t i = 0; i < R * C; i++) {
+            if ((int)(rnd() % 100u) < dens) {
+                harmonic_set_cell(h, i / C, i % C, HARMONIC_OBSTACLE);
+            }
+        }
+        for (int b = 1 + (int)(rnd() % 6u); b > 0; b--) {
+            int32_t r0 = (int32_t)(rnd() % (uint32_t)R), c0 = (int32_t)(rnd() % (uint32_t)C);
+            int32_t hh = 1 + (int32_t)(rnd() % 12u), ww = 1 + (int32_t)(rnd() % 12u);
+            for (int32_t i = r0; i < r0 + hh && i < R; i++) {
+                for (int32_t j = c0; j < c0 + ww && j < C; j++) {
+                    harmonic_set_cell(h, i, j, HARMONIC_OBSTACLE);
+                }
+            }
+        }
+        for (int g = 1 + (int)(rnd() % 3u); g > 0; g--) {
+            harmonic_set_cell(h, (int32_t)(rnd() % (uint32_t)R), (int32_t)(rnd() % (uint32_t)C), HARMONIC_GOAL);
+        }
+        int32_t sr = (int32_t)(rnd() % (uint32_t)R), sc = (int32_t)(rnd() % (uint32_t)C);
+        harmonic_set_cell(h, sr, sc, HARMONIC_FREE);
+        assert_int_equal(harmonic_set_source(h, sr, sc), FIX_OK);
+        assert_int_equal(harmonic_set_k(h, k), FIX_OK);
+        assert_int_equal(harmonic_set_solver(h, HARMONIC_SOR), FIX_OK);
+        assert_int_equal(harmonic_set_tol(h, 1), FIX_OK);
+        if (omega != 0) {
+            assert_int_equal(harmonic_set_omega(h, omega), FIX_OK);
+        }
+        h->plain_kernels = (uint8_t)q;
+    }
+    harmonic_t *a = hs[0], *b = hs[1];
+    const size_t bytes = (size_t)R * (size_t)C * sizeof(hq30_t);
+    for (int call = 0; call < 12; call++) {
+        harmonic_report_t ra, rb;
+        int da = harmonic_relax(a, budget, &ra), db = harmonic_relax(b, budget, &rb);
+        assert_int_equal(da, db);
+        assert_int_equal(ra.work, rb.work);
+        assert_true(memcmp(a->phi_d, b->phi_d, bytes) == 0);
+        assert_true(memcmp(a->phi_n, b->phi_n, bytes) == 0);
+        assert_int_equal(a->sweeps, b->sweeps);
+        assert_int_equal(a->clamps, b->clamps);
+        assert_int_equal(a->residual, b->residual);
+        assert_int_equal(a->estimate, b->estimate);
+        if (da) {
+            break;
+        }
+    }
+    assert_int_equal(harmonic_residual(a), harmonic_residual(b));
+    return a->clamps;
+}
+#endif
+
 static void host_vector_kernels_match_plain_c(void **state)
 {
 #if !HARMONIC_KERNEL_COMPACT
@@ -895,6 +959,22 @@ static void host_vector_kernels_match_plain_c(void **state)
         }
         assert_int_equal(harmonic_residual(a), harmonic_residual(b));
     }
+    /* Red-black SOR (omega > 1, the AVX2 SOR step) in particular: omegas
+     * (the default for the grid, near 1, in between, near 2), k = 1 and 0.98,
+     * every wrap, odd and even column counts (the odd x seam), rows long
+     * enough for whole 8-lane chunks and masked last ones, partial and whole
+     * half sweeps; some omegas near 2 must project (clamps). */
+    static const int32_t omegas[6] = { 0, (1 << 24) + 1, (1 << 24) + (1 << 14), 3 << 23, (2 << 24) - (1 << 16),
+                                       (2 << 24) - 1 };
+    static const int32_t dims[4][2] = { { 40, 64 }, { 37, 71 }, { 23, 90 }, { 64, 33 } };
+    int64_t clamps = 0;
+    for (int cs = 0; cs < 6 * 2 * 4 * 4; cs++) {
+        int wi = cs % 6, ki = (cs / 6) % 2, wr = (cs / 12) % 4, di = cs / 48;
+        int64_t budget = cs % 3 == 0 ? 997 : cs % 3 == 1 ? 20011 : 400000;
+        clamps += sor_vector_case(fx, 777 + (uint64_t)cs * 104729u, dims[di][0], dims[di][1], (uint8_t)wr,
+                                  ki == 0 ? HQ30_ONE : HQ30_RATIO(98, 100), omegas[wi], budget);
+    }
+    assert_true(clamps > 0);
 #else
     (void)state;
 #endif
