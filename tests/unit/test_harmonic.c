@@ -812,12 +812,13 @@ static void relax_never_exceeds_the_budget(void **state)
  * small to large budgets (partial rows), an obstacle change mid-relaxation.
  * Without AVX2 both sides run the plain kernels and the test is trivial. */
 #if !HARMONIC_KERNEL_COMPACT
-/* One SOR case of host_vector_kernels_match_plain_c: the same map (R x C,
- * wrap, obstacles: blocks and scattered cells, goals, a source) in both, k,
- * omega (0: the default of harmonic_init for the grid), relaxed call by call
- * with the vector kernels (a) and the plain C ones (b); returns a's clamps. */
-static int64_t sor_vector_case(fixture_t *fx, uint64_t seed, int32_t R, int32_t C, uint8_t wrap, hq30_t k,
-                               int32_t omega, int64_t budget)
+/* One case of host_vector_kernels_match_plain_c: the same map (R x C, wrap,
+ * obstacles: blocks and scattered cells, goals, a source) in both, k, the
+ * solver (Jacobi or SOR) and omega (0: the default of harmonic_init for the
+ * grid; 1 << 24 is Gauss-Seidel), relaxed call by call with the vector kernels
+ * (a) and the plain C ones (b); returns a's clamps. */
+static int64_t vector_case(fixture_t *fx, uint64_t seed, int32_t R, int32_t C, uint8_t wrap, hq30_t k,
+                           harmonic_solver_t solver, int32_t omega, int64_t budget)
 {
     harmonic_t *hs[2] = { &fx->h, &fx->h2 };
     for (int q = 0; q < 2; q++) {
@@ -846,7 +847,7 @@ static int64_t sor_vector_case(fixture_t *fx, uint64_t seed, int32_t R, int32_t 
         harmonic_set_cell(h, sr, sc, HARMONIC_FREE);
         assert_int_equal(harmonic_set_source(h, sr, sc), FIX_OK);
         assert_int_equal(harmonic_set_k(h, k), FIX_OK);
-        assert_int_equal(harmonic_set_solver(h, HARMONIC_SOR), FIX_OK);
+        assert_int_equal(harmonic_set_solver(h, solver), FIX_OK);
         assert_int_equal(harmonic_set_tol(h, 1), FIX_OK);
         if (omega != 0) {
             assert_int_equal(harmonic_set_omega(h, omega), FIX_OK);
@@ -971,10 +972,25 @@ static void host_vector_kernels_match_plain_c(void **state)
     for (int cs = 0; cs < 6 * 2 * 4 * 4; cs++) {
         int wi = cs % 6, ki = (cs / 6) % 2, wr = (cs / 12) % 4, di = cs / 48;
         int64_t budget = cs % 3 == 0 ? 997 : cs % 3 == 1 ? 20011 : 400000;
-        clamps += sor_vector_case(fx, 777 + (uint64_t)cs * 104729u, dims[di][0], dims[di][1], (uint8_t)wr,
-                                  ki == 0 ? HQ30_ONE : HQ30_RATIO(98, 100), omegas[wi], budget);
+        clamps += vector_case(fx, 777 + (uint64_t)cs * 104729u, dims[di][0], dims[di][1], (uint8_t)wr,
+                              ki == 0 ? HQ30_ONE : HQ30_RATIO(98, 100), HARMONIC_SOR, omegas[wi], budget);
     }
     assert_true(clamps > 0);
+    /* Full width: rows of HARMONIC_MAX_DIM cells (the last chunk of a row ends in the
+     * padding), Jacobi (its line buffers, line_first with y wrapping), Gauss-Seidel and SOR,
+     * k = 0.98, no wrap, y and xy. Results only: a read past an array that stays inside
+     * harmonic_t is invisible here and to ASan (the padding is sized by inspection of the
+     * kernels' reads, harmonic_kernel.c). */
+    static const int32_t wide[3][2] = { { HARMONIC_MAX_DIM, HARMONIC_MAX_DIM },
+                                        { HARMONIC_MAX_DIM - 1, HARMONIC_MAX_DIM },
+                                        { HARMONIC_MAX_DIM, HARMONIC_MAX_DIM - 1 } };
+    static const uint8_t wraps[3] = { 0, HARMONIC_WRAP_Y, HARMONIC_WRAP_X | HARMONIC_WRAP_Y };
+    for (int cs = 0; cs < 3 * 3 * 3; cs++) {
+        const int si = cs % 3, di = (cs / 3) % 3, wi = cs / 9;
+        (void)vector_case(fx, 4242 + (uint64_t)cs * 7919u, wide[di][0], wide[di][1], wraps[wi],
+                          HQ30_RATIO(98, 100), si == 0 ? HARMONIC_JACOBI : HARMONIC_SOR,
+                          si == 1 ? 1 << 24 : 0, 300000);
+    }
 #else
     (void)state;
 #endif
