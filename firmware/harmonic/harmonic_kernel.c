@@ -1,7 +1,9 @@
 /*
  * harmonic_kernel.c - the row kernels of the relaxation sweeps (Jacobi,
- * red-black Gauss-Seidel / SOR, the residual check), in plain scalar C: the
- * same code on the host and on the Cortex-M3.
+ * red-black Gauss-Seidel / SOR, the residual check): plain scalar C, which the
+ * Cortex-M3 build (HARMONIC_KERNEL_COMPACT: the SOR row kernel only) and a host
+ * without AVX2 run, and on a host with AVX2 an intrinsics row loop chosen at
+ * run time (below), with the same results bit for bit.
  *
  * Why: the generic cell update (hsor_cell, jacobi_cell in harmonic.c) finds
  * its four neighbours through the wrap/edge logic, tests each neighbour's type
