@@ -83,6 +83,38 @@ static int32_t load_rows(harmonic_t *h, const char *const *rows, int32_t nrows, 
     return s;
 }
 
+/* Obstacle cells in rows r0 .. r0 + hh - 1 and columns c0 .. c0 + ww - 1, clipped to the
+ * rows x cols grid. */
+static void set_obstacle_block(harmonic_t *h, int32_t rows, int32_t cols, int32_t r0, int32_t c0, int32_t hh,
+                               int32_t ww)
+{
+    for (int32_t i = r0; i < r0 + hh && i < rows; i++) {
+        for (int32_t j = c0; j < c0 + ww && j < cols; j++) {
+            harmonic_set_cell(h, i, j, HARMONIC_OBSTACLE);
+        }
+    }
+}
+
+/* Random clutter on an initialised R x C grid, drawn from g_rng in this order: obstacle
+ * cells with probability dens %, then first_block + (0..5) blocks of sides 1..side, then 1-3
+ * goals. */
+static void random_clutter(harmonic_t *h, int32_t R, int32_t C, int dens, int first_block, uint32_t side)
+{
+    for (int32_t i = 0; i < R * C; i++) {
+        if ((int)(rnd() % 100u) < dens) {
+            harmonic_set_cell(h, i / C, i % C, HARMONIC_OBSTACLE);
+        }
+    }
+    for (int b = first_block + (int)(rnd() % 6u); b > 0; b--) {
+        int32_t r0 = (int32_t)(rnd() % (uint32_t)R), c0 = (int32_t)(rnd() % (uint32_t)C);
+        int32_t hh = 1 + (int32_t)(rnd() % side), ww = 1 + (int32_t)(rnd() % side);
+        set_obstacle_block(h, R, C, r0, c0, hh, ww);
+    }
+    for (int g = 1 + (int)(rnd() % 3u); g > 0; g--) {
+        harmonic_set_cell(h, (int32_t)(rnd() % (uint32_t)R), (int32_t)(rnd() % (uint32_t)C), HARMONIC_GOAL);
+    }
+}
+
 /* Random map: boxes (~20 % cover) plus scattered cells, two goals, a start. */
 static int32_t random_map(harmonic_t *h, int32_t rows, int32_t cols, uint64_t seed, uint8_t wrap)
 {
@@ -92,11 +124,7 @@ static int32_t random_map(harmonic_t *h, int32_t rows, int32_t cols, uint64_t se
     for (int b = 0; b < nb; b++) {
         int32_t r = (int32_t)(rnd() % (uint32_t)rows), c = (int32_t)(rnd() % (uint32_t)cols);
         int32_t hh = 1 + (int32_t)(rnd() % 5u), ww = 1 + (int32_t)(rnd() % 5u);
-        for (int32_t i = r; i < r + hh && i < rows; i++) {
-            for (int32_t j = c; j < c + ww && j < cols; j++) {
-                harmonic_set_cell(h, i, j, HARMONIC_OBSTACLE);
-            }
-        }
+        set_obstacle_block(h, rows, cols, r, c, hh, ww);
     }
     for (int q = 0; q < rows * cols / 40; q++) {
         harmonic_set_cell(h, (int32_t)(rnd() % (uint32_t)rows), (int32_t)(rnd() % (uint32_t)cols), HARMONIC_OBSTACLE);
@@ -826,23 +854,7 @@ static int64_t vector_case(fixture_t *fx, uint64_t seed, int32_t R, int32_t C, u
         g_rng = seed;
         assert_int_equal(harmonic_init(h, R, C, wrap), FIX_OK);
         int dens = (int)(rnd() % 12u);
-        for (int32_t i = 0; i < R * C; i++) {
-            if ((int)(rnd() % 100u) < dens) {
-                harmonic_set_cell(h, i / C, i % C, HARMONIC_OBSTACLE);
-            }
-        }
-        for (int b = 1 + (int)(rnd() % 6u); b > 0; b--) {
-            int32_t r0 = (int32_t)(rnd() % (uint32_t)R), c0 = (int32_t)(rnd() % (uint32_t)C);
-            int32_t hh = 1 + (int32_t)(rnd() % 12u), ww = 1 + (int32_t)(rnd() % 12u);
-            for (int32_t i = r0; i < r0 + hh && i < R; i++) {
-                for (int32_t j = c0; j < c0 + ww && j < C; j++) {
-                    harmonic_set_cell(h, i, j, HARMONIC_OBSTACLE);
-                }
-            }
-        }
-        for (int g = 1 + (int)(rnd() % 3u); g > 0; g--) {
-            harmonic_set_cell(h, (int32_t)(rnd() % (uint32_t)R), (int32_t)(rnd() % (uint32_t)C), HARMONIC_GOAL);
-        }
+        random_clutter(h, R, C, dens, 1, 12u);
         int32_t sr = (int32_t)(rnd() % (uint32_t)R), sc = (int32_t)(rnd() % (uint32_t)C);
         harmonic_set_cell(h, sr, sc, HARMONIC_FREE);
         assert_int_equal(harmonic_set_source(h, sr, sc), FIX_OK);
@@ -897,23 +909,7 @@ static void host_vector_kernels_match_plain_c(void **state)
             }
             assert_int_equal(harmonic_init(h, R, C, (uint8_t)(rnd() % 4u)), FIX_OK);
             int dens = (int)(rnd() % 50u);
-            for (int32_t i = 0; i < R * C; i++) {
-                if ((int)(rnd() % 100u) < dens) {
-                    harmonic_set_cell(h, i / C, i % C, HARMONIC_OBSTACLE);
-                }
-            }
-            for (int b = (int)(rnd() % 6u); b > 0; b--) {
-                int32_t r0 = (int32_t)(rnd() % (uint32_t)R), c0 = (int32_t)(rnd() % (uint32_t)C);
-                int32_t hh = 1 + (int32_t)(rnd() % 8u), ww = 1 + (int32_t)(rnd() % 8u);
-                for (int32_t i = r0; i < r0 + hh && i < R; i++) {
-                    for (int32_t j = c0; j < c0 + ww && j < C; j++) {
-                        harmonic_set_cell(h, i, j, HARMONIC_OBSTACLE);
-                    }
-                }
-            }
-            for (int g = 1 + (int)(rnd() % 3u); g > 0; g--) {
-                harmonic_set_cell(h, (int32_t)(rnd() % (uint32_t)R), (int32_t)(rnd() % (uint32_t)C), HARMONIC_GOAL);
-            }
+            random_clutter(h, R, C, dens, 0, 8u);
             if (rnd() % 4u != 0) {
                 int32_t sr = (int32_t)(rnd() % (uint32_t)R), sc = (int32_t)(rnd() % (uint32_t)C);
                 harmonic_set_cell(h, sr, sc, HARMONIC_FREE);
