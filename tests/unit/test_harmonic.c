@@ -840,6 +840,25 @@ static void relax_never_exceeds_the_budget(void **state)
  * small to large budgets (partial rows), an obstacle change mid-relaxation.
  * Without AVX2 both sides run the plain kernels and the test is trivial. */
 #if !HARMONIC_KERNEL_COMPACT
+/* One harmonic_relax of a (vector kernels) and of b (plain C) with the same budget: the
+ * result, the work, both fields and the counters must agree. Returns a's result. */
+static int relax_both_equal(harmonic_t *a, harmonic_t *b, int64_t budget)
+{
+    const size_t bytes = (size_t)a->rows * (size_t)a->cols * sizeof(hq30_t);
+    harmonic_report_t ra, rb;
+    int da = harmonic_relax(a, budget, &ra), db = harmonic_relax(b, budget, &rb);
+    assert_int_equal(da, db);
+    assert_int_equal(ra.work, rb.work);
+    assert_true(memcmp(a->phi_d, b->phi_d, bytes) == 0);
+    assert_true(memcmp(a->phi_n, b->phi_n, bytes) == 0);
+    assert_int_equal(a->sweeps, b->sweeps);
+    assert_int_equal(a->vcycles, b->vcycles);
+    assert_int_equal(a->clamps, b->clamps);
+    assert_int_equal(a->residual, b->residual);
+    assert_int_equal(a->estimate, b->estimate);
+    return da;
+}
+
 /* One case of host_vector_kernels_match_plain_c: the same map (R x C, wrap,
  * obstacles: blocks and scattered cells, goals, a source) in both, k, the
  * solver (Jacobi or SOR) and omega (0: the default of harmonic_init for the
@@ -867,19 +886,8 @@ static int64_t vector_case(fixture_t *fx, uint64_t seed, int32_t R, int32_t C, u
         h->plain_kernels = (uint8_t)q;
     }
     harmonic_t *a = hs[0], *b = hs[1];
-    const size_t bytes = (size_t)R * (size_t)C * sizeof(hq30_t);
     for (int call = 0; call < 12; call++) {
-        harmonic_report_t ra, rb;
-        int da = harmonic_relax(a, budget, &ra), db = harmonic_relax(b, budget, &rb);
-        assert_int_equal(da, db);
-        assert_int_equal(ra.work, rb.work);
-        assert_true(memcmp(a->phi_d, b->phi_d, bytes) == 0);
-        assert_true(memcmp(a->phi_n, b->phi_n, bytes) == 0);
-        assert_int_equal(a->sweeps, b->sweeps);
-        assert_int_equal(a->clamps, b->clamps);
-        assert_int_equal(a->residual, b->residual);
-        assert_int_equal(a->estimate, b->estimate);
-        if (da) {
+        if (relax_both_equal(a, b, budget)) {
             break;
         }
     }
@@ -930,19 +938,8 @@ static void host_vector_kernels_match_plain_c(void **state)
             h->plain_kernels = (uint8_t)q;
         }
         harmonic_t *a = hs[0], *b = hs[1];
-        const size_t bytes = (size_t)a->rows * (size_t)a->cols * sizeof(hq30_t);
         for (int call = 0; call < ncall; call++) {
-            harmonic_report_t ra, rb;
-            int da = harmonic_relax(a, budget, &ra), db = harmonic_relax(b, budget, &rb);
-            assert_int_equal(da, db);
-            assert_int_equal(ra.work, rb.work);
-            assert_true(memcmp(a->phi_d, b->phi_d, bytes) == 0);
-            assert_true(memcmp(a->phi_n, b->phi_n, bytes) == 0);
-            assert_int_equal(a->sweeps, b->sweeps);
-            assert_int_equal(a->vcycles, b->vcycles);
-            assert_int_equal(a->clamps, b->clamps);
-            assert_int_equal(a->residual, b->residual);
-            assert_int_equal(a->estimate, b->estimate);
+            int da = relax_both_equal(a, b, budget);
             if (call == 5) {   /* an obstacle change mid-relaxation (same cell in both) */
                 int32_t i = (int32_t)(rnd() % (uint32_t)(a->rows * a->cols));
                 harmonic_cell_t t = harmonic_get_cell(a, i / a->cols, i % a->cols) == HARMONIC_OBSTACLE
