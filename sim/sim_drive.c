@@ -26,6 +26,7 @@ int sim_drive_init(sim_drive_t *d, const sim_drive_config_t *cfg)
     d->episodes = 0;
     d->brake_t = -1.0;
     d->rest_t = -1.0;
+    d->release_t = -1.0;
     for (int i = 0; i < 2; i++)
         d->rate0[i] = d->theta0[i] = d->stop_angle[i] = 0.0;
     return 0;
@@ -40,6 +41,7 @@ static void begin(sim_drive_t *d, sim_drive_cause_t cause, double t, const doubl
         d->episodes++;
     d->brake_t = t;
     d->rest_t = -1.0;
+    d->release_t = -1.0;
     for (int i = 0; i < 2; i++) {
         d->rate0[i] = rate[i];
         d->theta0[i] = theta[i];
@@ -56,6 +58,8 @@ int sim_drive_period(sim_drive_t *d, int fresh, int brake_req, double t, const d
             if (!d->braking)   /* an episode that began on the watchdog keeps that cause */
                 begin(d, SIM_DRIVE_REQUEST, t, theta, rate);
         } else {
+            if (d->braking && d->rest_t < 0.0)
+                d->release_t = t;   /* released before it came to rest */
             d->braking = 0;   /* rule 4: fresh commands resume */
         }
         return d->braking;
@@ -69,7 +73,7 @@ int sim_drive_period(sim_drive_t *d, int fresh, int brake_req, double t, const d
 
 void sim_drive_observe(sim_drive_t *d, double t, const double theta[2], const double rate[2])
 {
-    if (d->episodes == 0 || d->rest_t >= 0.0)
+    if (d->episodes == 0 || d->rest_t >= 0.0 || !d->braking)
         return;
     for (int i = 0; i < 2; i++)
         d->stop_angle[i] = fabs(theta[i] - d->theta0[i]);

@@ -55,9 +55,10 @@ typedef struct {
     int32_t episodes;          /* braking episodes so far */
     double brake_t;            /* s: sim time the latest episode began, -1 none */
     double rest_t;             /* s: first rest after it, -1 not yet */
+    double release_t;          /* s: fresh commands ended it before any rest, -1 not */
     double rate0[2];           /* rad/s: joint rates when it began */
     double theta0[2];          /* rad: joint angles when it began */
-    double stop_angle[2];      /* rad: |theta(rest or now) - theta0| */
+    double stop_angle[2];      /* rad: |theta - theta0| at rest, at release, or now while braking */
 } sim_drive_t;
 
 /* Defaults: SIM_DRIVE_TIMEOUT_PERIODS, (SIM_DRIVE_B1, SIM_DRIVE_B3). */
@@ -70,7 +71,8 @@ int sim_drive_init(sim_drive_t *d, const sim_drive_config_t *cfg);
  * drive brakes during this period (rules 1-4). */
 int sim_drive_period(sim_drive_t *d, int fresh, int brake_req, double t, const double theta[2],
                      const double rate[2]);
-/* The end of the period at sim time t: rest detection and the stopping angle. */
+/* The end of the period at sim time t: rest detection and the stopping angle, while the
+ * drive brakes (after a release the record stays as it was at the release). */
 void sim_drive_observe(sim_drive_t *d, double t, const double theta[2], const double rate[2]);
 
 #endif

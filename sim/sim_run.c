@@ -1124,8 +1124,13 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
                  "%s%.4f s, stopping angle %.4g,%.4g rad",
                  (int)r.drive.episodes, r.drive.episodes == 1 ? "" : "s",
                  causes[r.drive.cause % 3], r.drive.brake_t, r.drive.rate0[0], r.drive.rate0[1],
-                 r.drive.rest_t >= 0.0 ? "at rest at t=" : "not at rest yet, t=",
-                 r.drive.rest_t >= 0.0 ? r.drive.rest_t : sim_time(&r), r.drive.stop_angle[0],
+                 r.drive.rest_t >= 0.0      ? "at rest at t="
+                 : r.drive.release_t >= 0.0 ? "released by fresh commands before rest at t="
+                                            : "not at rest yet, t=",
+                 r.drive.rest_t >= 0.0      ? r.drive.rest_t
+                 : r.drive.release_t >= 0.0 ? r.drive.release_t
+                                            : sim_time(&r),
+                 r.drive.stop_angle[0],
                  r.drive.stop_angle[1]);
     }
     printf("sim: %s (%s): t %.3f s, %llu physics steps, real-time factor %.3g, states %lld, "

@@ -98,6 +98,31 @@ static void rest_time_and_stopping_angle_of_the_latest_episode(void **state)
     assert_true(d.brake_t == 2.001 && d.rest_t < 0.0);
 }
 
+/* Fresh commands that end an episode before rest freeze its record at the release: the
+ * stopping angle is what the brake let the arm travel, not where the arm went afterwards. */
+static void a_release_before_rest_freezes_the_record(void **state)
+{
+    (void)state;
+    sim_drive_t d;
+    init_default(&d, 1);
+    assert_int_equal(sim_drive_period(&d, 0, 0, 1.0, k_theta, k_rate), 1);
+    const double th1[2] = { 0.11, 1.19 };
+    sim_drive_observe(&d, 1.001, th1, k_rate);
+    assert_true(d.release_t < 0.0);
+    assert_int_equal(sim_drive_period(&d, 1, 0, 1.002, th1, k_rate), 0);   /* released */
+    assert_true(d.release_t == 1.002 && d.rest_t < 0.0);
+    const double far[2] = { 1.5, -0.4 };
+    sim_drive_observe(&d, 1.003, far, k_still);   /* moving on, then still: not the brake's rest */
+    sim_drive_observe(&d, 5.0, far, k_still);
+    assert_true(d.rest_t < 0.0);
+    assert_true(fabs(d.stop_angle[0] - 0.01) < 1e-12 && fabs(d.stop_angle[1] - 0.01) < 1e-12);
+    /* a new episode starts a new record */
+    assert_int_equal(sim_drive_period(&d, 0, 0, 6.0, far, k_rate), 1);
+    assert_true(d.release_t < 0.0 && d.brake_t == 6.0);
+    sim_drive_observe(&d, 6.001, far, k_still);
+    assert_true(d.rest_t == 6.001);
+}
+
 static void init_refuses_bad_configs(void **state)
 {
     (void)state;
@@ -122,6 +147,7 @@ int main(void)
         cmocka_unit_test(brake_request_brakes_at_once_without_state),
         cmocka_unit_test(timeout_zero_is_no_watchdog),
         cmocka_unit_test(rest_time_and_stopping_angle_of_the_latest_episode),
+        cmocka_unit_test(a_release_before_rest_freezes_the_record),
         cmocka_unit_test(init_refuses_bad_configs),
     };
     return cmocka_run_group_tests_name("sim_drive", tests, NULL, NULL);

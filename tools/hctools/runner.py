@@ -892,7 +892,8 @@ def _fault_figures(s, r, rl, last_c, last_s):
 def _drive_figures(s, last_s):
     """The servo drive's latest braking episode (sim_drive.h), ground truth from the last
     SIM_STATUS: when it began (sim time) and why, the joint rates then, when every
-    |theta_dot| fell below 1e-3 rad/s (rest) and the angle travelled meanwhile. Null fields
+    |theta_dot| fell below 1e-3 rad/s (rest) and the angle travelled while braking (to rest,
+    or to the release when fresh commands ended the episode first). Null fields
     when the drive never braked (or no SIM_STATUS arrived)."""
     s['drive_brake_episodes'] = last_s.drive_brake_episodes if last_s else None
     ep = last_s is not None and last_s.drive_brake_episodes > 0
@@ -1078,7 +1079,8 @@ def print_summary(s):
               f"{s.get('relax_work_max', 0)} of {s.get('relax_budget', 0)} cell visits per tick")
     if s.get('drive_brake_engaged_s') is not None:
         rest = (f"at rest {s['rest_after_stop_s']:.3f} s later" if s['rest_after_stop_s'] is not None
-                else 'not at rest by the end')
+                else 'released by fresh commands before it was at rest'
+                if s.get('drive_braking_at_end') is False else 'not at rest by the end')
         w, a = s['drive_rate_at_brake_rad_s'], s['drive_stop_angle_rad']
         print(f"drive           braked by {s['drive_brake_cause']} at t = "
               f"{s['drive_brake_engaged_s']:.3f} s from {w[0]:.3f}, {w[1]:.3f} rad/s, {rest}, "
