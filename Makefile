@@ -33,7 +33,7 @@ SODIUM_LIBS := $(shell pkg-config --libs libsodium 2>/dev/null || echo -lsodium)
 # --- sources ---------------------------------------------------------------
 LCM_SRC   := $(wildcard lcmtypes/*.lcm)
 GEN_C     := $(patsubst lcmtypes/%.lcm,build/gen/c/hc_%.c,$(LCM_SRC))
-CORE_SRC  := $(filter-out firmware/hal/%,$(wildcard firmware/*/*.c))
+CORE_SRC  := $(filter-out firmware/hal/% firmware/board/%,$(wildcard firmware/*/*.c))
 HAL_SRC   := $(wildcard firmware/hal/*.c)
 SIM_SRC   := $(filter-out sim/sim_main.c,$(wildcard sim/*.c)) firmware/hal/hal_sign.c
 CLI_SRC   := $(wildcard tools/cli/*.c)

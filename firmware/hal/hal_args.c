@@ -26,7 +26,7 @@ static const char *const k_flags =
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
     "--link-radius --field-cells --field-k --relax-budget --admittance --speed --field-hz "
-    "--wrist-task --wrist-center --bus-key --recover-states --help";
+    "--wrist-task --wrist-center --bus-key --recover-states --target --m3-image --m3-counts --help";
 
 void hal_args_usage(FILE *f)
 {
@@ -81,6 +81,12 @@ void hal_args_usage(FILE *f)
         "                           and verifies OPERATOR_STOP (default $HC_BUS_KEY, else\n"
         "                           $XDG_CONFIG_HOME or ~/.config /harmonic-compliance/bus.key,\n"
         "                           generated there if missing); a bad key file: exit 2\n"
+        "Processor in the loop (docs/m3_target.md):\n"
+        "  --target host|m3         m3: the loop runs on the Cortex-M3 board in QEMU (netduino2),\n"
+        "                           this process bridges its serial link and LCM (default host)\n"
+        "  --m3-image PATH          the board's ELF (default build/m3/pil.elf)\n"
+        "  --m3-counts PATH         write the instructions of every tick there (QEMU plugin\n"
+        "                           build/m3/tickcount.so beside the image; default: no plugin)\n"
         "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
         "Exit status 2 on a bad command line (nothing is published).\n",
         TRAJ_MAX_WAYPOINTS, WP_T_MAX, TRAJ_MAX_WAYPOINTS, HARMONIC_MAX_DIM);
@@ -300,6 +306,7 @@ static void defaults(hal_args_t *a)
 {
     memset(a, 0, sizeof *a);
     strcpy(a->lcm_url, HAL_DEFAULT_URL);
+    strcpy(a->m3_image, "build/m3/pil.elf");
     a->lockstep = 0;
     a->rate_hz = 1000;
     a->status_hz = 50;
@@ -328,14 +335,14 @@ static void defaults(hal_args_t *a)
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
        F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
        F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_ADM, F_SPEED, F_FIELD_HZ, F_WTASK, F_WCENTER,
-    F_BUS_KEY, F_RECOVER, F_N };
+    F_BUS_KEY, F_RECOVER, F_TARGET, F_M3_IMAGE, F_M3_COUNTS, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
     "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
     "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
     "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center", "--bus-key",
-    "--recover-states"
+    "--recover-states", "--target", "--m3-image", "--m3-counts"
 };
 static const char *const k_allowed[F_N] = {
     "an LCM URL provider://address, shorter than 256 characters",
@@ -370,7 +377,10 @@ static const char *const k_allowed[F_N] = {
     "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",
     "three numbers tx,ty,tz in m, each in [-1, 1]",
     "a path to the bus key file (32 bytes, mode 0600), shorter than 512 characters",
-    "an integer number of states in [0, 100000] (0 = transport stops latch)"
+    "an integer number of states in [0, 100000] (0 = transport stops latch)",
+    "host or m3",
+    "a path to the board's ELF image, shorter than 512 characters",
+    "a path for the per-tick instruction counts, shorter than 512 characters"
 };
 
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
@@ -421,6 +431,24 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = val[0] != '\0' && strlen(val) < HAL_BUS_KEY_MAX;
             if (ok) {
                 strcpy(a->bus_key, val);
+            }
+            break;
+        case F_TARGET:
+            ok = strcmp(val, "host") == 0 || strcmp(val, "m3") == 0;
+            if (ok) {
+                a->target_m3 = strcmp(val, "m3") == 0;
+            }
+            break;
+        case F_M3_IMAGE:
+            ok = val[0] != '\0' && strlen(val) < HAL_BUS_KEY_MAX;
+            if (ok) {
+                strcpy(a->m3_image, val);
+            }
+            break;
+        case F_M3_COUNTS:
+            ok = val[0] != '\0' && strlen(val) < HAL_BUS_KEY_MAX;
+            if (ok) {
+                strcpy(a->m3_counts, val);
             }
             break;
         case F_URL:

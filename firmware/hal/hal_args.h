@@ -63,6 +63,12 @@ typedef struct {
     double  wrist_center[3];          /* m: task-frame origin, platform frame (default 0,0,0.001) */
     /* signed messages (hal_sign.h): the key file; empty = $HC_BUS_KEY or the default path */
     char    bus_key[HAL_BUS_KEY_MAX];
+    /* processor in the loop (hal_pil.h, docs/m3_target.md): the loop runs on the Cortex-M3
+     * board in QEMU, this process is the bridge between its serial link and LCM */
+    int     target_m3;                /* --target m3 (default host) */
+    char    m3_image[HAL_BUS_KEY_MAX];  /* --m3-image: the board's ELF (default build/m3/pil.elf) */
+    char    m3_counts[HAL_BUS_KEY_MAX]; /* --m3-counts: the plugin's per-tick instruction counts
+                                           file ("" = none, no plugin) */
 } hal_args_t;
 
 typedef enum { HAL_ARGS_OK = 0, HAL_ARGS_HELP = 1, HAL_ARGS_BAD = 2 } hal_args_rc_t;

@@ -23,6 +23,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "hal/hal_fw.h"
+#include "hal/hal_pil.h"
 #include "hal/hal_args.h"
 #include "hal/hal_clock.h"
 #include "hal/hal_lcm.h"
@@ -32,10 +34,8 @@
 
 /* Margin before a deadline where select() hands over to clock_nanosleep(). */
 #define WAKE_MARGIN_NS 200000
-/* Tick-duration histogram: 1 us bins, the last one collects everything longer. */
-#define HIST_BINS 2001
 
-static volatile sig_atomic_t g_quit;
+volatile sig_atomic_t g_quit;
 
 static void on_signal(int sig)
 {
@@ -43,44 +43,16 @@ static void on_signal(int sig)
     g_quit = 1;
 }
 
-typedef struct {
-    hal_args_t args;
-    loop_t loop;
-    hal_lcm_t io;
-    int64_t period_ns;
-    int64_t start_ns;
-    int64_t cmd_seq, status_seq;
-    hc_arm_command_t answer;      /* lockstep: last command that answered a state */
-    int have_answer;
-    int64_t answered_seq;         /* lockstep: seq of that state */
-    int64_t hal_rejected;         /* lockstep: states older than the last answered one */
-    int64_t resends_answered;     /* lockstep: duplicate seqs answered by re-publishing */
-    int64_t deadline_misses;
-    int64_t releases_skipped;
-    int32_t last_tick_us, max_tick_us;
-    uint32_t hist[HIST_BINS];     /* timed ticks per duration in us */
-    uint32_t hist_relax[HIST_BINS]; /* field mode: the same for the ticks that relaxed the field */
-    int64_t relax_ticks;          /* field mode: ticks that spent relaxation work */
-    int32_t max_tick_relax_us;
-    int64_t timed_ticks;
-    int64_t sum_tick_ns;
-    uint32_t hist_late[HIST_BINS]; /* realtime: tick start minus its release time, 1 us bins */
-    int64_t late_ticks;
-    int32_t max_late_us;
-    int64_t next_status_ns, status_period_ns;
-    loop_mode_t prev_mode;
-    int64_t next_field_ns, field_period_ns, field_seq;
-} fw_t;
 
 static fw_t g_fw;   /* one instance, static storage */
 static harmonic_t g_field;   /* field mode: the harmonic field (1.3 MB at 256 x 256) */
 /* HARMONIC_FIELD message buffers */
-static int8_t g_cells[HARMONIC_MAX_CELLS];
-static float g_phi[HARMONIC_MAX_CELLS];
+int8_t g_cells[HARMONIC_MAX_CELLS];
+float g_phi[HARMONIC_MAX_CELLS];
 static int32_t g_learned[HNAV_MAX_LEARNED];
-static hal_wrist_t g_wrist;   /* --- wrist: WRIST_CONFIG (hal_wrist.h) --- */
+hal_wrist_t g_wrist;   /* --- wrist: WRIST_CONFIG (hal_wrist.h) --- */
 static hal_sign_key_t g_key;  /* --- signed messages: the bus key (hal_sign.h) --- */
-static hal_opstop_t g_opstop; /* --- OPERATOR_STOP (hal_opstop.h) --- */
+hal_opstop_t g_opstop; /* --- OPERATOR_STOP (hal_opstop.h) --- */
 
 /* A signed operator stop that arrived since the last tick stops the loop (SAFE_STOP,
  * OPERATOR, brake) before the tick runs. */
@@ -235,7 +207,7 @@ static int build_config(const hal_args_t *a, loop_config_t *cfg, traj_t *traj)
 /* ---- one tick ------------------------------------------------------------- */
 
 /* t_us: controller time (realtime) or plant time of the last answered state (lockstep). */
-static void print_mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
+void print_mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
 {
     if (out->mode == fw->prev_mode) {
         return;
@@ -260,7 +232,7 @@ static void print_mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
     fw->prev_mode = out->mode;
 }
 
-static void fill_command(fw_t *fw, const loop_output_t *out, int64_t utime, int64_t state_seq,
+void fill_command(fw_t *fw, const loop_output_t *out, int64_t utime, int64_t state_seq,
                          int32_t tick_us, hc_arm_command_t *c)
 {
     memset(c, 0, sizeof *c);
@@ -342,8 +314,11 @@ static int64_t states_rejected_total(const fw_t *fw)
     return fw->loop.states_rejected + fw->hal_rejected + fw->io.states_malformed;
 }
 
-static void publish_status(fw_t *fw, int is_final)
+void publish_status(fw_t *fw, int is_final)
 {
+    if (fw->target_m3 && hal_pil_status(fw) != 0) {
+        return;                                   /* the board did not answer: no status */
+    }
     const loop_t *l = &fw->loop;
     hc_controller_status_t st;
     memset(&st, 0, sizeof st);
@@ -421,11 +396,14 @@ static void publish_status(fw_t *fw, int is_final)
 }
 
 /* HARMONIC_FIELD: the grid, cell types (learned and no-path cells marked), phi. */
-static void publish_field(fw_t *fw, int is_final)
+void publish_field(fw_t *fw, int is_final)
 {
     const loop_t *l = &fw->loop;
     const harmonic_t *h = l->nav.h;
     if (!l->cfg.field_mode || h == NULL) {
+        return;
+    }
+    if (fw->target_m3 && hal_pil_field(fw) != 0) {   /* fills h's figures, g_cells, g_phi */
         return;
     }
     hc_harmonic_field_t m;
@@ -447,7 +425,7 @@ static void publish_field(fw_t *fw, int is_final)
     m.vcycles = h->vcycles;
     m.work = h->work;
     m.n_cells = h->rows * h->cols;
-    for (int32_t i = 0; i < m.n_cells; i++) {
+    for (int32_t i = 0; i < m.n_cells && !fw->target_m3; i++) {
         const int t = h->cell[i] & 3;
         g_cells[i] = (int8_t)(t == HARMONIC_FREE && harmonic_cell_no_path(h, i) ? 4 : t);
         g_phi[i] = (float)((double)harmonic_cell_phi(h, i) / (double)HQ30_ONE);
@@ -464,7 +442,7 @@ static void publish_field(fw_t *fw, int is_final)
     hal_lcm_publish_field(&fw->io, &m);
 }
 
-static void status_if_due(fw_t *fw, int64_t now)
+void status_if_due(fw_t *fw, int64_t now)
 {
     if (fw->loop.cfg.field_mode && now >= fw->next_field_ns) {
         publish_field(fw, 0);
@@ -646,7 +624,14 @@ int main(int argc, char **argv)
                 (int)cfg.period_us, (int)fw->args.rate_hz);
         return 2;
     }
-    if (loop_init(&fw->loop, &cfg, &traj) != FIX_OK) {
+    fw->target_m3 = fw->args.target_m3;
+    if (fw->target_m3) {   /* the loop is initialised on the board (hal_pil.c) */
+        const int prc = hal_pil_start(fw, &cfg, &traj);
+        if (prc != 0) {
+            hal_pil_close(fw);
+            return prc;
+        }
+    } else if (loop_init(&fw->loop, &cfg, &traj) != FIX_OK) {
         if (cfg.path_mode) {
             fprintf(stderr, "firmware: the configuration was refused by loop_init: the --path must "
                     "stay reachable, away from singular J (|det J| >= 0.01 m^2), inside the joint "
@@ -676,7 +661,8 @@ int main(int argc, char **argv)
                 n->start_converged ? "converged" : "NOT converged: budget spent",
                 (long long)n->h->vcycles, (double)cfg.nav.tol / (double)HQ30_ONE,
                 (long long)cfg.nav.tick_budget,
-                harmonic_cell_no_path(n->h, n->start_cell) ? "the start has NO PATH to a goal"
+                (fw->target_m3 ? fw->start_no_path : harmonic_cell_no_path(n->h, n->start_cell))
+                    ? "the start has NO PATH to a goal"
                                                            : "the start has a path to a goal",
                 hal_q16_to_double(cfg.nav.speed),
                 hal_q16_to_double(cfg.accommodation.a[0]), hal_q16_to_double(cfg.accommodation.a[1]),
@@ -748,7 +734,10 @@ int main(int argc, char **argv)
             (int)fw->args.state_timeout_ms, hal_q16_to_double(cfg.track_err_max),
             (int)fw->args.status_hz);
 
-    if (fw->args.lockstep) {
+    int exit_rc = 0;
+    if (fw->target_m3) {
+        exit_rc = hal_pil_run(fw);
+    } else if (fw->args.lockstep) {
         run_lockstep(fw);
     } else {
         run_realtime(fw);
@@ -803,7 +792,10 @@ int main(int argc, char **argv)
         }
     }
     fprintf(stderr, "\n");
+    if (fw->target_m3) {
+        hal_pil_close(fw);
+    }
     hal_opstop_close(&g_opstop);
     hal_lcm_close(&fw->io);
-    return 0;
+    return exit_rc;
 }

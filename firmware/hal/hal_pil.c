@@ -1,0 +1,715 @@
+/*
+ * hal_pil.c - the processor-in-the-loop bridge (hal_pil.h, docs/m3_target.md).
+ */
+#include "hal/hal_pil.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "hal/hal_clock.h"
+#include "pil/pil_link.h"
+#include "pil/pil_wire.h"
+
+/* Waits, wall time (QEMU is an emulator: generous, but a dead board is still found). */
+#define CONNECT_MS 15000      /* QEMU starts and connects to the link socket */
+#define HELLO_MS 15000        /* the board's reset handler runs and says PIL_HELLO */
+#define INIT_MS 300000        /* loop_init on the board (the field's start relaxation) */
+#define REPLY_MS 5000         /* a tick, a status, a field dump */
+#define SILENT_MS 500         /* real-time clock: no PIL_OUTPUT for this long = board stopped */
+
+typedef struct {
+    fw_t *fw;
+    pid_t qemu;
+    int lfd, fd;
+    char dir[64], sock[108];
+    pil_rx_t rx;
+    pil_tx_t tx;
+    uint8_t frame[PIL_MAX_FRAME];
+    uint8_t pay[PIL_MAX_PAYLOAD];
+    int dead;                     /* a fault was printed: stop */
+    int64_t bytes_in, bytes_out;
+    int64_t logs, unknown, bad_payloads;
+    /* answers */
+    int got_hello, got_init, got_output, got_status, field_done;
+    int32_t init_err;
+    char init_detail[LOOP_DETAIL_LEN];
+    pil_output_t out;
+    int64_t outputs, last_output_ns;
+    int32_t board_missed;
+} pil_t;
+
+static pil_t g_pil = { .qemu = -1, .lfd = -1, .fd = -1 };
+
+static void fault(const char *fmt, const char *arg)
+{
+    if (!g_pil.dead) {
+        fprintf(stderr, "firmware: m3: ");
+        fprintf(stderr, fmt, arg);
+        fprintf(stderr, "\n");
+    }
+    g_pil.dead = 1;
+}
+
+static int qemu_exited(void)
+{
+    int st = 0;
+    if (g_pil.qemu > 0 && waitpid(g_pil.qemu, &st, WNOHANG) == g_pil.qemu) {
+        char why[64];
+        if (WIFEXITED(st)) {
+            snprintf(why, sizeof why, "exited with status %d", WEXITSTATUS(st));
+        } else {
+            snprintf(why, sizeof why, "was killed by signal %d", WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+        }
+        g_pil.qemu = -1;
+        fault("QEMU %s (its messages are above)", why);
+        return 1;
+    }
+    return 0;
+}
+
+static void send_frame(uint8_t type, const uint8_t *payload, size_t len)
+{
+    if (g_pil.dead) {
+        return;
+    }
+    const size_t n = pil_tx_frame(&g_pil.tx, type, payload, len, g_pil.frame);
+    size_t at = 0;
+    while (at < n) {
+        const ssize_t w = write(g_pil.fd, g_pil.frame + at, n - at);
+        if (w < 0 && errno == EINTR) {
+            continue;
+        }
+        if (w <= 0) {
+            fault("writing to the board's link failed (%s): QEMU gone?", strerror(errno));
+            return;
+        }
+        at += (size_t)w;
+    }
+    g_pil.bytes_out += (int64_t)n;
+}
+
+/* ---- frames from the board -------------------------------------------------- */
+
+static void rt_output(fw_t *fw);
+
+static void on_field_cells(const uint8_t *p, uint16_t len)
+{
+    const harmonic_t *h = g_pil.fw->loop.nav.h;
+    pil_rd_t r;
+    pil_rd_init(&r, p, len);
+    int32_t i = pil_get_i32(&r);
+    const int32_t cells = h != NULL ? h->rows * h->cols : 0;
+    while (r.ok && r.at < r.n) {
+        const uint8_t t = pil_get_u8(&r);
+        const int32_t phi = pil_get_i32(&r);
+        if (!r.ok || i < 0 || i >= cells || i >= HARMONIC_MAX_CELLS) {
+            g_pil.bad_payloads++;
+            return;
+        }
+        g_cells[i] = (int8_t)t;
+        g_phi[i] = (float)((double)phi / (double)HQ30_ONE);
+        i++;
+    }
+}
+
+static void on_field_learned(const uint8_t *p, uint16_t len)
+{
+    loop_t *l = &g_pil.fw->loop;
+    pil_rd_t r;
+    pil_rd_init(&r, p, len);
+    int32_t k = pil_get_i32(&r);
+    while (r.ok && r.at < r.n) {
+        const int32_t c = pil_get_i32(&r);
+        if (!r.ok || k < 0 || k >= HNAV_MAX_LEARNED) {
+            g_pil.bad_payloads++;
+            return;
+        }
+        l->nav.learned[k++] = (uint32_t)c;
+    }
+}
+
+static void dispatch(uint8_t type, const uint8_t *p, uint16_t len)
+{
+    fw_t *fw = g_pil.fw;
+    pil_rd_t r;
+    pil_rd_init(&r, p, len);
+    switch (type) {
+    case PIL_HELLO: {
+        const int32_t version = pil_get_i32(&r);
+        if (version != PIL_PROTOCOL_VERSION) {
+            char v[16];
+            snprintf(v, sizeof v, "%d", (int)version);
+            fault("the board speaks link protocol %s, this bridge 1: rebuild the image (make "
+                  "m3-image)", v);
+        }
+        g_pil.got_hello = 1;
+        break;
+    }
+    case PIL_INIT:
+        g_pil.init_err = pil_get_i32(&r);
+        pil_get_bytes(&r, g_pil.init_detail, sizeof g_pil.init_detail);
+        g_pil.init_detail[sizeof g_pil.init_detail - 1] = '\0';
+        g_pil.got_init = r.ok;
+        if (!r.ok) {
+            g_pil.bad_payloads++;
+        }
+        break;
+    case PIL_OUTPUT:
+        if (!pil_output_unpack(p, len, &g_pil.out)) {
+            g_pil.bad_payloads++;
+            break;
+        }
+        g_pil.got_output = 1;
+        g_pil.outputs++;
+        g_pil.last_output_ns = hal_now_ns();
+        {   /* the mirror's per-tick values */
+            loop_t *l = &fw->loop;
+            l->tick = g_pil.out.tick;
+            l->mode = g_pil.out.out.mode;
+            l->stop_reason = g_pil.out.out.stop_reason;
+            l->relax_work = g_pil.out.relax_work;
+            for (int i = 0; i < 2; i++) {
+                l->x_path[i] = g_pil.out.x_path[i];
+                l->x_cmd[i] = g_pil.out.x_cmd[i];
+            }
+            g_pil.board_missed = g_pil.out.missed;
+        }
+        if (!fw->args.lockstep) {
+            rt_output(fw);
+        }
+        break;
+    case PIL_STATUS: {
+        int32_t no_path = 0;
+        if (!pil_status_unpack(p, len, &fw->loop, &no_path)) {
+            g_pil.bad_payloads++;
+            break;
+        }
+        fw->start_no_path = no_path;
+        g_pil.got_status = 1;
+        break;
+    }
+    case PIL_FIELD_HEAD: {
+        pil_field_head_t f;
+        harmonic_t *h = fw->loop.nav.h;
+        if (h == NULL || !pil_field_head_unpack(p, len, &f) || f.rows < 1 || f.cols < 1 ||
+            f.rows > HARMONIC_MAX_DIM || f.cols > HARMONIC_MAX_DIM || f.n_learned < 0 ||
+            f.n_learned > HNAV_MAX_LEARNED) {
+            g_pil.bad_payloads++;
+            break;
+        }
+        h->rows = f.rows;
+        h->cols = f.cols;
+        h->k = f.k;
+        h->residual = f.residual;
+        h->converged = f.converged;
+        h->sweeps = f.sweeps;
+        h->vcycles = f.vcycles;
+        h->work = f.work;
+        fw->loop.nav.n_learned = f.n_learned;
+        fw->loop.theta[0] = f.theta[0];
+        fw->loop.theta[1] = f.theta[1];
+        fw->loop.t_us = f.t_us;
+        break;
+    }
+    case PIL_FIELD_CELLS:
+        on_field_cells(p, len);
+        break;
+    case PIL_FIELD_LEARNED:
+        on_field_learned(p, len);
+        break;
+    case PIL_FIELD_END:
+        g_pil.field_done = 1;
+        break;
+    case PIL_LOG: {
+        char text[PIL_MAX_PAYLOAD + 1];
+        memcpy(text, p, len);
+        text[len] = '\0';
+        fprintf(stderr, "firmware: board: %s\n", text);
+        g_pil.logs++;
+        break;
+    }
+    default:
+        g_pil.unknown++;
+        break;
+    }
+}
+
+/* Reads what the link has within timeout_ms (0: only what is there now) and dispatches
+ * the frames; -1 after a fault (EOF: QEMU closed the link). */
+static int pump(int timeout_ms)
+{
+    if (g_pil.dead) {
+        return -1;
+    }
+    struct pollfd pfd = { .fd = g_pil.fd, .events = POLLIN };
+    const int rc = poll(&pfd, 1, timeout_ms);
+    if (rc < 0) {
+        return errno == EINTR ? 0 : -1;
+    }
+    if (rc == 0) {
+        return 0;
+    }
+    uint8_t buf[4096];
+    const ssize_t n = read(g_pil.fd, buf, sizeof buf);
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) {
+        return 0;
+    }
+    if (n <= 0) {
+        if (!qemu_exited()) {
+            fault("the board's link closed (%s)", n == 0 ? "QEMU closed the socket" : strerror(errno));
+        }
+        return -1;
+    }
+    g_pil.bytes_in += n;
+    for (ssize_t i = 0; i < n; i++) {
+        if (pil_rx_byte(&g_pil.rx, buf[i])) {
+            dispatch(g_pil.rx.type, g_pil.rx.payload, g_pil.rx.len);
+        }
+    }
+    return 1;
+}
+
+/* Pumps until *flag or timeout_ms of wall time (a fault names what was awaited). */
+static int await(const int *flag, int timeout_ms, const char *what)
+{
+    int64_t end = hal_now_ns() + (int64_t)timeout_ms * 1000000;
+    int quitting = 0;
+    while (!*flag) {
+        if (g_pil.dead || qemu_exited()) {
+            return -1;
+        }
+        if (g_quit && !quitting) {        /* SIGINT/SIGTERM: an answer gets 1 s at most */
+            quitting = 1;
+            const int64_t soon = hal_now_ns() + 1000000000;
+            end = soon < end ? soon : end;
+        }
+        const int64_t left = end - hal_now_ns();
+        if (left <= 0) {
+            fault("the board did not send %s in time: silent link", what);
+            return -1;
+        }
+        if (pump((int)(left / 1000000) + 1) < 0) {
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* ---- start: QEMU, the link, the configuration -------------------------------- */
+
+/* Entry address of symbol in the image (arm-none-eabi-nm), 0 if not found. */
+static unsigned long symbol_address(const char *image, const char *symbol)
+{
+    char cmd[700];
+    snprintf(cmd, sizeof cmd, "arm-none-eabi-nm '%s' 2>/dev/null", image);
+    FILE *f = popen(cmd, "r");
+    if (f == NULL) {
+        return 0;
+    }
+    char line[256], name[200], kind[8];
+    unsigned long addr = 0, a = 0;
+    while (fgets(line, sizeof line, f) != NULL) {
+        if (sscanf(line, "%lx %7s %199s", &a, kind, name) == 3 && strcmp(name, symbol) == 0) {
+            addr = a;
+        }
+    }
+    pclose(f);
+    return addr;
+}
+
+static int spawn_qemu(const fw_t *fw)
+{
+    const char *qemu = getenv("HC_QEMU");
+    qemu = qemu != NULL && qemu[0] != '\0' ? qemu : "qemu-system-arm";
+    const char *image = fw->args.m3_image;
+    if (access(image, R_OK) != 0) {
+        fault("--m3-image '%s': not readable; build the board's image with 'make m3-image'", image);
+        return -1;
+    }
+    char chardev[200], plugin[1400] = "";
+    snprintf(chardev, sizeof chardev, "socket,id=link,path=%s", g_pil.sock);
+    if (fw->args.m3_counts[0] != '\0') {
+        char dir[512];
+        snprintf(dir, sizeof dir, "%s", image);
+        char *slash = strrchr(dir, '/');
+        if (slash != NULL) {
+            *slash = '\0';
+        } else {
+            strcpy(dir, ".");
+        }
+        const unsigned long b = symbol_address(image, "pil_tick_begin");
+        const unsigned long e = symbol_address(image, "pil_tick_end");
+        if (b == 0 || e == 0) {
+            fault("'%s' has no pil_tick_begin/pil_tick_end (arm-none-eabi-nm): not a PIL image?",
+                  image);
+            return -1;
+        }
+        snprintf(plugin, sizeof plugin, "%s/tickcount.so,begin=0x%lx,end=0x%lx,out=%s", dir,
+                 b & ~1ul, e & ~1ul, fw->args.m3_counts);
+        char so[600];
+        snprintf(so, sizeof so, "%s/tickcount.so", dir);
+        if (access(so, R_OK) != 0) {
+            fault("the instruction-counting plugin '%s' is missing; build it with 'make m3-image'",
+                  so);
+            return -1;
+        }
+    }
+    const char *argv[24];
+    int n = 0;
+    argv[n++] = qemu;
+    argv[n++] = "-M";
+    argv[n++] = "netduino2";
+    argv[n++] = "-nographic";
+    argv[n++] = "-monitor";
+    argv[n++] = "none";
+    argv[n++] = "-serial";
+    argv[n++] = "chardev:link";
+    argv[n++] = "-chardev";
+    argv[n++] = chardev;
+    argv[n++] = "-kernel";
+    argv[n++] = image;
+    if (plugin[0] != '\0') {
+        argv[n++] = "-plugin";
+        argv[n++] = plugin;
+    }
+    argv[n] = NULL;
+    fprintf(stderr, "firmware: m3: starting");
+    for (int i = 0; i < n; i++) {
+        fprintf(stderr, " %s", argv[i]);
+    }
+    fprintf(stderr, "\n");
+    fflush(stderr);
+    const pid_t pid = fork();
+    if (pid < 0) {
+        fault("fork for QEMU failed: %s", strerror(errno));
+        return -1;
+    }
+    if (pid == 0) {
+        prctl(PR_SET_PDEATHSIG, SIGKILL);   /* QEMU never outlives the bridge */
+        execvp(qemu, (char *const *)argv);
+        fprintf(stderr, "firmware: m3: cannot start QEMU '%s': %s (Debian: qemu-system-arm; "
+                "make deps installs it)\n", qemu, strerror(errno));
+        _exit(127);
+    }
+    g_pil.qemu = pid;
+    return 0;
+}
+
+static int open_link(void)
+{
+    snprintf(g_pil.dir, sizeof g_pil.dir, "/tmp/hc-pil-XXXXXX");
+    if (mkdtemp(g_pil.dir) == NULL) {
+        fault("cannot make a directory for the link socket: %s", strerror(errno));
+        return -1;
+    }
+    snprintf(g_pil.sock, sizeof g_pil.sock, "%s/link.sock", g_pil.dir);
+    g_pil.lfd = socket(AF_UNIX, SOCK_STREAM, 0);
+    struct sockaddr_un sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sun_family = AF_UNIX;
+    snprintf(sa.sun_path, sizeof sa.sun_path, "%s", g_pil.sock);
+    if (g_pil.lfd < 0 || bind(g_pil.lfd, (struct sockaddr *)&sa, sizeof sa) != 0 ||
+        listen(g_pil.lfd, 1) != 0) {
+        fault("cannot listen on the link socket: %s", strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+static int accept_link(void)
+{
+    const int64_t end = hal_now_ns() + (int64_t)CONNECT_MS * 1000000;
+    while (hal_now_ns() < end) {
+        if (qemu_exited()) {
+            return -1;
+        }
+        struct pollfd pfd = { .fd = g_pil.lfd, .events = POLLIN };
+        if (poll(&pfd, 1, 50) == 1) {
+            g_pil.fd = accept(g_pil.lfd, NULL, NULL);
+            if (g_pil.fd >= 0) {
+                return 0;
+            }
+        }
+    }
+    fault("QEMU did not connect to the link socket within %s ms", "15000");
+    return -1;
+}
+
+static int send_config(const fw_t *fw, const loop_config_t *cfg, const traj_t *traj)
+{
+    static pil_setup_t s;
+    static uint8_t buf[PIL_CONFIG_MAX];
+    memset(&s, 0, sizeof s);
+    s.cfg = *cfg;
+    s.cfg.field = NULL;
+    s.traj = *traj;
+    s.realtime = !fw->args.lockstep;
+    const size_t n = pil_setup_pack(&s, buf, sizeof buf);
+    if (n == 0) {
+        fault("the configuration does not fit the link's %s bytes", "PIL_CONFIG_MAX");
+        return -1;
+    }
+    for (size_t at = 0; at < n;) {
+        const size_t chunk = n - at < PIL_MAX_PAYLOAD - 4 ? n - at : PIL_MAX_PAYLOAD - 4;
+        pil_wr_t w;
+        pil_wr_init(&w, g_pil.pay, sizeof g_pil.pay);
+        pil_put_i32(&w, (int32_t)at);
+        pil_put_bytes(&w, buf + at, chunk);
+        send_frame(PIL_CONFIG, g_pil.pay, w.at);
+        at += chunk;
+    }
+    pil_wr_t w;
+    pil_wr_init(&w, g_pil.pay, sizeof g_pil.pay);
+    pil_put_i32(&w, (int32_t)n);
+    pil_put_i32(&w, (int32_t)pil_crc32(0, buf, n));
+    send_frame(PIL_CONFIG_END, g_pil.pay, w.at);
+    fprintf(stderr, "firmware: m3: configuration sent (%zu bytes in %zu frames)\n", n,
+            (n + PIL_MAX_PAYLOAD - 5) / (PIL_MAX_PAYLOAD - 4) + 1);
+    return g_pil.dead ? -1 : 0;
+}
+
+int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj)
+{
+    g_pil.fw = fw;
+    pil_rx_init(&g_pil.rx);
+    pil_tx_init(&g_pil.tx);
+    /* the mirror: the host's configuration; the state comes from the board */
+    memset(&fw->loop, 0, sizeof fw->loop);
+    fw->loop.cfg = *cfg;
+    fw->loop.comp.cfg = cfg->comp;
+    fw->loop.nav.cfg = cfg->nav;
+    fw->loop.nav.h = cfg->field_mode ? cfg->field : NULL;
+    if (open_link() != 0 || spawn_qemu(fw) != 0 || accept_link() != 0 ||
+        await(&g_pil.got_hello, HELLO_MS, "PIL_HELLO after reset") != 0 ||
+        send_config(fw, cfg, traj) != 0) {
+        return 1;
+    }
+    const int64_t t0 = hal_now_ns();
+    if (await(&g_pil.got_init, INIT_MS, "loop_init's answer (PIL_INIT)") != 0) {
+        return 1;
+    }
+    if (g_pil.init_err != 0) {
+        fprintf(stderr, "firmware: the board refused the configuration: %s\n", g_pil.init_detail);
+        return 2;
+    }
+    if (await(&g_pil.got_status, REPLY_MS, "its state after loop_init (PIL_STATUS)") != 0) {
+        return 1;
+    }
+    fprintf(stderr, "firmware: m3: loop_init on the board took %.3f s of wall time (QEMU)\n",
+            (double)(hal_now_ns() - t0) / 1e9);
+    return 0;
+}
+
+/* ---- the loop ------------------------------------------------------------------ */
+
+/* One lockstep tick on the board; 0, or -1 (fault printed). */
+static int remote_tick(const loop_input_t *in)
+{
+    const size_t n = pil_input_pack(in, g_pil.pay, sizeof g_pil.pay);
+    g_pil.got_output = 0;
+    send_frame(PIL_STATE, g_pil.pay, n);
+    return await(&g_pil.got_output, REPLY_MS, "a tick's output (PIL_OUTPUT)");
+}
+
+static void take_operator_stop(void)
+{
+    if (hal_opstop_take(&g_opstop)) {
+        send_frame(PIL_STOP, NULL, 0);
+    }
+}
+
+static void mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
+{
+    if (out->mode != fw->prev_mode) {
+        hal_pil_status(fw);               /* the texts use the loop's counters: fresh ones */
+        print_mode_change(fw, out, t_us);
+    }
+}
+
+static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick_ns)
+{
+    if (fw->have_answer && s->seq == fw->answered_seq) {
+        hal_lcm_publish_command(&fw->io, &fw->answer);
+        fw->resends_answered++;
+        return;
+    }
+    if (fw->have_answer && s->seq < fw->answered_seq) {
+        fw->hal_rejected++;
+        return;
+    }
+    loop_input_t in;
+    hal_state_to_input(s, &in);
+    take_operator_stop();
+    if (remote_tick(&in) != 0) {
+        return;
+    }
+    fill_command(fw, &g_pil.out.out, s->utime, s->seq, 0, &fw->answer);
+    hal_wrist_publish_first(&g_wrist, fw->io.lcm, s->utime);
+    hal_lcm_publish_command(&fw->io, &fw->answer);
+    fw->have_answer = 1;
+    fw->answered_seq = s->seq;
+    *last_tick_ns = hal_now_ns();
+    mode_change(fw, &g_pil.out.out, s->utime);
+}
+
+static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
+{
+    loop_input_t in;
+    memset(&in, 0, sizeof in);
+    in.wait_tick = 1;
+    take_operator_stop();
+    if (remote_tick(&in) != 0) {
+        return;
+    }
+    if (g_pil.out.out.mode != fw->prev_mode) {
+        hc_arm_command_t c;
+        fill_command(fw, &g_pil.out.out, fw->answer.utime, -1, 0, &c);
+        hal_lcm_publish_command(&fw->io, &c);
+    }
+    const int64_t t1 = hal_now_ns();
+    *last_tick_ns += fw->period_ns;
+    if (*last_tick_ns + fw->period_ns <= t1) {
+        *last_tick_ns = t1;
+    }
+    mode_change(fw, &g_pil.out.out, fw->answer.utime);
+}
+
+static void run_lockstep(fw_t *fw)
+{
+    int64_t last_tick_ns = 0;
+    while (!g_quit && !g_pil.dead) {
+        int64_t now = hal_now_ns();
+        int64_t wait = fw->next_status_ns - now;
+        if (fw->have_answer) {
+            const int64_t w = last_tick_ns + fw->period_ns - now;
+            if (w < wait) {
+                wait = w;
+            }
+        }
+        const int rc = hal_lcm_wait(&fw->io, wait);
+        pump(0);                          /* the board's log lines, if any */
+        hc_arm_state_t s;
+        if (rc == 1 && hal_lcm_take_state(&fw->io, &s)) {
+            lockstep_state(fw, &s, &last_tick_ns);
+        }
+        now = hal_now_ns();
+        if (fw->have_answer && now >= last_tick_ns + fw->period_ns && !g_pil.dead) {
+            lockstep_wait_tick(fw, &last_tick_ns);
+        }
+        status_if_due(fw, hal_now_ns());
+    }
+}
+
+/* Real-time clock: a tick's output from the board, published as it arrives. */
+static void rt_output(fw_t *fw)
+{
+    hc_arm_command_t c;
+    fill_command(fw, &g_pil.out.out, g_pil.out.utime, g_pil.out.state_seq, 0, &c);
+    hal_wrist_publish_first(&g_wrist, fw->io.lcm, g_pil.out.utime);
+    hal_lcm_publish_command(&fw->io, &c);
+    fw->deadline_misses = g_pil.out.missed;
+    if (g_pil.out.out.mode != fw->prev_mode) {
+        print_mode_change(fw, &g_pil.out.out, g_pil.out.utime);
+    }
+}
+
+static void run_realtime(fw_t *fw)
+{
+    g_pil.last_output_ns = hal_now_ns();
+    while (!g_quit && !g_pil.dead) {
+        hal_lcm_wait(&fw->io, 200000);   /* 0.2 ms on the bus, then the link */
+        hc_arm_state_t s;
+        if (hal_lcm_take_state(&fw->io, &s)) {
+            loop_input_t in;
+            hal_state_to_input(&s, &in);
+            const size_t n = pil_input_pack(&in, g_pil.pay, sizeof g_pil.pay);
+            send_frame(PIL_STATE, g_pil.pay, n);
+        }
+        take_operator_stop();
+        while (pump(0) > 0) {
+        }
+        const int64_t now = hal_now_ns();
+        if (now - g_pil.last_output_ns > (int64_t)SILENT_MS * 1000000) {
+            fault("the board sent no tick for %s ms: stopped (QEMU hung?)", "500");
+            break;
+        }
+        status_if_due(fw, now);
+    }
+}
+
+int hal_pil_run(fw_t *fw)
+{
+    if (fw->args.lockstep) {
+        run_lockstep(fw);
+    } else {
+        run_realtime(fw);
+    }
+    return g_pil.dead ? 1 : 0;
+}
+
+int hal_pil_status(fw_t *fw)
+{
+    (void)fw;
+    g_pil.got_status = 0;
+    send_frame(PIL_REQ_STATUS, NULL, 0);
+    return await(&g_pil.got_status, REPLY_MS, "its state (PIL_STATUS)");
+}
+
+int hal_pil_field(fw_t *fw)
+{
+    (void)fw;
+    g_pil.field_done = 0;
+    send_frame(PIL_REQ_FIELD, NULL, 0);
+    return await(&g_pil.field_done, REPLY_MS, "the field (PIL_FIELD_END)");
+}
+
+void hal_pil_close(fw_t *fw)
+{
+    (void)fw;
+    if (g_pil.qemu > 0) {
+        kill(g_pil.qemu, SIGTERM);
+        int st;
+        for (int i = 0; i < 100 && waitpid(g_pil.qemu, &st, WNOHANG) == 0; i++) {
+            const struct timespec ts = { 0, 10000000 };
+            nanosleep(&ts, NULL);
+        }
+        if (waitpid(g_pil.qemu, &st, WNOHANG) == 0) {
+            kill(g_pil.qemu, SIGKILL);
+            waitpid(g_pil.qemu, &st, 0);
+        }
+        g_pil.qemu = -1;
+    }
+    if (g_pil.fd >= 0) {
+        close(g_pil.fd);
+        g_pil.fd = -1;
+    }
+    if (g_pil.lfd >= 0) {
+        close(g_pil.lfd);
+        g_pil.lfd = -1;
+        unlink(g_pil.sock);
+    }
+    if (g_pil.dir[0] != '\0') {
+        rmdir(g_pil.dir);
+        g_pil.dir[0] = '\0';
+    }
+    const pil_rx_t *r = &g_pil.rx;
+    fprintf(stderr, "firmware: m3 link: in %lu frames (%lld bytes), %lu corrupt, %lu oversized, "
+            "%lu truncated, %lu lost, %lu junk bytes, %lld undecodable, %lld unknown; out %lu "
+            "frames (%lld bytes); %lld tick outputs, board log lines %lld, board deadline "
+            "misses %d\n", (unsigned long)r->frames, (long long)g_pil.bytes_in,
+            (unsigned long)r->crc_errors, (unsigned long)r->oversized, (unsigned long)r->truncated,
+            (unsigned long)r->lost, (unsigned long)r->junk_bytes, (long long)g_pil.bad_payloads,
+            (long long)g_pil.unknown, (unsigned long)g_pil.tx.frames, (long long)g_pil.bytes_out,
+            (long long)g_pil.outputs, (long long)g_pil.logs, (int)g_pil.board_missed);
+}
