@@ -33,7 +33,7 @@ SODIUM_LIBS := $(shell pkg-config --libs libsodium 2>/dev/null || echo -lsodium)
 # --- sources ---------------------------------------------------------------
 LCM_SRC   := $(wildcard lcmtypes/*.lcm)
 GEN_C     := $(patsubst lcmtypes/%.lcm,build/gen/c/hc_%.c,$(LCM_SRC))
-CORE_SRC  := $(filter-out firmware/hal/%,$(wildcard firmware/*/*.c))
+CORE_SRC  := $(filter-out firmware/hal/% firmware/board/%,$(wildcard firmware/*/*.c))
 HAL_SRC   := $(wildcard firmware/hal/*.c)
 SIM_SRC   := $(filter-out sim/sim_main.c,$(wildcard sim/*.c)) firmware/hal/hal_sign.c
 CLI_SRC   := $(wildcard tools/cli/*.c)
@@ -53,7 +53,7 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
-.PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak
+.PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
 
 deps:
@@ -223,6 +223,39 @@ soak: all
 
 firmware-size: deps
 	@tools/firmware-size
+
+# --- the Cortex-M3 board image for QEMU's netduino2 (docs/m3_target.md) ----------------------
+# `make m3-image [M3_MAIN=file.c]` cross-compiles the core (CORE_SRC), the board library
+# (firmware/board/*.c but the mains: board_echo.c and any *main*.c) and the one main M3_MAIN
+# with tools/firmware-size's flags (LTO) into build/m3img/$(basename $(notdir M3_MAIN)).elf,
+# and builds the instruction-count plugin build/m3img/tickcount.so (host gcc). build/m3img/,
+# not build/m3/, which tools/firmware-size deletes and rewrites on every run.
+M3_MAIN   ?= firmware/board/board_echo.c
+M3B       := build/m3img
+M3_CC     := arm-none-eabi-gcc
+M3_CFLAGS := -mcpu=cortex-m3 -mthumb -Os -flto -ffunction-sections -fdata-sections -std=c11 \
+             -Wall -Wextra -Werror -Ifirmware -MMD -MP
+M3_STACK  ?= 8192
+M3_LDFLAGS := -mcpu=cortex-m3 -mthumb -Os -flto -nostartfiles --specs=nano.specs --specs=nosys.specs \
+              -Wl,--gc-sections -Wl,--defsym=_stack_size=$(M3_STACK) -Wl,-T,tools/embedded/m3.ld
+BOARD_MAINS := firmware/board/board_echo.c $(wildcard firmware/board/*main*.c)
+BOARD_LIB_SRC := $(filter-out $(BOARD_MAINS) $(M3_MAIN),$(wildcard firmware/board/*.c))
+M3_ELF    := $(M3B)/$(basename $(notdir $(M3_MAIN))).elf
+M3_OBJS   := $(patsubst %.c,$(M3B)/obj/%.o,$(CORE_SRC) $(BOARD_LIB_SRC) $(M3_MAIN))
+TICKCOUNT := $(M3B)/tickcount.so
+
+m3-image: $(M3_ELF) $(TICKCOUNT)
+$(M3B)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(M3_CC) $(M3_CFLAGS) -c $< -o $@
+$(M3_ELF): $(M3_OBJS) tools/embedded/m3.ld
+	@mkdir -p $(dir $@)
+	$(M3_CC) $(M3_LDFLAGS) -Wl,-Map,$(@:.elf=.map) $(M3_OBJS) -o $@
+	arm-none-eabi-size $@
+$(TICKCOUNT): tools/embedded/qemu-plugin/tickcount.c tools/embedded/qemu-plugin/qemu-plugin.h
+	@mkdir -p $(dir $@)
+	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L $(WARN) -O2 -fPIC -shared \
+	    -Itools/embedded/qemu-plugin $< -o $@
 
 # cppcheck + clang-tidy over firmware/, sim/, tools/cli/ (suppressions: tools/lint-suppressions.txt)
 lint: deps $(GEN_C)
