@@ -54,7 +54,7 @@ JAR       := build/hc_types.jar
 
 .SECONDARY:
 .PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
-all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
+all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py $(PIL_ELF) $(TICKCOUNT)
 
 deps:
 	@tools/deps
@@ -245,6 +245,14 @@ M3_OBJS   := $(patsubst %.c,$(M3B)/obj/%.o,$(CORE_SRC) $(BOARD_LIB_SRC) $(M3_MAI
 TICKCOUNT := $(M3B)/tickcount.so
 
 m3-image: $(M3_ELF) $(TICKCOUNT)
+# The PIL image (firmware/board/pil_main.c: loop_step on the board, the link to
+# build/bin/firmware --target m3) is part of `make all`.
+PIL_ELF   := $(M3B)/pil_main.elf
+PIL_OBJS  := $(patsubst %.c,$(M3B)/obj/%.o,$(CORE_SRC) $(filter-out $(BOARD_MAINS),$(wildcard firmware/board/*.c)) firmware/board/pil_main.c)
+$(PIL_ELF): $(PIL_OBJS) tools/embedded/m3.ld
+	@mkdir -p $(dir $@)
+	$(M3_CC) $(M3_LDFLAGS) -Wl,-Map,$(@:.elf=.map) $(PIL_OBJS) -o $@
+	arm-none-eabi-size $@
 $(M3B)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(M3_CC) $(M3_CFLAGS) -c $< -o $@

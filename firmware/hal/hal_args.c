@@ -84,7 +84,7 @@ void hal_args_usage(FILE *f)
         "Processor in the loop (docs/m3_target.md):\n"
         "  --target host|m3         m3: the loop runs on the Cortex-M3 board in QEMU (netduino2),\n"
         "                           this process bridges its serial link and LCM (default host)\n"
-        "  --m3-image PATH          the board's ELF (default build/m3/pil.elf)\n"
+        "  --m3-image PATH          the board's ELF (default build/m3img/pil_main.elf)\n"
         "  --m3-counts PATH         write the instructions of every tick there (QEMU plugin\n"
         "                           build/m3/tickcount.so beside the image; default: no plugin)\n"
         "Runs until SIGINT/SIGTERM, then publishes a final CONTROLLER_STATUS and exits 0.\n"
@@ -306,7 +306,7 @@ static void defaults(hal_args_t *a)
 {
     memset(a, 0, sizeof *a);
     strcpy(a->lcm_url, HAL_DEFAULT_URL);
-    strcpy(a->m3_image, "build/m3/pil.elf");
+    strcpy(a->m3_image, "build/m3img/pil_main.elf");
     a->lockstep = 0;
     a->rate_hz = 1000;
     a->status_hz = 50;

@@ -66,7 +66,7 @@ typedef struct {
     /* processor in the loop (hal_pil.h, docs/m3_target.md): the loop runs on the Cortex-M3
      * board in QEMU, this process is the bridge between its serial link and LCM */
     int     target_m3;                /* --target m3 (default host) */
-    char    m3_image[HAL_BUS_KEY_MAX];  /* --m3-image: the board's ELF (default build/m3/pil.elf) */
+    char    m3_image[HAL_BUS_KEY_MAX];  /* --m3-image: the board's ELF (default build/m3img/pil_main.elf) */
     char    m3_counts[HAL_BUS_KEY_MAX]; /* --m3-counts: the plugin's per-tick instruction counts
                                            file ("" = none, no plugin) */
 } hal_args_t;

@@ -47,6 +47,7 @@ typedef struct {
     pil_output_t out;
     int64_t outputs, last_output_ns;
     int32_t board_missed;
+    FILE *modes;                  /* --m3-counts: COUNTS.modes, one line per tick (see below) */
 } pil_t;
 
 static pil_t g_pil = { .qemu = -1, .lfd = -1, .fd = -1 };
@@ -184,6 +185,11 @@ static void dispatch(uint8_t type, const uint8_t *p, uint16_t len)
                 l->x_cmd[i] = g_pil.out.x_cmd[i];
             }
             g_pil.board_missed = g_pil.out.missed;
+        }
+        if (g_pil.modes != NULL) {   /* the k-th line goes with the plugin's k-th count */
+            fprintf(g_pil.modes, "%lld %d %lld %d\n", (long long)g_pil.out.tick,
+                    (int)g_pil.out.out.mode, (long long)g_pil.out.relax_work,
+                    g_pil.out.state_seq >= 0 ? 1 : 0);
         }
         if (!fw->args.lockstep) {
             rt_output(fw);
@@ -490,6 +496,17 @@ int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj)
     fw->loop.comp.cfg = cfg->comp;
     fw->loop.nav.cfg = cfg->nav;
     fw->loop.nav.h = cfg->field_mode ? cfg->field : NULL;
+    if (fw->args.m3_counts[0] != '\0') {
+        char path[HAL_BUS_KEY_MAX + 8];
+        snprintf(path, sizeof path, "%s.modes", fw->args.m3_counts);
+        g_pil.modes = fopen(path, "w");
+        if (g_pil.modes == NULL) {
+            fault("cannot write '%s'", path);
+            return 1;
+        }
+        fprintf(g_pil.modes, "# tick mode relax_work state (1: a state, 0: a wait tick or "
+                "none); line k <-> the plugin's k-th tick\n");
+    }
     if (open_link() != 0 || spawn_qemu(fw) != 0 || accept_link() != 0 ||
         await(&g_pil.got_hello, HELLO_MS, "PIL_HELLO after reset") != 0 ||
         send_config(fw, cfg, traj) != 0) {
@@ -702,6 +719,10 @@ void hal_pil_close(fw_t *fw)
     if (g_pil.dir[0] != '\0') {
         rmdir(g_pil.dir);
         g_pil.dir[0] = '\0';
+    }
+    if (g_pil.modes != NULL) {
+        fclose(g_pil.modes);
+        g_pil.modes = NULL;
     }
     const pil_rx_t *r = &g_pil.rx;
     fprintf(stderr, "firmware: m3 link: in %lu frames (%lld bytes), %lu corrupt, %lu oversized, "

@@ -215,6 +215,7 @@ class Runner:
         self.final_sim = None
         self.final_ctrl = None
         self.fw_ready = False
+        self.m3_counts = None
         self.fw_killed_at = None        # sim time (s) when fault_kill_firmware_at struck
         self.sim_killed_at = None       # sim time (s) when fault_kill_sim_at struck
         self.logger_died_wall_us = None  # wall time (us) at which the recorder was seen dead
@@ -425,10 +426,17 @@ class Runner:
         # on the bus (e.g. 1e5 forged messages, tests/integration/test_signed.py) must not
         # overflow the default ~200 kB one and drop a state in lockstep (docs/signing.md).
         child_url = self.url + ('&' if '?' in self.url else '?') + 'recv_buf_size=4194304'
+        m3_arg = []
+        if sc['target'] == 'm3':
+            # the bridge runs QEMU; the plugin writes every tick's instructions here
+            self.m3_counts = os.path.join(self.outdir, 'm3_ticks.txt')
+            m3_arg = ['--target', 'm3', '--m3-counts', self.m3_counts]
         self.children['firmware'] = Child('firmware', FW_CMD[:-1] + sc.firmware_argv(FW_CMD[-1],
                                                                                     child_url)
-                                          + key_arg, self.outdir, nice=self._prio())
-        t_end = time.monotonic() + 0.5    # until its first status, at most this long
+                                          + key_arg + m3_arg, self.outdir, nice=self._prio())
+        # until its first status, at most this long (on the M3 in QEMU loop_init, with the
+        # field's start relaxation, runs before the first status: seconds)
+        t_end = time.monotonic() + (0.5 if sc['target'] == 'host' else 300.0)
         while not self.fw_ready and time.monotonic() < t_end:
             self._handle(20)
             if not self._alive(['logger', 'firmware']):

@@ -361,6 +361,13 @@ SCHEMA = [
         'realtime: both processes follow the wall clock; lockstep: the sim waits for the '
         'command answering each state (deterministic, as fast as the machine allows)',
         'sim --clock, firmware --clock', choices=['realtime', 'lockstep']),
+    Key('target', 'choice', 'host', 'where the control loop runs: host (build/bin/firmware) '
+        'or m3 (the Cortex-M3 board image in QEMU netduino2, build/bin/firmware --target m3 '
+        'as the bridge; docs/m3_target.md)', 'firmware --target', choices=['host', 'm3']),
+    Key('m3_tick_budget', 'int', 60000, 'target m3: instructions a tick may take on the M3 '
+        '(half of a 120 MHz, 1 ms period: room for CPI above 1 and interrupts; '
+        'docs/m3_target.md); a tick above it fails the run, naming the tick',
+        'tools/run only (verdict)', unit='instructions', lo=1, hi=120000000),
     Key('duration', 'float', 10.0, 'simulated time, then the sim publishes its final '
         'SIM_STATUS and exits', 'sim --duration', unit='s', lo=0.0, hi=3600.0, lo_open=True),
     Key('physics_hz', 'int', 10000, 'ODE step rate; a multiple of control_hz', 'sim --physics-hz',
