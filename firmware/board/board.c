@@ -134,14 +134,9 @@ __attribute__((noipa, used, externally_visible)) void pil_tick_end(void)
     __asm__ volatile("" ::: "memory");
 }
 
-#ifndef BOARD_IDLE_SPIN
-#define BOARD_IDLE_SPIN 0
-#endif
+/* A spin, not WFI: the USART holds one byte, so a sleeping core would stall the link until the
+ * next SysTick (docs/m3_target.md). */
 void board_idle(void)
 {
-    uint32_t i;
     rx_poll();
-    for (i = 0; i < BOARD_IDLE_SPIN; i++) {
-        __asm__ volatile("nop");
-    }
 }

@@ -12,27 +12,35 @@
  *   0x84 K (4)                 K ticks: board_tick_due, then pil_tick_begin/pil_tick_end around
  *                              an empty tick -> 0x84, board_ms (4), the ticks missed during
  *                              them (4)
- *   any other byte >= 0x85     -> 0xff
+ *   0x85 K (4)                 K SysTick periods, each one plugin interval from just after a
+ *                              tick to just after the next (the instructions one period holds)
+ *                              -> 0x85, board_ms (4), board_missed_ticks (4)
+ *   any other byte >= 0x86     -> 0xff
  */
 #include "board/board.h"
 
 /* pil_known_interval(k): 2 k + 2 instructions from pil_tick_begin's first instruction
  * (its bx lr: 1) through the loop (subs + bne: 2 k) to the bl pil_tick_end (1). */
 void pil_known_interval(uint32_t k);
-__attribute__((naked, noinline, used)) void pil_known_interval(uint32_t k)
-{
-    (void)k;
-    __asm__ volatile(
+__asm__(".pushsection .text.pil_known_interval,\"ax\",%progbits\n\t"
+        ".syntax unified\n\t"
+        ".thumb\n\t"
+        ".global pil_known_interval\n\t"
+        ".type pil_known_interval, %function\n\t"
+        ".thumb_func\n"
+        "pil_known_interval:\n\t"
         "push {r4, lr}\n\t"
         "mov r4, r0\n\t"
         "cpsid i\n\t"
-        "bl pil_tick_begin\n\t"
-        "1: subs r4, r4, #1\n\t"
+        "bl pil_tick_begin\n"
+        "1:\n\t"
+        "subs r4, r4, #1\n\t"
         "bne 1b\n\t"
         "bl pil_tick_end\n\t"
         "cpsie i\n\t"
-        "pop {r4, pc}\n\t");
-}
+        "pop {r4, pc}\n\t"
+        ".size pil_known_interval, . - pil_known_interval\n\t"
+        ".popsection\n");
 
 static uint8_t read_byte(void)
 {
@@ -97,7 +105,7 @@ int main(void)
                 /* a command's argument may already sit in buf: put the rest back in order */
                 uint8_t arg[4];
                 int a = 0;
-                if (c >= 0x81u && c <= 0x84u) {
+                if (c >= 0x81u && c <= 0x85u) {
                     while (a < 4 && i < n) {
                         arg[a++] = buf[i++];
                     }
@@ -168,6 +176,20 @@ int main(void)
                     }
                     break;
                 }
+                case 0x85u:
+                    (void)board_tick_due();
+                    while (!board_tick_due()) {
+                        board_idle();
+                    }
+                    for (k = 0; k < v; k++) {
+                        pil_tick_begin();
+                        while (!board_tick_due()) {
+                            board_idle();
+                        }
+                        pil_tick_end();
+                    }
+                    reply_time(0x85u);
+                    break;
                 default: {
                     uint8_t e = 0xffu;
                     board_uart_write(&e, 1);

@@ -1,6 +1,6 @@
 /*
  * board_startup.c - reset and the vector table of the netduino2 board image (Cortex-M3).
- * Reset copies .data from flash, clears .bss (tools/embedded/m3.ld's symbols) and runs main().
+ * Reset copies .data from flash, clears .bss (tools/embedded/m3.ld's ld_* symbols) and runs main().
  * QEMU's netduino2 maps flash at 0x08000000 and aliases it at 0, where the core reads the
  * initial stack pointer and the reset vector (VTOR = 0).
  */
@@ -8,7 +8,9 @@
 
 #include "board/board.h"
 
-extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
+/* tools/embedded/m3.ld: .data's load address in flash, .data and .bss in RAM, the stack top */
+extern uint32_t ld_data_load[], ld_data_start[], ld_data_end[], ld_bss_start[], ld_bss_end[],
+    ld_stack_top[];
 
 int main(void);
 void reset_handler(void);
@@ -17,13 +19,14 @@ void board_systick_isr(void);   /* board.c */
 
 void reset_handler(void)
 {
-    uint32_t *src = &_sidata;
-    uint32_t *dst;
-    for (dst = &_sdata; dst < &_edata; dst++) {
-        *dst = *src++;
+    uintptr_t n_data = ((uintptr_t)ld_data_end - (uintptr_t)ld_data_start) / 4u;
+    uintptr_t n_bss = ((uintptr_t)ld_bss_end - (uintptr_t)ld_bss_start) / 4u;
+    uintptr_t i;
+    for (i = 0; i < n_data; i++) {
+        ld_data_start[i] = ld_data_load[i];
     }
-    for (dst = &_sbss; dst < &_ebss; dst++) {
-        *dst = 0;
+    for (i = 0; i < n_bss; i++) {
+        ld_bss_start[i] = 0;
     }
     (void)main();
     for (;;) {
@@ -40,7 +43,7 @@ void default_handler(void)
 typedef void (*vector_t)(void);
 __attribute__((section(".isr_vector"), used))
 static const vector_t vectors[16] = {
-    (vector_t)(uintptr_t)&_estack,
+    (vector_t)(uintptr_t)ld_stack_top,
     reset_handler,
     default_handler,   /* NMI */
     default_handler,   /* HardFault */

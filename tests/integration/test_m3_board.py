@@ -6,7 +6,8 @@ Checked: the banner; 4 KiB echoed intact; 16 KiB each way intact (and the three 
 the plugin's count of the known interval (2 K + 2 instructions for K loop iterations, interrupts
 masked) exact for K = 1, 1000, 100000, without -icount and with -icount shift=3; 200 SysTick
 ticks served one by one by board_tick_due; board_ms against the host clock (no -icount: the
-virtual clock is the host's, so about 1000 ms a second). qemu-system-arm missing is a failure
+virtual clock is the host's, so about 1000 ms a second); with -icount shift=3 a SysTick period
+holds 125,000 instructions (8 ns each). qemu-system-arm missing is a failure
 (make deps installs it), never a skip. QEMU is killed in a finally."""
 import os
 import shutil
@@ -216,6 +217,25 @@ class M3BoardTest(unittest.TestCase):
         self.assertLess(rate, 1.05, 'SysTick faster than 1 kHz of host time')
         self.assertEqual(len(c), 200, 'one plugin interval per served tick')
         self.assertEqual(len(set(x[1] for x in c)), 1, 'an empty tick has one instruction count')
+
+    def test_systick_period_in_instructions_with_icount(self):
+        """-icount shift=3: virtual time is 8 ns per instruction, so a 1 ms SysTick period holds
+        125,000 instructions (the plugin counts them: one interval per period, including the
+        SysTick handler; the polling loop's granularity makes it a few tens more or less)."""
+        b = Board(self.tmp, 'shift=3')
+        try:
+            b.start()
+            b.cmd(0x85, 20)
+            code, _, _ = struct.unpack('<BII', b.read(9))
+            self.assertEqual(code, 0x85)
+            c = [x[1] for x in b.counts()]
+        finally:
+            b.stop()
+        print(f'\n-icount shift=3: instructions per SysTick period (20 periods): min {min(c)} '
+              f'max {max(c)} (1 ms / 8 ns = 125000)')
+        self.assertEqual(len(c), 20)
+        for n in c:
+            self.assertLess(abs(n - 125000), 200, f'period of {n} instructions, not ~125000')
 
 
 if __name__ == '__main__':

@@ -42,6 +42,13 @@ SECTIONS
         _sstack = .;
         . = . + _stack_size;
     } > RAM
+    /* the same addresses under names outside C's reserved identifiers (firmware/board/) */
+    ld_data_load = _sidata;
+    ld_data_start = _sdata;
+    ld_data_end = _edata;
+    ld_bss_start = _sbss;
+    ld_bss_end = _ebss;
+    ld_stack_top = _estack;
     ASSERT(_sstack + _stack_size <= _estack,
            "firmware-size: static storage (.data + .bss) plus the stack reserve exceeds the 128 KiB RAM")
 }
