@@ -403,6 +403,8 @@ static int spawn_qemu(const fw_t *fw)
     }
     if (pid == 0) {
         prctl(PR_SET_PDEATHSIG, SIGKILL);   /* QEMU never outlives the bridge */
+        setpgid(0, 0);   /* tools/run's SIGINT to the firmware's group is the bridge's to act
+                          * on: it asks the board for the final status, then stops QEMU */
         execvp(qemu, (char *const *)argv);
         fprintf(stderr, "firmware: m3: cannot start QEMU '%s': %s (Debian: qemu-system-arm; "
                 "make deps installs it)\n", qemu, strerror(errno));

@@ -53,7 +53,8 @@ def firmware_argv(fwlog):
     argv = shlex.split(first[2:])[1:]
     out, i = [], 0
     while i < len(argv):
-        if argv[i] == '--lcm-url':
+        # the URL is the replay's own; where the loop ran is chosen by --target
+        if argv[i] in ('--lcm-url', '--target', '--m3-counts', '--m3-image'):
             i += 2
             continue
         if argv[i].startswith('--lcm-url='):
@@ -116,12 +117,14 @@ def _differences(hc, a, b):
     return out
 
 
-def replay(log, firmware_cmd, quiet=False, max_states=None):
+def replay(log, firmware_cmd, quiet=False, max_states=None, target='host'):
     hc = use_generated_types()
     import lcm
     from .runner import pick_port, _child_setup
     log, fwlog = _paths(log)
     flags = firmware_argv(fwlog)
+    if target == 'm3':   # the loop on the Cortex-M3 board in QEMU (docs/m3_target.md)
+        flags += ['--target', 'm3']
     states, answers = read_log(log, hc)
     if max_states:
         states = states[:max_states]
@@ -142,8 +145,8 @@ def replay(log, firmware_cmd, quiet=False, max_states=None):
     lc.subscribe('CONTROLLER_STATUS', lambda ch, data: ready.append(1))
     argv = firmware_cmd + ['--lcm-url', url] + flags
     say = (lambda m: None) if quiet else (lambda m: print(m, flush=True))
-    say(f'replay: {len(states)} states of {log} into {shlex.join(firmware_cmd)} (lockstep, '
-        f'bus {url})')
+    say(f'replay: {len(states)} states of {log} into {shlex.join(firmware_cmd)}'
+        f'{" --target m3" if target == "m3" else ""} (lockstep, bus {url})')
     errlog = open(os.path.join(os.path.dirname(os.path.abspath(log)), 'replay-firmware.log'),
                   'wb')
     proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=errlog,
@@ -151,7 +154,8 @@ def replay(log, firmware_cmd, quiet=False, max_states=None):
     result = {'states': len(states), 'compared': 0, 'identical': 0, 'differ': 0,
               'first_diff': None, 'unanswered': None, 'not_logged': 0}
     try:
-        end = time.monotonic() + 10.0
+        # the board's loop_init (field mode: the start relaxation in QEMU) takes seconds
+        end = time.monotonic() + (10.0 if target == 'host' else 300.0)
         while not ready and proc.poll() is None and time.monotonic() < end:
             lc.handle_timeout(20)
         if not ready:
@@ -221,6 +225,10 @@ def main(argv=None):
     ap.add_argument('--firmware', metavar='CMD', default=None,
                     help='the firmware to replay into (a command, split like a shell would; '
                     'default build/bin/firmware, or HC_FIRMWARE_BIN)')
+    ap.add_argument('--target', choices=['host', 'm3'], default='host',
+                    help='where the loop runs: host (default) or m3, the Cortex-M3 board image '
+                    'in QEMU with the firmware as its bridge (--target m3 of build/bin/firmware)'
+                    '; the log may come from either')
     ap.add_argument('--max-states', type=int, metavar='N', help='only the first N states')
     ap.add_argument('-q', '--quiet', action='store_true', help='only the result lines')
     a = ap.parse_args(argv)
@@ -235,7 +243,7 @@ def main(argv=None):
               f">= 1", file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        r = replay(a.log, cmd, quiet=a.quiet, max_states=a.max_states)
+        r = replay(a.log, cmd, quiet=a.quiet, max_states=a.max_states, target=a.target)
     except BadInput as e:
         print(f'replay: error: {e}', file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -655,6 +655,13 @@ def build_summary(r, sc):
     _drive_figures(s, last_s)
     _wrist_figures(s, sc, rl)
     _signed_figures(s, r, last_c, last_s)
+    s['target'] = sc['target']
+    if sc['target'] == 'm3' and getattr(r, 'm3_counts', None):
+        from . import m3ticks
+        fig, fails = m3ticks.figures(r.m3_counts, sc['m3_tick_budget'],
+                                     last_c.tick if last_c else None)
+        s.update(fig)
+        s['failures'] += fails
     # verdict
     ec = s['exit_codes']
     s['firmware_killed_at_s'] = r.fw_killed_at
@@ -1033,11 +1040,18 @@ def _fmt_pair(v, fmt='{:.4f}'):
 
 def print_summary(s):
     print('---- summary ' + '-' * 50)
-    print(f"scenario        {s['scenario']} ({s['clock']})   {'OK' if s['ok'] else 'FAILED'}")
+    where = ', on the M3 in QEMU' if s.get('target') == 'm3' else ''
+    print(f"scenario        {s['scenario']} ({s['clock']}{where})   "
+          f"{'OK' if s['ok'] else 'FAILED'}")
     if s.get('sim_seconds') is not None and s.get('wall_seconds'):
         print(f"time            {s['sim_seconds']:.3f} s simulated in {s['wall_seconds']:.3f} s "
               f"wall (x{s['realtime_factor']:.2f} real time)")
     if 'ticks' in s:
+        if s.get('target') == 'm3':
+            from . import m3ticks
+            line = m3ticks.summary_line(s)
+            if line:
+                print(line)
         print(f"firmware        {s['ticks']} ticks, {s['deadline_misses']} deadline misses, "
               f"max tick {s['max_tick_us']} us, final mode {s['mode_final']}, "
               f"{s['safe_stops']} safe stop(s), stop reason {s['stop_reason']}"
