@@ -272,7 +272,12 @@ static int pump(int timeout_ms)
         return 0;
     }
     if (n <= 0) {
-        if (!qemu_exited()) {
+        /* the link closes when QEMU dies: give waitpid a moment to say how */
+        for (int i = 0; i < 50 && g_pil.qemu > 0 && !qemu_exited(); i++) {
+            const struct timespec ts = { 0, 4000000 };
+            nanosleep(&ts, NULL);
+        }
+        if (!g_pil.dead) {
             fault("the board's link closed (%s)", n == 0 ? "QEMU closed the socket" : strerror(errno));
         }
         return -1;

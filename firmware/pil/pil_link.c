@@ -226,3 +226,33 @@ int64_t pil_get_i64(pil_rd_t *r)
     pil_get_bytes(r, b, 8);
     return (int64_t)((uint64_t)rd32(b) | (uint64_t)rd32(b + 4) << 32);
 }
+
+void pil_put_var(pil_wr_t *w, int64_t v)
+{
+    uint64_t u = ((uint64_t)v << 1) ^ (uint64_t)(v >> 63);   /* zigzag: small |v|, few bytes */
+    uint8_t b[10];
+    size_t n = 0;
+    while (u >= 0x80u) {
+        b[n++] = (uint8_t)(u | 0x80u);
+        u >>= 7;
+    }
+    b[n++] = (uint8_t)u;
+    pil_put_bytes(w, b, n);
+}
+
+int64_t pil_get_var(pil_rd_t *r)
+{
+    uint64_t u = 0;
+    for (unsigned shift = 0; shift < 70; shift += 7) {
+        const uint8_t b = pil_get_u8(r);
+        if (!r->ok) {
+            return 0;
+        }
+        u |= (uint64_t)(b & 0x7fu) << shift;
+        if ((b & 0x80u) == 0) {
+            return (int64_t)(u >> 1) ^ -(int64_t)(u & 1u);
+        }
+    }
+    r->ok = 0;                       /* more than 10 bytes: not a varint */
+    return 0;
+}

@@ -114,5 +114,9 @@ uint8_t pil_get_u8(pil_rd_t *r);
 int32_t pil_get_i32(pil_rd_t *r);
 int64_t pil_get_i64(pil_rd_t *r);
 void pil_get_bytes(pil_rd_t *r, void *dst, size_t n);
+/* A signed integer as a zigzag LEB128 varint: 1 byte for |v| < 64, 3 for |v| < 2^20 (the
+ * host -> board direction of QEMU's USART carries only a few kB/s: docs/m3_target.md). */
+void pil_put_var(pil_wr_t *w, int64_t v);
+int64_t pil_get_var(pil_rd_t *r);
 
 #endif

@@ -13,18 +13,14 @@ typedef struct {
     pil_rd_t r;
 } pil_io_t;
 
-/* One integer leaf of any integer or enum type: 8 bytes if it is 8 bytes wide, else 4. */
+/* One integer leaf of any integer or enum type, as a zigzag varint of its value (the value
+ * of an unsigned 32-bit leaf is taken as its int32_t bits, so both ends agree on every width). */
 #define LEAF(x)                                                                              \
     do {                                                                                     \
         if (io->pack) {                                                                      \
-            if (sizeof(x) == 8) {                                                            \
-                pil_put_i64(&io->w, (int64_t)(x));                                           \
-            } else {                                                                         \
-                pil_put_i32(&io->w, (int32_t)(x));                                           \
-            }                                                                                \
+            pil_put_var(&io->w, sizeof(x) == 8 ? (int64_t)(x) : (int64_t)(int32_t)(x));      \
         } else {                                                                             \
-            (x) = (__typeof__(x))(sizeof(x) == 8 ? pil_get_i64(&io->r)                       \
-                                                 : (int64_t)pil_get_i32(&io->r));            \
+            (x) = (__typeof__(x))pil_get_var(&io->r);                                        \
         }                                                                                    \
     } while (0)
 #define ARR(a)                                                                               \

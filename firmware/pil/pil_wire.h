@@ -6,8 +6,8 @@
  *
  * Every value is carried as the integer the core holds (q16_t, hq30_t, counters), so the
  * board computes on exactly the bits the host firmware would: no conversion happens on the
- * link. A leaf of 8 bytes (int64_t) travels as 8 bytes, every other leaf (int32_t, int,
- * enums, uint8_t) as 4, little-endian, in the order of the lists in pil_wire.c; the two
+ * link. Every leaf (int64_t, int32_t, int, enums, uint8_t) travels as a zigzag varint of its
+ * value (pil_put_var), in the order of the lists in pil_wire.c; the two
  * ends share those lists (one function per struct serves packing and unpacking), so the
  * layout cannot differ between them. tests/unit/test_pil_wire.c checks that every byte of
  * loop_config_t outside padding and the field pointer crosses the link.

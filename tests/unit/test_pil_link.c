@@ -152,7 +152,8 @@ static void test_cursor_bounds(void **state)
 }
 
 /* Every byte of a pil_setup_t that is not padding or the field pointer crosses the link:
- * a setup of pattern bytes is packed and unpacked into a zeroed one; the bytes left zero are
+ * (the pattern's leaves are the longest varints there are: 5 bytes per 32-bit leaf, 10 per
+ * 64-bit one, so n is also the largest a packed setup can be) a setup of pattern bytes is packed and unpacked into a zeroed one; the bytes left zero are
  * exactly the padding of the struct and the pointer. The padding is found by the compiler's
  * own layout: memset(0) then field-wise assignment of a struct copy leaves padding as is. */
 static void test_setup_every_byte_crosses(void **state)
@@ -194,7 +195,7 @@ static void test_setup_every_byte_crosses(void **state)
     a.traj.end_us[15] = -42;
     a.realtime = 1;
     const size_t m = pil_setup_pack(&a, buf, sizeof buf);
-    assert_int_equal(m, n);
+    assert_true(m > 0 && m < n);   /* varints: the defaults are shorter than the pattern */
     assert_int_equal(pil_setup_unpack(buf, m, &b), 1);
     assert_true(b.cfg.nav.tick_budget == 123456789012LL);
     assert_int_equal(b.cfg.nav.cs.wrap, 3);

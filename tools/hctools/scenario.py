@@ -770,7 +770,10 @@ class Scenario:
 
     def wall_timeout(self):
         w = self.values['wall_timeout']
-        return w if w > 0 else 60.0 + 5.0 * self.values['duration']
+        # target m3: QEMU's USART carries a few kB/s host -> board, a lockstep tick takes
+        # 5-30 ms of wall time (docs/m3_target.md)
+        per_s = 5.0 if self.values['target'] == 'host' else 60.0
+        return w if w > 0 else 60.0 + per_s * self.values['duration']
 
 
 def _copy(v):

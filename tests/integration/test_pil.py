@@ -1,0 +1,126 @@
+"""Processor in the loop (docs/m3_target.md): the loop on the Cortex-M3 board image in QEMU
+(netduino2), build/bin/firmware --target m3 as the bridge, the real sim over LCM, lockstep.
+
+- joint, wall and field scenarios run on the board; every tick's instructions come from the
+  QEMU plugin, one count per tick the board ran, none over the budget;
+- the command streams are bit-identical to the host firmware's (tools/replay of the M3 run's
+  log into the host firmware, and of a host run's log into the board);
+- a budget below the measured ticks fails the run and names the worst tick;
+- faults: QEMU missing, QEMU dying mid-run: FAILED with the reason, the log complete up to
+  the fault, no QEMU left behind.
+The runs are short (the host -> board direction of QEMU's USART carries a few kB/s, so a
+lockstep tick takes ~5-30 ms of wall time); the verdicts do not depend on that time."""
+import os
+import shutil
+import signal
+import subprocess
+import time
+import unittest
+
+import itutil
+
+REPLAY = os.path.join(itutil.ROOT, 'tools', 'replay')
+
+
+def qemu_pids(tag):
+    p = subprocess.run(['pgrep', '-f', f'qemu-system-arm.*{tag}'], capture_output=True, text=True)
+    return [int(x) for x in p.stdout.split()]
+
+
+def replay(outdir, target):
+    return subprocess.run([itutil.PY, REPLAY, outdir, '--target', target, '-q'], cwd=itutil.ROOT,
+                          capture_output=True, text=True, timeout=600)
+
+
+class PilLockstep(unittest.TestCase):
+    def check_run(self, r, ticks_min):
+        self.assertEqual(r.rc, 0, r.describe())
+        s = r.summary
+        self.assertEqual(s['target'], 'm3')
+        f = s['m3_tick_instructions']['all']
+        # one count per tick the board ran (the final status' tick count)
+        self.assertGreaterEqual(f['ticks'], ticks_min)
+        self.assertLessEqual(abs(f['ticks'] - s['ticks']), 1, s)
+        self.assertLessEqual(f['max'], s['m3_tick_budget'])
+        self.assertEqual(s['m3_ticks_over_budget'], 0)
+        self.assertGreater(f['median'], 1000)   # a real tick, not an empty interval
+        itutil.assert_published_equals_logged(self, r)
+        return f
+
+    def check_bit_identical(self, outdir, target, n):
+        p = replay(outdir, target)
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        self.assertIn(f'{n} states, {n} commands compared: bit-identical to the log', p.stdout)
+
+    def test_joint_mode_on_the_board_equals_the_host(self):
+        r = itutil.run('pil_joint', 'free_space', 'target=m3', 'duration=0.5',
+                       'expect=NO_SAFE_STOP', timeout=600)
+        f = self.check_run(r, 500)
+        print(f'\njoint mode on the M3: instructions per tick {f}')
+        self.check_bit_identical(r.outdir, 'host', 500)
+
+    def test_wall_path_mode_on_the_board_equals_the_host(self):
+        r = itutil.run('pil_wall', 'wall', 'target=m3', 'duration=0.4', 'expect=NO_SAFE_STOP',
+                       timeout=600)
+        f = self.check_run(r, 400)
+        print(f'\npath mode (wall) on the M3: instructions per tick {f}')
+        self.check_bit_identical(r.outdir, 'host', 400)
+
+    def test_field_mode_host_log_replayed_on_the_board(self):
+        host = itutil.run('pil_field_host', 'unmodelled', 'duration=0.3', 'expect=NO_SAFE_STOP')
+        self.assertEqual(host.rc, 0, host.describe())
+        self.check_bit_identical(host.outdir, 'm3', 300)
+
+    def test_a_tick_over_the_budget_fails_the_run_and_is_named(self):
+        r = itutil.run('pil_budget', 'free_space', 'target=m3', 'duration=0.1',
+                       'expect=NO_SAFE_STOP', 'm3_tick_budget=5000', timeout=600)
+        self.assertEqual(r.rc, 1, r.describe())
+        self.assertIn('over the M3 budget of 5000 instructions; the worst: tick ', r.stdout)
+        self.assertFalse(r.summary['ok'])
+
+
+class PilFaults(unittest.TestCase):
+    def test_qemu_missing_fails_with_the_reason(self):
+        env = dict(os.environ, HC_QEMU='/nonexistent/qemu-system-arm')
+        p = subprocess.run([itutil.PY, itutil.RUN, 'free_space', 'clock=lockstep', 'target=m3',
+                            'duration=0.2', '--out', os.path.join(itutil.IT_DIR, 'pil_noqemu'),
+                            '-q', '--no-plot'], cwd=itutil.ROOT, capture_output=True, text=True,
+                           timeout=120, env=env)
+        self.assertEqual(p.returncode, 1, p.stdout + p.stderr)
+        self.assertIn("cannot start QEMU '/nonexistent/qemu-system-arm'", p.stdout)
+        self.assertIn('FAILED', p.stdout)
+
+    def test_qemu_killed_mid_run_brakes_and_fails(self):
+        outdir = os.path.join(itutil.IT_DIR, 'pil_kill')
+        shutil.rmtree(outdir, ignore_errors=True)   # no counts of an earlier run
+        itutil.lo_route()
+        proc = subprocess.Popen([itutil.PY, itutil.RUN, 'free_space', 'clock=lockstep',
+                                 'target=m3', 'duration=3', '--out', outdir, '-q', '--no-plot'],
+                                cwd=itutil.ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True)
+        counts = os.path.join(outdir, 'm3_ticks.txt')
+        end = time.monotonic() + 300
+        while time.monotonic() < end:   # until the board has run 100 ticks
+            if os.path.exists(counts):
+                with open(counts) as fh:
+                    if sum(1 for _ in fh) >= 100:
+                        break
+            time.sleep(0.2)
+        pids = qemu_pids(outdir)
+        self.assertEqual(len(pids), 1, pids)
+        os.kill(pids[0], signal.SIGKILL)
+        out, err = proc.communicate(timeout=300)
+        r = itutil.Run(proc.returncode, out, err, outdir, 0)
+        self.assertEqual(r.rc, 1, r.describe())
+        self.assertIn('QEMU was killed by signal 9', out)
+        s = r.summary
+        self.assertFalse(s['ok'])
+        # the commands stopped with the board; the log is complete up to there
+        self.assertTrue(s['messages_match'], s.get('failures'))
+        self.assertIn('firmware exited early (exit code 1)', out)
+        self.assertLess(s['messages_logged']['ARM_COMMAND'], 3000)
+        self.assertEqual(qemu_pids(outdir), [])
+
+
+if __name__ == '__main__':
+    unittest.main()
