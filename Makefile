@@ -53,7 +53,7 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
-.PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
+.PHONY: pil all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py $(PIL_ELF) $(TICKCOUNT)
 
 deps:
@@ -264,6 +264,11 @@ $(TICKCOUNT): tools/embedded/qemu-plugin/tickcount.c tools/embedded/qemu-plugin/
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L $(WARN) -O2 -fPIC -shared \
 	    -Itools/embedded/qemu-plugin $< -o $@
+
+# Processor in the loop: a representative set of scenarios on the M3 board in QEMU, lockstep,
+# instructions per tick and the bit-identity with the host firmware (tools/pil, docs/m3_target.md).
+pil: all
+	@$(PY) tools/pil $(if $(PIL_QUICK),--quick)
 
 # cppcheck + clang-tidy over firmware/, sim/, tools/cli/ (suppressions: tools/lint-suppressions.txt)
 lint: deps $(GEN_C)
