@@ -53,7 +53,7 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
-.PHONY: all deps sim test unit integration integration-san spy bench firmware-size lint clean gen fuzz fuzz-build soak
+.PHONY: all deps sim test unit integration integration-san spy view bench firmware-size lint clean gen fuzz fuzz-build soak
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
 
 deps:
@@ -201,6 +201,12 @@ test: deps
 
 spy: all
 	tools/spy
+
+# The run live in a browser (tools/view, docs/viewer.md): `make view` watches the interactive
+# port 7667 where `make sim` runs; `make view LOG=out/<run>/run.lcmlog` replays a log;
+# `make view RUN=out/<run>` or `PORT=N` a run on a private port; HTTP_PORT=N the web port.
+view: all
+	$(PY) tools/view $(if $(LOG),--log $(LOG)) $(if $(RUN),--run $(RUN)) $(if $(PORT),--port $(PORT)) $(if $(HTTP_PORT),--http-port $(HTTP_PORT))
 
 # The performance figures (tools/bench, docs/performance.md): a table and out/bench/bench.json,
 # each figure against a reference measured in the same run. QUICK=1: shorter runs (<= 1 min).

@@ -423,6 +423,8 @@ def main(argv=None):
         import tornado.netutil
     except ImportError:
         raise SystemExit('view: needs tornado in the project venv: run `make deps`') from None
+    import logging
+    logging.getLogger('tornado.access').setLevel(logging.WARNING)   # no line per request
     if a.nice:
         try:
             os.nice(a.nice)

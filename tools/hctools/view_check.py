@@ -166,7 +166,8 @@ def pane_pixels(png_path, rects):
     out = {}
     for k, (x, y, w, h) in rects.items():
         crop = im.crop((int(x) + 2, int(y) + 2, int(x + w) - 2, int(y + h) - 2))
-        px = list(crop.getdata())
+        px = list(crop.get_flattened_data() if hasattr(crop, 'get_flattened_data')
+                  else crop.getdata())
         out[k] = (sum(1 for p in px if p != (255, 255, 255)), len(set(px)))
     return out
 

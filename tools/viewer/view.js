@@ -59,6 +59,7 @@ function onFrame(f) {
     hcView.liveLast = now; hcView.liveFrames++;
     if (hcView.liveFrames > 1) hcView.fps = (hcView.liveFrames - 1) / ((now - hcView.liveFirst) / 1000);
   }
+  updateText(f);            // the words at once; the canvases on the next animation frame
   if (!dirty) { dirty = true; requestAnimationFrame(draw); }
 }
 
@@ -82,7 +83,6 @@ function draw() {
     hcView.drawError = String(e);
     console.error(e);
   }
-  if (f) updateText(f);
   if (lastSeq > lastDrawnSeq) { lastDrawnSeq = lastSeq; send({ type: 'ack', seq: lastSeq }); }
 }
 
