@@ -281,7 +281,7 @@ function drawCspace(cv, S) {
   const c = cv.getContext('2d'), f = S.field;
   c.clearRect(0, 0, cv.width, cv.height);
   const lo = f ? f.lo : [-Math.PI, -Math.PI], hi = f ? f.hi : [Math.PI, Math.PI];
-  const ax = new Axes(c, { x: 56, y: 12, w: cv.width - 110, h: cv.height - 56 }, [lo[0], hi[0]], [lo[1], hi[1]]);
+  const ax = new Axes(c, { x: 56, y: 12, w: cv.width - 122, h: cv.height - 56 }, [lo[0], hi[0]], [lo[1], hi[1]]);
   let drawn = 0;
   ax.clip();
   if (f) {

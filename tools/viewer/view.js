@@ -124,7 +124,7 @@ function updateText(f) {
     (c.field_mode ? `, field lookup ${c.field_status}, ${c.contacts} contact(s), ${c.learned_cells} learned cell(s)` : '') +
     (s.status ? `; sim ${s.status}${s.detail ? ' (' + s.detail + ')' : ''}, x${s.realtime_factor} real time` : '') : '';
   const src = f.source || {};
-  if (src.kind === 'replay') {
+  if (src.kind === 'replay' && st.state !== 'error') {
     $('replaybar').className = '';
     $('play').textContent = src.playing ? 'pause' : 'play';
     const sl = $('slider');
