@@ -38,6 +38,8 @@ COMMANDS = {
     'tools/hctools/scenario.py': True,
     'tools/hctools/buslog.py': True,
     'tools/hctools/responder.py': False,
+    'tools/view': False,              # no arguments: live on the interactive port
+    'tools/hctools/view_check.py': True,
 }
 # Subcommands have their own --help too.
 SUBCOMMANDS = [['build/bin/harmonic', 'solve'], ['build/bin/harmonic', 'cspace'],
