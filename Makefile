@@ -274,7 +274,7 @@ $(TICKCOUNT): tools/embedded/qemu-plugin/tickcount.c tools/embedded/qemu-plugin/
 # Processor in the loop: a representative set of scenarios on the M3 board in QEMU, lockstep,
 # instructions per tick and the bit-identity with the host firmware (tools/pil, docs/m3_target.md).
 pil: all
-	@$(PY) tools/pil $(if $(PIL_QUICK),--quick)
+	@$(PY) tools/pil $(if $(PIL_QUICK),--quick) $(if $(PIL_ONLY),--only $(PIL_ONLY))
 
 # cppcheck + clang-tidy over firmware/, sim/, tools/cli/ (suppressions: tools/lint-suppressions.txt)
 lint: deps $(GEN_C)

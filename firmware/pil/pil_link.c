@@ -229,7 +229,8 @@ int64_t pil_get_i64(pil_rd_t *r)
 
 void pil_put_var(pil_wr_t *w, int64_t v)
 {
-    uint64_t u = ((uint64_t)v << 1) ^ (uint64_t)(v >> 63);   /* zigzag: small |v|, few bytes */
+    /* zigzag: 0, -1, 1, -2 ... -> 0, 1, 2, 3 ...: small |v|, few bytes */
+    uint64_t u = v < 0 ? (~(uint64_t)v << 1) | 1u : (uint64_t)v << 1;
     uint8_t b[10];
     size_t n = 0;
     while (u >= 0x80u) {
