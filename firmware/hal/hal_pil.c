@@ -319,23 +319,51 @@ static int await(const int *flag, int timeout_ms, const char *what)
 
 /* ---- start: QEMU, the link, the configuration -------------------------------- */
 
-/* Entry address of symbol in the image (arm-none-eabi-nm), 0 if not found. */
+/* Entry address of symbol in the image, 0 if not found: arm-none-eabi-nm's output, run
+ * without a shell (fork, exec, a pipe). */
 static unsigned long symbol_address(const char *image, const char *symbol)
 {
-    char cmd[700];
-    snprintf(cmd, sizeof cmd, "arm-none-eabi-nm '%s' 2>/dev/null", image);
-    FILE *f = popen(cmd, "r");
-    if (f == NULL) {
+    int fds[2];
+    if (pipe(fds) != 0) {
         return 0;
     }
-    char line[256], name[200], kind[8];
-    unsigned long addr = 0, a = 0;
-    while (fgets(line, sizeof line, f) != NULL) {
-        if (sscanf(line, "%lx %7s %199s", &a, kind, name) == 3 && strcmp(name, symbol) == 0) {
+    const pid_t pid = fork();
+    if (pid < 0) {
+        close(fds[0]);
+        close(fds[1]);
+        return 0;
+    }
+    if (pid == 0) {
+        dup2(fds[1], 1);
+        close(fds[0]);
+        close(fds[1]);
+        execlp("arm-none-eabi-nm", "arm-none-eabi-nm", image, (char *)NULL);
+        _exit(127);
+    }
+    close(fds[1]);
+    FILE *f = fdopen(fds[0], "r");
+    unsigned long addr = 0;
+    char line[256];
+    while (f != NULL && fgets(line, sizeof line, f) != NULL) {
+        /* "08006180 T pil_tick_begin" */
+        char *end = NULL;
+        const unsigned long a = strtoul(line, &end, 16);
+        if (end == line || end == NULL || end[0] != ' ' || end[1] == '\0' || end[2] != ' ') {
+            continue;
+        }
+        char *name = end + 3;
+        name[strcspn(name, "\r\n")] = '\0';
+        if (strcmp(name, symbol) == 0) {
             addr = a;
         }
     }
-    pclose(f);
+    if (f != NULL) {
+        (void)fclose(f);
+    } else {
+        close(fds[0]);
+    }
+    int st;
+    (void)waitpid(pid, &st, 0);
     return addr;
 }
 
@@ -728,7 +756,10 @@ void hal_pil_close(fw_t *fw)
         g_pil.dir[0] = '\0';
     }
     if (g_pil.modes != NULL) {
-        fclose(g_pil.modes);
+        if (fclose(g_pil.modes) != 0) {
+            fprintf(stderr, "firmware: m3: writing the tick modes file failed: %s\n",
+                    strerror(errno));
+        }
         g_pil.modes = NULL;
     }
     const pil_rx_t *r = &g_pil.rx;
