@@ -39,6 +39,7 @@ COMMANDS = {
     'tools/hctools/buslog.py': True,
     'tools/hctools/responder.py': False,
     'tools/view': False,              # no arguments: live on the interactive port
+    'tools/pil': False,               # no arguments: the whole PIL set (make pil)
     'tools/hctools/view_check.py': True,
 }
 # Subcommands have their own --help too.
