@@ -54,7 +54,7 @@ JAR       := build/hc_types.jar
 
 .SECONDARY:
 .PHONY: pil all deps sim test unit integration integration-san spy view bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
-all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py $(PIL_ELF) $(TICKCOUNT)
+all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
 
 deps:
 	@tools/deps
@@ -259,6 +259,8 @@ $(PIL_ELF): $(PIL_OBJS) tools/embedded/m3.ld
 	@mkdir -p $(dir $@)
 	$(M3_CC) $(M3_LDFLAGS) -Wl,-Map,$(@:.elf=.map) $(PIL_OBJS) -o $@
 	arm-none-eabi-size $@
+# (here, not on the line above: a prerequisite list expands its variables where it is read)
+all: $(PIL_ELF) $(TICKCOUNT)
 $(M3B)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(M3_CC) $(M3_CFLAGS) -c $< -o $@
