@@ -9,7 +9,7 @@
  * board_idle call, so keep calling one of them while waiting. QEMU holds back the next byte
  * until the guest has read DR (nothing is lost, the host's writes just wait).
  * Time is SysTick at 1 kHz on the core clock (120 MHz, reload 119999): board_ms counts it.
- * No float, no malloc, no printf.
+ * No floating point, no heap, no formatted I/O.
  */
 #ifndef HC_BOARD_H
 #define HC_BOARD_H

@@ -22,7 +22,7 @@
  *    per pass of the main loop when no tick is due, so a field dump never delays a tick.
  * 5. PIL_STOP: the host verified a signed OPERATOR_STOP; loop_request_stop before the next
  *    tick, as the host firmware does.
- * No float, no malloc, no printf: all storage below is static.
+ * No floating point, no heap, no formatted I/O: all storage below is static.
  */
 #include <stdint.h>
 #include <string.h>
