@@ -6,7 +6,7 @@
  *
  * The firmware's own hal_main.c is compiled into this program (its main() renamed), so the
  * configuration is built by exactly the code the firmware runs (hal_args_parse,
- * build_config, loop_init) from the firmware's command line of that run (the first line of
+ * hal_build_config, loop_init) from the firmware's command line of that run (the first line of
  * its firmware.log). Every ARM_STATE of LOG with a seq above the last one ticked goes through
  * hal_state_to_input and loop_step, as in a lockstep run; duplicates (resends) and older
  * seqs are skipped as the lockstep HAL skips them; no wait ticks, no LCM, no clock. Under
@@ -71,7 +71,7 @@ int main(int argc, char **argv)
     }
     loop_config_t cfg;
     traj_t traj;
-    if (!build_config(&fw->args, &cfg, &traj)) {
+    if (!hal_build_config(&fw->args, &cfg, &traj, &g_field)) {
         return 2;
     }
     if (loop_init(&fw->loop, &cfg, &traj) != FIX_OK) {
