@@ -46,6 +46,7 @@ typedef struct {
     int64_t next_field_ns, field_period_ns, field_seq;
     /* --target m3 (hal_pil.c): loop is the mirror of the board's loop state */
     int target_m3;
+    int failed;                   /* a fault of the board or its link (printed): stop, exit 1 */
     int32_t start_no_path;        /* the start cell has no path to a goal (board's answer) */
 } fw_t;
 

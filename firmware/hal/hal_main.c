@@ -78,6 +78,10 @@ void print_mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
     if (out->mode == fw->prev_mode) {
         return;
     }
+    if (fw->target_m3 && fw->args.lockstep) {
+        hal_pil_status(fw);   /* the texts use the loop's counters (real time: as of the last
+                               * status; a request here would nest in the output's dispatch) */
+    }
     double t = (double)t_us / 1e6;
     if (fw->prev_mode == LOOP_MODE_SAFE_STOP) {
         fprintf(stderr, "firmware: t=%.3f s tick %lld: recovered after %d consecutive in-sequence "
@@ -385,6 +389,27 @@ static void run_realtime(fw_t *fw)
 
 /* ---- lockstep ---------------------------------------------------------------- */
 
+/* One lockstep tick, here or (--target m3) on the board, after the signed operator stop
+ * that arrived since the last tick (operator_stop, or PIL_STOP to the board). 0, or -1 when
+ * the board did not answer (hal_pil.c printed why; fw->failed is set). */
+static int lockstep_tick(fw_t *fw, const loop_input_t *in, loop_output_t *out)
+{
+    if (fw->target_m3) {
+        return hal_pil_tick(fw, in, out);
+    }
+    loop_step(&fw->loop, in, out);
+    return 0;
+}
+
+static void lockstep_stop(fw_t *fw)
+{
+    if (fw->target_m3) {
+        hal_pil_operator_stop(fw);
+    } else {
+        operator_stop(fw);
+    }
+}
+
 static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick_ns)
 {
     if (fw->have_answer && s->seq == fw->answered_seq) {
@@ -399,14 +424,18 @@ static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick
     loop_input_t in;
     hal_state_to_input(s, &in);
     loop_output_t out;
-    operator_stop(fw);
+    lockstep_stop(fw);
     const int64_t t0 = hal_now_ns();
-    loop_step(&fw->loop, &in, &out);
+    if (lockstep_tick(fw, &in, &out) != 0) {
+        return;
+    }
     fill_command(fw, &out, s->utime, s->seq, 0, &fw->answer);
     hal_wrist_publish_first(&g_wrist, fw->io.lcm, s->utime);   /* --- wrist: before it --- */
     hal_lcm_publish_command(&fw->io, &fw->answer);
     const int64_t t1 = hal_now_ns();
-    note_tick_time(fw, t1 - t0);
+    if (!fw->target_m3) {          /* on the M3 the plugin counts the tick (hal_pil.h) */
+        note_tick_time(fw, t1 - t0);
+    }
     fw->have_answer = 1;
     fw->answered_seq = s->seq;
     *last_tick_ns = t1;
@@ -419,8 +448,10 @@ static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
     memset(&in, 0, sizeof in);
     in.wait_tick = 1;
     loop_output_t out;
-    operator_stop(fw);
-    loop_step(&fw->loop, &in, &out);              /* not timed: no state, nothing published */
+    lockstep_stop(fw);
+    if (lockstep_tick(fw, &in, &out) != 0) {   /* not timed: no state, nothing published */
+        return;
+    }
     if (out.mode != fw->prev_mode) {
         hc_arm_command_t c;
         fill_command(fw, &out, fw->answer.utime, -1, 0, &c);
@@ -437,7 +468,7 @@ static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
 static void run_lockstep(fw_t *fw)
 {
     int64_t last_tick_ns = 0;
-    while (!g_quit) {
+    while (!g_quit && !fw->failed) {
         int64_t now = hal_now_ns();
         int64_t wait = fw->next_status_ns - now;
         if (fw->have_answer) {
@@ -452,7 +483,7 @@ static void run_lockstep(fw_t *fw)
             lockstep_state(fw, &s, &last_tick_ns);
         }
         now = hal_now_ns();
-        if (fw->have_answer && now >= last_tick_ns + fw->period_ns) {
+        if (fw->have_answer && now >= last_tick_ns + fw->period_ns && !fw->failed) {
             lockstep_wait_tick(fw, &last_tick_ns);
         }
         status_if_due(fw, hal_now_ns());
@@ -601,13 +632,14 @@ int main(int argc, char **argv)
             (int)fw->args.status_hz);
 
     int exit_rc = 0;
-    if (fw->target_m3) {
-        exit_rc = hal_pil_run(fw);
-    } else if (fw->args.lockstep) {
-        run_lockstep(fw);
+    if (fw->args.lockstep) {
+        run_lockstep(fw);                         /* here or, one tick each, on the board */
+    } else if (fw->target_m3) {
+        hal_pil_run_realtime(fw);                 /* the board ticks on its own SysTick */
     } else {
         run_realtime(fw);
     }
+    exit_rc = fw->failed ? 1 : 0;
 
     hal_lcm_drain(&fw->io);
     publish_field(fw, 1);

@@ -60,6 +60,9 @@ static void fault(const char *fmt, const char *arg)
         fprintf(stderr, "\n");
     }
     g_pil.dead = 1;
+    if (g_pil.fw != NULL) {
+        g_pil.fw->failed = 1;
+    }
 }
 
 static int qemu_exited(void)
@@ -565,102 +568,26 @@ int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj)
 
 /* ---- the loop ------------------------------------------------------------------ */
 
-/* One lockstep tick on the board; 0, or -1 (fault printed). */
-static int remote_tick(const loop_input_t *in)
+/* One lockstep tick on the board (hal_pil.h). */
+void hal_pil_operator_stop(fw_t *fw)
 {
-    const size_t n = pil_input_pack(in, g_pil.pay, sizeof g_pil.pay);
-    g_pil.got_output = 0;
-    send_frame(PIL_STATE, g_pil.pay, n);
-    return await(&g_pil.got_output, REPLY_MS, "a tick's output (PIL_OUTPUT)");
-}
-
-static void take_operator_stop(void)
-{
-    if (hal_opstop_take(&g_opstop)) {
+    (void)fw;
+    if (hal_opstop_take(&g_opstop)) {           /* verified here, acted on by the board */
         send_frame(PIL_STOP, NULL, 0);
     }
 }
 
-static void mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us)
+int hal_pil_tick(fw_t *fw, const loop_input_t *in, loop_output_t *out)
 {
-    if (out->mode != fw->prev_mode) {
-        hal_pil_status(fw);               /* the texts use the loop's counters: fresh ones */
-        print_mode_change(fw, out, t_us);
+    const size_t n = pil_input_pack(in, g_pil.pay, sizeof g_pil.pay);
+    g_pil.got_output = 0;
+    send_frame(PIL_STATE, g_pil.pay, n);
+    if (await(&g_pil.got_output, REPLY_MS, "a tick's output (PIL_OUTPUT)") != 0) {
+        fw->failed = 1;
+        return -1;
     }
-}
-
-static void lockstep_state(fw_t *fw, const hc_arm_state_t *s, int64_t *last_tick_ns)
-{
-    if (fw->have_answer && s->seq == fw->answered_seq) {
-        hal_lcm_publish_command(&fw->io, &fw->answer);
-        fw->resends_answered++;
-        return;
-    }
-    if (fw->have_answer && s->seq < fw->answered_seq) {
-        fw->hal_rejected++;
-        return;
-    }
-    loop_input_t in;
-    hal_state_to_input(s, &in);
-    take_operator_stop();
-    if (remote_tick(&in) != 0) {
-        return;
-    }
-    fill_command(fw, &g_pil.out.out, s->utime, s->seq, 0, &fw->answer);
-    hal_wrist_publish_first(&g_wrist, fw->io.lcm, s->utime);
-    hal_lcm_publish_command(&fw->io, &fw->answer);
-    fw->have_answer = 1;
-    fw->answered_seq = s->seq;
-    *last_tick_ns = hal_now_ns();
-    mode_change(fw, &g_pil.out.out, s->utime);
-}
-
-static void lockstep_wait_tick(fw_t *fw, int64_t *last_tick_ns)
-{
-    loop_input_t in;
-    memset(&in, 0, sizeof in);
-    in.wait_tick = 1;
-    take_operator_stop();
-    if (remote_tick(&in) != 0) {
-        return;
-    }
-    if (g_pil.out.out.mode != fw->prev_mode) {
-        hc_arm_command_t c;
-        fill_command(fw, &g_pil.out.out, fw->answer.utime, -1, 0, &c);
-        hal_lcm_publish_command(&fw->io, &c);
-    }
-    const int64_t t1 = hal_now_ns();
-    *last_tick_ns += fw->period_ns;
-    if (*last_tick_ns + fw->period_ns <= t1) {
-        *last_tick_ns = t1;
-    }
-    mode_change(fw, &g_pil.out.out, fw->answer.utime);
-}
-
-static void run_lockstep(fw_t *fw)
-{
-    int64_t last_tick_ns = 0;
-    while (!g_quit && !g_pil.dead) {
-        int64_t now = hal_now_ns();
-        int64_t wait = fw->next_status_ns - now;
-        if (fw->have_answer) {
-            const int64_t w = last_tick_ns + fw->period_ns - now;
-            if (w < wait) {
-                wait = w;
-            }
-        }
-        const int rc = hal_lcm_wait(&fw->io, wait);
-        pump(0);                          /* the board's log lines, if any */
-        hc_arm_state_t s;
-        if (rc == 1 && hal_lcm_take_state(&fw->io, &s)) {
-            lockstep_state(fw, &s, &last_tick_ns);
-        }
-        now = hal_now_ns();
-        if (fw->have_answer && now >= last_tick_ns + fw->period_ns && !g_pil.dead) {
-            lockstep_wait_tick(fw, &last_tick_ns);
-        }
-        status_if_due(fw, hal_now_ns());
-    }
+    *out = g_pil.out.out;                       /* stop_detail points into g_pil.out */
+    return 0;
 }
 
 /* Real-time clock: a tick's output from the board, published as it arrives. */
@@ -676,7 +603,7 @@ static void rt_output(fw_t *fw)
     }
 }
 
-static void run_realtime(fw_t *fw)
+void hal_pil_run_realtime(fw_t *fw)
 {
     g_pil.last_output_ns = hal_now_ns();
     while (!g_quit && !g_pil.dead) {
@@ -688,26 +615,16 @@ static void run_realtime(fw_t *fw)
             const size_t n = pil_input_pack(&in, g_pil.pay, sizeof g_pil.pay);
             send_frame(PIL_STATE, g_pil.pay, n);
         }
-        take_operator_stop();
+        hal_pil_operator_stop(fw);
         while (pump(0) > 0) {
         }
         const int64_t now = hal_now_ns();
         if (now - g_pil.last_output_ns > (int64_t)SILENT_MS * 1000000) {
             fault("the board sent no tick for %s ms: stopped (QEMU hung?)", "500");
-            break;
         }
         status_if_due(fw, now);
     }
-}
-
-int hal_pil_run(fw_t *fw)
-{
-    if (fw->args.lockstep) {
-        run_lockstep(fw);
-    } else {
-        run_realtime(fw);
-    }
-    return g_pil.dead ? 1 : 0;
+    fw->failed = fw->failed || g_pil.dead;
 }
 
 int hal_pil_status(fw_t *fw)

@@ -26,9 +26,16 @@
  * answer, which fills fw->loop (the mirror). 0; 2 if the board refused the configuration
  * (its reason printed); 1 on a fault (printed). */
 int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj);
-/* The bridge's loop (lockstep or real-time clock, fw->args.lockstep) until SIGINT/SIGTERM
- * or a fault; 0, or 1 after a fault (printed). */
-int hal_pil_run(fw_t *fw);
+/* A signed OPERATOR_STOP the host verified since the last tick goes to the board as
+ * PIL_STOP (it stops before its next tick, as the host firmware's loop would). */
+void hal_pil_operator_stop(fw_t *fw);
+/* Lockstep: one tick on the board (hal_main.c's lockstep loop calls it instead of
+ * loop_step); out is the board's output (out->stop_detail valid until the next tick). 0, or -1 after a fault
+ * (printed, fw->failed set). */
+int hal_pil_tick(fw_t *fw, const loop_input_t *in, loop_output_t *out);
+/* Real-time clock: the bridge's loop (states to the board as they arrive, its outputs
+ * published as they come) until SIGINT/SIGTERM or a fault (fw->failed). */
+void hal_pil_run_realtime(fw_t *fw);
 /* The board's current state into fw->loop (PIL_STATUS), and the field into fw->loop.nav.h,
  * g_cells, g_phi and fw->loop.nav.learned; 0, or -1 if the board does not answer. */
 int hal_pil_status(fw_t *fw);
