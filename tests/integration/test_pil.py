@@ -11,6 +11,7 @@
 The runs are short (the host -> board direction of QEMU's USART carries a few kB/s, so a
 lockstep tick takes ~5-30 ms of wall time); the verdicts do not depend on that time."""
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -79,6 +80,49 @@ class PilLockstep(unittest.TestCase):
         self.assertFalse(r.summary['ok'])
 
 
+def start_m3_run(name, *overrides):
+    """tools/run in the background on the board; returns (Popen, outdir) once the board has
+    run 100 ticks (the plugin's counts, flushed every 100 lines)."""
+    outdir = os.path.join(itutil.IT_DIR, name)
+    shutil.rmtree(outdir, ignore_errors=True)   # no counts of an earlier run
+    itutil.lo_route()
+    proc = subprocess.Popen([itutil.PY, itutil.RUN, 'free_space', 'clock=lockstep', 'target=m3',
+                             *overrides, '--out', outdir, '-q', '--no-plot'], cwd=itutil.ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    counts = os.path.join(outdir, 'm3_ticks.txt')
+    end = time.monotonic() + 300
+    while time.monotonic() < end and proc.poll() is None:
+        if os.path.exists(counts):
+            with open(counts) as fh:
+                if sum(1 for _ in fh) >= 100:
+                    break
+        time.sleep(0.2)
+    return proc, outdir
+
+
+def finish(proc, outdir):
+    out, err = proc.communicate(timeout=600)
+    return itutil.Run(proc.returncode, out, err, outdir, 0)
+
+
+class PilOperatorStop(unittest.TestCase):
+    def test_signed_operator_stop_reaches_the_board(self):
+        """tools/simctl stop: the bridge verifies OPERATOR_STOP, the board stops before its
+        next tick (SAFE_STOP, OPERATOR) and the drive brakes on the board's brake flag."""
+        proc, outdir = start_m3_run('pil_opstop', 'duration=1.5', 'expect=SAFE_STOP:OPERATOR')
+        with open(os.path.join(outdir, 'firmware.log')) as fh:
+            port = re.search(r'udpm://[0-9.]+:([0-9]+)', fh.readline()).group(1)
+        p = subprocess.run([itutil.PY, os.path.join(itutil.ROOT, 'tools', 'simctl'), 'stop',
+                            '--port', port], cwd=itutil.ROOT, capture_output=True, text=True,
+                           timeout=120)
+        r = finish(proc, outdir)
+        self.assertEqual(r.rc, 0, r.describe() + p.stdout + p.stderr)
+        s = r.summary
+        self.assertEqual((s['mode_final'], s['stop_reason']), ('SAFE_STOP', 'OPERATOR'), s)
+        self.assertEqual(s['signed_messages']['firmware']['accepted'], 1, s['signed_messages'])
+        self.assertEqual(s['drive_brake_cause'], 'REQUEST', s)
+
+
 class PilFaults(unittest.TestCase):
     def test_qemu_missing_fails_with_the_reason(self):
         env = dict(os.environ, HC_QEMU='/nonexistent/qemu-system-arm')
@@ -90,27 +134,13 @@ class PilFaults(unittest.TestCase):
         self.assertIn("cannot start QEMU '/nonexistent/qemu-system-arm'", p.stdout)
         self.assertIn('FAILED', p.stdout)
 
-    def test_qemu_killed_mid_run_brakes_and_fails(self):
-        outdir = os.path.join(itutil.IT_DIR, 'pil_kill')
-        shutil.rmtree(outdir, ignore_errors=True)   # no counts of an earlier run
-        itutil.lo_route()
-        proc = subprocess.Popen([itutil.PY, itutil.RUN, 'free_space', 'clock=lockstep',
-                                 'target=m3', 'duration=3', '--out', outdir, '-q', '--no-plot'],
-                                cwd=itutil.ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True)
-        counts = os.path.join(outdir, 'm3_ticks.txt')
-        end = time.monotonic() + 300
-        while time.monotonic() < end:   # until the board has run 100 ticks
-            if os.path.exists(counts):
-                with open(counts) as fh:
-                    if sum(1 for _ in fh) >= 100:
-                        break
-            time.sleep(0.2)
+    def test_qemu_killed_mid_run_fails_with_the_reason(self):
+        proc, outdir = start_m3_run('pil_kill', 'duration=3')
         pids = qemu_pids(outdir)
         self.assertEqual(len(pids), 1, pids)
         os.kill(pids[0], signal.SIGKILL)
-        out, err = proc.communicate(timeout=300)
-        r = itutil.Run(proc.returncode, out, err, outdir, 0)
+        r = finish(proc, outdir)
+        out = r.stdout
         self.assertEqual(r.rc, 1, r.describe())
         self.assertIn('QEMU was killed by signal 9', out)
         s = r.summary
