@@ -96,8 +96,9 @@ static void io_nav_config(pil_io_t *io, hnav_config_t *n)
     LEAF(n->slow_radius);
 }
 
-static void io_setup(pil_io_t *io, pil_setup_t *s)
+static void io_setup(pil_io_t *io, void *obj)
 {
+    pil_setup_t *s = obj;
     loop_config_t *c = &s->cfg;
     LEAF(c->period_us);
     LEAF(c->state_timeout_us);
@@ -148,8 +149,9 @@ static void io_setup(pil_io_t *io, pil_setup_t *s)
     LEAF(s->realtime);
 }
 
-static void io_input(pil_io_t *io, loop_input_t *in)
+static void io_input(pil_io_t *io, void *obj)
 {
+    loop_input_t *in = obj;
     LEAF(in->present);
     LEAF(in->seq);
     LEAF(in->utime);
@@ -169,8 +171,9 @@ static void io_ref(pil_io_t *io, arm_ref_t *r)
     ARR(r->theta_ddot);
 }
 
-static void io_output(pil_io_t *io, pil_output_t *o)
+static void io_output(pil_io_t *io, void *obj)
 {
+    pil_output_t *o = obj;
     LEAF(o->utime);
     LEAF(o->state_seq);
     LEAF(o->tick);
@@ -185,7 +188,9 @@ static void io_output(pil_io_t *io, pil_output_t *o)
     LEAF(o->missed);
     if (o->out.mode == LOOP_MODE_SAFE_STOP) {   /* the detail only where it says something */
         io_bytes(io, o->detail, sizeof o->detail);
-        o->detail[sizeof o->detail - 1] = '\0';
+        if (!io->pack) {
+            o->detail[sizeof o->detail - 1] = '\0';
+        }
     } else if (!io->pack) {
         o->detail[0] = '\0';
     }
@@ -219,7 +224,9 @@ static void io_status(pil_io_t *io, loop_t *l, harmonic_t *h, int32_t *start_no_
     io_ref(io, &l->ref);
     ARR(l->tau);
     io_bytes(io, l->detail, sizeof l->detail);
-    l->detail[sizeof l->detail - 1] = '\0';
+    if (!io->pack) {
+        l->detail[sizeof l->detail - 1] = '\0';
+    }
     LEAF(l->comp.one_minus_a);
     LEAF(l->comp.g);
     LEAF(l->comp.f_n);
@@ -285,8 +292,9 @@ static void io_status(pil_io_t *io, loop_t *l, harmonic_t *h, int32_t *start_no_
     }
 }
 
-static void io_field_head(pil_io_t *io, pil_field_head_t *f)
+static void io_field_head(pil_io_t *io, void *obj)
 {
+    pil_field_head_t *f = obj;
     LEAF(f->t_us);
     LEAF(f->rows);
     LEAF(f->cols);
@@ -300,119 +308,88 @@ static void io_field_head(pil_io_t *io, pil_field_head_t *f)
     ARR(f->theta);
 }
 
-static size_t packed(const pil_io_t *io)
+/* One packing and one unpacking for every walker. Packing only reads through obj (each
+ * walker writes only when !io->pack). */
+typedef void (*pil_walk_t)(pil_io_t *io, void *obj);
+
+static size_t pack(pil_walk_t walk, const void *obj, uint8_t *buf, size_t n)
 {
-    return io->w.ok ? io->w.at : 0;
+    pil_io_t io = { .pack = 1 };
+    pil_wr_init(&io.w, buf, n);
+    walk(&io, (void *)(uintptr_t)obj);
+    return io.w.ok ? io.w.at : 0;
 }
 
-static int unpacked(const pil_io_t *io)
+/* 1 if buf holds exactly one packed obj (zeroed first: a refused one is all zero). */
+static int unpack(pil_walk_t walk, void *obj, size_t size, const uint8_t *buf, size_t n)
 {
-    return io->r.ok && io->r.at == io->r.n;
-}
-
-static void io_pack(pil_io_t *io, uint8_t *buf, size_t n)
-{
-    io->pack = 1;
-    pil_wr_init(&io->w, buf, n);
-}
-
-static void io_unpack(pil_io_t *io, const uint8_t *buf, size_t n)
-{
-    io->pack = 0;
-    pil_rd_init(&io->r, buf, n);
+    pil_io_t io = { .pack = 0 };
+    memset(obj, 0, size);
+    pil_rd_init(&io.r, buf, n);
+    walk(&io, obj);
+    return io.r.ok && io.r.at == io.r.n;
 }
 
 size_t pil_setup_pack(const pil_setup_t *s, uint8_t *buf, size_t n)
 {
-    pil_io_t io;
-    pil_setup_t tmp = *s;
-    io_pack(&io, buf, n);
-    io_setup(&io, &tmp);
-    return packed(&io);
+    return pack(io_setup, s, buf, n);
 }
 
 int pil_setup_unpack(const uint8_t *buf, size_t n, pil_setup_t *s)
 {
-    pil_io_t io;
-    memset(s, 0, sizeof *s);
-    io_unpack(&io, buf, n);
-    io_setup(&io, s);
+    const int ok = unpack(io_setup, s, sizeof *s, buf, n);
     s->cfg.field = NULL;
-    return unpacked(&io);
+    return ok;
 }
 
 size_t pil_input_pack(const loop_input_t *in, uint8_t *buf, size_t n)
 {
-    pil_io_t io;
-    loop_input_t tmp = *in;
-    io_pack(&io, buf, n);
-    io_input(&io, &tmp);
-    return packed(&io);
+    return pack(io_input, in, buf, n);
 }
 
 int pil_input_unpack(const uint8_t *buf, size_t n, loop_input_t *in)
 {
-    pil_io_t io;
-    memset(in, 0, sizeof *in);
-    io_unpack(&io, buf, n);
-    io_input(&io, in);
-    return unpacked(&io);
+    return unpack(io_input, in, sizeof *in, buf, n);
 }
 
 size_t pil_output_pack(const pil_output_t *o, uint8_t *buf, size_t n)
 {
-    pil_io_t io;
-    pil_output_t tmp = *o;
-    io_pack(&io, buf, n);
-    io_output(&io, &tmp);
-    return packed(&io);
+    return pack(io_output, o, buf, n);
 }
 
 int pil_output_unpack(const uint8_t *buf, size_t n, pil_output_t *o)
 {
-    pil_io_t io;
-    memset(o, 0, sizeof *o);
-    io_unpack(&io, buf, n);
-    io_output(&io, o);
-    return unpacked(&io);
-}
-
-size_t pil_status_pack(const loop_t *l, uint8_t *buf, size_t n)
-{
-    pil_io_t io;
-    /* io_status takes non-const pointers for the unpacking direction; packing only reads
-     * through them. */
-    loop_t *lv = (loop_t *)(uintptr_t)l;
-    harmonic_t *h = l->cfg.field_mode ? l->nav.h : NULL;
-    int32_t no_path = h != NULL && l->nav.start_cell >= 0
-                          ? (int32_t)harmonic_cell_no_path(h, l->nav.start_cell) : 0;
-    io_pack(&io, buf, n);
-    io_status(&io, lv, h, &no_path);
-    return packed(&io);
-}
-
-int pil_status_unpack(const uint8_t *buf, size_t n, loop_t *mirror, int32_t *start_no_path)
-{
-    pil_io_t io;
-    io_unpack(&io, buf, n);
-    io_status(&io, mirror, mirror->cfg.field_mode ? mirror->nav.h : NULL, start_no_path);
-    return unpacked(&io);
+    return unpack(io_output, o, sizeof *o, buf, n);
 }
 
 size_t pil_field_head_pack(const pil_field_head_t *f, uint8_t *buf, size_t n)
 {
-    pil_io_t io;
-    pil_field_head_t tmp = *f;
-    io_pack(&io, buf, n);
-    io_field_head(&io, &tmp);
-    return packed(&io);
+    return pack(io_field_head, f, buf, n);
 }
 
 int pil_field_head_unpack(const uint8_t *buf, size_t n, pil_field_head_t *f)
 {
-    pil_io_t io;
-    memset(f, 0, sizeof *f);
-    io_unpack(&io, buf, n);
-    io_field_head(&io, f);
-    return unpacked(&io);
+    return unpack(io_field_head, f, sizeof *f, buf, n);
+}
+
+/* The status walks the loop and its field (and a derived flag), so it has a pair of its own;
+ * unpacking fills the mirror's listed leaves only (the rest of the mirror is the host's). */
+size_t pil_status_pack(const loop_t *l, uint8_t *buf, size_t n)
+{
+    loop_t *lv = (loop_t *)(uintptr_t)l;
+    harmonic_t *h = l->cfg.field_mode ? l->nav.h : NULL;
+    int32_t no_path = h != NULL && l->nav.start_cell >= 0
+                          ? (int32_t)harmonic_cell_no_path(h, l->nav.start_cell) : 0;
+    pil_io_t io = { .pack = 1 };
+    pil_wr_init(&io.w, buf, n);
+    io_status(&io, lv, h, &no_path);
+    return io.w.ok ? io.w.at : 0;
+}
+
+int pil_status_unpack(const uint8_t *buf, size_t n, loop_t *mirror, int32_t *start_no_path)
+{
+    pil_io_t io = { .pack = 0 };
+    pil_rd_init(&io.r, buf, n);
+    io_status(&io, mirror, mirror->cfg.field_mode ? mirror->nav.h : NULL, start_no_path);
+    return io.r.ok && io.r.at == io.r.n;
 }

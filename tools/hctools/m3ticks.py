@@ -13,45 +13,24 @@ from . import logread
 MODE_NAMES = logread.MODE_NAMES
 
 
-def _read_counts(path):
-    out = []
-    with open(path) as fh:
-        for n, line in enumerate(fh, 1):
-            parts = line.split()
-            if not parts or parts[0].startswith('#'):
-                continue
-            if len(parts) != 2:
-                raise ValueError(f'{path}:{n}: expected "index count", got {line.strip()!r}')
-            out.append(int(parts[1]))
-    return out
-
-
-def _read_modes(path):
-    out = []
-    with open(path) as fh:
-        for n, line in enumerate(fh, 1):
-            parts = line.split()
-            if not parts or parts[0].startswith('#'):
-                continue
-            if len(parts) != 4:
-                raise ValueError(f'{path}:{n}: expected "tick mode relax_work state", got '
-                                 f'{line.strip()!r}')
-            out.append(tuple(int(p) for p in parts))
-    return out
+def _read(path, columns):
+    """The whole-number columns of a counts or modes file (# comments), one row per tick."""
+    import numpy as np
+    t = np.loadtxt(path, dtype=np.int64, comments='#', ndmin=2)
+    if t.size and t.shape[1] != columns:
+        raise ValueError(f'{path}: {t.shape[1]} columns, expected {columns}')
+    return t.reshape(-1, columns)
 
 
 def _stats(counts, ticks):
-    """median / p99 / max (nearest rank) and the tick of the max."""
-    if not counts:
+    """median / p99 / max (nearest rank: counts a tick really took) and the tick of the max."""
+    import numpy as np
+    if len(counts) == 0:
         return None
-    order = sorted(counts)
-    n = len(order)
-
-    def rank(p):
-        return order[min(n - 1, max(0, -(-n * p // 100) - 1))]
-    imax = max(range(n), key=lambda i: counts[i])
-    return {'ticks': n, 'median': rank(50), 'p99': rank(99), 'max': order[-1],
-            'max_tick': ticks[imax]}
+    pct = np.percentile(counts, [50, 99], method='inverted_cdf')
+    imax = int(np.argmax(counts))
+    return {'ticks': int(len(counts)), 'median': int(pct[0]), 'p99': int(pct[1]),
+            'max': int(counts[imax]), 'max_tick': int(ticks[imax])}
 
 
 def figures(counts_path, budget, final_tick=None):
@@ -61,8 +40,8 @@ def figures(counts_path, budget, final_tick=None):
     failures = []
     modes_path = counts_path + '.modes'
     try:
-        counts = _read_counts(counts_path)
-        modes = _read_modes(modes_path)
+        counts = _read(counts_path, 2)[:, 1]
+        modes = _read(modes_path, 4)
     except (OSError, ValueError) as e:
         return ({'m3_tick_budget': budget, 'm3_tick_instructions': None},
                 [f'the M3 instruction counts cannot be read: {e}'])
@@ -75,18 +54,16 @@ def figures(counts_path, budget, final_tick=None):
         failures.append(f'the M3 instruction counts cover {n} ticks of the {final_tick} the '
                         f'board ran: the count stopped half-way')
     counts, modes = counts[:n], modes[:n]
-    ticks = [m[0] - 1 for m in modes]          # the output carries l->tick after the tick
+    ticks = modes[:, 0] - 1                    # the output carries l->tick after the tick
     fig = {'all': _stats(counts, ticks), 'by_mode': {}, 'relaxing': None}
-    for code in sorted({m[1] for m in modes}):
-        sel = [i for i in range(n) if modes[i][1] == code]
-        fig['by_mode'][MODE_NAMES.get(code, str(code))] = _stats([counts[i] for i in sel],
-                                                                 [ticks[i] for i in sel])
-    sel = [i for i in range(n) if modes[i][2] > 0]
-    fig['relaxing'] = _stats([counts[i] for i in sel], [ticks[i] for i in sel])
-    if sel:
-        work = sum(modes[i][2] for i in sel)
-        fig['relax_visits'] = work
-    over = [(ticks[i], counts[i], MODE_NAMES.get(modes[i][1], str(modes[i][1])))
+    for code in sorted(set(int(c) for c in modes[:, 1])):
+        sel = modes[:, 1] == code
+        fig['by_mode'][MODE_NAMES.get(code, str(code))] = _stats(counts[sel], ticks[sel])
+    sel = modes[:, 2] > 0
+    fig['relaxing'] = _stats(counts[sel], ticks[sel])
+    if sel.any():
+        fig['relax_visits'] = int(modes[sel, 2].sum())
+    over = [(int(ticks[i]), int(counts[i]), MODE_NAMES.get(int(modes[i, 1]), str(modes[i, 1])))
             for i in range(n) if counts[i] > budget]
     if over:
         t, c, m = max(over, key=lambda x: x[1])
