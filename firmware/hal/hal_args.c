@@ -383,6 +383,16 @@ static const char *const k_allowed[F_N] = {
     "a path for the per-tick instruction counts, shorter than 512 characters"
 };
 
+/* A non-empty path shorter than HAL_PATH_MAX into dst (its size); 0 if not allowed. */
+static int copy_path(char *dst, const char *val)
+{
+    if (val[0] == '\0' || strlen(val) >= HAL_PATH_MAX) {
+        return 0;
+    }
+    memcpy(dst, val, strlen(val) + 1);
+    return 1;
+}
+
 hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, size_t errlen)
 {
     defaults(a);
@@ -428,10 +438,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         char why[160] = "";
         switch (fl) {
         case F_BUS_KEY:
-            ok = val[0] != '\0' && strlen(val) < HAL_BUS_KEY_MAX;
-            if (ok) {
-                strcpy(a->bus_key, val);
-            }
+            ok = copy_path(a->bus_key, val);
             break;
         case F_TARGET:
             ok = strcmp(val, "host") == 0 || strcmp(val, "m3") == 0;
@@ -440,16 +447,10 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             }
             break;
         case F_M3_IMAGE:
-            ok = val[0] != '\0' && strlen(val) < HAL_BUS_KEY_MAX;
-            if (ok) {
-                strcpy(a->m3_image, val);
-            }
+            ok = copy_path(a->m3_image, val);
             break;
         case F_M3_COUNTS:
-            ok = val[0] != '\0' && strlen(val) < HAL_BUS_KEY_MAX;
-            if (ok) {
-                strcpy(a->m3_counts, val);
-            }
+            ok = copy_path(a->m3_counts, val);
             break;
         case F_URL:
             ok = strlen(val) < HAL_URL_MAX && strstr(val, "://") != NULL && val[0] != ':';

@@ -17,6 +17,7 @@
 #define HAL_MAX_BOXES 16
 #define HAL_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 #define HAL_BUS_KEY_MAX 512           /* bytes of a --bus-key path, NUL included */
+#define HAL_PATH_MAX HAL_BUS_KEY_MAX  /* bytes of any path option (--m3-image, --m3-counts) */
 
 typedef struct {
     char    lcm_url[HAL_URL_MAX];
@@ -66,8 +67,8 @@ typedef struct {
     /* processor in the loop (hal_pil.h, docs/m3_target.md): the loop runs on the Cortex-M3
      * board in QEMU, this process is the bridge between its serial link and LCM */
     int     target_m3;                /* --target m3 (default host) */
-    char    m3_image[HAL_BUS_KEY_MAX];  /* --m3-image: the board's ELF (default build/m3img/pil_main.elf) */
-    char    m3_counts[HAL_BUS_KEY_MAX]; /* --m3-counts: the plugin's per-tick instruction counts
+    char    m3_image[HAL_PATH_MAX];  /* --m3-image: the board's ELF (default build/m3img/pil_main.elf) */
+    char    m3_counts[HAL_PATH_MAX]; /* --m3-counts: the plugin's per-tick instruction counts
                                            file ("" = none, no plugin) */
 } hal_args_t;
 

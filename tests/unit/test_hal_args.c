@@ -277,6 +277,30 @@ static void test_url_and_clock(void **state)
                "realtime or lockstep");
 }
 
+static void test_target_and_m3_paths(void **state)
+{
+    (void)state;
+    assert_int_equal(parse("--waypoints", WP, NULL), HAL_ARGS_OK);
+    assert_int_equal(g_args.target_m3, 0);
+    assert_string_equal(g_args.m3_image, "build/m3img/pil_main.elf");
+    assert_string_equal(g_args.m3_counts, "");
+    assert_int_equal(parse("--waypoints", WP, "--target", "m3", "--m3-image", "/x/y.elf",
+                           "--m3-counts", "out/c.txt", NULL), HAL_ARGS_OK);
+    assert_int_equal(g_args.target_m3, 1);
+    assert_string_equal(g_args.m3_image, "/x/y.elf");
+    assert_string_equal(g_args.m3_counts, "out/c.txt");
+    assert_int_equal(parse("--waypoints", WP, "--target", "host", NULL), HAL_ARGS_OK);
+    assert_int_equal(g_args.target_m3, 0);
+    expect_bad(parse("--waypoints", WP, "--target", "m4", NULL), "--target: bad value 'm4'",
+               "host or m3");
+    expect_bad(parse("--waypoints", WP, "--m3-image", "", NULL), "--m3-image", "ELF image");
+    char longpath[HAL_PATH_MAX + 1];
+    memset(longpath, 'p', sizeof longpath);
+    longpath[sizeof longpath - 1] = '\0';
+    expect_bad(parse("--waypoints", WP, "--m3-counts", longpath, NULL), "--m3-counts",
+               "shorter than 512");
+}
+
 static void test_short_error_buffer_not_overrun(void **state)
 {
     (void)state;
@@ -308,6 +332,7 @@ int main(void)
         cmocka_unit_test(test_field_mode),
         cmocka_unit_test(test_wrist_flags),
         cmocka_unit_test(test_url_and_clock),
+        cmocka_unit_test(test_target_and_m3_paths),
         cmocka_unit_test(test_short_error_buffer_not_overrun),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
