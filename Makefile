@@ -53,6 +53,9 @@ UNITS     := $(patsubst tests/unit/%.c,$(B)/test/%,$(UNIT_SRC))
 JAR       := build/hc_types.jar
 
 .SECONDARY:
+# a recipe that fails or is interrupted leaves no half-written target behind (an empty ELF
+# from an interrupted LTO link was taken as up to date)
+.DELETE_ON_ERROR:
 .PHONY: pil all deps sim test unit integration integration-san spy view bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
 
