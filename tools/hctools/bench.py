@@ -15,6 +15,11 @@ sections (--only picks some; --quick is make bench QUICK=1: shorter runs, one re
             buslog's own count) and, with perf, the sim's physics (libode) share
   bus       ARM_STATE -> ARM_COMMAND round trip through a lockstep firmware (build/bin/busping
             lcm) beside a plain UDP ping-pong (busping udp), >= 10,000 round trips each
+  m3        instructions per tick on the Cortex-M3 board in QEMU (target=m3, lockstep, the
+            tickcount plugin; docs/m3_target.md): waypoints, path + compliance, field (worst
+            tick and where), per cell visit of the relaxation (the slope of a tick's
+            instructions over its visits), each beside the x86 callgrind figure of the tick
+            section when it ran
   realtime  free_space on the real-time clock: deadline misses and tick-start jitter from the
             firmware's exit line, plain and with HC_RT=fifo,mlock,cpu=1; a bare 1 kHz
             clock_nanosleep loop (busping sleep) as the reference
@@ -43,7 +48,7 @@ RUN = os.path.join(ROOT, 'tools', 'run')
 RESPONDER = os.path.join(ROOT, 'tools', 'hctools', 'responder.py')
 BIN = os.path.join(ROOT, 'build', 'bin')
 OUT = os.path.join(ROOT, 'out', 'bench')
-SECTIONS = ('harmonic', 'lockstep', 'tick', 'bus', 'realtime')
+SECTIONS = ('harmonic', 'lockstep', 'tick', 'm3', 'bus', 'realtime')
 TICK_TARGET = 3000          # instructions per control tick (issue 10 item 5)
 FLASH_TARGET = 32768        # bytes
 RTF_TARGET = 20.0
@@ -334,6 +339,51 @@ def section_tick(a, rows, info):
                     flash <= FLASH_TARGET))
     rows.append(row('Cortex-M3 RAM (data + bss)', int(r.group(1)), 'bytes', 131072,
                     'report (of 128 KiB; + 8 KiB stack reserve)', True))
+
+
+# ---- the Cortex-M3 in QEMU ---------------------------------------------------------------
+
+def section_m3(a, rows, info):
+    import numpy as np
+    from . import m3ticks
+    cases = [('waypoints (free_space)', 'free_space', 2, 0.5),
+             ('path + compliance (wall)', 'wall', 2, 0.4),
+             ('field + relaxation (unmodelled)', 'unmodelled', 1, 0.3)]
+    info['m3'] = {}
+    x86 = info.get('tick', {})
+    for label, sc, dur, qdur in cases:
+        s = one_run(f'm3_{sc}', sc, 'lockstep', qdur if a.quick else dur, sets=('target=m3',),
+                    allow_fail=True)          # a field tick over the budget fails the run
+        f = (s.get('m3_tick_instructions') or {}).get('all')
+        if not f:
+            raise BenchError(f'm3 run {sc}: no instruction counts ({s.get("failures")})')
+        budget = s['m3_tick_budget']
+        ref = x86.get(sc)
+        ref_per = (ref['ir'] / ref['ticks']) if ref and ref.get('ticks') else None
+        worst = next((m for m, v in s['m3_tick_instructions']['by_mode'].items()
+                      if v and v['max'] == f['max']), '?')
+        rows.append(row(f'M3 instructions per tick: {label}, median', f['median'], 'instr/tick',
+                        ref_per if ref_per else 'x86 Ir/tick of the tick section (not run)',
+                        f'report (p99 {f["p99"]}; x86 reference: loop_step alone, the M3 '
+                        f'figure also decodes the input and sends the output)', True))
+        rows.append(row(f'M3 instructions per tick: {label}, worst', f['max'], 'instr/tick',
+                        budget, f'<= {budget} (tick {f["max_tick"]}, {worst}; '
+                        f'{s["m3_ticks_over_budget"]} of {f["ticks"]} ticks over)',
+                        f['max'] <= budget))
+        info['m3'][sc] = {'all': f, 'over': s['m3_ticks_over_budget'], 'run': s['_outdir']}
+        if sc == 'unmodelled':
+            counts = m3ticks._read(os.path.join(s['_outdir'], 'm3_ticks.txt'), 2)[:, 1]
+            modes = m3ticks._read(os.path.join(s['_outdir'], 'm3_ticks.txt.modes'), 4)
+            n = min(len(counts), len(modes))
+            work = modes[:n, 2].astype(float)
+            if (work > 0).sum() > 10 and np.ptp(work) > 0:
+                slope = float(np.polyfit(work, counts[:n].astype(float), 1)[0])
+                host = x86.get('relax')
+                href = host['ir_relax'] / host['work'] if host and host.get('work') else None
+                rows.append(row('M3 instructions per relaxed cell visit (slope over the ticks)',
+                                slope, 'instr/cell', href if href else 'x86 Ir/cell (not run)',
+                                'report (x86 reference: the AVX2 kernel; the M3 runs the scalar '
+                                'C kernel)', True))
 
 
 # ---- bus -----------------------------------------------------------------------------------
