@@ -522,13 +522,21 @@ int main(int argc, char **argv)
         return 2;
     }
     fw->target_m3 = fw->args.target_m3;
-    if (fw->target_m3) {   /* the loop is initialised on the board (hal_pil.c) */
+    fix_err_t init_rc;
+    if (fw->target_m3) {   /* loop_init runs on the board (hal_pil.c); its refusal is told
+                            * below as the host's is, after the link's counters */
         const int prc = hal_pil_start(fw, &cfg, &traj);
         if (prc != 0) {
             hal_pil_close(fw);
-            return prc;
         }
-    } else if (loop_init(&fw->loop, &cfg, &traj) != FIX_OK) {
+        if (prc == 1) {
+            return 1;
+        }
+        init_rc = prc == 0 ? FIX_OK : FIX_EDOMAIN;
+    } else {
+        init_rc = loop_init(&fw->loop, &cfg, &traj);
+    }
+    if (init_rc != FIX_OK) {
         if (cfg.path_mode) {
             fprintf(stderr, "firmware: the configuration was refused by loop_init: the --path must "
                     "stay reachable, away from singular J (|det J| >= 0.01 m^2), inside the joint "

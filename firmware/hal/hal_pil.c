@@ -375,8 +375,20 @@ static int spawn_qemu(const fw_t *fw)
     const char *qemu = getenv("HC_QEMU");
     qemu = qemu != NULL && qemu[0] != '\0' ? qemu : "qemu-system-arm";
     const char *image = fw->args.m3_image;
-    if (access(image, R_OK) != 0) {
-        fault("--m3-image '%s': not readable; build the board's image with 'make m3-image'", image);
+    FILE *img = fopen(image, "rb");
+    unsigned char magic[4] = { 0 };
+    const size_t got = img != NULL ? fread(magic, 1, sizeof magic, img) : 0;
+    if (img != NULL) {
+        (void)fclose(img);
+    }
+    if (img == NULL) {
+        fault("--m3-image '%s': not readable; build the board's image with 'make all'", image);
+        return -1;
+    }
+    if (got != sizeof magic || memcmp(magic, "\177ELF", 4) != 0) {
+        /* QEMU would load it as a raw image and run whatever it holds */
+        fault("--m3-image '%s': not an ELF image (make all builds build/m3img/pil_main.elf)",
+              image);
         return -1;
     }
     char chardev[200], plugin[1400] = "";
@@ -554,8 +566,10 @@ int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj)
     if (await(&g_pil.got_init, INIT_MS, "loop_init's answer (PIL_INIT)") != 0) {
         return 1;
     }
-    if (g_pil.init_err != 0) {
-        fprintf(stderr, "firmware: the board refused the configuration: %s\n", g_pil.init_detail);
+    if (g_pil.init_err != 0) {   /* the reason, as loop_init's on the host, in the mirror */
+        fprintf(stderr, "firmware: m3: the board's loop_init refused the configuration\n");
+        memcpy(fw->loop.detail, g_pil.init_detail, sizeof fw->loop.detail);
+        fw->loop.detail[sizeof fw->loop.detail - 1] = '\0';
         return 2;
     }
     if (await(&g_pil.got_status, REPLY_MS, "its state after loop_init (PIL_STATUS)") != 0) {

@@ -24,7 +24,8 @@
 
 /* Starts QEMU, waits for the board, sends the configuration and waits for loop_init's
  * answer, which fills fw->loop (the mirror). 0; 2 if the board refused the configuration
- * (its reason printed); 1 on a fault (printed). */
+ * (its reason in fw->loop.detail, for hal_main.c to print as the host's); 1 on a fault
+ * (printed). */
 int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj);
 /* A signed OPERATOR_STOP the host verified since the last tick goes to the board as
  * PIL_STOP (it stops before its next tick, as the host firmware's loop would). */

@@ -134,6 +134,52 @@ class PilFaults(unittest.TestCase):
         self.assertIn("cannot start QEMU '/nonexistent/qemu-system-arm'", p.stdout)
         self.assertIn('FAILED', p.stdout)
 
+    def test_a_configuration_the_board_refuses_reaches_tools_run(self):
+        """The start in the singular band: accepted by the command line, refused by loop_init on
+        the board; the reason is the run's failure line, as from the host firmware."""
+        r = itutil.run('pil_refused', 'unmodelled', 'target=m3', 'theta0=-1.2,0.0',
+                       'duration=0.2', timeout=300)
+        self.assertEqual(r.rc, 1, r.describe())
+        self.assertIn('firmware exited early (exit code 2): firmware: the field-mode configuration '
+                      'was refused: harmonic field: the start configuration lies in an obstacle '
+                      'cell of the map', r.stdout)
+        self.assertEqual(qemu_pids('pil_refused'), [])
+
+    def test_bad_image_fails_with_the_reason(self):
+        """A file that is not an ELF image (QEMU would run it as raw code): refused with the
+        reason before QEMU starts, exit status 1."""
+        bad = os.path.join(itutil.IT_DIR, 'pil_bad_image.elf')
+        os.makedirs(itutil.IT_DIR, exist_ok=True)
+        with open(bad, 'wb') as fh:
+            fh.write(b'not an ELF image\n')
+        fw = os.path.join(itutil.ROOT, 'build', 'bin', 'firmware')
+        p = subprocess.run([fw, '--clock', 'lockstep', '--waypoints', '0,1.2,0;0.5,1.5,1',
+                            '--lcm-url', 'udpm://239.255.76.67:7999?ttl=0', '--target', 'm3',
+                            '--m3-image', bad], cwd=itutil.ROOT, capture_output=True, text=True,
+                           timeout=120)
+        self.assertEqual(p.returncode, 1, p.stderr)
+        self.assertIn(f"--m3-image '{bad}': not an ELF image", p.stderr)
+        self.assertEqual(qemu_pids('pil_bad_image'), [])
+
+    def test_bridge_killed_mid_run_takes_qemu_with_it(self):
+        """SIGKILL to the bridge (build/bin/firmware --target m3): QEMU dies with it
+        (PR_SET_PDEATHSIG), the run is FAILED naming the firmware, the log complete."""
+        proc, outdir = start_m3_run('pil_kill_bridge', 'duration=3')
+        self.assertEqual(len(qemu_pids(outdir)), 1)
+        p = subprocess.run(['pgrep', '-f', f'build/bin/firmware .*--m3-counts {outdir}'],
+                           capture_output=True, text=True)
+        pids = [int(x) for x in p.stdout.split()]
+        self.assertEqual(len(pids), 1, p.stdout)
+        os.kill(pids[0], signal.SIGKILL)
+        r = finish(proc, outdir)
+        self.assertEqual(r.rc, 1, r.describe())
+        self.assertIn('firmware', ' '.join(r.summary['failures']))
+        self.assertTrue(r.summary['messages_match'], r.summary['failures'])
+        end = time.monotonic() + 10
+        while qemu_pids(outdir) and time.monotonic() < end:
+            time.sleep(0.1)
+        self.assertEqual(qemu_pids(outdir), [])
+
     def test_qemu_killed_mid_run_fails_with_the_reason(self):
         proc, outdir = start_m3_run('pil_kill', 'duration=3')
         pids = qemu_pids(outdir)
