@@ -54,9 +54,13 @@ class PilLockstep(unittest.TestCase):
         self.assertIn(f'{n} states, {n} commands compared: bit-identical to the log', p.stdout)
 
     def test_joint_mode_on_the_board_equals_the_host(self):
+        shutil.rmtree(os.path.join(itutil.IT_DIR, 'pil_joint'), ignore_errors=True)
         r = itutil.run('pil_joint', 'free_space', 'target=m3', 'duration=0.5',
-                       'expect=NO_SAFE_STOP', timeout=600)
+                       'expect=NO_SAFE_STOP', plot=True, timeout=600)
         f = self.check_run(r, 500)
+        # the board's instructions per tick are plotted in place of the wall-clock tick times
+        self.assertGreater(os.path.getsize(os.path.join(r.outdir, 'm3_ticks.png')), 0)
+        self.assertFalse(os.path.exists(os.path.join(r.outdir, 'timing.png')))
         print(f'\njoint mode on the M3: instructions per tick {f}')
         self.check_bit_identical(r.outdir, 'host', 500)
 

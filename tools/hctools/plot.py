@@ -5,6 +5,8 @@ tracking_error.png  theta_d - theta of each command against the state it answere
 torques.png         commanded torque vs torque the sim applied, the firmware's and the
                     motors' torque limits
 wrench.png          the sensed end-point wrench (ARM_STATE.wrench): forces and torques
+m3_ticks.png        target m3 only, in place of timing.png: the board's instructions per
+                    tick (plot_m3.py)
 timing.png          per-tick duration histogram and over time, cumulative deadline misses
                     (realtime: ARM_COMMAND.tick_us of every tick; lockstep, where tick_us
                     is 0 on the wire: the firmware's own histogram of every tick from
@@ -175,57 +177,14 @@ def plot_run(outdir, rl=None, title=None):
     axs[0].set_title(f'{title}: sensed end-point wrench (ARM_STATE.wrench, world frame)')
     files.append(_save(fig, os.path.join(outdir, 'wrench.png')))
 
-    # timing
-    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
-    tick = cm['tick_us']
-    t0 = min([x[0] for x in (cm['t_log'], st['t_log']) if len(x)] or [0])
-    tw = (cm['t_log'] - t0) / 1e6
-    period = rl.ctrl_status[-1].tick_period_us if rl.ctrl_status else 0
-    tsw = (np.array(rl.ctrl_status_t_log, dtype=float) - t0) / 1e6
-    src = 'ARM_COMMAND.tick_us, every tick'
-    hist_src = f'{len(tick)} ticks, ARM_COMMAND.tick_us'
-    hist = None               # (us, count) of every tick
-    if len(tick) and (tick > 0).any():
-        hist = np.unique(tick, return_counts=True)
+    # timing (target m3: the board's instructions per tick instead, plot_m3.py)
+    if summary.get('target') == 'm3':
+        from .plot_m3 import plot_m3
+        path = plot_m3(outdir, summary, title)
+        if path:
+            files.append(path)
     else:
-        # lockstep: tick_us is 0 on the wire (bit-identical logs); every tick's duration is in
-        # the firmware's histogram (firmware.log), the over-time panel samples the status
-        hist = firmware_histogram(os.path.join(outdir, 'firmware.log'))
-        hist_src = (f'{int(hist[1].sum())} ticks, firmware.log histogram; '
-                    f'ticks of 2000 us or more in the last bin' if hist is not None
-                    else 'no per-tick durations (no firmware.log)')
-        tick = np.array([s.last_tick_us for s in rl.ctrl_status]) if rl.ctrl_status else \
-            np.zeros(0)
-        tw = tsw
-        src = 'CONTROLLER_STATUS.last_tick_us, one sample per status message'
-    if hist is not None and len(hist[0]):
-        us, cnt = hist
-        top = max(int(us.max()), period, 1) * 1.05
-        axs[0].hist(us, bins=np.linspace(0, top, 100), weights=cnt, color='#1f77b4')
-        axs[0].set_yscale('log')
-    if len(tick):
-        axs[1].plot(tw, tick, '.', ms=2, label='tick duration')
-    if rl.ctrl_status:
-        axs[1].plot(tsw, [s.max_tick_us for s in rl.ctrl_status], '-', color='#ff7f0e', lw=1,
-                    label='max so far')
-        axs[0].axvline(period, color='r', ls='--', lw=1, label=f'period {period} us')
-        axs[1].axhline(period, color='r', ls='--', lw=1, label=f'period {period} us')
-        for ax in axs[:2]:
-            ax.legend(fontsize=8)
-        axs[2].step(tsw, [s.deadline_misses for s in rl.ctrl_status], where='post')
-    axs[0].set_xlabel('tick duration [us]')
-    axs[0].set_ylabel('ticks')
-    axs[0].set_title(f'tick duration histogram\n({hist_src})', fontsize=9)
-    axs[1].set_xlabel('wall time since start [s]')
-    axs[1].set_ylabel('tick duration [us]')
-    axs[1].set_title(f'tick duration over time\n({src})', fontsize=9)
-    axs[2].set_xlabel('wall time since start [s]')
-    axs[2].set_ylabel('deadline misses (cumulative)')
-    axs[2].set_title('deadline misses (CONTROLLER_STATUS)', fontsize=10)
-    for ax in axs:
-        ax.grid(alpha=0.3)
-    fig.suptitle(f'{title}: firmware tick timing')
-    files.append(_save(fig, os.path.join(outdir, 'timing.png')))
+        files.append(_plot_timing(outdir, rl, title))
 
     # workspace
     fig, ax = plt.subplots(figsize=(7, 7))
@@ -277,6 +236,61 @@ def plot_run(outdir, rl=None, title=None):
     if rl.wrist_state:
         files.append(_plot_wrist(outdir, rl, title))
     return files
+
+
+def _plot_timing(outdir, rl, title):
+    """timing.png: tick durations (histogram, over time) and the deadline misses."""
+    st, cm = rl.state, rl.command
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+    tick = cm['tick_us']
+    t0 = min([x[0] for x in (cm['t_log'], st['t_log']) if len(x)] or [0])
+    tw = (cm['t_log'] - t0) / 1e6
+    period = rl.ctrl_status[-1].tick_period_us if rl.ctrl_status else 0
+    tsw = (np.array(rl.ctrl_status_t_log, dtype=float) - t0) / 1e6
+    src = 'ARM_COMMAND.tick_us, every tick'
+    hist_src = f'{len(tick)} ticks, ARM_COMMAND.tick_us'
+    hist = None               # (us, count) of every tick
+    if len(tick) and (tick > 0).any():
+        hist = np.unique(tick, return_counts=True)
+    else:
+        # lockstep: tick_us is 0 on the wire (bit-identical logs); every tick's duration is in
+        # the firmware's histogram (firmware.log), the over-time panel samples the status
+        hist = firmware_histogram(os.path.join(outdir, 'firmware.log'))
+        hist_src = (f'{int(hist[1].sum())} ticks, firmware.log histogram; '
+                    f'ticks of 2000 us or more in the last bin' if hist is not None
+                    else 'no per-tick durations (no firmware.log)')
+        tick = np.array([s.last_tick_us for s in rl.ctrl_status]) if rl.ctrl_status else \
+            np.zeros(0)
+        tw = tsw
+        src = 'CONTROLLER_STATUS.last_tick_us, one sample per status message'
+    if hist is not None and len(hist[0]):
+        us, cnt = hist
+        top = max(int(us.max()), period, 1) * 1.05
+        axs[0].hist(us, bins=np.linspace(0, top, 100), weights=cnt, color='#1f77b4')
+        axs[0].set_yscale('log')
+    if len(tick):
+        axs[1].plot(tw, tick, '.', ms=2, label='tick duration')
+    if rl.ctrl_status:
+        axs[1].plot(tsw, [s.max_tick_us for s in rl.ctrl_status], '-', color='#ff7f0e', lw=1,
+                    label='max so far')
+        axs[0].axvline(period, color='r', ls='--', lw=1, label=f'period {period} us')
+        axs[1].axhline(period, color='r', ls='--', lw=1, label=f'period {period} us')
+        for ax in axs[:2]:
+            ax.legend(fontsize=8)
+        axs[2].step(tsw, [s.deadline_misses for s in rl.ctrl_status], where='post')
+    axs[0].set_xlabel('tick duration [us]')
+    axs[0].set_ylabel('ticks')
+    axs[0].set_title(f'tick duration histogram\n({hist_src})', fontsize=9)
+    axs[1].set_xlabel('wall time since start [s]')
+    axs[1].set_ylabel('tick duration [us]')
+    axs[1].set_title(f'tick duration over time\n({src})', fontsize=9)
+    axs[2].set_xlabel('wall time since start [s]')
+    axs[2].set_ylabel('deadline misses (cumulative)')
+    axs[2].set_title('deadline misses (CONTROLLER_STATUS)', fontsize=10)
+    for ax in axs:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f'{title}: firmware tick timing')
+    return _save(fig, os.path.join(outdir, 'timing.png'))
 
 
 def _plot_wrist(outdir, rl, title):

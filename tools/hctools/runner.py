@@ -656,7 +656,7 @@ def build_summary(r, sc):
     _wrist_figures(s, sc, rl)
     _signed_figures(s, r, last_c, last_s)
     s['target'] = sc['target']
-    if sc['target'] == 'm3' and getattr(r, 'm3_counts', None):
+    if sc['target'] == 'm3' and r.m3_counts:
         from . import m3ticks
         fig, fails = m3ticks.figures(r.m3_counts, sc['m3_tick_budget'],
                                      last_c.tick if last_c else None)
@@ -1052,8 +1052,10 @@ def print_summary(s):
             line = m3ticks.summary_line(s)
             if line:
                 print(line)
+        tick = ('tick time on the M3: the m3 line' if s.get('target') == 'm3'
+                else f"max tick {s['max_tick_us']} us")
         print(f"firmware        {s['ticks']} ticks, {s['deadline_misses']} deadline misses, "
-              f"max tick {s['max_tick_us']} us, final mode {s['mode_final']}, "
+              f"{tick}, final mode {s['mode_final']}, "
               f"{s['safe_stops']} safe stop(s), stop reason {s['stop_reason']}"
               + (f" ({s['stop_detail']})" if s.get('stop_detail') else '')
               + (f", first SAFE_STOP command at t = {s['first_safe_stop_s']:.3f} s"
