@@ -5,6 +5,7 @@
 #include "hal/hal_args.h"
 
 #include "harmonic/harmonic.h"
+#include "harmonic/harmonic_nav.h"
 
 #include <errno.h>
 #include <math.h>
@@ -25,7 +26,7 @@ static const char *const k_flags =
     "--lcm-url --clock --rate-hz --waypoints --path --elbow --wall-normal --h0 "
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
-    "--link-radius --field-cells --field-k --relax-budget --admittance --speed --field-hz "
+    "--link-radius --field-cells --field-k --relax-budget --relax-cost --admittance --speed --field-hz "
     "--wrist-task --wrist-center --bus-key --recover-states --target --m3-image --m3-counts --help";
 
 void hal_args_usage(FILE *f)
@@ -66,6 +67,9 @@ void hal_args_usage(FILE *f)
         "  --field-cells N          grid N x N over (theta1, theta3), integer in [8, %d] (default 64)\n"
         "  --field-k K              blend weight of the Dirichlet field, in [0, 1] (default 0.98)\n"
         "  --relax-budget N         relaxation cell visits per tick, integer in [0, 10000000] (default 4096)\n"
+        "  --relax-cost N           and at most N Cortex-M3 instructions of the relaxation's cost model\n"
+        "                           per tick (harmonic_cost.h), 0 (no limit) or an integer in\n"
+        "                           [1600 + 180 x field cells, 10000000] (default 36000)\n"
         "  --admittance a11,a12,a22 accommodation A, rad/(s*N*m), symmetric positive semidefinite,\n"
         "                           entries in [-100, 100] (default 0.05,0,0.05)\n"
         "  --speed V                streamline speed, rad/s, in (0, 5] (default 0.5)\n"
@@ -324,6 +328,7 @@ static void defaults(hal_args_t *a)
     a->field_cells = 64;
     a->field_k = 0.98;
     a->relax_budget = 4096;
+    a->relax_cost = HNAV_TICK_COST_DEFAULT;
     a->admittance[0] = 0.05;
     a->admittance[1] = 0.0;
     a->admittance[2] = 0.05;
@@ -334,14 +339,14 @@ static void defaults(hal_args_t *a)
 
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
        F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
-       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_ADM, F_SPEED, F_FIELD_HZ, F_WTASK, F_WCENTER,
+       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST, F_ADM, F_SPEED, F_FIELD_HZ, F_WTASK, F_WCENTER,
     F_BUS_KEY, F_RECOVER, F_TARGET, F_M3_IMAGE, F_M3_COUNTS, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
     "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
     "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
-    "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center", "--bus-key",
+    "--relax-cost", "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center", "--bus-key",
     "--recover-states", "--target", "--m3-image", "--m3-counts"
 };
 static const char *const k_allowed[F_N] = {
@@ -370,6 +375,7 @@ static const char *const k_allowed[F_N] = {
     "an integer grid side in [8, HARMONIC_MAX_DIM of this build]",
     "a number in [0, 1]",
     "an integer number of cell visits per tick in [0, 10000000]",
+    "0 (no limit) or an integer number of M3 instructions per tick in [1600 + 180 x --field-cells, 10000000]",
     ("three numbers a11,a12,a22 in [-100, 100] rad/(s*N*m) forming a symmetric positive "
      "semidefinite matrix (a11, a22 >= 0, a11*a22 >= a12^2)"),   /* one entry (F_ADM) */
     "a number of rad/s in (0, 5]",
@@ -574,6 +580,9 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         case F_BUDGET:
             ok = parse_int(val, 0, 10000000, &a->relax_budget);
             break;
+        case F_COST:
+            ok = parse_int(val, 0, 10000000, &a->relax_cost);
+            break;
         case F_ADM: {
             int n3 = 0;
             ok = parse_list(val, 3, 1, 1, 100.0, a->admittance, &n3, "matrix", "three numbers a11,a12,a22",
@@ -627,7 +636,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         return HAL_ARGS_BAD;
     }
     if (!a->field_mode) {
-        static const int field_only[] = { F_GOAL_R, F_START, F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET,
+        static const int field_only[] = { F_GOAL_R, F_START, F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST,
                                           F_ADM, F_SPEED, F_FIELD_HZ };
         for (size_t k = 0; k < sizeof field_only / sizeof field_only[0]; k++) {
             if (seen[field_only[k]]) {
@@ -636,6 +645,12 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
                 return HAL_ARGS_BAD;
             }
         }
+    }
+    if (a->field_mode && a->relax_cost != 0 && a->relax_cost < HNAV_TICK_COST_MIN(a->field_cells)) {
+        seterr(err, errlen, "--relax-cost: bad value '%d'; expected 0 (no limit) or at least %lld at "
+               "--field-cells %d (a learned obstacle, a row step and one generic cell: harmonic_cost.h)",
+               (int)a->relax_cost, (long long)HNAV_TICK_COST_MIN(a->field_cells), (int)a->field_cells);
+        return HAL_ARGS_BAD;
     }
     if (a->goal_ws && !a->have_goal_radius) {
         a->goal_radius = 0.05;

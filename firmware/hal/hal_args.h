@@ -55,6 +55,8 @@ typedef struct {
     int32_t field_cells;              /* grid side (default 64) */
     double  field_k;                  /* blend weight of phi_D (default 0.98) */
     int32_t relax_budget;             /* cell visits per tick (default 4096) */
+    int32_t relax_cost;               /* M3 instructions of the cost model per tick, 0: no limit
+                                       * (default HNAV_TICK_COST_DEFAULT, harmonic_nav.h) */
     double  admittance[3];            /* A11, A12, A22 in rad/(s N m) (default 0.05, 0, 0.05) */
     double  speed;                    /* rad/s (default 0.5) */
     int32_t field_hz;                 /* HARMONIC_FIELD rate, Hz (default 2) */

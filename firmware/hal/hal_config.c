@@ -108,6 +108,7 @@ static int build_field(const hal_args_t *a, loop_config_t *cfg, harmonic_t *fiel
     }
     n->k = (hq30_t)(a->field_k * (double)HQ30_ONE + 0.5);
     n->tick_budget = a->relax_budget;
+    n->tick_cost = a->relax_cost;
     for (int i = 0; i < 3; i++) {
         if (!to_q16(a->admittance[i], &cfg->accommodation.a[i], "--admittance")) {
             return 0;

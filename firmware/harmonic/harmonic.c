@@ -52,12 +52,6 @@ int32_t harmonic_omega_opt(int32_t rows, int32_t cols, int neumann)
     return (int32_t)om;
 }
 
-static void invalidate(harmonic_t *h)
-{
-    h->gen++;                /* cells, values or k changed: sample caches start afresh */
-    h->converged = 0;
-    h->cur.phase = PHASE_IDLE;
-}
 
 fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
 {
@@ -98,6 +92,13 @@ fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
     h->checks = 0;
     h->clamps = 0;
     h->relabels = 0;
+    h->local_learns = 0;
+    h->cost = 0;
+    h->cost_debt = 0;
+    h->lab.phase = 0;
+    h->lab.dir = 0;
+    h->lab.changed = 0;
+    h->lab.q = 0;
     h->sat.count = 0;
 #if !HARMONIC_KERNEL_COMPACT
     h->plain_kernels = 0;
@@ -135,7 +136,7 @@ fix_err_t harmonic_set_cell(harmonic_t *h, int32_t r, int32_t c, harmonic_cell_t
         h->phi_n[i] = 0;
     }
     h->topo_dirty = 1;
-    invalidate(h);
+    hinvalidate(h);
     return FIX_OK;
 }
 
@@ -152,7 +153,7 @@ fix_err_t harmonic_set_source(harmonic_t *h, int32_t r, int32_t c)
     if (r == -1) {
         h->source = -1;
         h->topo_dirty = 1;
-        invalidate(h);
+        hinvalidate(h);
         return FIX_OK;
     }
     if (r < 0 || c < 0 || r >= h->rows || c >= h->cols ||
@@ -162,7 +163,7 @@ fix_err_t harmonic_set_source(harmonic_t *h, int32_t r, int32_t c)
     h->source = r * h->cols + c;
     h->phi_n[h->source] = HQ30_ONE;
     h->topo_dirty = 1;
-    invalidate(h);
+    hinvalidate(h);
     return FIX_OK;
 }
 
@@ -173,7 +174,7 @@ fix_err_t harmonic_set_k(harmonic_t *h, hq30_t k)
     }
     if (k != h->k) {
         h->k = k;
-        invalidate(h);
+        hinvalidate(h);
 #if HARMONIC_WITH_MULTIGRID
         h->mg_dirty = 1;   /* the V-cycle cost depends on the relaxed fields */
 #endif
@@ -187,7 +188,7 @@ fix_err_t harmonic_set_tol(harmonic_t *h, hq30_t tol)
         return FIX_EDOMAIN;
     }
     h->tol = tol;
-    invalidate(h);
+    hinvalidate(h);
     return FIX_OK;
 }
 
@@ -233,74 +234,7 @@ void harmonic_reset_field(harmonic_t *h)
         h->phi_n[i] = v;
     }
     h->residual = HQ30_ONE;
-    invalidate(h);
-}
-
-/* Component labelling: REACHED = 4-connected (with wrap) through FREE cells to
- * a GOAL. Repeated forward/backward raster passes, each marking a free cell
- * with a reached neighbour, until nothing changes: no queue (no RAM beyond the
- * cell bytes); each pair of passes follows at least two monotone legs of any
- * corridor, so a map needs about (number of corridor turns) passes. Unreached
- * free cells are set to exactly 1 in both fields. */
-void harmonic_label(harmonic_t *h)
-{
-    int32_t n = h->rows * h->cols;
-    for (int32_t i = 0; i < n; i++) {
-        uint8_t t = (uint8_t)hcell_type(h->cell[i]);
-        if (t == HARMONIC_GOAL) {
-            t |= HCELL_REACHED;
-        }
-        if (i == h->source) {
-            t |= HCELL_SOURCE;
-        }
-        h->cell[i] = t;
-    }
-    int changed = 1;
-    int dir = 0;
-    while (changed) {
-        changed = 0;
-        for (int32_t q = 0; q < n; q++) {
-            int32_t i = dir == 0 ? q : n - 1 - q;
-            uint8_t ci = h->cell[i];
-            if (hcell_type(ci) != HARMONIC_FREE || (ci & HCELL_REACHED) != 0u) {
-                continue;
-            }
-            int32_t nb[4];
-            /* cols >= 4 (harmonic_init); the analyzer does not see n = rows * cols > 0 imply it */
-            /* NOLINTNEXTLINE(clang-analyzer-core.DivideZero) */
-            hnbrs(h, i / h->cols, i % h->cols, nb);
-            for (int k = 0; k < 4; k++) {
-                if (nb[k] >= 0 && (h->cell[nb[k]] & HCELL_REACHED) != 0u) {
-                    h->cell[i] = (uint8_t)(ci | HCELL_REACHED);
-                    changed = 1;
-                    break;
-                }
-            }
-        }
-        dir ^= 1;
-    }
-    for (int32_t i = 0; i < n; i++) {
-        uint8_t ci = h->cell[i];
-        unsigned t = hcell_type(ci);
-        /* unreached free cells and obstacles: both fields at the boundary value 1 */
-        if ((t == HARMONIC_FREE && (ci & HCELL_REACHED) == 0u) || t == HARMONIC_OBSTACLE) {
-            h->phi_d[i] = HQ30_ONE;
-            h->phi_n[i] = HQ30_ONE;
-        } else if (t == HARMONIC_GOAL) {
-            h->phi_d[i] = 0;
-            h->phi_n[i] = 0;
-        }
-    }
-    if (h->source >= 0) {
-        h->phi_n[h->source] = HQ30_ONE;
-    }
-    harmonic_kernel_runs(h);
-    h->topo_dirty = 0;
-    h->relabels++;
-#if HARMONIC_WITH_MULTIGRID
-    h->mg_dirty = 1;
-#endif
-    invalidate(h);
+    hinvalidate(h);
 }
 
 int harmonic_cell_no_path(const harmonic_t *h, int32_t i)
@@ -469,8 +403,10 @@ static void end_row(harmonic_t *h, int jacobi)
 }
 
 /* Spend up to `left` visits (> 0) of fine-level work at the cursor, inside
- * the current row. Returns the visits spent. */
-static int64_t fine_work(harmonic_t *h, int64_t left)
+ * the current row, and with a cost limit (*cost_left, NULL: none) at most
+ * that much of the cost model (subtracted from it). Returns the visits spent;
+ * *stuck = 1 when the cost limit does not cover the next position. */
+static int64_t fine_work(harmonic_t *h, int64_t left, int64_t *cost_left, int *stuck)
 {
     harmonic_cursor_t *cu = &h->cur;
     int jacobi = HARMONIC_WITH_JACOBI && h->solver == HARMONIC_JACOBI;
@@ -493,8 +429,30 @@ static int64_t fine_work(harmonic_t *h, int64_t left)
         int kind_ = cu->phase == PHASE_CHECK ? HKERN_CHECK : HKERN_SWEEP;
         int64_t used = 0;
         hq30_t m = 0;
-        int32_t done = harmonic_kernel_rows(h, kind_, f, r, h->rows - 1, step, cu->colour, h->omega_q24[f], left,
-                                            &used, &m);
+        int32_t lim = h->rows - 1;
+        if (cost_left != NULL) {
+            /* the whole rows the cost limit covers */
+            int64_t rows_cost = 0;
+            for (lim = r; lim < h->rows - 1; lim++) {
+                int64_t rc;
+                int32_t c0 = step == 2 ? (lim + cu->colour) & 1 : 0;
+                if (harmonic_cost_cut(h, kind_, f, lim, c0, h->cols, step, *cost_left - rows_cost, &rc) < h->cols) {
+                    break;
+                }
+                rows_cost += rc;
+            }
+        }
+        int32_t done = lim > r ? harmonic_kernel_rows(h, kind_, f, r, lim, step, cu->colour, h->omega_q24[f],
+                                                      left, &used, &m)
+                               : 0;
+        if (done > 0 && cost_left != NULL) {
+            for (int32_t rr = r; rr < r + done; rr++) {
+                int64_t rc;
+                (void)harmonic_cost_cut(h, kind_, f, rr, step == 2 ? (rr + cu->colour) & 1 : 0, h->cols, step,
+                                        INT64_MAX, &rc);
+                *cost_left -= rc;
+            }
+        }
         if (done > 0) {
             cu->r += done;
             if (kind_ == HKERN_CHECK) {
@@ -523,6 +481,19 @@ static int64_t fine_work(harmonic_t *h, int64_t left)
     int64_t spent = left < maxlen ? left : maxlen;
     int32_t e = (int32_t)(c + (spent - 1) * step + 1);
     int kind = cu->phase == PHASE_CHECK ? HKERN_CHECK : HKERN_SWEEP;
+    if (cost_left != NULL) {
+        int64_t cost;
+        int32_t cut = harmonic_cost_cut(h, kind, f, r, c, e, step, *cost_left, &cost);
+        if (cut <= c) {
+            *stuck = 1;
+            return 0;
+        }
+        if (cut < e) {
+            e = cut;
+            spent = (e - c + step - 1) / step;
+        }
+        *cost_left -= cost;
+    }
     hq30_t res = harmonic_kernel_row(h, kind, f, r, c, e, step, h->omega_q24[f], 0);
     if (kind == HKERN_CHECK) {
         cu->chk = res > cu->chk ? res : cu->chk;
@@ -537,29 +508,45 @@ static int64_t fine_work(harmonic_t *h, int64_t left)
     return spent;
 }
 
-int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep)
+/* harmonic_relax (cost < 0: no cost limit) and harmonic_relax_cost. */
+static int relax(harmonic_t *h, int64_t budget, int64_t cost, harmonic_report_t *rep)
 {
     int64_t left = budget;
     int64_t sweeps0 = h->sweeps, vc0 = h->vcycles;
-    if (h->topo_dirty || !h->converged) {
+    const int limited = cost >= 0;
+    int64_t cost_left = limited ? cost - h->cost_debt : 0;
+    h->cost_debt = 0;
+    if (h->topo_dirty || !h->converged || harmonic_label_pending(h)) {
         h->gen++;            /* the labelling or the sweeps below change the field */
     }
-    if (h->topo_dirty) {
-        harmonic_label(h);
+    if (h->topo_dirty && !harmonic_label_pending(h)) {
+        if (limited) {
+            harmonic_label_begin(h);       /* resumable: spread over the calls */
+        } else {
+            harmonic_label(h);
+        }
+    }
+    if (harmonic_label_pending(h)) {
+        if (limited) {
+            cost_left -= cost_left > 0 ? harmonic_label_step(h, cost_left) : 0;
+        } else {
+            (void)harmonic_label_step(h, INT64_MAX);
+        }
     }
     if (hfields(h) == 0u) {
         h->converged = 1;   /* cannot happen: k in [0, 1] needs one field */
     }
-    while (left > 0 && !h->converged) {
+    int stuck = harmonic_label_pending(h) || (limited && cost_left <= 0);
+    while (left > 0 && !h->converged && !stuck) {
         if (h->cur.phase == PHASE_IDLE) {
             start_phase(h, PHASE_SWEEP);
         }
 #if HARMONIC_WITH_MULTIGRID
-        if (h->solver == HARMONIC_MULTIGRID && h->cur.phase == PHASE_SWEEP) {
-            if (h->mg_dirty) {
-                harmonic_mg_build(h);
+        if (!limited && h->solver == HARMONIC_MULTIGRID && h->cur.phase == PHASE_SWEEP) {
+            if (h->mg_dirty && (h->mg_cost == 0 || h->mg_cost <= left)) {
+                harmonic_mg_build(h);      /* (mg_cost 0: never built; a rebuild keeps it nearly) */
             }
-            if (h->mg_cost <= left) {
+            if (!h->mg_dirty && h->mg_cost <= left) {
                 /* a partial SOR sweep left by a smaller budget is simply abandoned
                  * (every prefix of a Gauss-Seidel sweep is a valid iterate) */
                 start_phase(h, PHASE_SWEEP);
@@ -585,18 +572,32 @@ int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep)
             }
         }
 #endif
-        int64_t spent = fine_work(h, left);
+        int64_t spent = fine_work(h, left, limited ? &cost_left : NULL, &stuck);
         left -= spent;
         h->work += spent;
     }
+    if (limited) {
+        h->cost += cost - cost_left;
+    }
     if (rep != NULL) {
         rep->work = budget - left;
+        rep->cost = limited ? cost - cost_left : 0;
         rep->sweeps = (int32_t)(h->sweeps - sweeps0);
         rep->vcycles = (int32_t)(h->vcycles - vc0);
         rep->residual = h->residual;
         rep->converged = h->converged;
     }
     return h->converged;
+}
+
+int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep)
+{
+    return relax(h, budget, -1, rep);
+}
+
+int harmonic_relax_cost(harmonic_t *h, int64_t budget, int64_t cost, harmonic_report_t *rep)
+{
+    return relax(h, budget, cost > 0 ? cost : -1, rep);
 }
 
 hq30_t harmonic_residual(harmonic_t *h)

@@ -200,6 +200,14 @@ typedef struct {
     hq30_t chk;            /* running max residual of the check pass */
 } harmonic_cursor_t;
 
+/* Resumable component labelling (internal; harmonic_label.c). */
+typedef struct {
+    uint8_t phase;         /* 0 none pending, 1 clear the new flags, 2 raster passes, 3 put in force */
+    uint8_t dir;           /* raster pass direction: 0 forward, 1 backward */
+    uint8_t changed;       /* the current pass marked a cell */
+    int32_t q;             /* next position (cell; row in phase 3) */
+} harmonic_labelling_t;
+
 typedef struct {
     int32_t rows, cols;             /* grid size per level */
     int32_t off;                    /* first cell of the level in the coarse arrays */
@@ -235,6 +243,9 @@ typedef struct {
     hq30_t estimate;                /* Q1.30 max update residual of the last completed sweep (Jacobi:
                                      * the exact residual of the field before that sweep) */
     harmonic_cursor_t cur;
+    harmonic_labelling_t lab;       /* the labelling in progress (learned obstacle, cost limit) */
+    int64_t cost_debt;              /* model cost (harmonic_cost.h) of learned obstacles applied since
+                                     * the last relax call, charged to its cost limit */
     /* generation of the field: changes (wrapping) whenever a cell, a field value, the
      * labelling, the source, k or tol may have changed (those setters, init, the labelling,
      * every relax call that works; not set_solver / set_omega, which change no value);
@@ -255,6 +266,8 @@ typedef struct {
     int64_t checks;                 /* completed residual check passes */
     int64_t clamps;                 /* updates projected onto [0, 1] */
     int64_t relabels;               /* component labellings */
+    int64_t local_learns;           /* obstacles added with the local update (harmonic_add_obstacle) */
+    int64_t cost;                   /* model cost spent under a cost limit (harmonic_relax_cost) */
     fix_sat_t sat;                  /* saturation events: 0 on legal input */
 #if HARMONIC_WITH_MULTIGRID
     int32_t mg_nlevels;             /* levels including the fine one (>= 1) */
@@ -283,6 +296,7 @@ typedef struct {
 /* Per-call report of harmonic_relax(). */
 typedef struct {
     int64_t work;          /* cell visits spent in this call (<= budget) */
+    int64_t cost;          /* model cost spent in this call (harmonic_relax_cost; 0 without a limit) */
     int32_t sweeps;        /* fine sweeps completed in this call */
     int32_t vcycles;       /* V-cycles completed in this call */
     hq30_t residual;       /* Q1.30 last exact residual */
@@ -321,6 +335,18 @@ void harmonic_reset_field(harmonic_t *h);
 /* Relax with the selected solver until converged or the budget (cell visits,
  * > 0) is spent. Returns 1 if converged, 0 if the budget ran out. */
 int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep);
+/* The same inside a tick: also at most `cost` (> 0) of the cost model of
+ * harmonic_cost.h (Cortex-M3 instructions), less what learned obstacles have
+ * cost since the last call; a pending labelling takes the cost first. Under a
+ * cost limit there are no V-cycles and no multigrid rebuild (their cost is
+ * not modelled: red-black SOR only), and a topology change is labelled by the
+ * resumable labelling. cost <= 0: harmonic_relax. */
+int harmonic_relax_cost(harmonic_t *h, int64_t budget, int64_t cost, harmonic_report_t *rep);
+/* A learned obstacle at (r, c), a FREE cell (else FIX_EDOMAIN), applied at once where
+ * that keeps every path (harmonic_label.c), else with the resumable labelling pending;
+ * the general harmonic_set_cell path for the source cell or before the first labelling.
+ * Its model cost is charged to the next harmonic_relax_cost. */
+fix_err_t harmonic_add_obstacle(harmonic_t *h, int32_t r, int32_t c);
 /* Exact residual of the relaxed fields now (a full pass; does not touch the
  * statistics). Labels first if the topology changed (not const). */
 hq30_t harmonic_residual(harmonic_t *h);

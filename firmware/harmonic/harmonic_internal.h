@@ -12,6 +12,7 @@
 #define HCELL_TYPE 3u        /* bits 0-1: harmonic_cell_t */
 #define HCELL_REACHED 4u     /* component holds a goal (goals themselves too) */
 #define HCELL_SOURCE 8u      /* the Neumann source */
+#define HCELL_NEWREACH 16u   /* the pending labelling's REACHED (harmonic_label.c) */
 
 #define HFIELD_D 0
 #define HFIELD_N 1
@@ -170,6 +171,16 @@ int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t 
 #define HRUN_VEC 0x20u
 static inline int hrun_simple(uint8_t b) { return b >= HRUN_SIMPLE; }
 void harmonic_kernel_runs(harmonic_t *h);
+/* The same for rows r0 .. r1 (inclusive, 0 <= r0 <= r1 < rows) only: a cell's class depends
+ * on its own flags and its four neighbours' types, so a changed cell changes its own row and
+ * the rows above and below (harmonic_add_obstacle). */
+void harmonic_kernel_runs_rows(harmonic_t *h, int32_t r0, int32_t r1);
+/* The cost model (harmonic_cost.h) of the row step over positions c, c + step, ... < e of
+ * row r of field f (kind HKERN_SWEEP or HKERN_CHECK), cut to what `cost_left` covers: returns
+ * the end column e' (c <= e' <= e, e' = c + k step for the k whole positions that fit, or e)
+ * and *cost = the model cost of [c, e') including the row step (0 if e' = c). */
+int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                          int64_t cost_left, int64_t *cost);
 
 /* Multigrid (harmonic_mg.c). */
 void harmonic_mg_build(harmonic_t *h);
@@ -178,7 +189,22 @@ int64_t harmonic_mg_vcycle(harmonic_t *h, int f);
 /* Visits of one V-cycle on one field (after harmonic_mg_build). */
 int64_t harmonic_mg_cycle_cost(const harmonic_t *h);
 
-/* harmonic.c: component labelling (also called by the relax engine). */
+/* harmonic_label.c: component labelling, all at once (setup) or resumable (the tick). */
 void harmonic_label(harmonic_t *h);
+/* Start (or restart) the resumable labelling; the old REACHED flags stay in force. */
+void harmonic_label_begin(harmonic_t *h);
+int harmonic_label_pending(const harmonic_t *h);
+/* Continue the pending labelling for at most cost_left (harmonic_cost.h); returns the cost
+ * spent. When it finishes, the new flags are in force and the relaxation starts afresh. */
+int64_t harmonic_label_step(harmonic_t *h, int64_t cost_left);
+
+/* Cells, values or k changed: sample caches start afresh, the relaxation restarts its sweep
+ * and is not converged (the cursor's phase 0 is idle). */
+static inline void hinvalidate(harmonic_t *h)
+{
+    h->gen++;
+    h->converged = 0;
+    h->cur.phase = 0;
+}
 
 #endif

@@ -55,6 +55,7 @@
  */
 #include <string.h>
 
+#include "harmonic/harmonic_cost.h"
 #include "harmonic/harmonic_internal.h"
 
 /* Running extremes of d4 = s - 4 v over a row (SOR kernel): max |d4| =
@@ -102,6 +103,23 @@ static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ex
     x->hi = hi;
     x->lo = lo;
 }
+
+/* Check over columns c, c + step, ... < e (step 2: a red-black check), all
+ * simple, in int64 (the compact build's check pass too: the generic check of
+ * a simple cell gives the same residual). */
+static void check_run_strided(const hq30_t *p, int32_t n, int32_t c, int32_t e, int32_t step, hk_ext_t *x)
+{
+    int64_t hi = x->hi, lo = x->lo;
+    for (; c < e; c += step) {
+        int64_t s = (int64_t)p[c - 1] + p[c + 1] + p[c - n] + p[c + n];
+        int64_t d4 = s - 4 * (int64_t)p[c];
+        hi = d4 > hi ? d4 : hi;
+        lo = d4 < lo ? d4 : lo;
+    }
+    x->hi = hi;
+    x->lo = lo;
+}
+
 
 #if !HARMONIC_KERNEL_COMPACT
 /* Jacobi row start (as fine_work): keep the old values of row r of field f (and of row 0). */
@@ -205,21 +223,6 @@ static hq30_t check_run(const hq30_t *q, int32_t rl, int32_t n, hq30_t res)
         lo = rlo > lo ? rlo : lo;
     }
     return hi > lo ? hi : lo;
-}
-
-/* Check over columns c, c + step, ... < e (step 2: a red-black check), all
- * simple, in int64. */
-static void check_run_strided(const hq30_t *p, int32_t n, int32_t c, int32_t e, int32_t step, hk_ext_t *x)
-{
-    int64_t hi = x->hi, lo = x->lo;
-    for (; c < e; c += step) {
-        int64_t s = (int64_t)p[c - 1] + p[c + 1] + p[c - n] + p[c + n];
-        int64_t d4 = s - 4 * (int64_t)p[c];
-        hi = d4 > hi ? d4 : hi;
-        lo = d4 < lo ? d4 : lo;
-    }
-    x->hi = hi;
-    x->lo = lo;
 }
 
 /* Where the neighbours of the cells of row r are: the rows above and below
@@ -994,6 +997,11 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
                 c += (end - c + 1) & ~1;   /* first column of the stride at or after end */
                 continue;
             }
+            if (kind != HKERN_SWEEP) {
+                check_run_strided(p, n, c, end, step, &x);
+                c += step == 1 ? end - c : (end - c + 1) & ~1;
+                continue;
+            }
 #else
             if (kind != HKERN_SWEEP) {
                 if (step == 1) {
@@ -1063,10 +1071,15 @@ static unsigned other_mask(const harmonic_t *h, int f, int32_t r, int32_t c)
 /* Run classes of the cells of both fields (after the labelling). */
 void harmonic_kernel_runs(harmonic_t *h)
 {
+    harmonic_kernel_runs_rows(h, 0, h->rows - 1);
+}
+
+void harmonic_kernel_runs_rows(harmonic_t *h, int32_t r0, int32_t r1)
+{
     const int32_t R = h->rows, C = h->cols;
     for (int f = 0; f < 2; f++) {
         uint8_t *run = h->run[f];
-        for (int32_t r = 0; r < R; r++) {
+        for (int32_t r = r0; r <= r1; r++) {
             unsigned prev = 0;   /* class of the cell to the right */
             int32_t len = 0;
             for (int32_t c = C - 1; c >= 0; c--) {
@@ -1128,3 +1141,55 @@ int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t 
     return r - r0;
 }
 #endif
+
+int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
+                          int64_t cost_left, int64_t *cost)
+{
+    /* walks the runs as harmonic_kernel_row does (the same classes, the same strides) */
+    const uint8_t *run = h->run[f] + r * h->cols;
+    const int64_t simple = kind == HKERN_SWEEP ? HCOST_SIMPLE : HCOST_SIMPLE_CHECK;
+    const int32_t c0 = c;
+    int64_t acc = HCOST_ROW;
+    if (acc > cost_left) {
+        *cost = 0;
+        return c;
+    }
+    while (c < e) {
+        unsigned b = run[c];
+        if (b >= HRUN_SIMPLE) {
+            int32_t len = (int32_t)(b - HRUN_SIMPLE);
+            int32_t end = c + len < e ? c + len : e;
+            int64_t cells = step == 1 ? end - c : (end - c + 1) >> 1;
+            int64_t room = (cost_left - acc - HCOST_RUN) / simple;
+            if (room < cells) {
+                if (room > 0) {
+                    acc += HCOST_RUN + room * simple;
+                    c += (int32_t)room * step;
+                }
+                break;
+            }
+            acc += HCOST_RUN + cells * simple;
+            c += step == 1 ? end - c : (end - c + 1) & ~1;
+            continue;
+        }
+        if (b >= HRUN_SKIP) {
+            if (acc + HCOST_RUN > cost_left) {
+                break;
+            }
+            int32_t len = (int32_t)(b - HRUN_SKIP);
+            acc += HCOST_RUN;
+            c += step == 1 ? len : (len + 1) & ~1;
+            continue;
+        }
+        if (acc + HCOST_OTHER > cost_left) {
+            break;
+        }
+        acc += HCOST_OTHER;
+        c += step;
+    }
+    if (c > e) {
+        c = e;
+    }
+    *cost = c > c0 ? acc : 0;
+    return c;
+}

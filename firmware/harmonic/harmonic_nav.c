@@ -26,6 +26,7 @@ void hnav_config_default(hnav_config_t *c)
     c->tol = HQ30_RATIO(1, 10000000);
     c->start_budget = 200000000;
     c->tick_budget = 4096;
+    c->tick_cost = HNAV_TICK_COST_DEFAULT;
     c->speed = Q16_HALF;
     c->slow_radius = Q16_RATIO(3, 10);
 }
@@ -94,7 +95,7 @@ static int config_ok(const hnav_config_t *c)
     }
     if (c->goal_radius <= 0 || c->k < 0 || c->k > HQ30_ONE || c->tol <= 0 || c->start_tol < c->tol ||
         c->start_budget <= 0 ||
-        c->tick_budget < 0 || c->speed <= 0 || c->slow_radius <= 0) {
+        c->tick_budget < 0 || (c->tick_cost != 0 && c->tick_cost < HNAV_TICK_COST_MIN(c->cols)) || c->speed <= 0 || c->slow_radius <= 0) {
         return 0;
     }
     return 1;
@@ -181,11 +182,12 @@ hnav_err_t hnav_build(hnav_t *n, harmonic_t *h, const hnav_config_t *cfg, const 
 
 int64_t hnav_relax_tick(hnav_t *n)
 {
-    if (n->cfg.tick_budget <= 0 || (n->h->converged && !n->h->topo_dirty)) {
+    if (n->cfg.tick_budget <= 0 ||
+        (n->h->converged && !n->h->topo_dirty && n->h->lab.phase == 0 && n->h->cost_debt == 0)) {
         return 0;
     }
     harmonic_report_t rep;
-    (void)harmonic_relax(n->h, n->cfg.tick_budget, &rep);
+    (void)harmonic_relax_cost(n->h, n->cfg.tick_budget, n->cfg.tick_cost, &rep);
     if (rep.work > n->tick_work_max) {
         n->tick_work_max = rep.work;
     }
@@ -309,7 +311,7 @@ int32_t hnav_learn(hnav_t *n, const q16_t theta[2], const q16_t f[2], fix_sat_t 
     if (i == own || harmonic_get_cell(h, r, c) != HARMONIC_FREE) {
         return -1;
     }
-    if (harmonic_set_cell(h, r, c, HARMONIC_OBSTACLE) != FIX_OK) {
+    if (harmonic_add_obstacle(h, r, c) != FIX_OK) {
         return -1;
     }
     n->learned[n->n_learned++] = (uint32_t)i;

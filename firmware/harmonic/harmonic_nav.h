@@ -47,9 +47,20 @@
 
 #include "harmonic/harmonic.h"
 #include "harmonic/harmonic_cspace.h"
+#include "harmonic/harmonic_cost.h"
 
 #define HNAV_MAX_GOALS 4
 #define HNAV_MAX_LEARNED 512
+/* Default cost limit of the tick's relaxation (M3 instructions): the tick budget of 60,000
+ * (docs/m3_target.md) less the rest of a field tick on the board (measured worst ~15,000:
+ * lookup, admittance, the link's decode and encode) with room to spare. */
+#define HNAV_TICK_COST_DEFAULT 36000
+/* The least cost limit for a grid of `cols` columns (harmonic_cost.h): a learned obstacle
+ * (whose cost the tick's limit includes) and then a row step and one generic cell; it also
+ * covers a row of the labelling's last phase (HCOST_LABEL <= HCOST_LEARN_PER_COL), so that
+ * every tick makes progress. 13,120 at 64 columns. */
+#define HNAV_TICK_COST_MIN(cols) \
+    (HCOST_LEARN_BASE + HCOST_ROW + HCOST_OTHER + (int64_t)HCOST_LEARN_PER_COL * (cols))
 
 typedef struct {
     int32_t rows, cols;             /* grid size, 4..HARMONIC_MAX_DIM */
@@ -63,6 +74,9 @@ typedef struct {
     hq30_t   tol;                   /* then relaxed inside the ticks until residual <= this */
     int64_t  start_budget;          /* cell visits at most at start (> 0) */
     int64_t  tick_budget;           /* cell visits per tick (>= 0; 0 = no relaxation in the tick) */
+    int64_t  tick_cost;             /* and at most this much of the cost model per tick, in Cortex-M3
+                                     * instructions (harmonic_cost.h; 0 = no cost limit, else
+                                     * >= HNAV_TICK_COST_MIN(cols)) */
     q16_t    speed;                 /* rad/s: |v_psi| far from the goal (> 0) */
     q16_t    slow_radius;           /* rad: slowing begins this close to a goal point (> 0) */
 } hnav_config_t;

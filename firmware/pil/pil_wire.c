@@ -92,6 +92,7 @@ static void io_nav_config(pil_io_t *io, hnav_config_t *n)
     LEAF(n->tol);
     LEAF(n->start_budget);
     LEAF(n->tick_budget);
+    LEAF(n->tick_cost);
     LEAF(n->speed);
     LEAF(n->slow_radius);
 }

@@ -559,6 +559,11 @@ SCHEMA = [
     Key('relax_budget', 'int', 4096, 'relaxation work inside each tick (cell visits; 4096 = one '
         'sweep of 64 x 64): the field keeps converging and learned cells propagate while the '
         'arm moves', 'firmware --relax-budget', unit='cell visits', lo=0, hi=10000000),
+    Key('relax_cost', 'int', 36000, 'and at most this much of the relaxation\'s cost model per '
+        'tick, in Cortex-M3 instructions (firmware/harmonic/harmonic_cost.h; 0 = no limit, else '
+        'at least 1600 + 180 x field_cells): sized so that a field tick fits m3_tick_budget on the '
+        'board (docs/m3_target.md)', 'firmware --relax-cost', unit='M3 instructions', lo=0,
+        hi=10000000),
     Key('admittance', 'list', [[0.05, 0.0, 0.05]], 'the accommodation matrix A of V = V0 + A F '
         '(symmetric positive semidefinite: A11, A12 = A21, A22)', 'firmware --admittance',
         unit='rad/(s N m)', lo=-100.0, hi=100.0, per=3, max_items=1, item_names='a11,a12,a22'),
@@ -720,7 +725,8 @@ class Scenario:
         if v['obstacles']:
             argv += ['--obstacles', f('obstacles')]
         return argv + ['--field-k', f('k'), '--field-cells', f('field_cells'),
-                       '--relax-budget', f('relax_budget'), '--admittance', f('admittance'),
+                       '--relax-budget', f('relax_budget'), '--relax-cost', f('relax_cost'),
+                       '--admittance', f('admittance'),
                        '--speed', f('speed'), '--field-hz', f('field_hz')]
 
     def obstacle_boxes(self, key='obstacles'):

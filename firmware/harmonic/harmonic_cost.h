@@ -1,0 +1,41 @@
+/*
+ * harmonic_cost.h - the cost model of the relaxation inside the tick, in
+ * Cortex-M3 instructions (docs/m3_target.md, "The field tick on the budget").
+ *
+ * Why a model: the tick's relaxation is bounded before it runs, the same way on
+ * the host and on the board (one code; the command streams stay bit-identical),
+ * so the bound cannot be a clock reading. Counting cell visits is not enough:
+ * on the M3 a simple cell (the plain 5-point mean, sor_run) costs ~40
+ * instructions and a cell next to an obstacle or on the grid's ring (the
+ * generic update through hrow) ~5 times that, so 4096 visits took 234,154
+ * instructions in open space and 410,425 near the box. The model charges each
+ * row step, each run and each cell by its class; harmonic_relax_cost() spends
+ * at most its cost limit and stops at the first cell that would not fit.
+ *
+ * The constants are upper bounds of what the board's code takes per item
+ * (measured with the tickcount plugin on netduino2, tests/integration/
+ * test_m3_cost.py checks that no measured row exceeds its modelled cost, and
+ * make bench prints the measured/modelled ratio). Units: M3 instructions.
+ */
+#ifndef HC_HARMONIC_COST_H
+#define HC_HARMONIC_COST_H
+
+/* one row call: fine_work's cursor logic, the cost cut, the kernel's set-up */
+#define HCOST_ROW 160
+/* one run of simple cells (entering sor_run / the check loop) or of skipped cells */
+#define HCOST_RUN 24
+/* one simple cell in a red-black SOR half sweep (sor_run: int64 on a 32-bit core) */
+#define HCOST_SIMPLE 44
+/* one simple cell in a residual check pass */
+#define HCOST_SIMPLE_CHECK 28
+/* one other relaxed cell (ring, next to an obstacle for phi_N): the generic update */
+#define HCOST_OTHER 240
+/* one cell looked at by the resumable component labelling (harmonic_label_step);
+ * at most HCOST_LEARN_PER_COL (HNAV_TICK_COST_MIN relies on it) */
+#define HCOST_LABEL 90
+/* a learned obstacle applied locally (harmonic_add_obstacle): the 8-ring test and
+ * the run classes of three rows of both fields, per column */
+#define HCOST_LEARN_BASE 1200
+#define HCOST_LEARN_PER_COL 180
+
+#endif
