@@ -20,6 +20,8 @@
 typedef struct {
     hal_args_t args;
     loop_t loop;
+    FILE *cost_trace;               /* HC_COST_TRACE=FILE (field mode, host): per tick, the cost
+                                     * model's items so far (docs/m3_target.md); NULL: none */
     hal_lcm_t io;
     int64_t period_ns;
     int64_t start_ns;

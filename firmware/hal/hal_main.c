@@ -398,6 +398,13 @@ static int lockstep_tick(fw_t *fw, const loop_input_t *in, loop_output_t *out)
         return hal_pil_tick(fw, in, out);
     }
     loop_step(&fw->loop, in, out);
+    if (fw->cost_trace != NULL && fw->loop.cfg.field != NULL) {
+        const harmonic_count_t *k = &fw->loop.cfg.field->cnt;
+        fprintf(fw->cost_trace, "%lld %d %lld %lld %lld %lld %lld %lld %lld\n", (long long)fw->loop.tick,
+                in->wait_tick ? 0 : 1,
+                (long long)k->rows, (long long)k->runs, (long long)k->simple, (long long)k->simple_check,
+                (long long)k->other, (long long)k->label, (long long)k->learn);
+    }
     return 0;
 }
 
@@ -535,6 +542,16 @@ int main(int argc, char **argv)
         init_rc = prc == 0 ? FIX_OK : FIX_EDOMAIN;
     } else {
         init_rc = loop_init(&fw->loop, &cfg, &traj);
+        const char *trace = getenv("HC_COST_TRACE");
+        if (init_rc == FIX_OK && trace != NULL && trace[0] != '\0' && cfg.field_mode) {
+            fw->cost_trace = fopen(trace, "w");   /* a developer's instrument: docs/m3_target.md */
+            if (fw->cost_trace == NULL) {
+                fprintf(stderr, "firmware: HC_COST_TRACE=%s: cannot open for writing: %s\n", trace,
+                        strerror(errno));
+                return 1;
+            }
+            fprintf(fw->cost_trace, "# tick state rows runs simple simple_check other label learn (state 1: a state, 0: a wait tick; then the totals so far)\n");
+        }
     }
     if (init_rc != FIX_OK) {
         if (cfg.path_mode) {
@@ -700,6 +717,10 @@ int main(int argc, char **argv)
     fprintf(stderr, "\n");
     if (fw->target_m3) {
         hal_pil_close(fw);
+    }
+    if (fw->cost_trace != NULL && fclose(fw->cost_trace) != 0) {
+        fprintf(stderr, "firmware: HC_COST_TRACE: writing failed: %s\n", strerror(errno));
+        exit_rc = exit_rc != 0 ? exit_rc : 1;
     }
     hal_opstop_close(&g_opstop);
     hal_lcm_close(&fw->io);

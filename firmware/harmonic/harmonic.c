@@ -95,6 +95,7 @@ fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
     h->local_learns = 0;
     h->cost = 0;
     h->cost_debt = 0;
+    memset(&h->cnt, 0, sizeof h->cnt);
     h->lab.phase = 0;
     h->lab.dir = 0;
     h->lab.changed = 0;
@@ -436,7 +437,8 @@ static int64_t fine_work(harmonic_t *h, int64_t left, int64_t *cost_left, int *s
             for (lim = r; lim < h->rows - 1; lim++) {
                 int64_t rc;
                 int32_t c0 = step == 2 ? (lim + cu->colour) & 1 : 0;
-                if (harmonic_cost_cut(h, kind_, f, lim, c0, h->cols, step, *cost_left - rows_cost, &rc) < h->cols) {
+                if (harmonic_cost_cut(h, kind_, f, lim, c0, h->cols, step, *cost_left - rows_cost, &rc, NULL) <
+                    h->cols) {
                     break;
                 }
                 rows_cost += rc;
@@ -449,7 +451,7 @@ static int64_t fine_work(harmonic_t *h, int64_t left, int64_t *cost_left, int *s
             for (int32_t rr = r; rr < r + done; rr++) {
                 int64_t rc;
                 (void)harmonic_cost_cut(h, kind_, f, rr, step == 2 ? (rr + cu->colour) & 1 : 0, h->cols, step,
-                                        INT64_MAX, &rc);
+                                        INT64_MAX, &rc, &h->cnt);
                 *cost_left -= rc;
             }
         }
@@ -483,7 +485,7 @@ static int64_t fine_work(harmonic_t *h, int64_t left, int64_t *cost_left, int *s
     int kind = cu->phase == PHASE_CHECK ? HKERN_CHECK : HKERN_SWEEP;
     if (cost_left != NULL) {
         int64_t cost;
-        int32_t cut = harmonic_cost_cut(h, kind, f, r, c, e, step, *cost_left, &cost);
+        int32_t cut = harmonic_cost_cut(h, kind, f, r, c, e, step, *cost_left, &cost, &h->cnt);
         if (cut <= c) {
             *stuck = 1;
             return 0;

@@ -200,6 +200,19 @@ typedef struct {
     hq30_t chk;            /* running max residual of the check pass */
 } harmonic_cursor_t;
 
+/* What the cost model (harmonic_cost.h) charged, item by item, since init: the work the
+ * tick's relaxation did, by class (make bench regresses the board's instruction counts on
+ * these; docs/m3_target.md). */
+typedef struct {
+    int64_t rows;          /* row steps */
+    int64_t runs;          /* runs of simple or of skipped cells entered */
+    int64_t simple;        /* simple cells swept */
+    int64_t simple_check;  /* simple cells checked */
+    int64_t other;         /* other relaxed cells (generic update or check) */
+    int64_t label;         /* cells looked at by the resumable labelling */
+    int64_t learn;         /* learned obstacles applied locally */
+} harmonic_count_t;
+
 /* Resumable component labelling (internal; harmonic_label.c). */
 typedef struct {
     uint8_t phase;         /* 0 none pending, 1 clear the new flags, 2 raster passes, 3 put in force */
@@ -268,6 +281,7 @@ typedef struct {
     int64_t relabels;               /* component labellings */
     int64_t local_learns;           /* obstacles added with the local update (harmonic_add_obstacle) */
     int64_t cost;                   /* model cost spent under a cost limit (harmonic_relax_cost) */
+    harmonic_count_t cnt;           /* the items of that cost */
     fix_sat_t sat;                  /* saturation events: 0 on legal input */
 #if HARMONIC_WITH_MULTIGRID
     int32_t mg_nlevels;             /* levels including the fine one (>= 1) */

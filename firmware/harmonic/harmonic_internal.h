@@ -73,12 +73,14 @@ static inline const hq30_t *hfield_c(const harmonic_t *h, int f) { return f == H
  * the cells the row kernels do not cover take it, and one copy saves flash. */
 void hrow(const harmonic_t *h, int f, const hq30_t *v, int32_t r, int32_t c, int64_t *s, int32_t *den);
 
-/* Rounded quotient of a non-negative numerator by den in 1..4. */
+/* Rounded quotient of a non-negative numerator by den in 1..4. s is a sum of den values in
+ * [0, 2^30], so for den = 3, s + 1 < 2^32: a 32-bit division (one UDIV on the Cortex-M3; the
+ * 64-bit one is a library call of ~100 instructions there). */
 static inline int64_t hdiv_small(int64_t s, int32_t den)
 {
     switch (den) {
     case 4: return (s + 2) >> 2;
-    case 3: return (s + 1) / 3;
+    case 3: return (int64_t)((uint32_t)(s + 1) / 3u);
     case 2: return (s + 1) >> 1;
     default: return s;
     }
@@ -128,7 +130,8 @@ static inline hq30_t hsor_cell(harmonic_t *h, int f, hq30_t *v, int32_t r, int32
     int64_t old = v[i];
     int64_t delta = hdiv_small(s, den) - old;
     if (delta != 0) {
-        int64_t ex = delta * (int64_t)(omega_q24 - (1 << 24));
+        /* |delta| <= 2^30 and omega - 1 < 2^24: one 32 x 32 -> 64-bit product */
+        int64_t ex = (int64_t)(int32_t)delta * (int32_t)(omega_q24 - (1 << 24));
         ex = ex >= 0 ? ex >> 24 : -((-ex) >> 24);
         v[i] = hproject(h, old + delta + ex);
     }
@@ -178,9 +181,10 @@ void harmonic_kernel_runs_rows(harmonic_t *h, int32_t r0, int32_t r1);
 /* The cost model (harmonic_cost.h) of the row step over positions c, c + step, ... < e of
  * row r of field f (kind HKERN_SWEEP or HKERN_CHECK), cut to what `cost_left` covers: returns
  * the end column e' (c <= e' <= e, e' = c + k step for the k whole positions that fit, or e)
- * and *cost = the model cost of [c, e') including the row step (0 if e' = c). */
+ * and *cost = the model cost of [c, e') including the row step (0 if e' = c); its items are
+ * added to *cnt (NULL: not counted). */
 int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
-                          int64_t cost_left, int64_t *cost);
+                          int64_t cost_left, int64_t *cost, harmonic_count_t *cnt);
 
 /* Multigrid (harmonic_mg.c). */
 void harmonic_mg_build(harmonic_t *h);

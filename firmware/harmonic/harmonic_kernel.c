@@ -33,8 +33,8 @@
  *   floor(s/4) = A >> 1,  mean = (A + 1) >> 1,  ceil(s/4) = (A + b + 1) >> 1
  * (floor((t + 2)/4) = floor((floor(t/2) + 1)/2) for t >= 0), and both
  * residual terms are in [-2^30, 2^30]. The scalar SOR kernel (sor_run, the
- * plain C and Cortex-M3 path) keeps int64: the product delta (omega - 1)
- * needs 55 bits. The AVX2 path below does the same SOR step in 32-bit lanes
+ * plain C and Cortex-M3 path) does the same in 32 bits and forms only the
+ * product delta (omega - 1) (up to 54 bits) as one 32 x 32 -> 64 multiply. The AVX2 path below does the same SOR step in 32-bit lanes
  * (hk8_sor_step): |delta| <= 2^30 times w << 8 (w = omega_q24 - 2^24 <
  * 2^24) by vpmuludq, the high halves of the 64-bit products, the sign put
  * back with vpsignd (truncation toward zero), the projection and its count
@@ -72,37 +72,92 @@ static inline hq30_t res_of(const hk_ext_t *x)
     return (hq30_t)((m + 3) >> 2);
 }
 
-/* SOR (omega_q24 > 1 << 24, w = omega_q24 - 2^24) over columns c, c + 2, ...
- * < e of the row at p (n = row length), all simple; counts projections in
- * *clamps. The right neighbour of one cell is the left one of the next (same
- * colour cells are never neighbours): three loads per cell. */
-static void sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int64_t w, hk_ext_t *x, int64_t *clamps)
+/* The 32-bit cell arithmetic (see the top of the file): from the pair sums u
+ * (left + right) and w (up + down) and the old value v, the rounded mean and
+ * the two residual terms ceil(s/4) - v and v - floor(s/4). */
+#define HK_CELL32(u, w, v, mean, rhi, rlo)                                  \
+    do {                                                                    \
+        uint32_t a_ = ((u) & (w)) + (((u) ^ (w)) >> 1);                     \
+        uint32_t a1_ = a_ + 1u;                                             \
+        (mean) = a1_ >> 1;                                                  \
+        (rhi) = (int32_t)((a1_ + (((u) ^ (w)) & 1u)) >> 1) - (v);           \
+        (rlo) = (v) - (int32_t)(a_ >> 1);                                   \
+    } while (0)
+
+/* SOR (omega_q24 > 1 << 24, w = omega_q24 - 2^24 < 2^24) over columns c, c + 2,
+ * ... < e of the row at p (n = row length), all simple; returns max(res, the
+ * largest residual before the update); counts projections in *clamps. The
+ * right neighbour of one cell is the left one of the next (same colour cells
+ * are never neighbours): three loads per cell. In 32-bit lanes as HK_CELL32
+ * (the mean, the residual), delta = mean - v (|delta| <= 2^30) and the
+ * over-relaxation excess delta w >> 24 truncated toward zero from one 32 x 32
+ * -> 64-bit product (SMULL on the Cortex-M3: the int64 form took ~90
+ * instructions a cell there, this ~40; harmonic_cost.h); y = mean + excess is in
+ * (-2^30, 2^31), so int32 holds it before the projection. */
+static hq30_t sor_run(hq30_t *p, int32_t n, int32_t c, int32_t e, int32_t w, hq30_t res, int64_t *clamps)
 {
     hq30_t *q = p + c;
     hq30_t *const end = p + e;
-    int64_t hi = x->hi, lo = x->lo, nclamp = 0;
-    int64_t left = q[-1];
+    int32_t hi = res, lo = res, nclamp = 0;
+    uint32_t left = (uint32_t)q[-1];
     for (; q < end; q += 2) {
-        int64_t right = q[1];
-        int64_t s = left + right + q[-n] + q[n];
-        int64_t old = q[0];
-        int64_t d4 = s - 4 * old;
-        hi = d4 > hi ? d4 : hi;
-        lo = d4 < lo ? d4 : lo;
-        int64_t delta = (d4 + 2) >> 2;
-        int64_t ex = delta * w;
+        uint32_t right = (uint32_t)q[1];
+        uint32_t u = left + right, wv = (uint32_t)q[-n] + (uint32_t)q[n];
+        int32_t v = q[0];
+        uint32_t mean;
+        int32_t rhi, rlo;
+        HK_CELL32(u, wv, v, mean, rhi, rlo);
+        hi = rhi > hi ? rhi : hi;
+        lo = rlo > lo ? rlo : lo;
+        int64_t ex = (int64_t)((int32_t)mean - v) * w;
         ex = (ex + (ex < 0 ? ((int64_t)1 << 24) - 1 : 0)) >> 24;   /* truncated toward zero */
-        int64_t y = old + delta + ex;
-        nclamp += (y < 0) + (y > (int64_t)HQ30_ONE);
+        int32_t y = (int32_t)mean + (int32_t)ex;
+        nclamp += (y < 0) + (y > HQ30_ONE);
         y = y < 0 ? 0 : y;
-        y = y > (int64_t)HQ30_ONE ? (int64_t)HQ30_ONE : y;
-        q[0] = (hq30_t)y;
+        y = y > HQ30_ONE ? HQ30_ONE : y;
+        q[0] = y;
         left = right;
     }
     *clamps += nclamp;
-    x->hi = hi;
-    x->lo = lo;
+    return hi > lo ? hi : lo;
 }
+
+#if HARMONIC_KERNEL_COMPACT
+/* An "other" cell of phi_N off the grid's outer ring (the compact build's fast path; the
+ * generic hsor_cell / harmonic_check_cell give the same bits, ~300 instructions on the M3):
+ * its neighbours are at -1, +1, -n, +n, and it has at least one obstacle neighbour (else it
+ * would be simple) and, being reached, at least one that is not, so den is 1..3 and the sum
+ * of the den values in [0, 2^30] fits 32 bits. w >= 0: the SOR step (w = omega_q24 - 2^24,
+ * the excess truncated toward zero, projected, counted); w < 0: the residual only. Returns
+ * the residual before the update, ceil(|s - den v| / 4). */
+static hq30_t other_n_interior(hq30_t *q, const uint8_t *cl, int32_t n, int32_t w, int64_t *clamps)
+{
+    uint32_t s = 0;
+    int32_t den = 0;
+    const int32_t off[4] = { -1, 1, -n, n };
+    for (int k = 0; k < 4; k++) {
+        if (hcell_type(cl[off[k]]) != HARMONIC_OBSTACLE) {
+            s += (uint32_t)q[off[k]];
+            den++;
+        }
+    }
+    const int32_t old = q[0];
+    const int64_t d = (int64_t)s - (int64_t)den * old;
+    if (w >= 0) {
+        int32_t mean = (int32_t)(den == 3 ? (s + 1u) / 3u : den == 2 ? (s + 1u) >> 1 : s);
+        int32_t delta = mean - old;
+        if (delta != 0) {
+            int64_t ex = (int64_t)delta * w;
+            ex = (ex + (ex < 0 ? ((int64_t)1 << 24) - 1 : 0)) >> 24;   /* truncated toward zero */
+            int32_t y = mean + (int32_t)ex;
+            *clamps += (y < 0) + (y > HQ30_ONE);
+            y = y < 0 ? 0 : y;
+            q[0] = y > HQ30_ONE ? HQ30_ONE : y;
+        }
+    }
+    return hres4(d);
+}
+#endif
 
 /* Check over columns c, c + step, ... < e (step 2: a red-black check), all
  * simple, in int64 (the compact build's check pass too: the generic check of
@@ -152,17 +207,6 @@ static const uint8_t hk_den[16] = { 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3,
 #endif
 #endif
 
-/* The 32-bit cell arithmetic (see the top of the file): from the pair sums u
- * (left + right) and w (up + down) and the old value v, the rounded mean and
- * the two residual terms ceil(s/4) - v and v - floor(s/4). */
-#define HK_CELL32(u, w, v, mean, rhi, rlo)                                  \
-    do {                                                                    \
-        uint32_t a_ = ((u) & (w)) + (((u) ^ (w)) >> 1);                     \
-        uint32_t a1_ = a_ + 1u;                                             \
-        (mean) = a1_ >> 1;                                                  \
-        (rhi) = (int32_t)((a1_ + (((u) ^ (w)) & 1u)) >> 1) - (v);           \
-        (rlo) = (v) - (int32_t)(a_ >> 1);                                   \
-    } while (0)
 
 /* Jacobi over n contiguous simple cells: old values of the row in cur (cur[-1]
  * and cur[n] are read), of the row above in up, of the row below in dn; the
@@ -993,7 +1037,7 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
             int32_t end = c + len < e ? c + len : e;
 #if HARMONIC_KERNEL_COMPACT
             if (kind == HKERN_SWEEP && step == 2) {
-                sor_run(p, n, c, end, w, &x, &h->clamps);
+                est = sor_run(p, n, c, end, (int32_t)w, est, &h->clamps);
                 c += (end - c + 1) & ~1;   /* first column of the stride at or after end */
                 continue;
             }
@@ -1012,7 +1056,7 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
             } else if (step == 1) {
                 est = jacobi_run(p + c, h->line_cur + c, h->line_prev + c, p + n + c, end - c, est);
             } else if (w != 0) {
-                sor_run(p, n, c, end, w, &x, &h->clamps);
+                est = sor_run(p, n, c, end, (int32_t)w, est, &h->clamps);
             } else {
                 int32_t m = (end - c + 1) >> 1;
                 est = gs_run(h->line_tmp, p + c, p + c - n, p + c + n, m, est);
@@ -1031,7 +1075,9 @@ hq30_t harmonic_kernel_row(harmonic_t *h, int kind, int f, int32_t r, int32_t c,
 #if HARMONIC_KERNEL_COMPACT
         if (hcell_relaxed(cell[c], f)) {
             hq30_t res;
-            if (kind != HKERN_SWEEP) {
+            if (f == HFIELD_N && r > 0 && r < h->rows - 1 && c > 0 && c < n - 1 && (kind != HKERN_SWEEP || step == 2)) {
+                res = other_n_interior(p + c, cell + c, n, kind == HKERN_SWEEP ? (int32_t)w : -1, &h->clamps);
+            } else if (kind != HKERN_SWEEP) {
                 res = harmonic_check_cell(h, f, v, r, c);
             } else if (step == 1) {
                 res = harmonic_jacobi_cell(h, f, v, r, c);
@@ -1143,8 +1189,9 @@ int32_t harmonic_kernel_rows(harmonic_t *h, int kind, int f, int32_t r, int32_t 
 #endif
 
 int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
-                          int64_t cost_left, int64_t *cost)
+                          int64_t cost_left, int64_t *cost, harmonic_count_t *cnt)
 {
+    harmonic_count_t k = { 0, 0, 0, 0, 0, 0, 0 };
     /* walks the runs as harmonic_kernel_row does (the same classes, the same strides) */
     const uint8_t *run = h->run[f] + r * h->cols;
     const int64_t simple = kind == HKERN_SWEEP ? HCOST_SIMPLE : HCOST_SIMPLE_CHECK;
@@ -1165,10 +1212,14 @@ int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32
                 if (room > 0) {
                     acc += HCOST_RUN + room * simple;
                     c += (int32_t)room * step;
+                    k.runs++;
+                    *(kind == HKERN_SWEEP ? &k.simple : &k.simple_check) += room;
                 }
                 break;
             }
             acc += HCOST_RUN + cells * simple;
+            k.runs++;
+            *(kind == HKERN_SWEEP ? &k.simple : &k.simple_check) += cells;
             c += step == 1 ? end - c : (end - c + 1) & ~1;
             continue;
         }
@@ -1178,6 +1229,7 @@ int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32
             }
             int32_t len = (int32_t)(b - HRUN_SKIP);
             acc += HCOST_RUN;
+            k.runs++;
             c += step == 1 ? len : (len + 1) & ~1;
             continue;
         }
@@ -1185,11 +1237,19 @@ int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32
             break;
         }
         acc += HCOST_OTHER;
+        k.other++;
         c += step;
     }
     if (c > e) {
         c = e;
     }
     *cost = c > c0 ? acc : 0;
+    if (cnt != NULL && c > c0) {
+        cnt->rows++;
+        cnt->runs += k.runs;
+        cnt->simple += k.simple;
+        cnt->simple_check += k.simple_check;
+        cnt->other += k.other;
+    }
     return c;
 }

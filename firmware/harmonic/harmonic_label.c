@@ -112,6 +112,7 @@ int64_t harmonic_label_step(harmonic_t *h, int64_t cost_left)
                 h->lab.changed = 1;
             }
             spent += HCOST_LABEL;
+            h->cnt.label++;
             if (++h->lab.q < n) {
                 continue;
             }
@@ -135,6 +136,7 @@ int64_t harmonic_label_step(harmonic_t *h, int64_t cost_left)
         }
         finish_row(h, h->lab.q);
         spent += row_cost;
+        h->cnt.label += h->cols;
         h->gen++;                  /* values of this row changed: sample caches start afresh */
         if (++h->lab.q < h->rows) {
             continue;
@@ -230,6 +232,7 @@ fix_err_t harmonic_add_obstacle(harmonic_t *h, int32_t r, int32_t c)
     }
     h->cost_debt += HCOST_LEARN_BASE + (int64_t)HCOST_LEARN_PER_COL * h->cols;
     h->local_learns++;
+    h->cnt.learn++;
     if (!keeps_paths || h->lab.phase != LAB_NONE) {
         label_start(h);                 /* (a pending labelling restarts: it may have passed here) */
     }
