@@ -314,6 +314,12 @@ void publish_field(fw_t *fw, int is_final)
 
 void status_if_due(fw_t *fw, int64_t now)
 {
+    if (fw->target_m3 && fw->args.lockstep) {
+        /* the board in lockstep runs 5-50x slower than real time and each status or field
+         * dump crosses its link (a few kB/s): the rates are of the controller's time there,
+         * not of wall time, or the dumps would fill the link and stall the lockstep */
+        now = fw->start_ns + fw->loop.tick * fw->period_ns;
+    }
     if (fw->loop.cfg.field_mode && now >= fw->next_field_ns) {
         publish_field(fw, 0);
         fw->next_field_ns += fw->field_period_ns;

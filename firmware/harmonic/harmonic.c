@@ -10,6 +10,7 @@
  */
 #include <string.h>
 
+#include "harmonic/harmonic_cost.h"
 #include "harmonic/harmonic_internal.h"
 
 #define PHASE_IDLE 0
@@ -94,7 +95,7 @@ fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
     h->relabels = 0;
     h->local_learns = 0;
     h->cost = 0;
-    h->cost_debt = 0;
+    h->n_learn_rows = 0;
     memset(&h->cnt, 0, sizeof h->cnt);
     h->lab.phase = 0;
     h->lab.dir = 0;
@@ -510,14 +511,44 @@ static int64_t fine_work(harmonic_t *h, int64_t left, int64_t *cost_left, int *s
     return spent;
 }
 
+/* A call that can do nothing (the cost limit does not cover the learned rows). */
+static int harmonic_relax_nothing(const harmonic_t *h, harmonic_report_t *rep)
+{
+    if (rep != NULL) {
+        rep->work = 0;
+        rep->cost = 0;
+        rep->sweeps = 0;
+        rep->vcycles = 0;
+        rep->residual = h->residual;
+        rep->converged = h->converged;
+    }
+    return h->converged;
+}
+
 /* harmonic_relax (cost < 0: no cost limit) and harmonic_relax_cost. */
 static int relax(harmonic_t *h, int64_t budget, int64_t cost, harmonic_report_t *rep)
 {
     int64_t left = budget;
     int64_t sweeps0 = h->sweeps, vc0 = h->vcycles;
     const int limited = cost >= 0;
-    int64_t cost_left = limited ? cost - h->cost_debt : 0;
-    h->cost_debt = 0;
+    int64_t cost_left = limited ? cost : 0;
+    if (h->n_learn_rows > 0) {
+        /* learned obstacles since the last call: their rows' run classes first (the kernels
+         * read them), as many as the cost covers; the relaxation waits until all are done */
+        const int64_t each = HCOST_LEARN_BASE + (int64_t)HCOST_LEARN_PER_COL * h->cols;
+        while (h->n_learn_rows > 0 && (!limited || cost_left >= each)) {
+            harmonic_learn_row(h, h->learn_row[--h->n_learn_rows]);
+            cost_left -= limited ? each : 0;
+        }
+        if (h->n_learn_rows > 0) {
+            h->cost += cost - cost_left;
+            if (rep != NULL) {
+                (void)harmonic_relax_nothing(h, rep);
+                rep->cost = cost - cost_left;
+            }
+            return h->converged;
+        }
+    }
     if (h->topo_dirty || !h->converged || harmonic_label_pending(h)) {
         h->gen++;            /* the labelling or the sweeps below change the field */
     }

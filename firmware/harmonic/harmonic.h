@@ -86,9 +86,17 @@
  * call. A multigrid V-cycle is atomic: it runs only if its whole cost fits the
  * remaining budget; a smaller remainder is spent on red-black SOR visits, so a
  * tick budget below one V-cycle still converges (at SOR speed). Setting cells
- * (new obstacles learned at run time) marks the topology dirty: the next call
- * re-labels the components and rebuilds the coarse operators, and relaxation
- * continues from the current field (no restart).
+ * marks the topology dirty: the next call re-labels the components and
+ * rebuilds the coarse operators, and relaxation continues from the current
+ * field (no restart).
+ *
+ * Inside the tick (harmonic_relax_cost, harmonic_cost.h): also at most a cost
+ * in Cortex-M3 instructions, charged per row step, run and cell by its class,
+ * so that a tick's relaxation is bounded in what the board really spends; no
+ * V-cycles and no multigrid rebuild there (red-black SOR only). A learned
+ * obstacle (harmonic_add_obstacle, harmonic_label.c) is applied at once when
+ * its 8-ring keeps every path, else by a labelling resumable across calls
+ * inside the same cost limit; the field is usable meanwhile.
  *
  * Lookup (harmonic_lookup.c): phi and grad phi at a continuous point (cell
  * centres at integer coordinates) by bilinear interpolation of the cell values
@@ -213,6 +221,10 @@ typedef struct {
     int64_t learn;         /* learned obstacles applied locally */
 } harmonic_count_t;
 
+/* Learned obstacles applied locally and waiting for the next relax call (more between two
+ * calls: the resumable labelling instead). */
+#define HARMONIC_LEARN_ROWS 4
+
 /* Resumable component labelling (internal; harmonic_label.c). */
 typedef struct {
     uint8_t phase;         /* 0 none pending, 1 clear the new flags, 2 raster passes, 3 put in force */
@@ -257,8 +269,9 @@ typedef struct {
                                      * the exact residual of the field before that sweep) */
     harmonic_cursor_t cur;
     harmonic_labelling_t lab;       /* the labelling in progress (learned obstacle, cost limit) */
-    int64_t cost_debt;              /* model cost (harmonic_cost.h) of learned obstacles applied since
-                                     * the last relax call, charged to its cost limit */
+    int32_t learn_row[HARMONIC_LEARN_ROWS]; /* learned obstacles whose rows' run classes the
+                                     * next relax call redoes first (harmonic_add_obstacle) */
+    int32_t n_learn_rows;
     /* generation of the field: changes (wrapping) whenever a cell, a field value, the
      * labelling, the source, k or tol may have changed (those setters, init, the labelling,
      * every relax call that works; not set_solver / set_omega, which change no value);
@@ -356,10 +369,11 @@ int harmonic_relax(harmonic_t *h, int64_t budget, harmonic_report_t *rep);
  * not modelled: red-black SOR only), and a topology change is labelled by the
  * resumable labelling. cost <= 0: harmonic_relax. */
 int harmonic_relax_cost(harmonic_t *h, int64_t budget, int64_t cost, harmonic_report_t *rep);
-/* A learned obstacle at (r, c), a FREE cell (else FIX_EDOMAIN), applied at once where
- * that keeps every path (harmonic_label.c), else with the resumable labelling pending;
- * the general harmonic_set_cell path for the source cell or before the first labelling.
- * Its model cost is charged to the next harmonic_relax_cost. */
+/* A learned obstacle at (r, c), a FREE cell (else FIX_EDOMAIN): the cell at once (an
+ * obstacle at 1 in both fields: what lookups see from now on), and the rest in the next
+ * relax call, inside its cost: where the cell keeps every path (harmonic_label.c) the run
+ * classes of its rows, else the resumable labelling; the general harmonic_set_cell path
+ * for the source cell or before the first labelling. A few hundred instructions here. */
 fix_err_t harmonic_add_obstacle(harmonic_t *h, int32_t r, int32_t c);
 /* Exact residual of the relaxed fields now (a full pass; does not touch the
  * statistics). Labels first if the topology changed (not const). */

@@ -33,9 +33,9 @@
 /* one cell looked at by the resumable component labelling (harmonic_label_step);
  * at most HCOST_LEARN_PER_COL (HNAV_TICK_COST_MIN relies on it) */
 #define HCOST_LABEL 90
-/* a learned obstacle applied locally (harmonic_add_obstacle): the 8-ring test and
- * the run classes of three rows of both fields, per column */
-#define HCOST_LEARN_BASE 1200
-#define HCOST_LEARN_PER_COL 180
+/* a learned obstacle applied locally: the run classes of three rows of both fields (the
+ * relax call after harmonic_add_obstacle), per column */
+#define HCOST_LEARN_BASE 4000
+#define HCOST_LEARN_PER_COL 300
 
 #endif

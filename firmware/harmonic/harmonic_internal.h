@@ -201,6 +201,8 @@ int harmonic_label_pending(const harmonic_t *h);
 /* Continue the pending labelling for at most cost_left (harmonic_cost.h); returns the cost
  * spent. When it finishes, the new flags are in force and the relaxation starts afresh. */
 int64_t harmonic_label_step(harmonic_t *h, int64_t cost_left);
+/* The run classes of row r of a learned obstacle and of its neighbours' rows. */
+void harmonic_learn_row(harmonic_t *h, int32_t r);
 
 /* Cells, values or k changed: sample caches start afresh, the relaxation restarts its sweep
  * and is not converged (the cursor's phase 0 is idle). */

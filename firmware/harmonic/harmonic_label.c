@@ -164,6 +164,20 @@ void harmonic_label_begin(harmonic_t *h)
     label_start(h);
 }
 
+void harmonic_learn_row(harmonic_t *h, int32_t r)
+{
+    const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u;
+    const int32_t ru = hnb(r, -1, h->rows, wy), rd = hnb(r, 1, h->rows, wy);
+    harmonic_kernel_runs_rows(h, r, r);
+    if (ru >= 0 && ru != r) {
+        harmonic_kernel_runs_rows(h, ru, ru);
+    }
+    if (rd >= 0 && rd != r && rd != ru) {
+        harmonic_kernel_runs_rows(h, rd, rd);
+    }
+    h->cnt.learn++;
+}
+
 int harmonic_label_pending(const harmonic_t *h)
 {
     return h->lab.phase != LAB_NONE;
@@ -220,21 +234,13 @@ fix_err_t harmonic_add_obstacle(harmonic_t *h, int32_t r, int32_t c)
     h->cell[i] = (uint8_t)HARMONIC_OBSTACLE;
     h->phi_d[i] = HQ30_ONE;
     h->phi_n[i] = HQ30_ONE;
-    /* the run classes of the cell's row and of the rows of its neighbours */
-    const int wy = (h->wrap & HARMONIC_WRAP_Y) != 0u;
-    const int32_t ru = hnb(r, -1, h->rows, wy), rd = hnb(r, 1, h->rows, wy);
-    harmonic_kernel_runs_rows(h, r, r);
-    if (ru >= 0 && ru != r) {
-        harmonic_kernel_runs_rows(h, ru, ru);
-    }
-    if (rd >= 0 && rd != r && rd != ru) {
-        harmonic_kernel_runs_rows(h, rd, rd);
-    }
-    h->cost_debt += HCOST_LEARN_BASE + (int64_t)HCOST_LEARN_PER_COL * h->cols;
-    h->local_learns++;
-    h->cnt.learn++;
-    if (!keeps_paths || h->lab.phase != LAB_NONE) {
-        label_start(h);                 /* (a pending labelling restarts: it may have passed here) */
+    if (keeps_paths && h->lab.phase == LAB_NONE && h->n_learn_rows < HARMONIC_LEARN_ROWS) {
+        h->learn_row[h->n_learn_rows++] = r;   /* the next relax call redoes the run classes */
+        h->local_learns++;
+    } else {
+        /* a path may be cut (or a labelling is pending, which may have passed here, or too
+         * many are waiting): the labelling, whose last phase redoes every row's classes */
+        label_start(h);
     }
 #if HARMONIC_WITH_MULTIGRID
     h->mg_dirty = 1;

@@ -183,7 +183,7 @@ hnav_err_t hnav_build(hnav_t *n, harmonic_t *h, const hnav_config_t *cfg, const 
 int64_t hnav_relax_tick(hnav_t *n)
 {
     if (n->cfg.tick_budget <= 0 ||
-        (n->h->converged && !n->h->topo_dirty && n->h->lab.phase == 0 && n->h->cost_debt == 0)) {
+        (n->h->converged && !n->h->topo_dirty && n->h->lab.phase == 0 && n->h->n_learn_rows == 0)) {
         return 0;
     }
     harmonic_report_t rep;

@@ -19,10 +19,11 @@
  * Start quality (documented in docs/harmonic_control.md): hnav_build relaxes
  * with the multigrid solver until the residual is <= start_tol (default 1e-5)
  * or start_budget cell visits are spent; the ticks then continue with the same
- * solver down to tol (default 1e-7) at tick_budget visits per tick (a V-cycle that does not fit the
- * budget is replaced by red-black SOR visits, see harmonic.h). Learned cells
- * make the topology dirty: the next tick re-labels (not counted in the
- * budget: at most a few sweep-times, measured in docs/harmonic.md).
+ * solver down to tol (default 1e-7) at tick_budget visits and at most tick_cost Cortex-M3
+ * instructions of the cost model per tick (harmonic_cost.h: red-black SOR, no V-cycles inside
+ * the tick). A learned cell is applied locally when that keeps every path, else by the
+ * resumable labelling, inside the same limit (harmonic_label.c); the arm steers by the field
+ * as it is meanwhile, with the learned cell already an obstacle in it.
  *
  * Streamline velocity (section 5): v_psi = -speed * s * g / |g|, g = grad phi
  * at the measured configuration converted from per-cell to per-radian
@@ -58,7 +59,7 @@
 /* The least cost limit for a grid of `cols` columns (harmonic_cost.h): a learned obstacle
  * (whose cost the tick's limit includes) and then a row step and one generic cell; it also
  * covers a row of the labelling's last phase (HCOST_LABEL <= HCOST_LEARN_PER_COL), so that
- * every tick makes progress. 13,120 at 64 columns. */
+ * every tick makes progress. 23,600 at 64 columns. */
 #define HNAV_TICK_COST_MIN(cols) \
     (HCOST_LEARN_BASE + HCOST_ROW + HCOST_OTHER + (int64_t)HCOST_LEARN_PER_COL * (cols))
 

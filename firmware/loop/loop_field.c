@@ -4,8 +4,9 @@
  * controller of eq. (29) (Kazerooni et al. 1990).
  *
  * Every tick that has a valid state (not on wait ticks):
- *  1. The field relaxes for cfg.nav.tick_budget cell visits (anytime: learned
- *     cells propagate while the arm moves; hnav_relax_tick).
+ *  1. The field relaxes for cfg.nav.tick_budget cell visits and at most
+ *     cfg.nav.tick_cost M3 instructions of the cost model (anytime: learned
+ *     cells propagate while the arm moves; hnav_relax_tick, harmonic_cost.h).
  *  2. F = low-pass (T = tau_filter_us, exact ZOH) of the sensed external joint
  *     torques (whole-arm force sensing: contacts on any link show here).
  *  3. Contact: begins when |F| > contact_on; ends when |F| has stayed below
