@@ -20,6 +20,8 @@
 typedef struct {
     hal_args_t args;
     loop_t loop;
+    int rates_on_ticks;             /* target m3, lockstep: status and field rates counted in
+                                     * controller time since the first tick (status_if_due) */
     FILE *cost_trace;               /* HC_COST_TRACE=FILE (field mode, host): per tick, the cost
                                      * model's items so far (docs/m3_target.md); NULL: none */
     hal_lcm_t io;

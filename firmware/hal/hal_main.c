@@ -314,11 +314,17 @@ void publish_field(fw_t *fw, int is_final)
 
 void status_if_due(fw_t *fw, int64_t now)
 {
-    if (fw->target_m3 && fw->args.lockstep) {
+    if (fw->target_m3 && fw->args.lockstep && fw->loop.tick > 0) {
         /* the board in lockstep runs 5-50x slower than real time and each status or field
-         * dump crosses its link (a few kB/s): the rates are of the controller's time there,
-         * not of wall time, or the dumps would fill the link and stall the lockstep */
+         * dump crosses its link (a few kB/s): once it ticks, the rates are of the controller's
+         * time, not of wall time, or the dumps would fill the link and stall the lockstep
+         * (before the first tick, while tools/run waits for the first status: wall time) */
         now = fw->start_ns + fw->loop.tick * fw->period_ns;
+        if (!fw->rates_on_ticks) {
+            fw->rates_on_ticks = 1;
+            fw->next_status_ns = now;
+            fw->next_field_ns = now;
+        }
     }
     if (fw->loop.cfg.field_mode && now >= fw->next_field_ns) {
         publish_field(fw, 0);

@@ -21,18 +21,18 @@
 #define HC_HARMONIC_COST_H
 
 /* one row call: fine_work's cursor logic, the cost cut, the kernel's set-up */
-#define HCOST_ROW 160
+#define HCOST_ROW 250
 /* one run of simple cells (entering sor_run / the check loop) or of skipped cells */
-#define HCOST_RUN 24
+#define HCOST_RUN 150
 /* one simple cell in a red-black SOR half sweep (sor_run: int64 on a 32-bit core) */
-#define HCOST_SIMPLE 44
+#define HCOST_SIMPLE 72
 /* one simple cell in a residual check pass */
-#define HCOST_SIMPLE_CHECK 28
+#define HCOST_SIMPLE_CHECK 50
 /* one other relaxed cell (ring, next to an obstacle for phi_N): the generic update */
-#define HCOST_OTHER 240
+#define HCOST_OTHER 250
 /* one cell looked at by the resumable component labelling (harmonic_label_step);
  * at most HCOST_LEARN_PER_COL (HNAV_TICK_COST_MIN relies on it) */
-#define HCOST_LABEL 90
+#define HCOST_LABEL 150
 /* a learned obstacle applied locally: the run classes of three rows of both fields (the
  * relax call after harmonic_add_obstacle), per column */
 #define HCOST_LEARN_BASE 4000

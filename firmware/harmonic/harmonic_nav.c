@@ -22,7 +22,7 @@ void hnav_config_default(hnav_config_t *c)
     c->goal[0][1] = Q16_RATIO(12, 10);
     c->goal_radius = Q16_RATIO(1, 10);
     c->k = HQ30_RATIO(98, 100);
-    c->start_tol = HQ30_RATIO(1, 100000);
+    c->start_tol = HQ30_RATIO(1, 10000000);
     c->tol = HQ30_RATIO(1, 10000000);
     c->start_budget = 200000000;
     c->tick_budget = 4096;
