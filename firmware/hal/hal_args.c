@@ -69,7 +69,7 @@ void hal_args_usage(FILE *f)
         "  --relax-budget N         relaxation cell visits per tick, integer in [0, 10000000] (default 4096)\n"
         "  --relax-cost N           and at most N Cortex-M3 instructions of the relaxation's cost model\n"
         "                           per tick (harmonic_cost.h), 0 (no limit) or an integer in\n"
-        "                           [4250 + 300 x field cells, 10000000] (default 36000)\n"
+        "                           [4610 + 300 x field cells, 10000000] (default 36000)\n"
         "  --admittance a11,a12,a22 accommodation A, rad/(s*N*m), symmetric positive semidefinite,\n"
         "                           entries in [-100, 100] (default 0.05,0,0.05)\n"
         "  --speed V                streamline speed, rad/s, in (0, 5] (default 0.5)\n"
@@ -375,7 +375,7 @@ static const char *const k_allowed[F_N] = {
     "an integer grid side in [8, HARMONIC_MAX_DIM of this build]",
     "a number in [0, 1]",
     "an integer number of cell visits per tick in [0, 10000000]",
-    "0 (no limit) or an integer number of M3 instructions per tick in [4250 + 300 x --field-cells, 10000000]",
+    "0 (no limit) or an integer number of M3 instructions per tick in [4610 + 300 x --field-cells, 10000000]",
     ("three numbers a11,a12,a22 in [-100, 100] rad/(s*N*m) forming a symmetric positive "
      "semidefinite matrix (a11, a22 >= 0, a11*a22 >= a12^2)"),   /* one entry (F_ADM) */
     "a number of rad/s in (0, 5]",

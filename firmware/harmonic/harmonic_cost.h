@@ -21,7 +21,7 @@
 #define HC_HARMONIC_COST_H
 
 /* one row call: fine_work's cursor logic, the cost cut, the kernel's set-up */
-#define HCOST_ROW 250
+#define HCOST_ROW 360
 /* one run of simple cells (entering sor_run / the check loop) or of skipped cells */
 #define HCOST_RUN 150
 /* one simple cell in a red-black SOR half sweep (sor_run: int64 on a 32-bit core) */

@@ -59,7 +59,7 @@
 /* The least cost limit for a grid of `cols` columns (harmonic_cost.h): a learned obstacle
  * (whose cost the tick's limit includes) and then a row step and one generic cell; it also
  * covers a row of the labelling's last phase (HCOST_LABEL <= HCOST_LEARN_PER_COL), so that
- * every tick makes progress. 23,450 at 64 columns. */
+ * every tick makes progress. 23,810 at 64 columns. */
 #define HNAV_TICK_COST_MIN(cols) \
     (HCOST_LEARN_BASE + HCOST_ROW + HCOST_OTHER + (int64_t)HCOST_LEARN_PER_COL * (cols))
 

@@ -71,6 +71,27 @@ class PilLockstep(unittest.TestCase):
         print(f'\npath mode (wall) on the M3: instructions per tick {f}')
         self.check_bit_identical(r.outdir, 'host', 400)
 
+    def test_field_mode_with_a_learned_cell_fits_the_budget_on_the_board(self):
+        """The field tick on the board: relaxation inside the tick under the cost model
+        (relax_cost), contact and a learned cell (the hidden box in the arm's way from the
+        start), every tick within m3_tick_budget; tools/m3cost's check that the rest of every
+        tick beside its modelled relaxation fits budget - relax_cost (the model is an upper
+        bound where it matters: a fit/model ratio above 1 for an item would show here as a
+        rest that grows with the relaxation), and the commands bit-identical to the host's."""
+        r = itutil.run('pil_learn', 'unmodelled', 'target=m3', 'duration=1.0',
+                       'hidden_obstacles=0.60,-0.28,0.75,-0.12', 'expect=NO_SAFE_STOP',
+                       timeout=900)
+        f = self.check_run(r, 1000)
+        s = r.summary
+        self.assertGreaterEqual(s['learned_cells'], 1, s)
+        self.assertGreater(s['m3_tick_instructions']['relaxing']['ticks'], 500)
+        p = subprocess.run([itutil.PY, os.path.join(itutil.ROOT, 'tools', 'm3cost'), r.outdir],
+                           cwd=itutil.ROOT, capture_output=True, text=True, timeout=900)
+        print(f'\nfield mode on the M3: instructions per tick {f}\n{p.stdout}')
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        self.assertIn('learned obstacles', p.stdout)     # the learned cell's tick was fitted
+        self.check_bit_identical(r.outdir, 'host', 1000)
+
     def test_field_mode_host_log_replayed_on_the_board(self):
         host = itutil.run('pil_field_host', 'unmodelled', 'duration=0.3', 'expect=NO_SAFE_STOP')
         self.assertEqual(host.rc, 0, host.describe())

@@ -561,7 +561,7 @@ SCHEMA = [
         'arm moves', 'firmware --relax-budget', unit='cell visits', lo=0, hi=10000000),
     Key('relax_cost', 'int', 36000, 'and at most this much of the relaxation\'s cost model per '
         'tick, in Cortex-M3 instructions (firmware/harmonic/harmonic_cost.h; 0 = no limit, else '
-        'at least 4250 + 300 x field_cells): sized so that a field tick fits m3_tick_budget on the '
+        'at least 4610 + 300 x field_cells): sized so that a field tick fits m3_tick_budget on the '
         'board (docs/m3_target.md)', 'firmware --relax-cost', unit='M3 instructions', lo=0,
         hi=10000000),
     Key('admittance', 'list', [[0.05, 0.0, 0.05]], 'the accommodation matrix A of V = V0 + A F '
