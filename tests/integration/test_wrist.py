@@ -14,7 +14,9 @@ Also: a non-dominant request is refused by the firmware (reason with the row on 
 nothing reaches the plant (no WRIST_CONFIG on the bus, the sim's network stays the locked
 default, config_seq 0); the rigid default passes no wrist flag to either process; lcm-spy's type
 database (build/hc_types.jar) decodes both new channels from the run's log."""
+import json
 import os
+import subprocess
 import unittest
 
 import itutil
@@ -110,9 +112,36 @@ class WallWristLockstep(unittest.TestCase):
     def test_passive_stable_where_rigid_oscillates(self):
         r = itutil.run('wall_wrist', 'wall_wrist')
         self.assertEqual(r.rc, 0, r.describe())
+        self.__class__.r_set = r
         s = r.summary
         self.assertTrue(s['ok'], s['failures'])
         self.assertEqual(s['wrist_contact_passive']['contact_verdict'], 'STABLE')
         self.assertEqual(s['wrist_contact_rigid']['contact_verdict'], 'OSCILLATING')
         self.assertGreater(s['wrist_contact_passive']['normal_force_mean_N'], 1.0)
         self.assertEqual(s['wrist_end_stop_steps'], 0)
+
+    def test_z_rigid_repeat_takes_the_make_variables(self):
+        """`make sim SCENARIO=wall_wrist clock=lockstep` (tools/run --make-var clock=lockstep):
+        the rigid repeat runs on the same clock as the first run, writes its own scenario.txt
+        (the make variable named as the origin) and its plots, and its contact figures equal
+        those of the same repeat with clock=lockstep as an override (lockstep is deterministic)."""
+        out = os.path.join(itutil.IT_DIR, 'wall_wrist_make_var')
+        p = subprocess.run([itutil.PY, itutil.RUN, 'wall_wrist', '--make-var', 'clock=lockstep',
+                            '--out', out], cwd=itutil.ROOT, capture_output=True, text=True,
+                           timeout=300)
+        self.assertEqual(p.returncode, 0, p.stdout[-3000:] + p.stderr[-3000:])
+        with open(os.path.join(out, 'rigid', 'summary.json')) as fh:
+            s2 = json.load(fh)
+        self.assertEqual(s2['clock'], 'lockstep')
+        with open(os.path.join(out, 'rigid', 'scenario.txt')) as fh:
+            txt = fh.read()
+        self.assertIn('clock = lockstep    # make variable clock', txt)
+        self.assertIn('wrist = rigid    # wrist_compare: the rigid repeat', txt)
+        for f in ('contact_force.png', 'timing.png', 'wall_path.png'):
+            self.assertTrue(os.path.isfile(os.path.join(out, 'rigid', f)), f)
+        self.assertIn('plots           rigid/contact_force.png', p.stdout)
+        self.assertIn('wrist rigid     contact OSCILLATING (lockstep)', p.stdout)
+        ref = getattr(self, 'r_set', None)
+        if ref is not None and ref.rc == 0:
+            self.assertEqual(s2['normal_force_pp_N'],
+                             ref.summary['wrist_contact_rigid']['normal_force_pp_N'])

@@ -68,15 +68,50 @@ def _pyplot():
     return plt
 
 
+# Progress: plot_run(progress=fn) calls fn(path, seconds) once each file is written (seconds
+# since the previous one), and fn(path, None, (frame, frames)) every 10 frames of an animation;
+# tools/run prints a line for each, so a user sees what the seconds of plotting are spent on.
+_progress = None
+_t_last = 0.0
+
+
+def saved(path):
+    """Every plot module calls this after writing a file (reports progress)."""
+    global _t_last
+    import time
+    now = time.monotonic()
+    if _progress is not None:
+        _progress(path, now - _t_last)
+    _t_last = now
+    return path
+
+
+def frame(path, i, n):
+    """Animations call this per frame (progress every 10 frames)."""
+    if _progress is not None and (i + 1) % 10 == 0 and i + 1 < n:
+        _progress(path, None, (i + 1, n))
+
+
 def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return path
+    return saved(path)
 
 
-def plot_run(outdir, rl=None, title=None):
-    """Writes the PNGs into outdir (reads outdir/run.lcmlog unless rl is given); returns paths."""
+def plot_run(outdir, rl=None, title=None, progress=None):
+    """Writes the PNGs into outdir (reads outdir/run.lcmlog unless rl is given); returns paths.
+    progress: called as each file is written (see saved())."""
+    global _progress, _t_last
+    import time
+    _progress, _t_last = progress, time.monotonic()
+    try:
+        return _plot_run(outdir, rl, title)
+    finally:
+        _progress = None
+
+
+def _plot_run(outdir, rl, title):
     _pyplot()
     if rl is None:
         rl = logread.read_log(os.path.join(outdir, 'run.lcmlog'))
@@ -379,7 +414,8 @@ def main(argv=None):
     if not rl.counts:
         print(f'plot: error: {log} holds no messages', file=sys.stderr)
         return 1
-    for f in plot_run(outdir, rl, title=os.path.basename(os.path.normpath(
-            a.path if os.path.isdir(a.path) else os.path.dirname(os.path.abspath(a.path))))):
-        print(f)
+    plot_run(outdir, rl, title=os.path.basename(os.path.normpath(
+        a.path if os.path.isdir(a.path) else os.path.dirname(os.path.abspath(a.path)))),
+        progress=lambda f, sec, fr=None: print(f if fr is None else
+                                               f'{f}: frame {fr[0]} of {fr[1]} ...', flush=True))
     return 0

@@ -24,7 +24,8 @@ def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return path
+    from .plot import saved
+    return saved(path)
 
 
 def sigmas(theta, kp):

@@ -204,7 +204,8 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
     p = os.path.join(outdir, 'harmonic.png')
     fig.savefig(p, dpi=110)
     plt.close(fig)
-    files.append(p)
+    from .plot import saved
+    files.append(saved(p))
     if gif and len(th) > 1:
         files += _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode,
                           title)
@@ -268,6 +269,8 @@ def _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, 
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     p = os.path.join(outdir, 'harmonic.gif')
-    anim.save(p, writer=PillowWriter(fps=8), dpi=60)
+    from .plot import frame, saved
+    anim.save(p, writer=PillowWriter(fps=8), dpi=60,
+              progress_callback=lambda i, n: frame(p, i, n))
     plt.close(fig)
-    return [p]
+    return [saved(p)]

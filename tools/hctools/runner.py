@@ -1004,23 +1004,45 @@ CONTACT_FIELDS = ('contact_verdict', 'normal_force_mean_N', 'normal_force_pp_N',
                   'contact_lost_count', 'max_penetration_m')
 
 
-def _wrist_compare(s, sc, a, outdir):
-    """wrist_compare = rigid: the same scenario again with the wrist rigid, into OUT/rigid/;
-    both contact outcomes into s; the run is OK only if the repeat met wrist_compare_expect."""
+def _wrist_compare(s, sc, a, outdir, bus_key=None):
+    """wrist_compare = rigid: the same scenario again with the wrist rigid, into OUT/rigid/
+    (its own scenario.txt, summary.json and, unless --no-plot, plots); both contact outcomes
+    into s; the run is OK only if the repeat met wrist_compare_expect. Returns (out2, the
+    repeat's log or None).
+
+    The repeat is loaded from the same file with the same command-line overrides and make
+    variables (`make sim clock=lockstep`), only the keys below replaced; every other resolved
+    value (derived defaults included) must equal the first run's, else the repeat is not run
+    and the run fails."""
     # the repeat's own keys replace the caller's (a command-line expect= is the passive run's)
     mine = ('wrist', 'wrist_compare', 'expect')
-    over = [o for o in a.overrides if o.split('=', 1)[0].strip() not in mine]
+    keep = lambda kv: kv.split('=', 1)[0].strip() not in mine
+    over = [o for o in a.overrides if keep(o)]
     over += ['wrist=rigid', 'wrist_compare=off', f"expect={sc['wrist_compare_expect']}"]
-    sc2 = scn.load(a.scenario, over)
+    mvars = [m for m in a.make_var if keep(m)]
     out2 = _outdir(sc.name + '-rigid', os.path.join(outdir, 'rigid'))
+    sc2 = scn.load(a.scenario, over, mvars)
+    for k in mine:
+        sc2.origin[k] = 'wrist_compare: the rigid repeat'
+    differ = [f'{k} = {scn.KEYS[k].format(sc2[k])} (first run {scn.KEYS[k].format(sc[k])})'
+              for k in scn.KEYS if k not in mine and sc2[k] != sc[k]]
+    if differ:
+        s['failures'].append('the rigid repeat (wrist_compare) would not run with the first '
+                             'run\'s settings: ' + '; '.join(differ))
+        s['ok'] = False
+        return out2, None
+    write_scenario_txt(sc2, out2, header=f'# the rigid repeat of {outdir} (wrist_compare = rigid): '
+                       f'the same values but wrist, wrist_compare and expect\n')
     if not a.quiet:
-        print(f'run: wrist_compare: the same scenario with wrist = rigid, into {out2}')
-    r2 = Runner(sc2, out2, quiet=a.quiet, logger_kind=a.logger)
+        print(f"run: wrist_compare: the same scenario with wrist = rigid, clock {sc2['clock']}, "
+              f"into {out2}", flush=True)
+    r2 = Runner(sc2, out2, quiet=a.quiet, logger_kind=a.logger, interactive=a.interactive_port,
+                bus_key=bus_key)
     try:
         r2.run()
     except Exception as e:
         r2.failures.append(f'tools/run: {type(e).__name__}: {e}')
-    s2, _ = build_summary(r2, sc2)
+    s2, rl2 = build_summary(r2, sc2)
     with open(os.path.join(out2, 'summary.json'), 'w') as fh:
         json.dump(s2, fh, indent=2, sort_keys=False)
         fh.write('\n')
@@ -1028,10 +1050,12 @@ def _wrist_compare(s, sc, a, outdir):
     s['wrist_contact_passive'].update({'expect': s['expect'], 'expect_met': s['expect_met']})
     s['wrist_contact_rigid'] = {k: s2.get(k) for k in CONTACT_FIELDS}
     s['wrist_contact_rigid'].update({'expect': s2['expect'], 'expect_met': s2['expect_met'],
-                                     'ok': s2['ok'], 'summary': os.path.join(out2, 'summary.json')})
+                                     'ok': s2['ok'], 'clock': s2['clock'],
+                                     'summary': os.path.join(out2, 'summary.json')})
     if not s2['ok']:
         s['failures'].append('the rigid repeat (wrist_compare): ' + '; '.join(s2['failures']))
         s['ok'] = False
+    return out2, rl2
 
 
 def _fmt_pair(v, fmt='{:.4f}'):
@@ -1142,12 +1166,83 @@ def print_summary(s):
         if c:
             mean, pp = c.get('normal_force_mean_N'), c.get('normal_force_pp_N')
             print(f"wrist {name:8s}  contact {c.get('contact_verdict')}"
+                  + (f" ({c['clock']})" if c.get('clock') else '')
                   + (f", normal force mean {mean:.2f} N, peak-to-peak {pp:.3f} N" if mean is not None else '')
                   + f"; expect {c['expect']}: {'met' if c['expect_met'] else 'NOT met'}")
     print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
     for f in s['failures']:
         print(f'FAILED: {f}')
+
+
+def _shown(path):
+    """path relative to the working directory when it is below it, else absolute."""
+    rel = os.path.relpath(path)
+    return path if rel.startswith('..') else rel
+
+
+class _SkipPlots(BaseException):
+    """Raised by the SIGINT handler while the plots are drawn (not an Exception: a plot
+    module's `except Exception` must not swallow it)."""
+
+
+def draw_plots(runs, top, quiet=False):
+    """The plots of each (folder, log) in runs, a line per file as it is written (the GIF a
+    line every 10 frames); a Ctrl-C skips the rest (the file being drawn is removed, the run's
+    verdict stands) and says how to draw them later. A plotting error is a warning."""
+    from . import plot
+    say = (lambda m: None) if quiet else (lambda m: print(m, flush=True))
+    done, t0 = [], time.time() - 1.0
+
+    def progress(path, sec, fr=None):
+        name = os.path.relpath(path, top)
+        if fr is not None:
+            say(f'plots           {name}: frame {fr[0]} of {fr[1]} ...')
+        else:
+            done.append(path)
+            say(f'plots           {name} ({sec:.1f} s)')
+
+    def on_int(signum, frame):
+        raise _SkipPlots()
+
+    say(f'plots           drawing them from the log (Ctrl-C skips them; '
+        f'`tools/plot {_shown(top)}` draws them later)')
+    old = signal.signal(signal.SIGINT, on_int)
+    try:
+        for d, log in runs:
+            try:
+                plot.plot_run(d, log, progress=progress)
+            except Exception as e:  # plots are a convenience; the run's verdict stands
+                print(f'run: warning: plotting {os.path.relpath(d, top)} failed: '
+                      f'{type(e).__name__}: {e}', file=sys.stderr, flush=True)
+    except _SkipPlots:
+        signal.signal(signal.SIGINT, old)
+        # a file the interrupt caught half-written must not pass for a plot
+        for d, _ in runs:
+            for f in os.listdir(d):
+                p = os.path.join(d, f)
+                if f.endswith(('.png', '.gif')) and p not in done and \
+                        os.path.getmtime(p) >= t0:
+                    os.remove(p)
+        print(f'plots           skipped (Ctrl-C) after {len(done)} file(s); '
+              + ' and '.join(f'`tools/plot {_shown(d)}`' for d, _ in runs)
+              + ' draws them', flush=True)
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def write_scenario_txt(sc, outdir, header=''):
+    """outdir/scenario.txt: every key of the resolved scenario, its value and origin, and for
+    a fixed-point value the firmware quantises, the value it runs."""
+    with open(os.path.join(outdir, 'scenario.txt'), 'w') as fh:
+        fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right;\n'
+                 f'# for a fixed-point value the firmware quantises, the value it runs '
+                 f'(Q15.16)\n' + header)
+        eff = scn.effective_values(sc)
+        for k in scn.KEYS:
+            note = (f'; the firmware runs {eff[k][0]} ({eff[k][1] * 100:+.3g} % off)'
+                    if k in eff else '')
+            fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}{note}\n')
 
 
 def main(argv=None):
@@ -1220,15 +1315,7 @@ def main(argv=None):
               f'{key.id}); SIM_CONTROL, WRIST_CONFIG and OPERATOR_STOP are signed with it',
               file=sys.stderr)
     outdir = _outdir(sc.name, a.out)
-    with open(os.path.join(outdir, 'scenario.txt'), 'w') as fh:
-        fh.write(f'# resolved scenario {sc.name} ({sc.path}); origin of each value on the right;\n'
-                 f'# for a fixed-point value the firmware quantises, the value it runs '
-                 f'(Q15.16)\n')
-        eff = scn.effective_values(sc)
-        for k in scn.KEYS:
-            note = (f'; the firmware runs {eff[k][0]} ({eff[k][1] * 100:+.3g} % off)'
-                    if k in eff else '')
-            fh.write(f'{k} = {scn.KEYS[k].format(sc[k])}    # {sc.origin[k]}{note}\n')
+    write_scenario_txt(sc, outdir)
     r = Runner(sc, outdir, quiet=a.quiet, logger_kind=a.logger, interactive=a.interactive_port,
                bus_key=key)
     try:
@@ -1236,8 +1323,13 @@ def main(argv=None):
     except Exception as e:   # a bug here must not leave children behind (run() cleaned up)
         r.failures.append(f'tools/run: {type(e).__name__}: {e}')
     s, rl = build_summary(r, sc)
+    rigid = None                        # (folder, log) of the wrist_compare repeat
     if sc['wrist'] == 'passive' and sc['wrist_compare'] == 'rigid':
-        _wrist_compare(s, sc, a, outdir)
+        if r.interrupts:
+            s['failures'].append('the rigid repeat (wrist_compare) was not run: interrupted')
+            s['ok'] = False
+        else:
+            rigid = _wrist_compare(s, sc, a, outdir, bus_key=key)
     with open(os.path.join(outdir, 'summary.json'), 'w') as fh:
         json.dump(s, fh, indent=2, sort_keys=False)
         fh.write('\n')
@@ -1248,12 +1340,8 @@ def main(argv=None):
             if tail:
                 print(f'---- last lines of {c.log_path} ({c.exit_desc()})')
                 print('\n'.join('  ' + x for x in tail))
-    if not a.no_plot and rl is not None:
-        try:
-            from . import plot
-            files = plot.plot_run(outdir, rl)
-            print(f"plots           {', '.join(os.path.basename(f) for f in files)}")
-        except Exception as e:  # plots are a convenience; the run's verdict stands
-            print(f'run: warning: plotting failed: {type(e).__name__}: {e}', file=sys.stderr)
+    if not a.no_plot:
+        todo = [(outdir, rl)] + ([rigid] if rigid is not None else [])
+        draw_plots([(d, log) for d, log in todo if log is not None], outdir, quiet=a.quiet)
     print(f'summary         {os.path.join(outdir, "summary.json")}')
     return EXIT_OK if s['ok'] else EXIT_FAILED
