@@ -1,6 +1,8 @@
 # harmonic-compliance: firmware (fixed-point C), ODE simulator, LCM tools.
 # `make sim` runs the default scenario, `make test` runs every test.
 # Variants by override: `make test SAN=1` (ASan+UBSan, objects in build/san).
+# Quiet by default (one `CC file.o` line per step; warnings and errors in full); `V=1` prints
+# every command line.
 
 CC      ?= cc
 CSTD    ?= -std=c11 -D_POSIX_C_SOURCE=200809L
@@ -10,6 +12,16 @@ SAN     ?=
 SCENARIO ?= unmodelled
 SET     ?=
 PY      := .venv/bin/python
+V       ?= 0
+
+# $(call say,WHAT,target): the quiet build's line; $(Q) hides the command (V=1: nothing hidden)
+ifeq ($(V),1)
+Q   :=
+say :=
+else
+Q   := @
+say = @printf '  %-7s %s\n' '$(1)' '$(2)'
+endif
 LCM     := .venv/lcm
 LCM_GEN := .venv/bin/lcm-gen
 
@@ -65,63 +77,79 @@ deps:
 # --- generated LCM code (never in the source tree) -------------------------
 build/gen/c/hc_%.c build/gen/c/hc_%.h: lcmtypes/%.lcm | deps
 	@mkdir -p build/gen/c
-	$(LCM_GEN) --c --c-cpath build/gen/c --c-hpath build/gen/c --cinclude "" $<
+	$(call say,LCMGEN,$<)
+	$(Q)$(LCM_GEN) --c --c-cpath build/gen/c --c-hpath build/gen/c --cinclude "" $<
 gen-py: build/gen/python/hc/__init__.py
 build/gen/python/hc/__init__.py: $(LCM_SRC) | deps
 	@rm -rf build/gen/python && mkdir -p build/gen/python
-	$(LCM_GEN) --python --ppath build/gen/python $(LCM_SRC)
+	$(call say,LCMGEN,build/gen/python (lcmtypes/*.lcm))
+	$(Q)$(LCM_GEN) --python --ppath build/gen/python $(LCM_SRC)
 $(JAR): $(LCM_SRC) | deps
 	@rm -rf build/gen/java && mkdir -p build/gen/java/classes
-	$(LCM_GEN) --java --jpath build/gen/java $(LCM_SRC)
-	javac -nowarn -d build/gen/java/classes -cp $(LCM)/share/java/lcm.jar $$(find build/gen/java -name '*.java')
-	jar cf $@ -C build/gen/java/classes .
+	$(call say,LCMGEN,build/gen/java (lcmtypes/*.lcm))
+	$(Q)$(LCM_GEN) --java --jpath build/gen/java $(LCM_SRC)
+	$(call say,JAVAC,build/gen/java/classes)
+	$(Q)javac -nowarn -d build/gen/java/classes -cp $(LCM)/share/java/lcm.jar $$(find build/gen/java -name '*.java')
+	$(call say,JAR,$@)
+	$(Q)jar cf $@ -C build/gen/java/classes .
 
 # Generated C is compiled without the project's strict warnings (not our code).
 $(B)/obj/build/gen/c/%.o: build/gen/c/%.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CSTD) $(OPT) $(SANFLAGS) -w -I$(LCM)/include -Ibuild/gen/c -c $< -o $@
+	$(call say,CC,$@)
+	$(Q)$(CC) $(CSTD) $(OPT) $(SANFLAGS) -w -I$(LCM)/include -Ibuild/gen/c -c $< -o $@
 
 $(B)/obj/%.o: %.c | $(GEN_C)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) $(if $(filter sim/% tests/%,$<),$(ODE_CFLAGS)) -c $< -o $@
+	$(call say,CC,$@)
+	$(Q)$(CC) $(CFLAGS) $(if $(filter sim/% tests/%,$<),$(ODE_CFLAGS)) -c $< -o $@
 
 # The row kernels of the harmonic relaxation (plain C, 32-bit lanes) are built with
 # -O3 so that the host compiler vectorises them (docs/performance_harmonic.md).
 $(B)/obj/firmware/harmonic/harmonic_kernel.o: CFLAGS += -O3
 
 $(CORE_LIB): $(call obj,$(CORE_SRC))
+	$(call say,AR,$@)
 	@mkdir -p $(dir $@); rm -f $@; ar rcs $@ $^
 $(GEN_LIB): $(call obj,$(GEN_C))
+	$(call say,AR,$@)
 	@mkdir -p $(dir $@); rm -f $@; ar rcs $@ $^
 $(SIM_LIB): $(call obj,$(SIM_SRC)) $(GEN_LIB)
+	$(call say,AR,$@)
 	@mkdir -p $(dir $@); rm -f $@; ar rcs $@ $(call obj,$(SIM_SRC))
 
 $(FIRMWARE): $(call obj,$(HAL_SRC)) $(CORE_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) $(SODIUM_LIBS) -lm -o $@
+	$(call say,LD,$@)
+	$(Q)$(CC) $(LDFLAGS) $^ $(LCM_LIBS) $(SODIUM_LIBS) -lm -o $@
 $(SIMBIN): $(call obj,sim/sim_main.c) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
+	$(call say,LD,$@)
+	$(Q)$(CC) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
 $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ -lm -o $@
+	$(call say,LD,$@)
+	$(Q)$(CC) $(LDFLAGS) $^ -lm -o $@
 
 # build/bin/tickbench: the firmware's hal_main.c around loop_step on a recorded ARM_STATE
 # sequence, for callgrind (make bench; tools/tickbench/tickbench.c).
 $(TICKBENCH): $(B)/obj/tools/tickbench/tickbench.o $(call obj,$(filter-out firmware/hal/hal_main.c,$(HAL_SRC))) $(CORE_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) $(SODIUM_LIBS) -lm -o $@
+	$(call say,LD,$@)
+	$(Q)$(CC) $(LDFLAGS) $^ $(LCM_LIBS) $(SODIUM_LIBS) -lm -o $@
 
 # build/bin/busping: loopback round trips, ARM_STATE -> firmware -> ARM_COMMAND and plain UDP
 $(BUSPING): $(B)/obj/tools/busping/busping.o $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
+	$(call say,LD,$@)
+	$(Q)$(CC) $(LDFLAGS) $^ $(LCM_LIBS) -o $@
 
 # Unit tests: one cmocka binary per tests/unit/test_*.c, linked with the core
 # (and the sim library for tests of sim modules).
 $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
+	$(call say,LD,$@)
+	$(Q)$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
 # tests of HAL modules link the module itself (the HAL is not in the core library)
 $(B)/test/test_hal_args: $(call obj,firmware/hal/hal_args.c)
 
@@ -138,14 +166,20 @@ FUZZ_CFLAGS := $(CSTD) $(WARN) -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -MMD
 fobj = $(patsubst %.c,$(FB)/obj/%.o,$(1))
 FUZZ_BASE  := $(call fobj,$(CORE_SRC) $(GEN_C))
 FUZZERS    := $(patsubst tests/fuzz/%.c,$(FB)/bin/%,$(wildcard tests/fuzz/fuzz_*.c))
-FUZZ_LINK   = @mkdir -p $(dir $@); $(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
+define FUZZ_LINK
+$(call say,LD,$@)
+@mkdir -p $(dir $@)
+$(Q)$(FUZZ_CC) $(FUZZ_SAN) -fsanitize=fuzzer $^ $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
+endef
 
 $(FB)/obj/build/gen/c/%.o: build/gen/c/%.c
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(CSTD) -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -w -I$(LCM)/include -Ibuild/gen/c -c $< -o $@
+	$(call say,CC,$@)
+	$(Q)$(FUZZ_CC) $(CSTD) -O1 -g $(FUZZ_SAN) -fsanitize=fuzzer-no-link -w -I$(LCM)/include -Ibuild/gen/c -c $< -o $@
 $(FB)/obj/%.o: %.c | $(GEN_C)
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) $(if $(filter sim/% tests/%,$<),$(ODE_CFLAGS)) -c $< -o $@
+	$(call say,CC,$@)
+	$(Q)$(FUZZ_CC) $(FUZZ_CFLAGS) $(if $(filter sim/% tests/%,$<),$(ODE_CFLAGS)) -c $< -o $@
 
 $(FB)/bin/fuzz_arm_state: $(call fobj,tests/fuzz/fuzz_arm_state.c firmware/hal/hal_lcm.c) $(FUZZ_BASE)
 	$(FUZZ_LINK)
@@ -171,7 +205,7 @@ fuzz: fuzz-build
 # Variables given on the make command line other than the Makefile's own (`make sim
 # duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
-MAKEFILE_VARS := CC CSTD WARN OPT SAN SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK IT
+MAKEFILE_VARS := CC CSTD WARN OPT SAN V SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK IT
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all
@@ -260,20 +294,24 @@ PIL_ELF   := $(M3B)/pil_main.elf
 PIL_OBJS  := $(patsubst %.c,$(M3B)/obj/%.o,$(CORE_SRC) $(filter-out $(BOARD_MAINS),$(wildcard firmware/board/*.c)) firmware/board/pil_main.c)
 $(PIL_ELF): $(PIL_OBJS) tools/embedded/m3.ld
 	@mkdir -p $(dir $@)
-	$(M3_CC) $(M3_LDFLAGS) -Wl,-Map,$(@:.elf=.map) $(PIL_OBJS) -o $@
-	arm-none-eabi-size $@
+	$(call say,LD,$@)
+	$(Q)$(M3_CC) $(M3_LDFLAGS) -Wl,-Map,$(@:.elf=.map) $(PIL_OBJS) -o $@
+	$(Q)arm-none-eabi-size $@
 # (here, not on the line above: a prerequisite list expands its variables where it is read)
 all: $(PIL_ELF) $(TICKCOUNT)
 $(M3B)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(M3_CC) $(M3_CFLAGS) -c $< -o $@
+	$(call say,CC,$@)
+	$(Q)$(M3_CC) $(M3_CFLAGS) -c $< -o $@
 $(M3_ELF): $(M3_OBJS) tools/embedded/m3.ld
 	@mkdir -p $(dir $@)
-	$(M3_CC) $(M3_LDFLAGS) -Wl,-Map,$(@:.elf=.map) $(M3_OBJS) -o $@
-	arm-none-eabi-size $@
+	$(call say,LD,$@)
+	$(Q)$(M3_CC) $(M3_LDFLAGS) -Wl,-Map,$(@:.elf=.map) $(M3_OBJS) -o $@
+	$(Q)arm-none-eabi-size $@
 $(TICKCOUNT): tools/embedded/qemu-plugin/tickcount.c tools/embedded/qemu-plugin/qemu-plugin.h
 	@mkdir -p $(dir $@)
-	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L $(WARN) -O2 -fPIC -shared \
+	$(call say,CC,$@)
+	$(Q)$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L $(WARN) -O2 -fPIC -shared \
 	    -Itools/embedded/qemu-plugin $< -o $@
 
 # Processor in the loop: a representative set of scenarios on the M3 board in QEMU, lockstep,
