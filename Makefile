@@ -205,12 +205,14 @@ fuzz: fuzz-build
 # Variables given on the make command line other than the Makefile's own (`make sim
 # duration=2`, GNU make's MAKEOVERRIDES) go to tools/run as --make-var NAME=VALUE: a scenario
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
-MAKEFILE_VARS := CC CSTD WARN OPT SAN V SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK IT
+# NOPLOT=1: tools/run --no-plot (no PNGs; `tools/plot out/<run>` draws them later).
+NOPLOT  ?=
+MAKEFILE_VARS := CC CSTD WARN OPT SAN V NOPLOT SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK IT
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all
 	@tools/lo-route --quiet
-	$(PY) tools/run --interactive-port $(SCENARIO) $(SET) $(foreach v,$(sort $(CMDLINE_VARS)),--make-var $(call shq,$(v)=$($(v))))
+	$(PY) tools/run --interactive-port $(if $(filter-out 0,$(NOPLOT)),--no-plot )$(SCENARIO) $(SET) $(foreach v,$(sort $(CMDLINE_VARS)),--make-var $(call shq,$(v)=$($(v))))
 
 unit: deps $(UNITS)
 	@fail=0; for t in $(UNITS); do echo "== $$t"; $$t || fail=1; done; exit $$fail
