@@ -295,6 +295,7 @@ static void publish_status(run_t *r, int is_final)
     s.commands_received = r->commands_received;
     s.commands_rejected = r->commands_rejected;
     s.command_timeouts = r->command_timeouts;
+    s.overruns = r->overruns;
     const sim_wall_t *w = sim_arm_wall(&r->arm);
     s.max_penetration = w ? w->max_depth : 0.0;
     s.contact_force = w ? w->normal_force : 0.0;

@@ -618,7 +618,8 @@ def build_summary(r, sc):
                     'kinetic_energy': last_s.kinetic_energy,
                     'commands_received': last_s.commands_received,
                     'commands_rejected': last_s.commands_rejected,
-                    'command_timeouts': last_s.command_timeouts}
+                    'command_timeouts': last_s.command_timeouts,
+                    'overruns': last_s.overruns}
     pub = {}
     for m in (fc, fs):
         if m is not None:
@@ -682,10 +683,97 @@ def build_summary(r, sc):
         s['failures'].append('no final CONTROLLER_STATUS')
     s['expect'] = sc['expect']
     s['expect_met'], why = _expectation(s, sc['expect'])
+    _brake_diagnosis(s, rl)
+    _realtime_figures(s, sc)
     if not s['expect_met']:
+        if s.get('realtime_starved'):
+            why += ('; the run was starved (the realtime line): the host, not necessarily the '
+                    'controller; clock=lockstep runs the same scenario without load effects')
         s['failures'].append(f"expected {sc['expect']}: {why}")
     s['ok'] = not s['failures']
     return s, rl
+
+
+def _brake_diagnosis(s, rl):
+    """The latest drive brake episode against the log: the largest wall-clock gaps (as the
+    recorder received them) between consecutive ARM_STATE and between consecutive ARM_COMMAND
+    in the 10 ms of sim time before it. A sim that was descheduled publishes no state for a
+    while and then catches up back to back, without reading the bus between those periods, so
+    its drive's watchdog sees no fresh command (a load effect, the firmware on time); a
+    firmware that stopped publishing shows as the command gap."""
+    s['drive_brake_gaps_ms'] = None
+    t = s.get('drive_brake_engaged_s')
+    if t is None or rl is None or not len(rl.state.get('utime', [])) or \
+            not len(rl.command.get('utime', [])):
+        return
+    import numpy as np
+    out = {}
+    for name, m in (('state', rl.state), ('command', rl.command)):
+        u, tl = m['utime'] / 1e6, m['t_log'] / 1e3
+        a, b = np.searchsorted(u, t - 0.010), np.searchsorted(u, t, side='right')
+        out[name] = round(float(np.max(np.diff(tl[max(0, a - 1):b]))), 2) if b - a >= 1 else None
+    s['drive_brake_gaps_ms'] = out
+
+
+# Above this share of ticks late (firmware deadline misses) or of control periods late (sim
+# overruns) a real-time run counts as starved: tools/soak's --miss-threshold, the level at which
+# "something is clearly wrong, not a shared VM's ordinary noise" (docs/reliability.md).
+STARVED_SHARE = 0.01
+
+
+def _gap_note(g):
+    if not g or g.get('state') is None or g.get('command') is None:
+        return ''
+    who = ('the sim was descheduled (it catches up without reading the bus)'
+           if g['state'] > 2 * g['command'] else
+           'the firmware\'s commands stopped' if g['command'] > 2 * g['state'] else
+           'both (or the recorder) were late')
+    return (f"; before it the largest gap between states was {g['state']:.1f} ms, between "
+            f"commands {g['command']:.1f} ms: {who}")
+
+
+def _realtime_figures(s, sc):
+    """Real-time runs: was the run starved (its processes not scheduled in time), and the named
+    warnings of the verdict (summary.json `warnings`; the run stays OK, the summary says
+    `OK with N warning(s)`; docs/scenarios.md "Warnings"):
+      - the drive braked by its own watchdog (no fresh command for its timeout) in a run that
+        neither expects it (DRIVE_AT_REST) nor injects faults: the plant stopped obeying the
+        controller for a while, so its figures are not the controller's alone;
+      - a starved run: deadline misses or sim overruns above STARVED_SHARE, a drive watchdog
+        brake, or a STATE_TIMEOUT safe stop."""
+    s['warnings'] = []
+    inj = any(s.get('faults_injected', {}).values())
+    if s.get('drive_brake_cause') == 'WATCHDOG' and not inj and s['expect'] != 'DRIVE_AT_REST':
+        s['warnings'].append(
+            f"the drive braked by its own watchdog at t = {s['drive_brake_engaged_s']:.3f} s "
+            f"({s['drive_brake_episodes']} episode(s)): a command came "
+            f"{sc['drive_timeout_periods']} or more control periods late, the arm was braked "
+            f"instead of controlled" + _gap_note(s.get('drive_brake_gaps_ms'))
+            + ('; the firmware\'s deadline misses and the sim\'s overruns are on the realtime '
+               'line (a loaded host starves both)' if sc['clock'] == 'realtime' else ''))
+    s['realtime_starved'] = None
+    if sc['clock'] != 'realtime' or 'ticks' not in s or not s.get('ticks'):
+        return
+    ticks, misses = s['ticks'], s.get('deadline_misses') or 0
+    periods = round((s.get('sim_seconds') or 0) * ((s.get('sim') or {}).get('control_hz') or 0))
+    over = (s.get('sim') or {}).get('overruns') or 0
+    s['deadline_miss_share'] = misses / ticks
+    s['sim_overrun_share'] = over / periods if periods else None
+    why = []
+    if misses > STARVED_SHARE * ticks:
+        why.append(f'{misses / ticks * 100:.2g} % of ticks missed their deadline')
+    if periods and over > STARVED_SHARE * periods:
+        why.append(f'{over / periods * 100:.2g} % of sim periods overran')
+    if s.get('drive_brake_cause') == 'WATCHDOG' and not inj:
+        why.append('the drive braked by its watchdog')
+    if s.get('stop_reason') == 'STATE_TIMEOUT' and not inj:
+        why.append('the firmware stopped on a state timeout')
+    s['realtime_starved'] = bool(why)
+    s['realtime_starved_why'] = why
+    rest = [w for w in why if 'drive' not in w]       # the brake has its own warning
+    if rest:
+        s['warnings'].append('starved real-time run: ' + '; '.join(rest)
+                             + ' (a loaded host; clock=lockstep separates load from the controller)')
 
 
 def _signed_figures(s, r, last_c, last_s):
@@ -1065,8 +1153,10 @@ def _fmt_pair(v, fmt='{:.4f}'):
 def print_summary(s):
     print('---- summary ' + '-' * 50)
     where = ', on the M3 in QEMU' if s.get('target') == 'm3' else ''
+    nw = len(s.get('warnings') or [])
     print(f"scenario        {s['scenario']} ({s['clock']}{where})   "
-          f"{'OK' if s['ok'] else 'FAILED'}")
+          f"{'OK' if s['ok'] else 'FAILED'}"
+          + (f" with {nw} warning(s)" if nw else ''))
     if s.get('sim_seconds') is not None and s.get('wall_seconds'):
         print(f"time            {s['sim_seconds']:.3f} s simulated in {s['wall_seconds']:.3f} s "
               f"wall (x{s['realtime_factor']:.2f} real time)")
@@ -1085,9 +1175,25 @@ def print_summary(s):
               + (f", first SAFE_STOP command at t = {s['first_safe_stop_s']:.3f} s"
                  if s.get('first_safe_stop_s') is not None else ''))
     if 'sim_status' in s:
+        sim = s['sim']
+        late = (f"{sim['command_timeouts']} lockstep waits timed out" if s['clock'] == 'lockstep'
+                else f"{sim.get('overruns', 0)} overruns (periods finished after their deadline)")
         print(f"sim             {s['sim_status']}" + (f" ({s['sim_detail']})" if s['sim_detail'] else '')
-              + f", {s['sim']['commands_received']} commands received, "
-              f"{s['sim']['command_timeouts']} timeouts")
+              + f", {sim['commands_received']} commands received, {late}")
+    if s.get('realtime_starved') is not None:
+        sched = s.get('scheduling') or {}
+        pol = ', '.join(f'{n} {sched[n]}' for n in ('firmware', 'sim') if n in sched)
+        ov = s.get('sim_overrun_share')
+        brakes = (f"drive watchdog brake {s['drive_brake_episodes']} episode(s)"
+                  if s.get('drive_brake_cause') == 'WATCHDOG' else 'no drive watchdog brake')
+        counts = (f"{s['deadline_misses']} deadline misses ({s['deadline_miss_share'] * 100:.2g} % "
+                  f"of ticks), {s['sim'].get('overruns', 0)} sim overruns"
+                  + (f" ({ov * 100:.2g} % of periods)" if ov is not None else '') + f", {brakes}")
+        verdict = ('STARVED (the processes were not scheduled in time): ' + counts
+                   + '; the figures show the host\'s load as well as the controller'
+                   if s['realtime_starved'] else
+                   f"kept real time (late work within {STARVED_SHARE * 100:g} %): {counts}")
+        print(f"realtime        {verdict}; scheduling {pol}")
     sm = s.get('signed_messages') or {}
     if any(v['accepted'] or any(v['rejected'].values()) for v in sm.values()):
         print('signed          ' + '; '.join(
@@ -1156,7 +1262,10 @@ def print_summary(s):
         if s.get('wrist_At_rel_err') is not None:
             dc = [s['wrist_At_commanded']['full'][i][i] for i in range(6)]
             dm = [s['wrist_At_measured']['full'][i][i] for i in range(6)]
-            print('wrist           A_t diag commanded ' + ' '.join(f'{x:.5g}' for x in dc)
+            # the accommodation's diagonal: translations x, y, z in m/(N s), rotations in
+            # rad/(N m s) (the wrist_task key's units)
+            print('wrist           A_t diag [x, y, z m/(N s); rx, ry, rz rad/(N m s)] commanded '
+                  + ' '.join(f'{x:.5g}' for x in dc)
                   + '; measured ' + ' '.join(f'{x:.5g}' for x in dm)
                   + f"; rel err {s['wrist_At_rel_err']:.3g} (tolerance {s['wrist_tolerance']:g})")
         else:
@@ -1171,6 +1280,8 @@ def print_summary(s):
                   + f"; expect {c['expect']}: {'met' if c['expect_met'] else 'NOT met'}")
     print(f"expect          {s['expect']}: {'met' if s['expect_met'] else 'NOT met'}")
     print(f"log             {s['log_file']}")
+    for w in s.get('warnings') or []:
+        print(f'WARNING: {w}')
     for f in s['failures']:
         print(f'FAILED: {f}')
 
