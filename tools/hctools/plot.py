@@ -11,8 +11,10 @@ timing.png          per-tick duration histogram and over time, cumulative deadli
                     (realtime: ARM_COMMAND.tick_us of every tick; lockstep, where tick_us
                     is 0 on the wire: the firmware's own histogram of every tick from
                     firmware.log)
-Every time plot shades the firmware's mode (each mode its colour, in the legend).
+Every plot over simulated time shades the firmware's mode (each mode its colour, in the
+legend); timing.png is over wall time.
 workspace.png       end-point path (actual and commanded) with the arm drawn at a few instants
+wrist.png           passive wrist runs only: the six leg forces and velocities (WRIST_STATE)
 contact_force.png, wall_path.png, bound.png   wall runs only (plot_contact.py; needs the
                     run's summary.json next to the log)
 harmonic.png, harmonic.gif   field runs only (plot_harmonic.py: workspace and c-space with the
@@ -219,7 +221,7 @@ def _plot_run(outdir, rl, title):
         if path:
             files.append(path)
     else:
-        files.append(_plot_timing(outdir, rl, title))
+        files.append(_plot_timing(outdir, rl, title, summary.get('clock')))
 
     # workspace
     fig, ax = plt.subplots(figsize=(7, 7))
@@ -273,10 +275,12 @@ def _plot_run(outdir, rl, title):
     return files
 
 
-def _plot_timing(outdir, rl, title):
-    """timing.png: tick durations (histogram, over time) and the deadline misses."""
+def _plot_timing(outdir, rl, title, clock=None):
+    """timing.png: tick durations (histogram, over time) and the deadline misses (a run
+    without any says so in words instead of an empty axis)."""
+    import textwrap
     st, cm = rl.state, rl.command
-    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4.4))
     tick = cm['tick_us']
     t0 = min([x[0] for x in (cm['t_log'], st['t_log']) if len(x)] or [0])
     tw = (cm['t_log'] - t0) / 1e6
@@ -301,7 +305,8 @@ def _plot_timing(outdir, rl, title):
     if hist is not None and len(hist[0]):
         us, cnt = hist
         top = max(int(us.max()), period, 1) * 1.05
-        axs[0].hist(us, bins=np.linspace(0, top, 100), weights=cnt, color='#1f77b4')
+        axs[0].hist(us, bins=np.linspace(0, top, 100), weights=cnt, color='#1f77b4',
+                    label=f'ticks per {top / 99:.0f} us bin')
         axs[0].set_yscale('log')
     if len(tick):
         axs[1].plot(tw, tick, '.', ms=2, label='tick duration')
@@ -312,17 +317,31 @@ def _plot_timing(outdir, rl, title):
         axs[1].axhline(period, color='r', ls='--', lw=1, label=f'period {period} us')
         for ax in axs[:2]:
             ax.legend(fontsize=8)
-        axs[2].step(tsw, [s.deadline_misses for s in rl.ctrl_status], where='post')
+    misses = [s.deadline_misses for s in rl.ctrl_status]
+    if misses and max(misses) > 0:
+        axs[2].step(tsw, misses, where='post', label='deadline misses so far')
+        axs[2].legend(fontsize=8)
+        axs[2].set_xlabel('wall time since start [s]')
+        axs[2].set_ylabel('deadline misses (cumulative)')
+        axs[2].grid(alpha=0.3)
+    else:
+        # nothing to draw: say so instead of a flat line on a -0.04..0.04 axis
+        ticks = rl.ctrl_status[-1].tick if rl.ctrl_status else 0
+        why = ('\n\nlockstep: the firmware ticks once per\nARM_STATE, it has no deadline to miss'
+               if clock == 'lockstep' else '')
+        axs[2].axis('off')
+        axs[2].text(0.5, 0.5, (f'no deadline misses\nin {ticks} ticks' if rl.ctrl_status else
+                               'no CONTROLLER_STATUS in the log') + why,
+                    ha='center', va='center', fontsize=11, transform=axs[2].transAxes)
+    wrap = lambda t: '\n'.join(textwrap.wrap(t, 48))
     axs[0].set_xlabel('tick duration [us]')
     axs[0].set_ylabel('ticks')
-    axs[0].set_title(f'tick duration histogram\n({hist_src})', fontsize=9)
+    axs[0].set_title(wrap(f'tick duration histogram ({hist_src})'), fontsize=8)
     axs[1].set_xlabel('wall time since start [s]')
     axs[1].set_ylabel('tick duration [us]')
-    axs[1].set_title(f'tick duration over time\n({src})', fontsize=9)
-    axs[2].set_xlabel('wall time since start [s]')
-    axs[2].set_ylabel('deadline misses (cumulative)')
-    axs[2].set_title('deadline misses (CONTROLLER_STATUS)', fontsize=10)
-    for ax in axs:
+    axs[1].set_title(wrap(f'tick duration over time ({src})'), fontsize=8)
+    axs[2].set_title('deadline misses (CONTROLLER_STATUS)', fontsize=8)
+    for ax in axs[:2]:
         ax.grid(alpha=0.3)
     fig.suptitle(f'{title}: firmware tick timing')
     return _save(fig, os.path.join(outdir, 'timing.png'))
@@ -337,14 +356,17 @@ def _plot_wrist(outdir, rl, title):
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for i in range(6):
         a1.plot(t, f[:, i], lw=1, label=f'leg {i + 1}')
-        a2.plot(t, v[:, i] * 1e3, lw=1)
+        a2.plot(t, v[:, i] * 1e3, lw=1, label=f'leg {i + 1}')
+    tr = logread.tracking(rl)
     a1.set_ylabel('leg force [N]')
     a1.set_title(f'{title}: passive wrist, leg forces and velocities (WRIST_STATE)')
-    a1.legend(fontsize=7, ncol=6, loc='upper right')
     a2.set_ylabel('leg velocity [mm/s]')
-    a2.set_xlabel('t [s]')
+    a2.set_xlabel('simulated time [s]')
     for a in (a1, a2):
+        if tr is not None:
+            _shade_modes(a, tr['t'], rl.command['mode'][tr['ci']])
         a.grid(alpha=0.3)
+        a.legend(fontsize=7, ncol=4, loc='upper right')
     return _save(fig, os.path.join(outdir, 'wrist.png'))
 
 

@@ -53,6 +53,12 @@ def plot_contact(outdir, rl, summary, title):
     h0 = summary.get('h0')
     bound = summary.get('h0_bound')
     files = []
+    # the firmware's mode as background bands, as on every time plot (plot.py)
+    from . import logread
+    from .plot import _shade_modes
+    tr = logread.tracking(rl)
+    shade = ((lambda ax: _shade_modes(ax, tr['t'], rl.command['mode'][tr['ci']]))
+             if tr is not None else (lambda ax: None))
 
     # normal force (Figs. 12-17)
     t, f = contact.normal_force(rl, normal)
@@ -64,7 +70,10 @@ def plot_contact(outdir, rl, summary, title):
             label=f'{contact.SMOOTH_SAMPLES}-sample mean (judged)')
     w = summary.get('judge_window_s') or [None, None]
     if w[0] is not None:
-        ax.axvspan(w[0], w[1], color='#fdae6b', alpha=0.25, lw=0, label='judgement window')
+        # hatched, so it does not read as one of the mode bands
+        ax.axvspan(w[0], w[1], facecolor='none', edgecolor='#7f7f7f', hatch='///', lw=0.8,
+                   label='judgement window')
+    shade(ax)
     ax.axhline(on, color='#31a354', ls=':', lw=1, label=f'CONTACT on {on:g} N / off {off:g} N')
     ax.axhline(off, color='#31a354', ls=':', lw=1)
     verdict = summary.get('contact_verdict')
@@ -122,6 +131,7 @@ def plot_contact(outdir, rl, summary, title):
                        label=f'eq. (39) bound: inf over the planned path {bound:.3g} m/N')
         if h0:
             ax.axhline(h0, color='k', lw=1.2, label=f'$H_0$ = {h0:g} m/N')
+        shade(ax)
         ax.set_xlabel('simulated time [s]')
         ax.set_ylabel('m/N')
         ax.set_title(f'{title}: singular values of the servo compliance along the trajectory '

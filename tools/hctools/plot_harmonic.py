@@ -2,13 +2,14 @@
 Figs. 15-19, and an animation of the run, from the run's LCM log.
 
 harmonic.png   left: the workspace with the obstacles (the map's grey, hidden ones red and
-               hatched: the controller's map lacks them), the goal, the arm at intervals and
-               the end-point path (blue streamline following, orange equipotential following);
+               hatched: the controller's map lacks them), the goal, the arm at intervals
+               (coloured by the instant, on a colour bar) and the end-point path (blue
+               streamline following, orange equipotential following);
                right: the c-space of (theta1, theta3) in rad with the firmware's field as it was
                at the end of the run (from the last HARMONIC_FIELD): obstacle cells grey, goal
                cells black, cells learned from contact red with a circle (Fig. 19), free cells
                without a path dark; equipotentials as contours, streamlines of -grad phi thin,
-               the joint path thick.
+               the joint path thick. Every mark is in the legend under its pane.
 harmonic.gif   the same two panes over time (one frame per 0.25 s of simulated time, at most
                40 frames), the field as last published before each frame.
 """
@@ -24,6 +25,12 @@ from matplotlib.patches import Circle, Rectangle  # noqa: E402
 from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402
 
 CELL_COLORS = ['white', '#b0b0b0', 'black', '#d62728', '#505050']   # free obstacle goal learned no-path
+# the legend's name of each cell class (harmonic_field_t.CELL_*)
+CELL_NAMES = ['free cell (white)',
+              'obstacle cell: map, joint limits, singular band |det J| small (light grey)',
+              'goal cell (black)', 'learned from contact (red, circled)',
+              'free, no path to the goal: cut off by obstacle cells (dark grey)']
+EQUI_COLOR, STREAM_COLOR = '#2ca02c', '#1f77b4'
 
 
 def _boxes(text):
@@ -76,7 +83,7 @@ def _draw_cspace(ax, f, th, mode, upto=None, streams=True):
         levels = np.unique(np.quantile(vals, np.linspace(0.05, 0.95, 12)))
         if len(levels) > 1:
             ax.contour(x, y, np.where(free | (cells == 2), phi, np.nan), levels=levels,
-                       colors='#2ca02c', linewidths=0.6, alpha=0.8)
+                       colors=EQUI_COLOR, linewidths=0.6, alpha=0.8)
         if streams:
             gy, gx = np.gradient(np.where(free | (cells == 2), phi, 1.0))
             n = np.hypot(gx, gy)
@@ -85,7 +92,7 @@ def _draw_cspace(ax, f, th, mode, upto=None, streams=True):
             u[~free] = np.nan
             v[~free] = np.nan
             try:
-                ax.streamplot(x, y, u, v, density=0.7, color='#1f77b4', linewidth=0.4,
+                ax.streamplot(x, y, u, v, density=0.7, color=STREAM_COLOR, linewidth=0.4,
                               arrowsize=0.5)
             except ValueError:
                 pass
@@ -102,7 +109,8 @@ def _draw_cspace(ax, f, th, mode, upto=None, streams=True):
             ax.plot(th[ct, 0], th[ct, 1], '.', color='#d62728', ms=2, label='equipotential following')
     if len(th):
         ax.plot(th[0, 0], th[0, 1], 'o', color='#ff7f0e', mec='k', ms=7, label='start')
-        ax.plot(th[k - 1, 0], th[k - 1, 1], 's', color='yellow', mec='k', ms=6)
+        ax.plot(th[k - 1, 0], th[k - 1, 1], 's', color='yellow', mec='k', ms=6,
+                label='end of the run' if upto is None else 'now')
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_xlabel(r'$\theta_1$ [rad]')
@@ -111,6 +119,34 @@ def _draw_cspace(ax, f, th, mode, upto=None, streams=True):
                                                lambda c: lo[0] + c / f.cols * (hi[0] - lo[0])))
     sec.set_xlabel('cell', fontsize=7)
     sec.tick_params(labelsize=6)
+
+
+def _cspace_legend(ax, f, streams=True):
+    """Every mark of the c-space pane: the cell classes present, the field's lines, the path's
+    marks (from the pane's labelled artists), outside the axes below them."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+    cells, _ = _field_arrays(f)
+    present = set(np.unique(cells).tolist())
+    hs, ls = ax.get_legend_handles_labels()
+    extra = []
+    for v in (1, 2, 4):
+        if v in present:
+            extra.append((Patch(facecolor=CELL_COLORS[v], edgecolor='k', lw=0.5), CELL_NAMES[v]))
+    if len(f.learned) or 3 in present:
+        extra.append(((Line2D([], [], ls='', marker='s', ms=5, mfc='#d62728', mec='#d62728'),
+                       Line2D([], [], ls='', marker='o', ms=10, mfc='none', mec='#d62728')),
+                      CELL_NAMES[3]))
+    if (cells == 0).sum() > 4:
+        extra.append((Line2D([], [], color=EQUI_COLOR, lw=0.8), 'equipotentials of $\\phi$'))
+        if streams:
+            extra.append((Line2D([], [], color=STREAM_COLOR, lw=0.8),
+                          'streamlines of $-\\nabla\\phi$ (the commanded direction)'))
+    h = [e[0] for e in extra] + hs
+    lab = [e[1] for e in extra] + ls
+    from matplotlib.legend_handler import HandlerTuple
+    ax.legend(h, lab, loc='upper center', bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=7,
+              frameon=False, handler_map={tuple: HandlerTuple(ndivide=1)})
 
 
 def _draw_workspace(ax, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode, upto=None,
@@ -128,7 +164,8 @@ def _draw_workspace(ax, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode
         _, p = _arm_points(g[0], g[1])
         ax.plot(p[0], p[1], '*', color='black', ms=12, label='goal' if n == 0 else None)
         e, _ = _arm_points(g[0], g[1])
-        ax.plot([0, e[0], p[0]], [0, e[1], p[1]], '-', color='black', lw=1, alpha=0.35)
+        ax.plot([0, e[0], p[0]], [0, e[1], p[1]], '-', color='black', lw=1, alpha=0.35,
+                label='the arm at the goal' if n == 0 else None)
     k = len(th) if upto is None else upto
     if k > 1:
         pe = ep[:k]
@@ -147,16 +184,18 @@ def _draw_workspace(ax, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode
         e, p = _arm_points(th[i, 0], th[i, 1])
         c = cmap(n / max(1, len(idx) - 1)) if upto is None else '#333333'
         ax.plot([0, e[0], p[0]], [0, e[1], p[1]], '-o', color=c, lw=3, ms=4, alpha=0.85)
-    ax.plot([0], [0], 'ks', ms=7)
+    ax.plot([0], [0], 'ks', ms=7, label='base (joint 1)')
     reach = L1 + L2
     circ = np.linspace(0, 2 * np.pi, 200)
-    ax.plot(reach * np.cos(circ), reach * np.sin(circ), ':', color='grey', lw=0.7)
+    ax.plot(reach * np.cos(circ), reach * np.sin(circ), ':', color='grey', lw=0.7,
+            label=f'reach {reach:.2f} m')
     ax.set_xlim(-1.0, 1.0)
     ax.set_ylim(-1.0, 1.0)
     ax.set_aspect('equal')
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
     ax.grid(alpha=0.25)
+    return idx
 
 
 def _inputs(rl, summary):
@@ -186,16 +225,30 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
         return []
     known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode = _inputs(rl, summary)
     files = []
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 6.2))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 7.6))
     at_goal = np.flatnonzero(mode == 3)
-    _draw_workspace(a1, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode,
-                    snap_end=int(at_goal[0]) if len(at_goal) else None)
+    idx = _draw_workspace(a1, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode,
+                          snap_end=int(at_goal[0]) if len(at_goal) else None)
     a1.set_title('workspace')
-    a1.legend(loc='lower left', fontsize=7)
+    a1.legend(loc='upper center', bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=7,
+              frameon=False)
+    if len(idx) > 1:
+        # the arm's colour: the instant it is drawn at (viridis, start dark, end yellow)
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import BoundaryNorm
+        ti = t[np.asarray(idx)]
+        bounds = np.concatenate([[-0.5], np.arange(len(ti)) + 0.5])
+        sm = ScalarMappable(norm=BoundaryNorm(bounds, plt.get_cmap('viridis', len(ti)).N),
+                            cmap=plt.get_cmap('viridis', len(ti)))
+        cax = a1.inset_axes([1.02, 0.1, 0.03, 0.8])      # beside the pane, its aspect kept
+        cb = fig.colorbar(sm, cax=cax, ticks=np.arange(len(ti)))
+        cb.ax.set_yticklabels([f'{x:.1f}' for x in ti], fontsize=7)
+        cb.set_label('the arm drawn at t [s]' + (' (up to the goal)' if len(at_goal) else ''),
+                     fontsize=8)
     _draw_cspace(a2, f, th, mode)
     a2.set_title(f'c-space: field {f.rows}x{f.cols}, k = {f.k:.3g}, residual {f.residual:.2g}, '
                  f'{f.n_learned} learned cell(s)', fontsize=9)
-    a2.legend(loc='lower left', fontsize=7)
+    _cspace_legend(a2, f)
     from .runner import field_verdict
     verdict = field_verdict(summary)
     fig.suptitle(f"{title}: {verdict}; {summary.get('contacts_sensed', 0)} contact(s) sensed, "

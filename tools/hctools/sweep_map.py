@@ -127,7 +127,8 @@ def draw(path, sw):
         good = np.array([p['ok'] for p in pts])
         line = order[good[order] & np.isfinite(ys[order])]
         if len(line) > 1:
-            ax.plot(xs[line], ys[line], '-', color='0.75', lw=1, zorder=1)
+            ax.plot(xs[line], ys[line], '-', color='0.75', lw=1, zorder=1,
+                    label='the points in order (runs that went through)')
         for cls, (mk, col, lab) in STYLE.items():
             sel = np.array([p['stability'] == cls for p in pts])
             fin = sel & np.isfinite(ys)
@@ -154,7 +155,11 @@ def draw(path, sw):
             ax.set_xticks(x)
             ax.set_xticklabels(ticks, rotation=30, ha='right')
         ax.set_xlabel(xlabel)
-        ax.set_ylabel(mlabel)
+        ax.set_ylabel('\n'.join(textwrap.wrap(mlabel, 45)))
+        if metric == 'normal_force_pp_N' and np.isfinite(ys).any():
+            # docs/scenarios.md: wrench_noise 0.05 N alone gives ~0.15 N over the window
+            ax.axhline(0.15, color='tab:green', ls=':', lw=1,
+                       label='sensor noise floor ~0.15 N (wrench_noise 0.05 N)')
         if bounds and _is_h0_axis(var[0], pts, 'x'):
             for i, b in enumerate(bounds):
                 ax.axvline(b, color='k', ls='--', lw=1.2,
@@ -191,7 +196,7 @@ def draw(path, sw):
         mesh = ax.pcolormesh(ex, ey, np.ma.masked_invalid(C), cmap=cmap, norm=norm,
                              shading='flat', edgecolors='w', linewidth=0.5)
         cb = fig.colorbar(mesh, ax=ax)
-        cb.set_label(mlabel)
+        cb.set_label('\n'.join(textwrap.wrap(mlabel, 45)))
         for cls, (mk, col, lab) in STYLE.items():
             sel = [p for p in pts if p['stability'] == cls]
             if not sel:
