@@ -25,7 +25,7 @@
  * The singular case (section 8: "the type of singularity generated when the
  * sensed force is precisely aligned with the streamline tangent"): |p| <=
  * ACC_SINGULAR_SIN |f| (f within 3 degrees of the streamline) or f = 0. Rule
- * (documented in docs/harmonic.md): move along the equipotential on the side
+ * (documented in docs/harmonic_navigation.md §3): move along the equipotential on the side
  * chosen the last time the projection was regular (*side, +1 or -1; +1 =
  * v_psi turned by +90 degrees in the (theta1, theta3) plane before any), at
  * the full speed, and report it: never a stall.

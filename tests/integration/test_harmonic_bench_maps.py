@@ -4,7 +4,7 @@ benchmark set maps/bench (open rooms, a maze, dense clutter, both axes periodic,
 c-space; 64^2, and 128^2 where the solve is quick). At k = 1 the Dirichlet field alone
 underflows Q1.30 far from the goal (1 - phi_D < 2^-30 = 9.3e-10 at S on rooms_128: the exact
 value is 7.2e-10), so a k = 1 streamline may stall; the test pins that this happens only
-where phi at S is exactly 1, i.e. where no stopping rule could help (docs/harmonic.md).
+where phi at S is exactly 1, i.e. where no stopping rule could help (docs/harmonic_field_solver.md).
 No timing assertions."""
 import json
 import os

@@ -428,7 +428,7 @@ static void random_maps_match_double_reference(void **state)
 
 /* The default tolerance 1e-6: the algebraic error is larger (the residual
  * bounds it only through the condition of the grid); stated here so the
- * number in docs/harmonic.md is checked: 64 x 64 random map, k = 0.98. */
+ * number in docs/harmonic_field_solver.md is checked: 64 x 64 random map, k = 0.98. */
 static void default_tolerance_error_is_bounded(void **state)
 {
     fixture_t *fx = *state;

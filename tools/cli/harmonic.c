@@ -23,7 +23,7 @@
  *
  * Exit status: 0 success, 4 the map has an S and no path exists from it
  * (its free component holds no goal), 2 bad input (flags, map, files).
- * See docs/harmonic.md.
+ * See docs/harmonic_field_solver.md.
  */
 #include <errno.h>
 #include <math.h>
