@@ -106,6 +106,18 @@ class MakeVariables(unittest.TestCase):
         self.assertIn("--make-var 'waypoints=0,1.2,0; 0.5,1,2'", line)
         self.assertNotIn('SAN', line)
 
+    def test_noplot_and_v_are_the_makefiles_own(self):
+        """NOPLOT=1 is tools/run --no-plot; NOPLOT and V are not forwarded as scenario keys."""
+        p = subprocess.run(['make', '-n', 'sim', 'NOPLOT=1', 'V=1'], cwd=itutil.ROOT,
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        line = [x for x in p.stdout.splitlines() if 'tools/run' in x][-1]
+        self.assertIn(' --no-plot ', line)
+        self.assertNotIn('--make-var', line)
+        p = subprocess.run(['make', '-n', 'sim'], cwd=itutil.ROOT, capture_output=True,
+                           text=True, timeout=60)
+        self.assertNotIn('--no-plot', [x for x in p.stdout.splitlines() if 'tools/run' in x][-1])
+
     def test_forwarded_key_is_validated_as_a_make_variable(self):
         p = self.make('duration=-1')
         self.assertNotEqual(p.returncode, 0)
