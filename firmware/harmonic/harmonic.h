@@ -2,7 +2,7 @@
  * harmonic.h - the harmonic field over a configuration-space grid: a software
  * resistive grid (Connolly & Grupen 1992, sections 2, 3 and 5; Tarassenko &
  * Blake 1991). The user-level description, figures and
- * measured numbers are in docs/harmonic.md.
+ * measured numbers are in docs/harmonic_field_solver.md.
  *
  * Grid. rows x cols cells, row-major, cell (r, c) has index r*cols + c. The
  * column axis is "x" (theta1 in the arm's c-space), the row axis is "y"
@@ -73,7 +73,7 @@
  *              the energy-minimising step (E.R)/(E^T A_c E), computed on the
  *              coarse level. Convergence is guaranteed (symmetric smoother,
  *              energy-non-increasing coarse correction). Weak for phi_N on
- *              mazes and dense clutter (see docs/harmonic.md).
+ *              mazes and dense clutter (see docs/harmonic_field_solver.md).
  *
  * Anytime operation. harmonic_relax() takes a budget in cell visits (one
  * visit = one cell position of one field looked at by a sweep or a residual

@@ -16,8 +16,8 @@
  * branches). If a goal region holds no cell centre, the cell containing the
  * goal point is the goal. The Neumann source is the start cell.
  *
- * Start quality (documented in docs/harmonic_control.md): hnav_build relaxes
- * with the multigrid solver until the residual is <= start_tol (default 1e-5)
+ * Start quality (documented in docs/harmonic_navigation.md): hnav_build relaxes
+ * with the multigrid solver until the residual is <= start_tol (default 1e-7, the ticks' own)
  * or start_budget cell visits are spent; the ticks then continue with the same
  * solver down to tol (default 1e-7) at tick_budget visits and at most tick_cost Cortex-M3
  * instructions of the cost model per tick (harmonic_cost.h: red-black SOR, no V-cycles inside
@@ -112,8 +112,8 @@ typedef struct {
 
 /* Defaults: 64 x 64, hcs defaults with theta3 limits [-2.8, 2.8] and the band
  * |sin theta3| < 0.1, joint goal (0, 1.2) radius 0.1 rad, k 0.98, start_tol
- * 1e-5, tol 1e-7,
- * start budget 2e8 visits, tick budget 4096 (one sweep of 64 x 64), speed
+ * 1e-7, tol 1e-7,
+ * start budget 2e8 visits, tick budget 4096 (one sweep of 64 x 64), tick cost 36,000, speed
  * 0.5 rad/s, slow radius 0.3 rad. */
 void hnav_config_default(hnav_config_t *c);
 const char *hnav_err_name(hnav_err_t e);
