@@ -5,7 +5,7 @@ plugin build/m3img/tickcount.so on the markers pil_tick_begin / pil_tick_end.
 Checked: the banner; 4 KiB echoed intact; 16 KiB each way intact (and the three rates printed);
 the plugin's count of the known interval (2 K + 2 instructions for K loop iterations, interrupts
 masked) exact for K = 1, 1000, 100000, without -icount and with -icount shift=3; 200 SysTick
-ticks served one by one by board_tick_due; board_ms against the host clock (no -icount: the
+ticks served one by one by board_tick_due; board_ms against the host clock (no -icount: never faster than the host, slower under load; the
 virtual clock is the host's, so about 1000 ms a second); with -icount shift=3 a SysTick period
 holds 125,000 instructions (8 ns each). qemu-system-arm missing is a failure
 (make deps installs it), never a skip. QEMU is killed in a finally."""
@@ -212,8 +212,11 @@ class M3BoardTest(unittest.TestCase):
               f'(x{rate:.3f}); 200 ticks by board_tick_due: {missed} missed, '
               f'plugin intervals {len(c)}, instructions per empty tick {sorted(set(x[1] for x in c))}')
         # no -icount: virtual time is host time; SysTick interrupts that QEMU delivers late
-        # coalesce (one pending bit), so a loaded host loses some: roughly, not exactly
-        self.assertGreater(rate, 0.5, 'SysTick far slower than 1 kHz of host time')
+        # coalesce (one pending bit), so a loaded host loses some, as many as the load takes
+        # (x0.40 was seen with a load average of 15 on 2 cores): the rate is printed, and only
+        # what load cannot change is asserted: SysTick runs, and never faster than host time.
+        # The exact period is test_systick_period_in_instructions_with_icount's (-icount).
+        self.assertGreater(ms1 - ms0, 0, 'SysTick did not run')
         self.assertLess(rate, 1.05, 'SysTick faster than 1 kHz of host time')
         self.assertEqual(len(c), 200, 'one plugin interval per served tick')
         self.assertEqual(len(set(x[1] for x in c)), 1, 'an empty tick has one instruction count')

@@ -346,13 +346,17 @@ def section_tick(a, rows, info):
 def section_m3(a, rows, info):
     import numpy as np
     from . import m3ticks
-    cases = [('waypoints (free_space)', 'free_space', 2, 0.5),
-             ('path + compliance (wall)', 'wall', 2, 0.4),
-             ('field + relaxation (unmodelled)', 'unmodelled', 1, 0.3)]
+    # the field case with the hidden box in the arm's way (tools/pil's learn run): contact, a
+    # learned cell and the relaxation after it within 1 s (the start is converged to 1e-7)
+    cases = [('waypoints (free_space)', 'free_space', 2, 0.5, ()),
+             ('path + compliance (wall)', 'wall', 2, 0.4, ()),
+             ('field + relaxation + a learned cell (unmodelled)', 'unmodelled', 1, 1,
+              ('hidden_obstacles=0.60,-0.28,0.75,-0.12',))]
     info['m3'] = {}
     x86 = info.get('tick', {})
-    for label, sc, dur, qdur in cases:
-        s = one_run(f'm3_{sc}', sc, 'lockstep', qdur if a.quick else dur, sets=('target=m3',),
+    for label, sc, dur, qdur, extra in cases:
+        s = one_run(f'm3_{sc}', sc, 'lockstep', qdur if a.quick else dur,
+                    sets=('target=m3',) + extra,
                     allow_fail=True)          # a field tick over the budget fails the run
         f = (s.get('m3_tick_instructions') or {}).get('all')
         if not f:
@@ -372,6 +376,23 @@ def section_m3(a, rows, info):
                         f['max'] <= budget))
         info['m3'][sc] = {'all': f, 'over': s['m3_ticks_over_budget'], 'run': s['_outdir']}
         if sc == 'unmodelled':
+            from . import m3cost
+            try:
+                mc = m3cost.analyse(s['_outdir'], budget, quiet=True)
+            except m3cost.BadInput as e:
+                raise BenchError(f'm3 cost model on {sc}: {e}')
+            lim = budget - m3cost._relax_cost(s['_outdir'])
+            rows.append(row('M3 field tick less its modelled relaxation (tools/m3cost), worst',
+                            mc['rest_max'], 'instr/tick', lim,
+                            f'<= m3_tick_budget - relax_cost = {lim} (the model bounds the '
+                            f'relaxation; this is the rest of the tick)', mc['rest_max'] <= lim))
+            const = m3cost.model_constants()
+            for item, key, what in m3cost.ITEMS:
+                if key and item in mc['fit']:
+                    rows.append(row(f'M3 instructions per {what} (fit) / harmonic_cost.h',
+                                    mc['fit'][item], 'instr', const[key],
+                                    'report (least squares over the run\'s ticks; a ratio above '
+                                    '1 is covered while the row above holds)', True))
             counts = m3ticks._read(os.path.join(s['_outdir'], 'm3_ticks.txt'), 2)[:, 1]
             modes = m3ticks._read(os.path.join(s['_outdir'], 'm3_ticks.txt.modes'), 4)
             n = min(len(counts), len(modes))
