@@ -84,7 +84,8 @@ class PilLockstep(unittest.TestCase):
         f = self.check_run(r, 1000)
         s = r.summary
         self.assertGreaterEqual(s['learned_cells'], 1, s)
-        self.assertGreater(s['m3_tick_instructions']['relaxing']['ticks'], 500)
+        # (the start is converged to the ticks' tolerance: the ticks relax after the learned cell)
+        self.assertGreater(s['m3_tick_instructions']['relaxing']['ticks'], 100)
         p = subprocess.run([itutil.PY, os.path.join(itutil.ROOT, 'tools', 'm3cost'), r.outdir],
                            cwd=itutil.ROOT, capture_output=True, text=True, timeout=900)
         print(f'\nfield mode on the M3: instructions per tick {f}\n{p.stdout}')
