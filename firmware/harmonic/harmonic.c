@@ -53,7 +53,6 @@ int32_t harmonic_omega_opt(int32_t rows, int32_t cols, int neumann)
     return (int32_t)om;
 }
 
-
 fix_err_t harmonic_init(harmonic_t *h, int32_t rows, int32_t cols, uint8_t wrap)
 {
     if (rows < 1 || cols < 1 || rows > HARMONIC_MAX_DIM || cols > HARMONIC_MAX_DIM ||

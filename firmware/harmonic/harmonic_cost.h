@@ -5,17 +5,21 @@
  * Why a model: the tick's relaxation is bounded before it runs, the same way on
  * the host and on the board (one code; the command streams stay bit-identical),
  * so the bound cannot be a clock reading. Counting cell visits is not enough:
- * on the M3 a simple cell (the plain 5-point mean, sor_run) costs ~40
- * instructions and a cell next to an obstacle or on the grid's ring (the
- * generic update through hrow) ~5 times that, so 4096 visits took 234,154
- * instructions in open space and 410,425 near the box. The model charges each
+ * on the M3 a simple cell (the plain 5-point mean, sor_run) costs ~65
+ * instructions, a cell next to an obstacle or on the grid's ring ~200, a
+ * skipped cell next to nothing, and a row step and a run ~350 and ~70 (before
+ * this model, 4096 visits took 234,154 instructions in open space and 410,425
+ * near the box). The model charges each
  * row step, each run and each cell by its class; harmonic_relax_cost() spends
  * at most its cost limit and stops at the first cell that would not fit.
  *
- * The constants are upper bounds of what the board's code takes per item
- * (measured with the tickcount plugin on netduino2, tests/integration/
- * test_m3_cost.py checks that no measured row exceeds its modelled cost, and
- * make bench prints the measured/modelled ratio). Units: M3 instructions.
+ * The constants are about 1.2 times what the board's code takes per item: a
+ * least-squares fit of the tickcount plugin's per-tick counts on netduino2 on
+ * the items of each tick (tools/m3cost RUN; docs/m3_target.md has the table).
+ * tools/m3cost also checks what matters for the budget, that every field tick
+ * less its modelled relaxation fits m3_tick_budget - relax_cost; test_pil and
+ * make pil run it, make bench prints the fits beside these constants. Units:
+ * M3 instructions.
  */
 #ifndef HC_HARMONIC_COST_H
 #define HC_HARMONIC_COST_H
