@@ -25,7 +25,8 @@
 #define CONNECT_MS 15000      /* QEMU starts and connects to the link socket */
 #define HELLO_MS 15000        /* the board's reset handler runs and says PIL_HELLO */
 #define INIT_MS 300000        /* loop_init on the board (the field's start relaxation) */
-#define REPLY_MS 5000         /* a tick, a status, a field dump */
+#define REPLY_MS 5000         /* a tick, a status, a field dump: of QEMU's CPU time (below) */
+#define REPLY_WALL_MS 600000  /* and at most this much wall time (a stopped QEMU) */
 #define SILENT_MS 500         /* real-time clock: no PIL_OUTPUT for this long = board stopped */
 
 typedef struct {
@@ -295,9 +296,52 @@ static int pump(int timeout_ms)
 }
 
 /* Pumps until *flag or timeout_ms of wall time (a fault names what was awaited). */
+/* CPU time QEMU has used (user + system, ms; /proc/PID/stat fields 14 and 15), -1 if it
+ * cannot be read. */
+static int64_t qemu_cpu_ms(void)
+{
+    char path[64], buf[1024];
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)g_pil.qemu);
+    FILE *f = g_pil.qemu > 0 ? fopen(path, "r") : NULL;
+    if (f == NULL) {
+        return -1;
+    }
+    const size_t n = fread(buf, 1, sizeof buf - 1, f);
+    (void)fclose(f);
+    buf[n] = '\0';
+    const char *p = strrchr(buf, ')');    /* the command name may hold spaces */
+    if (p == NULL) {
+        return -1;
+    }
+    /* after ")": state (field 3) ... utime (14), stime (15), separated by single spaces */
+    unsigned long long v[2] = { 0, 0 };
+    for (int field = 3; field <= 15; field++) {
+        p = strchr(p, ' ');
+        if (p == NULL) {
+            return -1;
+        }
+        p++;
+        if (field >= 14) {
+            char *end = NULL;
+            errno = 0;
+            v[field - 14] = strtoull(p, &end, 10);
+            if (end == p || errno != 0) {
+                return -1;
+            }
+        }
+    }
+    const long hz = sysconf(_SC_CLK_TCK);
+    return hz > 0 ? (int64_t)((v[0] + v[1]) * 1000ULL / (unsigned long long)hz) : -1;
+}
+
+/* Wait for *flag: until QEMU has spent timeout_ms of CPU time on it (so that a host so loaded
+ * that QEMU runs for a fraction of the wall time does not turn a slow board into a silent one:
+ * a tick is at most 60,000 instructions, milliseconds of QEMU's CPU), or REPLY_WALL_MS of wall
+ * time at most; where QEMU's CPU time cannot be read, timeout_ms of wall time. */
 static int await(const int *flag, int timeout_ms, const char *what)
 {
-    int64_t end = hal_now_ns() + (int64_t)timeout_ms * 1000000;
+    const int64_t t0 = hal_now_ns(), cpu0 = qemu_cpu_ms();
+    int64_t end = t0 + (int64_t)(cpu0 >= 0 && timeout_ms < REPLY_WALL_MS ? REPLY_WALL_MS : timeout_ms) * 1000000;
     int quitting = 0;
     while (!*flag) {
         if (g_pil.dead || qemu_exited()) {
@@ -309,11 +353,17 @@ static int await(const int *flag, int timeout_ms, const char *what)
             end = soon < end ? soon : end;
         }
         const int64_t left = end - hal_now_ns();
-        if (left <= 0) {
-            fault("the board did not send %s in time: silent link", what);
+        const int64_t cpu = cpu0 >= 0 && !quitting ? qemu_cpu_ms() : -1;
+        if (left <= 0 || (cpu >= 0 && cpu - cpu0 > timeout_ms)) {
+            char why[200];
+            snprintf(why, sizeof why, "%s in time: silent link (QEMU ran %lld ms of CPU and %lld ms of "
+                     "wall time meanwhile)", what, (long long)(cpu >= 0 ? cpu - cpu0 : -1),
+                     (long long)((hal_now_ns() - t0) / 1000000));
+            fault("the board did not send %s", why);
             return -1;
         }
-        if (pump((int)(left / 1000000) + 1) < 0) {
+        const int64_t wait_ms = left / 1000000 + 1;
+        if (pump((int)(wait_ms < 200 ? wait_ms : 200)) < 0) {   /* (QEMU's CPU time: looked at 5x a second) */
             return -1;
         }
     }

@@ -611,7 +611,8 @@ SCHEMA = [
     Key('resend_ms', 'float', 500.0, 'lockstep: the sim re-publishes a state not answered '
         'within this wall time', 'sim --resend-ms', unit='ms', lo=1.0, hi=60000.0),
     Key('give_up_s', 'float', 10.0, 'lockstep: the sim gives up (status ERROR, exit 4) after '
-        'this long without an answer', 'sim --give-up-s', unit='s', lo=0.01, hi=3600.0),
+        'this long without an answer (target m3: at least 600 s, the bridge detects a hung '
+        'board)', 'sim --give-up-s', unit='s', lo=0.01, hi=3600.0),
     Key('max_energy', 'float', 1000.0, 'blow-up detection: kinetic energy above this stops '
         'the sim with BLOWUP (exit 3)', 'sim --max-energy', unit='J', lo=0.0, hi=1e9,
         lo_open=True),
@@ -624,7 +625,8 @@ SCHEMA = [
     Key('lcm_port', 'int', 0, 'UDP port of the LCM URL udpm://239.255.76.67:PORT?ttl=0; 0 picks '
         'a free port in 17000-19999 for each run', 'every process --lcm-url', lo=0, hi=65535),
     Key('wall_timeout', 'float', 0.0, 'stop the run as failed after this much wall time; 0 = '
-        'automatic (60 s + 5 x duration)', 'tools/run only', unit='s', lo=0.0, hi=86400.0),
+        'automatic (60 s + 5 x duration; target m3: 60 s + 600 x duration)', 'tools/run only',
+        unit='s', lo=0.0, hi=86400.0),
 ]
 KEYS = {k.name: k for k in SCHEMA}
 # plant keys and their sim flags (passed only when not 'preset')
@@ -660,7 +662,7 @@ class Scenario:
                 '--physics-hz', f('physics_hz'), '--control-hz', f('control_hz'),
                 '--theta0', f('theta0'), '--tau-max', f('sim_tau_max'),
                 '--torque-noise', f('torque_noise'), '--resend-ms', f('resend_ms'),
-                '--give-up-s', f('give_up_s'), '--max-energy', f('max_energy'),
+                '--give-up-s', self._give_up(), '--max-energy', f('max_energy'),
                 '--seed', f('seed'), '--plant', v['plant'],
                 '--command-delay', f('command_delay'),
                 '--drive-timeout-periods', f('drive_timeout_periods'),
@@ -774,12 +776,26 @@ class Scenario:
             return str(LOCKSTEP_STATE_TIMEOUT_MS)
         return KEYS['state_timeout_ms'].format(self.values['state_timeout_ms'])
 
+    def _give_up(self):
+        """--give-up-s: target m3 in lockstep gets at least M3_GIVE_UP_S, since a board tick on
+        a loaded host can take seconds of wall time; a hung board is the bridge's to detect
+        (by QEMU's CPU time: hal_pil.c), which ends the run as FAILED with the reason."""
+        g = self.values['give_up_s']
+        if self.values['target'] == 'm3' and self.values['clock'] == 'lockstep':
+            g = max(g, M3_GIVE_UP_S)
+        return KEYS['give_up_s'].format(g)
+
     def wall_timeout(self):
         w = self.values['wall_timeout']
         # target m3: QEMU's USART carries a few kB/s host -> board, a lockstep tick takes
-        # 5-30 ms of wall time (docs/m3_target.md)
-        per_s = 5.0 if self.values['target'] == 'host' else 60.0
+        # 5-50 ms of wall time, and on a loaded 2-core host 100 ms and more (docs/m3_target.md):
+        # the automatic limit allows 0.0017x real time; a hung board ends the run sooner (the
+        # bridge watches QEMU's CPU time)
+        per_s = 5.0 if self.values['target'] == 'host' else 600.0
         return w if w > 0 else 60.0 + per_s * self.values['duration']
+
+
+M3_GIVE_UP_S = 600.0       # s: the sim's lockstep give-up with target m3 (_give_up)
 
 
 def _copy(v):
