@@ -36,7 +36,7 @@
 #define HCOST_OTHER 250
 /* one cell looked at by the resumable component labelling (harmonic_label_step);
  * at most HCOST_LEARN_PER_COL (HNAV_TICK_COST_MIN relies on it) */
-#define HCOST_LABEL 150
+#define HCOST_LABEL 220
 /* a learned obstacle applied locally: the run classes of three rows of both fields (the
  * relax call after harmonic_add_obstacle), per column */
 #define HCOST_LEARN_BASE 4000
