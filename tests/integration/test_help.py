@@ -22,6 +22,7 @@ COMMANDS = {
     'tools/sweep': True,
     'tools/plot': True,
     'tools/replay': True,
+    'tools/m3cost': True,             # RUN: a target=m3 run's folder
     'tools/simctl': True,
     'tools/soak': False,              # no arguments: a 10-minute soak
     'tools/spy': False,
