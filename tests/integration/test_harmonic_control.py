@@ -42,7 +42,7 @@ class FieldVerdict(unittest.TestCase):
     """The summary's one-line goal verdict never contradicts the figures beside it."""
 
     def test_a_goal_reached_then_left_says_both(self):
-        from hctools.runner import field_verdict
+        from hctools.verdict import field_verdict
         self.assertEqual(field_verdict({'reached_goal': True, 'time_to_goal_s': 3.1}),
                          'reached the goal')
         self.assertEqual(field_verdict({'reached_goal': False, 'no_path': True}), 'NO PATH')

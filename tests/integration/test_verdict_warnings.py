@@ -13,7 +13,7 @@ from contextlib import redirect_stdout
 
 import itutil  # noqa: F401  (sys.path for hctools)
 
-from hctools import runner
+from hctools import summary_print, verdict
 from hctools import scenario as scn
 from hctools import sweep
 
@@ -37,7 +37,7 @@ class Warnings(unittest.TestCase):
 
     def test_watchdog_brake_is_a_named_warning_with_its_cause(self):
         s = summary(brake='WATCHDOG', misses=20, overruns=35)
-        runner._realtime_figures(s, self.sc)
+        verdict._realtime_figures(s, self.sc)
         self.assertEqual(len(s['warnings']), 1, s['warnings'])
         w = s['warnings'][0]
         self.assertIn('the drive braked by its own watchdog at t = 19.782 s', w)
@@ -48,23 +48,23 @@ class Warnings(unittest.TestCase):
     def test_brake_expected_or_after_injected_faults_is_no_warning(self):
         for kw in ({'faults': {'drop_command': 40}}, {'expect': 'DRIVE_AT_REST'}):
             s = summary(brake='WATCHDOG', **kw)
-            runner._realtime_figures(s, self.sc)
+            verdict._realtime_figures(s, self.sc)
             self.assertFalse(any('watchdog' in w for w in s['warnings']), (kw, s['warnings']))
 
     def test_starved_above_one_percent_only(self):
         s = summary(misses=300, overruns=299)               # exactly 1 %: not above
-        runner._realtime_figures(s, self.sc)
+        verdict._realtime_figures(s, self.sc)
         self.assertFalse(s['realtime_starved'])
         self.assertEqual(s['warnings'], [])
         s = summary(misses=301, overruns=10)
-        runner._realtime_figures(s, self.sc)
+        verdict._realtime_figures(s, self.sc)
         self.assertTrue(s['realtime_starved'])
         self.assertEqual(len(s['warnings']), 1)
         self.assertIn('starved real-time run: 1 % of ticks missed their deadline', s['warnings'][0])
 
     def test_lockstep_has_no_realtime_judgement(self):
         s = summary(clock='lockstep', misses=0)
-        runner._realtime_figures(s, scn.load('unmodelled', ['clock=lockstep']))
+        verdict._realtime_figures(s, scn.load('unmodelled', ['clock=lockstep']))
         self.assertIsNone(s['realtime_starved'])
         self.assertEqual(s['warnings'], [])
 
@@ -76,10 +76,10 @@ class Warnings(unittest.TestCase):
                  scheduling={'firmware': 'fifo 20', 'sim': 'fifo 20'}, rest_after_stop_s=None,
                  drive_braking_at_end=False, drive_rate_at_brake_rad_s=[-0.143, 0.179],
                  drive_stop_angle_rad=[1e-4, 2e-4])
-        runner._realtime_figures(s, self.sc)
+        verdict._realtime_figures(s, self.sc)
         out = io.StringIO()
         with redirect_stdout(out):
-            runner.print_summary(s)
+            summary_print.print_summary(s)
         text = out.getvalue()
         self.assertIn('x (realtime)   OK with 1 warning(s)', text)
         self.assertIn('realtime        STARVED (the processes were not scheduled in time): 20 '

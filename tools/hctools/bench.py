@@ -424,7 +424,7 @@ def busping(args, timeout=300):
 
 
 def section_bus(a, rows, info):
-    from .runner import pick_port
+    from .bus import pick_port
     n = 10000
     s = cached_run('bus_template', 'free_space', 'lockstep', 3 if a.quick else 10)
     port, lock_fd = pick_port()

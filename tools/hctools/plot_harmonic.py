@@ -249,7 +249,7 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
     a2.set_title(f'c-space: field {f.rows}x{f.cols}, k = {f.k:.3g}, residual {f.residual:.2g}, '
                  f'{f.n_learned} learned cell(s)', fontsize=9)
     _cspace_legend(a2, f)
-    from .runner import field_verdict
+    from .verdict import field_verdict
     verdict = field_verdict(summary)
     fig.suptitle(f"{title}: {verdict}; {summary.get('contacts_sensed', 0)} contact(s) sensed, "
                  f"{summary.get('equipotential_ticks', 0)} ticks on the equipotential")

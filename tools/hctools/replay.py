@@ -120,7 +120,8 @@ def _differences(hc, a, b):
 def replay(log, firmware_cmd, quiet=False, max_states=None, target='host'):
     hc = use_generated_types()
     import lcm
-    from .runner import pick_port, _child_setup
+    from .bus import pick_port
+    from .children import _child_setup
     log, fwlog = _paths(log)
     flags = firmware_argv(fwlog)
     if target == 'm3':   # the loop on the Cortex-M3 board in QEMU (docs/m3_target.md)

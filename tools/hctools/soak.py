@@ -542,7 +542,7 @@ def main(argv=None):
         if ns:
             port, port_fd = NETNS_PORT, None
         else:
-            from .runner import pick_port
+            from .bus import pick_port
             port, port_fd = pick_port()          # held (locked) until the soak ends
         expect = [] if any(o.split('=', 1)[0].strip() == 'expect' for o in a.overrides) \
             else ['expect=NO_SAFE_STOP']
