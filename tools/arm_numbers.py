@@ -13,7 +13,13 @@ Then the joint-space modes: natural frequencies and damping ratios (diagonal
 approximation and the coupled generalized eigenproblem).
 """
 import argparse
+import os
+import sys
+
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from hctools.kin import fk as _fk  # noqa: E402  (the one two-link FK)
 
 P = dict(l1=0.50, l2=0.45, m1=7.0, lc1=0.20, i1=0.37, m2=3.5, lc2=0.30, i2=0.12)
 G0 = 9.80665
@@ -36,8 +42,7 @@ def jac(th1, th3, p=P):
 
 
 def fk(th1, th3, p=P):
-    return np.array([p["l1"] * np.cos(th1) + p["l2"] * np.cos(th1 + th3),
-                     p["l1"] * np.sin(th1) + p["l2"] * np.sin(th1 + th3)])
+    return np.array(_fk(th1, th3, np, p["l1"], p["l2"])[1])
 
 
 def guaranteed_accel(J, M, tau_max):

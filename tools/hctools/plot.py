@@ -26,91 +26,33 @@ import numpy as np
 
 plt = None     # matplotlib.pyplot, imported by _pyplot() when a plot is drawn (a fast --help)
 
-from . import logread  # noqa: E402
-from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402  m, the firmware's links
+from . import kin, logread  # noqa: E402
+from .kin import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402  m, the firmware's links
+from . import plot_common  # noqa: E402
+from .plot_common import MODE_COLORS, _save, _shade_modes, report_progress  # noqa: E402,F401
 
 JOINTS = ('joint 1 ($\\theta_1$)', 'joint 3 ($\\theta_3$)')
-# every mode of logread.MODE_NAMES: IDLE, TRACKING, CONTACT, AT_GOAL, NO_PATH, SAFE_STOP
-MODE_COLORS = {0: '#7f7f7f', 1: '#1f77b4', 2: '#ff7f0e', 3: '#2ca02c', 4: '#9467bd',
-               5: '#d62728'}
-MODE_ALPHA = 0.10
 
 
 def fk(theta):
-    t1, t3 = theta[:, 0], theta[:, 1]
-    elbow = np.stack([L1 * np.cos(t1), L1 * np.sin(t1)], axis=1)
-    tip = elbow + np.stack([L2 * np.cos(t1 + t3), L2 * np.sin(t1 + t3)], axis=1)
-    return elbow, tip
-
-
-def _shade_modes(ax, t, mode):
-    """Background bands of the firmware's mode, one colour per mode (MODE_COLORS)."""
-    if len(t) == 0:
-        return
-    edges = np.flatnonzero(np.diff(mode)) + 1
-    starts = np.concatenate([[0], edges])
-    ends = np.concatenate([edges, [len(t) - 1]])
-    labelled = set()
-    for a, b in zip(starts, ends):
-        m = int(mode[a])
-        if m in MODE_COLORS:
-            lab = logread.MODE_NAMES[m] if m not in labelled else None
-            labelled.add(m)
-            ax.axvspan(t[a], t[b], color=MODE_COLORS[m], alpha=MODE_ALPHA, lw=0,
-                       label=f'mode {lab}' if lab else None)
+    elbow, tip = kin.fk(theta[:, 0], theta[:, 1], np)
+    return np.stack(elbow, axis=1), np.stack(tip, axis=1)
 
 
 def _pyplot():
     global plt
-    if plt is None:
-        import matplotlib
-        matplotlib.use('Agg')
-        import matplotlib.pyplot as p
-        plt = p
+    plt = plot_common._pyplot()
     return plt
-
-
-# Progress: plot_run(progress=fn) calls fn(path, seconds) once each file is written (seconds
-# since the previous one), and fn(path, None, (frame, frames)) every 10 frames of an animation;
-# tools/run prints a line for each, so a user sees what the seconds of plotting are spent on.
-_progress = None
-_t_last = 0.0
-
-
-def saved(path):
-    """Every plot module calls this after writing a file (reports progress)."""
-    global _t_last
-    import time
-    now = time.monotonic()
-    if _progress is not None:
-        _progress(path, now - _t_last)
-    _t_last = now
-    return path
-
-
-def frame(path, i, n):
-    """Animations call this per frame (progress every 10 frames)."""
-    if _progress is not None and (i + 1) % 10 == 0 and i + 1 < n:
-        _progress(path, None, (i + 1, n))
-
-
-def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return saved(path)
 
 
 def plot_run(outdir, rl=None, title=None, progress=None):
     """Writes the PNGs into outdir (reads outdir/run.lcmlog unless rl is given); returns paths.
-    progress: called as each file is written (see saved())."""
-    global _progress, _t_last
-    import time
-    _progress, _t_last = progress, time.monotonic()
+    progress: called as each file is written (see plot_common.saved())."""
+    report_progress(progress)
     try:
         return _plot_run(outdir, rl, title)
     finally:
-        _progress = None
+        report_progress(None)
 
 
 def _plot_run(outdir, rl, title):

@@ -17,14 +17,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import contact  # noqa: E402
-from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402
+from .kin import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402
 
 
 def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    from .plot import saved
+    from .plot_common import saved
     return saved(path)
 
 
@@ -55,7 +55,7 @@ def plot_contact(outdir, rl, summary, title):
     files = []
     # the firmware's mode as background bands, as on every time plot (plot.py)
     from . import logread
-    from .plot import _shade_modes
+    from .plot_common import _shade_modes
     tr = logread.tracking(rl)
     shade = ((lambda ax: _shade_modes(ax, tr['t'], rl.command['mode'][tr['ci']]))
              if tr is not None else (lambda ax: None))

@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
-from .scenario import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402
+from .kin import ARM_L1 as L1, ARM_L2 as L2, fk  # noqa: E402
 
 CELL_COLORS = ['white', '#b0b0b0', 'black', '#d62728', '#505050']   # free obstacle goal learned no-path
 # the legend's name of each cell class (harmonic_field_t.CELL_*)
@@ -43,9 +43,8 @@ def _boxes(text):
 
 
 def _arm_points(t1, t3):
-    e = np.array([L1 * np.cos(t1), L1 * np.sin(t1)])
-    p = e + np.array([L2 * np.cos(t1 + t3), L2 * np.sin(t1 + t3)])
-    return e, p
+    e, p = fk(t1, t3, np)
+    return np.array(e), np.array(p)
 
 
 def _field_arrays(f):
@@ -257,7 +256,7 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
     p = os.path.join(outdir, 'harmonic.png')
     fig.savefig(p, dpi=110)
     plt.close(fig)
-    from .plot import saved
+    from .plot_common import saved
     files.append(saved(p))
     if gif and len(th) > 1:
         files += _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode,
@@ -322,7 +321,7 @@ def _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, 
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     p = os.path.join(outdir, 'harmonic.gif')
-    from .plot import frame, saved
+    from .plot_common import frame, saved
     anim.save(p, writer=PillowWriter(fps=8), dpi=60,
               progress_callback=lambda i, n: frame(p, i, n))
     plt.close(fig)

@@ -14,7 +14,7 @@ import os
 import numpy as np
 
 from . import logread, m3ticks
-from .plot import MODE_COLORS, _pyplot, _save, _shade_modes
+from .plot_common import MODE_COLORS, _pyplot, _save, _shade_modes
 
 
 def plot_m3(outdir, summary, title):

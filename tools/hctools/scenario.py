@@ -13,6 +13,13 @@ import os
 import re
 import sys
 
+if __name__ == '__main__' and not __package__:
+    # run as a script (tools/hctools/scenario.py --doc): import its siblings as the package's
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    __package__ = 'hctools'
+
+from .kin import ARM_L1, ARM_L2, fk  # noqa: E402  (the firmware's links, the arm's FK)
+
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 SCENARIO_DIR = os.path.join(ROOT, 'scenarios')
 MAX_WAYPOINTS = 16  # firmware/arm/traj.h TRAJ_MAX_WAYPOINTS
@@ -335,8 +342,6 @@ def _parse_boxes(t):
 
 
 PI = math.pi
-# firmware/arm/arm.c arm_params_default: link lengths for the path's start point FK(theta0)
-ARM_L1, ARM_L2 = 0.50, 0.45
 # Watchdog of lockstep runs unless state_timeout_ms is given (below resend_ms = 500 ms).
 LOCKSTEP_STATE_TIMEOUT_MS = 250
 
@@ -749,8 +754,7 @@ class Scenario:
         push_depth beyond it -> slide to y end. FK with the firmware's link lengths."""
         v = self.values
         t1, t3 = v['theta0']
-        x0 = ARM_L1 * math.cos(t1) + ARM_L2 * math.cos(t1 + t3)
-        y0 = ARM_L1 * math.sin(t1) + ARM_L2 * math.sin(t1 + t3)
+        _, (x0, y0) = fk(t1, t3)
         xw, (ya, yb) = v['wall_position'], v['wall_path']
         xp = xw + v['push_depth']
         return [[round(x0, 6), round(y0, 6), 0.0],
@@ -1031,8 +1035,7 @@ def _check_start_clear(sc):
     """The sim refuses a start where a link overlaps a box: say so first, with the keys."""
     v, o = sc.values, sc.origin
     t1, t3 = v['theta0']
-    e = (ARM_L1 * math.cos(t1), ARM_L1 * math.sin(t1))
-    p = (e[0] + ARM_L2 * math.cos(t1 + t3), e[1] + ARM_L2 * math.sin(t1 + t3))
+    e, p = fk(t1, t3)
     geoms = [('link 1', (0.0, 0.0), e, v['link_radius'][0]), ('link 2', e, p, v['link_radius'][1]),
              ('the tool', p, p, TOOL_RADIUS)]
     errors = []
@@ -1089,7 +1092,7 @@ def _check_wall_path(sc):
     v, o = sc.values, sc.origin
     errors = []
     t1, t3 = v['theta0']
-    x0 = ARM_L1 * math.cos(t1) + ARM_L2 * math.cos(t1 + t3)
+    x0 = fk(t1, t3)[1][0]
     if x0 >= v['wall_position']:
         errors.append(f"{o['theta0']}: key 'theta0': value '{KEYS['theta0'].format(v['theta0'])}' "
                       f"puts the end point at x = {x0:.4f} m, at or beyond the wall "

@@ -7,6 +7,7 @@ from . import ROOT
 from . import scenario as scn
 from . import signing
 from .bus import LOGGER_FLUSH_MS
+from .kin import fk
 from .verdict import _expectation, _realtime_figures
 
 
@@ -241,10 +242,8 @@ def _field_figures(s, sc, rl, last_c):
             inc = (np.linalg.norm(te, axis=1) > 2.0) & ok
             s['end_point_clearance_in_contact_m'] = None
             if boxes and inc.any():
-                from .scenario import ARM_L1, ARM_L2
                 t = th[inc]
-                tip = np.stack([ARM_L1 * np.cos(t[:, 0]) + ARM_L2 * np.cos(t[:, 0] + t[:, 1]),
-                                ARM_L1 * np.sin(t[:, 0]) + ARM_L2 * np.sin(t[:, 0] + t[:, 1])], 1)
+                tip = np.stack(fk(t[:, 0], t[:, 1], np)[1], 1)
                 dmin = np.full(len(tip), np.inf)
                 for b in boxes:
                     dx = np.maximum(np.maximum(b[0] - tip[:, 0], 0.0), tip[:, 0] - b[2])

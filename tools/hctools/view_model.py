@@ -17,9 +17,9 @@ import os
 import struct
 
 from . import ROOT, use_generated_types
+from .kin import fk
 from .logread import MODE_NAMES, STOP_NAMES, SIM_STATUS_NAMES
 
-L1, L2 = 0.50, 0.45            # m, the arm's links (scenario.ARM_L1, ARM_L2)
 DT_TRAIL = 0.01                # s of simulated time between trail points
 DT_STRIP = 0.01                # s between strip-chart samples
 TRAIL_MAX = 60000              # points kept (10 minutes at DT_TRAIL); older ones dropped
@@ -110,8 +110,7 @@ class Model:
             self.first_state_t = self.t
         if self.t - self._t_trail >= DT_TRAIL and all(map(math.isfinite, th)):
             self._t_trail = self.t
-            x = L1 * math.cos(th[0]) + L2 * math.cos(th[0] + th[1])
-            y = L1 * math.sin(th[0]) + L2 * math.sin(th[0] + th[1])
+            _, (x, y) = fk(th[0], th[1])
             self._push('trail', [round(self.t, 4), round(x, 5), round(y, 5), round(th[0], 5),
                                  round(th[1], 5), self.mode if self.mode is not None else -1])
         if self.t - self._t_strip >= DT_STRIP:

@@ -1,0 +1,15 @@
+"""The arm's two-link planar forward kinematics, the one copy every Python tool uses.
+
+Link lengths are the firmware's (firmware/arm/arm.c arm_params_default); joint angles
+theta1 (joint 1) and theta3 (joint 3, relative to link 1), in rad.
+"""
+import math
+
+ARM_L1, ARM_L2 = 0.50, 0.45     # m
+
+
+def fk(t1, t3, m=math, l1=ARM_L1, l2=ARM_L2):
+    """((elbow x, y), (end point x, y)) in m. m is the maths module: math for floats,
+    numpy for arrays (element-wise); the end point is the elbow plus link 2."""
+    ex, ey = l1 * m.cos(t1), l1 * m.sin(t1)
+    return (ex, ey), (ex + l2 * m.cos(t1 + t3), ey + l2 * m.sin(t1 + t3))
