@@ -50,6 +50,12 @@ static int g_stop;                    /* an operator stop before the next tick *
 static int g_dump;                    /* field dump: 0 none, 1 head, 2 cells, 3 learned, 4 end */
 static int32_t g_dump_at;
 static uint32_t g_bad_payloads;       /* frames of a known type whose payload did not decode */
+/* lockstep: the output of the last state ticked, sent again (not ticked again) when the
+ * bridge resends that state because no output reached it (a state frame cut by a silence of
+ * the link, which the decoder drops as truncated, or an output lost) */
+static int64_t g_last_seq = -1;
+static uint8_t g_last_out[256];
+static size_t g_last_out_len;
 
 static void send(uint8_t type, const uint8_t *payload, size_t len)
 {
@@ -175,6 +181,12 @@ static void tick(const loop_input_t *in, int32_t missed)
     if (n > 0) {
         send(PIL_OUTPUT, g_pay, n);
     }
+    g_last_out_len = 0;
+    if (in->present && n > 0 && n <= sizeof g_last_out) {
+        memcpy(g_last_out, g_pay, n);
+        g_last_out_len = n;
+        g_last_seq = in->seq;
+    }
     pil_tick_end();
 }
 
@@ -192,6 +204,8 @@ static void on_state(const uint8_t *p, uint16_t len)
         if (in.present) {
             g_latest = in;           /* the tick takes the newest */
         }
+    } else if (in.present && in.seq == g_last_seq && g_last_out_len > 0) {
+        send(PIL_OUTPUT, g_last_out, g_last_out_len);   /* a resent state: its output again */
     } else {
         tick(&in, 0);
     }

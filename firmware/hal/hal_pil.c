@@ -27,11 +27,15 @@
 #define INIT_MS 300000        /* loop_init on the board (the field's start relaxation) */
 #define REPLY_MS 5000         /* a tick, a status, a field dump: of QEMU's CPU time (below) */
 #define REPLY_WALL_MS 600000  /* and at most this much wall time (a stopped QEMU) */
+#define RESEND_MS 1000        /* lockstep: a state without an answer after this much QEMU CPU
+                               * time is sent again, at most RESENDS times (hal_pil_tick) */
+#define RESENDS 4
 #define SILENT_MS 500         /* real-time clock: no PIL_OUTPUT for this long = board stopped */
 
 typedef struct {
     fw_t *fw;
     pid_t qemu;
+    int64_t resends;              /* lockstep states sent again (hal_pil_tick) */
     int lfd, fd;
     char dir[64], sock[108];
     pil_rx_t rx;
@@ -338,7 +342,15 @@ static int64_t qemu_cpu_ms(void)
  * that QEMU runs for a fraction of the wall time does not turn a slow board into a silent one:
  * a tick is at most 60,000 instructions, milliseconds of QEMU's CPU), or REPLY_WALL_MS of wall
  * time at most; where QEMU's CPU time cannot be read, timeout_ms of wall time. */
+static int await_or(const int *flag, int timeout_ms, const char *what, int quiet);
+
 static int await(const int *flag, int timeout_ms, const char *what)
+{
+    return await_or(flag, timeout_ms, what, 0);
+}
+
+/* await, but quiet = 1: a timeout returns 1 and is no fault (the caller retries). */
+static int await_or(const int *flag, int timeout_ms, const char *what, int quiet)
 {
     const int64_t t0 = hal_now_ns(), cpu0 = qemu_cpu_ms();
     int64_t end = t0 + (int64_t)(cpu0 >= 0 && timeout_ms < REPLY_WALL_MS ? REPLY_WALL_MS : timeout_ms) * 1000000;
@@ -355,6 +367,9 @@ static int await(const int *flag, int timeout_ms, const char *what)
         const int64_t left = end - hal_now_ns();
         const int64_t cpu = cpu0 >= 0 && !quitting ? qemu_cpu_ms() : -1;
         if (left <= 0 || (cpu >= 0 && cpu - cpu0 > timeout_ms)) {
+            if (quiet && !quitting) {
+                return 1;
+            }
             char why[200];
             snprintf(why, sizeof why, "%s in time: silent link (QEMU ran %lld ms of CPU and %lld ms of "
                      "wall time meanwhile)", what, (long long)(cpu >= 0 ? cpu - cpu0 : -1),
@@ -646,7 +661,20 @@ int hal_pil_tick(fw_t *fw, const loop_input_t *in, loop_output_t *out)
     const size_t n = pil_input_pack(in, g_pil.pay, sizeof g_pil.pay);
     g_pil.got_output = 0;
     send_frame(PIL_STATE, g_pil.pay, n);
-    if (await(&g_pil.got_output, REPLY_MS, "a tick's output (PIL_OUTPUT)") != 0) {
+    /* A state frame the board dropped (its decoder drops a frame cut by 20 ms of silence, which
+     * a loaded host can make) would stall the lockstep: a state without an answer after
+     * RESEND_MS of QEMU's CPU time is sent again, and the board answers a state it has ticked
+     * with that tick's output, not a second tick (pil_main.c). Wait ticks are not resent. */
+    int rc = 1;
+    for (int attempt = 0; rc == 1 && in->present && attempt < RESENDS; attempt++) {
+        rc = await_or(&g_pil.got_output, RESEND_MS, "a tick's output (PIL_OUTPUT)", 1);
+        if (rc == 1) {
+            const size_t m = pil_input_pack(in, g_pil.pay, sizeof g_pil.pay);
+            send_frame(PIL_STATE, g_pil.pay, m);
+            g_pil.resends++;
+        }
+    }
+    if (rc != 0 && await(&g_pil.got_output, REPLY_MS, "a tick's output (PIL_OUTPUT)") != 0) {
         fw->failed = 1;
         return -1;
     }
@@ -746,10 +774,11 @@ void hal_pil_close(fw_t *fw)
     const pil_rx_t *r = &g_pil.rx;
     fprintf(stderr, "firmware: m3 link: in %lu frames (%lld bytes), %lu corrupt, %lu oversized, "
             "%lu truncated, %lu lost, %lu junk bytes, %lld undecodable, %lld unknown; out %lu "
-            "frames (%lld bytes); %lld tick outputs, board log lines %lld, board deadline "
-            "misses %d\n", (unsigned long)r->frames, (long long)g_pil.bytes_in,
+            "frames (%lld bytes); %lld tick outputs, %lld states resent, board log lines %lld, "
+            "board deadline misses %d\n", (unsigned long)r->frames, (long long)g_pil.bytes_in,
             (unsigned long)r->crc_errors, (unsigned long)r->oversized, (unsigned long)r->truncated,
             (unsigned long)r->lost, (unsigned long)r->junk_bytes, (long long)g_pil.bad_payloads,
             (long long)g_pil.unknown, (unsigned long)g_pil.tx.frames, (long long)g_pil.bytes_out,
-            (long long)g_pil.outputs, (long long)g_pil.logs, (int)g_pil.board_missed);
+            (long long)g_pil.outputs, (long long)g_pil.resends, (long long)g_pil.logs,
+            (int)g_pil.board_missed);
 }
