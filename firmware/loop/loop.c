@@ -3,7 +3,13 @@
  * (IDLE -> TRACKING -> AT_GOAL, SAFE_STOP latching), eq. (29) along the
  * trajectory, output cleaning. Pure function of (loop_t, loop_input_t); no OS,
  * no floating point, no libc I/O. Stop details are formatted by the small
- * integer formatter below into loop_t.detail.
+ * integer formatter of loop_fmt.c into loop_t.detail.
+ * This file holds the tick itself (input rules 1-3, the watchdog, the mode
+ * machine, the SAFE_STOP brake, output cleaning), the names, the configuration
+ * and loop_init. Each mode's reference law is apart (loop_modes.h): joint mode
+ * in loop_joint.c, path mode in loop_path.c, field mode in loop_field.c, rule 9
+ * in loop_recovery.c; the SAFE_STOP entry and the tracking check they share in
+ * loop_check.c.
  *
  * Tick rules (controller time now = l->t_us, advanced by period_us per tick):
  * 1. A present state with seq == last accepted seq is a duplicate, with
@@ -66,96 +72,8 @@
 #include "loop/loop.h"
 
 #include "admittance/cart_ref.h"
-#include "loop/loop_internal.h"
-
-/* ---- tiny formatter into a fixed buffer (always NUL-terminated) -------- */
-
-void fmt_begin(fmt_t *f, char *buf, size_t cap)
-{
-    f->buf = buf;
-    f->cap = cap;
-    f->len = 0;
-    buf[0] = '\0';
-}
-
-void fmt_str(fmt_t *f, const char *s)
-{
-    while (*s != '\0' && f->len + 1 < f->cap) {
-        f->buf[f->len++] = *s++;
-    }
-    f->buf[f->len] = '\0';
-}
-
-void fmt_u64(fmt_t *f, uint64_t v)
-{
-    char out[21];          /* the digits from the end, then written from the first one */
-    int n = 20;
-    out[n] = '\0';
-    do {
-        out[--n] = (char)('0' + (int)(v % 10u));
-        v /= 10u;
-    } while (v != 0u);
-    fmt_str(f, out + n);
-}
-
-void fmt_i64(fmt_t *f, int64_t v)
-{
-    if (v < 0) {
-        fmt_str(f, "-");
-        fmt_u64(f, (uint64_t)0 - (uint64_t)v);
-    } else {
-        fmt_u64(f, (uint64_t)v);
-    }
-}
-
-/* "-" if neg, then ip, then "." and the three digits of fp (0..999); trim: trailing zeros
- * dropped, and the point too when fp is 0. (fmt_q16 and fmt_ms share it.) */
-static void fmt_fixed3(fmt_t *f, int neg, int64_t ip, int fp, int trim)
-{
-    char d[5] = { '.', (char)('0' + fp / 100), (char)('0' + fp / 10 % 10), (char)('0' + fp % 10), '\0' };
-    if (neg) {
-        fmt_str(f, "-");
-    }
-    fmt_u64(f, (uint64_t)ip);
-    if (trim) {
-        int end = 3;
-        while (end > 0 && d[end] == '0') {
-            d[end--] = '\0';
-        }
-        if (end == 0) {
-            d[0] = '\0';
-        }
-    }
-    fmt_str(f, d);
-}
-
-/* q16 as a decimal with 3 digits after the point, rounded to nearest. */
-void fmt_q16(fmt_t *f, q16_t x)
-{
-    int64_t a = x;
-    const int neg = a < 0;
-    if (neg) {
-        a = -a;
-    }
-    int64_t ip = a >> Q16_FRAC_BITS;
-    int fp = (int)(((a & 0xFFFF) * 1000 + 32768) >> Q16_FRAC_BITS);
-    if (fp >= 1000) {
-        ip += 1;
-        fp -= 1000;
-    }
-    fmt_fixed3(f, neg, ip, fp, 0);
-}
-
-/* microseconds as milliseconds, "21 ms" or "20.5 ms" (trailing zeros dropped). */
-void fmt_ms(fmt_t *f, int64_t us)
-{
-    const int neg = us < 0;
-    if (neg) {
-        us = -us;
-    }
-    fmt_fixed3(f, neg, us / 1000, (int)(us % 1000), 1);
-    fmt_str(f, " ms");
-}
+#include "loop/loop_check.h"
+#include "loop/loop_modes.h"
 
 /* ---- names --------------------------------------------------------------- */
 
@@ -405,20 +323,6 @@ fix_err_t loop_init(loop_t *l, const loop_config_t *cfg, const traj_t *traj)
 
 /* ---- the tick ---------------------------------------------------------------- */
 
-/* Enters SAFE_STOP; returns 1 if this call made the transition (the caller
- * then writes the detail), 0 if the loop was already stopped. */
-int stop_begin(loop_t *l, loop_stop_t reason, fmt_t *f)
-{
-    if (l->mode == LOOP_MODE_SAFE_STOP) {
-        return 0;
-    }
-    l->mode = LOOP_MODE_SAFE_STOP;
-    l->stop_reason = reason;
-    l->safe_stops = l->safe_stops < INT32_MAX ? l->safe_stops + 1 : INT32_MAX;
-    fmt_begin(f, l->detail, sizeof l->detail);
-    return 1;
-}
-
 void loop_request_stop(loop_t *l)
 {
     fmt_t f;
@@ -494,110 +398,6 @@ static q16_t clamp_count(q16_t x, q16_t lim, uint32_t *clamps)
     return x;
 }
 
-
-/* Reference, tracking check and eq. (29) for TRACKING / AT_GOAL. */
-static void track(loop_t *l, q16_t tau[ARM_DOF])
-{
-    const loop_config_t *c = &l->cfg;
-    arm_ref_t ref;
-    int moving = traj_eval(&l->traj, l->traj_t_us, &ref, &l->sat);
-    l->traj_t_us += c->period_us;
-    l->ref = ref;
-    arm_fk(&c->arm, ref.theta, l->x_cmd, &l->sat);
-    l->x_path[0] = l->x_cmd[0];
-    l->x_path[1] = l->x_cmd[1];
-    int near;
-    if (!check_tracking(l, &near)) {
-        return;
-    }
-    arm_torque_eq29_m(&l->arm_model, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
-    if (!moving && near && l->mode == LOOP_MODE_TRACKING) {
-        l->mode = LOOP_MODE_AT_GOAL;
-    }
-}
-
-/* Tracking check on l->ref against the newest state; 1 if within the limit
- * (near = the goal test), 0 after entering SAFE_STOP. */
-int check_tracking(loop_t *l, int *near)
-{
-    const loop_config_t *c = &l->cfg;
-    *near = 1;
-    for (int i = 0; i < ARM_DOF; i++) {
-        l->track_err[i] = q16_ssub(l->ref.theta[i], l->theta[i], &l->sat);
-        q16_t a = q16_sabs(l->track_err[i], &l->sat);
-        if (a > c->track_err_max) {
-            fmt_t f;
-            if (stop_begin(l, LOOP_STOP_TRACKING_ERROR, &f)) {
-                fmt_str(&f, "tracking error theta[");
-                fmt_i64(&f, i);
-                fmt_str(&f, "] = ");
-                fmt_q16(&f, l->track_err[i]);
-                fmt_str(&f, " rad beyond +-");
-                fmt_q16(&f, c->track_err_max);
-            }
-            return 0;
-        }
-        if (a > c->goal_tol || q16_sabs(l->theta_dot[i], &l->sat) > c->goal_rate_tol) {
-            *near = 0;
-        }
-    }
-    return 1;
-}
-
-/* Path mode: r(t) through the compensator, cart_ref, tracking check, eq. (29). */
-static void track_path(loop_t *l, q16_t tau[ARM_DOF])
-{
-    const loop_config_t *c = &l->cfg;
-    arm_ref_t cart, ref;
-    int moving = traj_eval(&c->path, l->traj_t_us, &cart, &l->sat);
-    l->traj_t_us += c->period_us;
-    q16_t off[2];
-    comp_step(&l->comp, l->wrench, off, &l->sat);
-    const q16_t e[2] = { q16_sadd(cart.theta[0], off[0], &l->sat),
-                         q16_sadd(cart.theta[1], off[1], &l->sat) };
-    l->x_path[0] = cart.theta[0];
-    l->x_path[1] = cart.theta[1];
-    l->x_cmd[0] = e[0];
-    l->x_cmd[1] = e[1];
-    fix_err_t err = cart_ref_to_joint(&c->arm, c->elbow, e, cart.theta_dot, cart.theta_ddot, &ref,
-                                      &l->sat);
-    if (err == FIX_EDOMAIN || err == FIX_ESINGULAR) {
-        fmt_t f;
-        if (stop_begin(l, LOOP_STOP_TRACKING_ERROR, &f)) {
-            fmt_str(&f, err == FIX_EDOMAIN ? "reference out of reach at (" :
-                        "reference too close to a singular J at (");
-            fmt_q16(&f, e[0]);
-            fmt_str(&f, ", ");
-            fmt_q16(&f, e[1]);
-            fmt_str(&f, ") m");
-        }
-        return;
-    }
-    /* theta1 from the IK is in (-pi, pi]: keep it continuous with the previous reference
-     * (the offset can only come from H(f) pushing e across the wrap: init refused paths
-     * that cross it) */
-    const q16_t jump = q16_ssub(ref.theta[0], l->ref.theta[0], &l->sat);
-    if (jump > Q16_PI) {
-        ref.theta[0] = q16_ssub(ref.theta[0], Q16_TWO_PI, &l->sat);
-    } else if (jump < -Q16_PI) {
-        ref.theta[0] = q16_sadd(ref.theta[0], Q16_TWO_PI, &l->sat);
-    }
-    l->ref = ref;
-    int near;
-    if (!check_tracking(l, &near)) {
-        return;
-    }
-    arm_torque_eq29_m(&l->arm_model, &c->gains, &ref, l->theta, l->theta_dot, tau, &l->torque_clamps, &l->sat);
-    if (l->comp.contact) {
-        l->mode = LOOP_MODE_CONTACT;
-    } else if (l->mode == LOOP_MODE_CONTACT) {
-        l->mode = LOOP_MODE_TRACKING;
-    }
-    if (!moving && near && l->mode == LOOP_MODE_TRACKING) {
-        l->mode = LOOP_MODE_AT_GOAL;
-    }
-}
-
 /* eq. (39) at the measured configuration, and its infimum over the ticks. */
 static void sigma_update(loop_t *l)
 {
@@ -642,91 +442,6 @@ static int frozen_check(loop_t *l, const loop_input_t *in)
         fmt_str(&f, ")");
     }
     return 1;
-}
-
-static q16_t max_abs_diff(const q16_t a[ARM_DOF], const q16_t b[ARM_DOF], fix_sat_t *sat)
-{
-    q16_t m = 0;
-    for (int i = 0; i < ARM_DOF; i++) {
-        const q16_t e = q16_sabs(q16_ssub(a[i], b[i], sat), sat);
-        m = e > m ? e : m;
-    }
-    return m;
-}
-
-/* Joint mode, rule 9: the rest of the trajectory from the measured theta. 1 on success. */
-static int replan_from_measured(loop_t *l)
-{
-    const traj_t *t = &l->traj;
-    traj_waypoint_t wp[TRAJ_MAX_WAYPOINTS];
-    const int64_t now_q16 = l->traj_t_us * 65536 / 1000000;   /* s, Q16 */
-    int64_t cum = 0;
-    int k0 = t->n;
-    for (int k = 1; k < t->n; k++) {
-        cum += t->wp[k].duration;
-        if (cum > now_q16) {
-            k0 = k;
-            break;
-        }
-    }
-    int n = 0;
-    wp[n].theta[0] = l->theta[0];
-    wp[n].theta[1] = l->theta[1];
-    wp[n].duration = Q16_ONE;
-    n++;
-    if (k0 >= t->n) {                       /* finished: back to the final point */
-        wp[n] = t->wp[t->n - 1];
-        wp[n].duration = (t->n > 1 && t->wp[t->n - 1].duration > Q16_ONE) ? t->wp[t->n - 1].duration
-                                                                          : Q16_ONE;
-        n++;
-    } else {
-        for (int k = k0; k < t->n; k++) {
-            wp[n++] = t->wp[k];
-        }
-    }
-    traj_t nt;
-    if (traj_init(&nt, wp, n) != FIX_OK) {
-        return 0;
-    }
-    l->traj = nt;
-    l->traj_t_us = 0;
-    return 1;
-}
-
-/* Rule 9 after an accepted state (l->theta is its theta; in_sequence: its seq was the
- * previous accepted seq + 1). */
-static void recovery_update(loop_t *l, int in_sequence)
-{
-    const loop_config_t *c = &l->cfg;
-    if (l->mode != LOOP_MODE_SAFE_STOP || c->recover_states <= 0 || c->path_mode ||
-        (l->stop_reason != LOOP_STOP_STATE_TIMEOUT && l->stop_reason != LOOP_STOP_STATE_INVALID)) {
-        l->good_run = 0;
-        return;
-    }
-    l->good_run = (in_sequence && l->good_run < INT32_MAX) ? l->good_run + 1 : 1;
-    if (l->good_run < c->recover_states) {
-        return;
-    }
-    if (c->field_mode) {
-        q16_t old[ARM_DOF];
-        for (int i = 0; i < ARM_DOF; i++) {
-            old[i] = (q16_t)(l->theta_ref_q32[i] / 65536);
-        }
-        l->ref_jump_avoided = max_abs_diff(old, l->theta, &l->sat);
-        field_start(l);
-    } else {
-        arm_ref_t old;
-        traj_eval(&l->traj, l->traj_t_us, &old, &l->sat);
-        l->ref_jump_avoided = max_abs_diff(old.theta, l->theta, &l->sat);
-        if (!replan_from_measured(l)) {
-            return;                          /* stays stopped */
-        }
-    }
-    l->mode = LOOP_MODE_TRACKING;
-    l->stop_reason = LOOP_STOP_NONE;
-    l->detail[0] = '\0';
-    l->good_run = 0;
-    l->recoveries = l->recoveries < INT32_MAX ? l->recoveries + 1 : INT32_MAX;
 }
 
 void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
@@ -817,9 +532,9 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
             if (c->field_mode) {
                 field_tick(l, tau);
             } else if (c->path_mode) {
-                track_path(l, tau);
+                path_track(l, tau);
             } else {
-                track(l, tau);
+                joint_track(l, tau);
             }
             sigma_update(l);
         }

@@ -47,7 +47,8 @@
  *     otherwise. NO_PATH: from the first tick if the start has no path (the
  *     arm never moves), or when learning closes the last passage.
  */
-#include "loop/loop_internal.h"
+#include "loop/loop_check.h"
+#include "loop/loop_modes.h"
 
 fix_err_t field_init(loop_t *l, const loop_config_t *cfg)
 {
