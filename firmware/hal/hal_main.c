@@ -51,6 +51,17 @@ static harmonic_t g_field;   /* field mode: the harmonic field (1.3 MB at 256 x 
 int8_t g_cells[HARMONIC_MAX_CELLS];
 float g_phi[HARMONIC_MAX_CELLS];
 static int32_t g_learned[HNAV_MAX_LEARNED];
+/* What g_cells / g_phi were last built from: they are rebuilt only when the field may have
+ * changed (harmonic_t.gen, which every setter, the labelling and every relax call that works
+ * change), another field or grid size, or another list of learned cells; else the arrays of
+ * the last build are published again (building 256 x 256 cells took ~1.3 ms on the
+ * firmware's thread). */
+static struct {
+    int valid;
+    const harmonic_t *h;
+    uint32_t gen;
+    int32_t n_cells, n_learned;
+} g_field_built;
 hal_wrist_t g_wrist;   /* --- wrist: WRIST_CONFIG (hal_wrist.h) --- */
 static hal_sign_key_t g_key;  /* --- signed messages: the bus key (hal_sign.h) --- */
 hal_opstop_t g_opstop; /* --- OPERATOR_STOP (hal_opstop.h) --- */
@@ -295,14 +306,25 @@ void publish_field(fw_t *fw, int is_final)
     m.vcycles = h->vcycles;
     m.work = h->work;
     m.n_cells = h->rows * h->cols;
-    for (int32_t i = 0; i < m.n_cells && !fw->target_m3; i++) {
-        const int t = h->cell[i] & 3;
-        g_cells[i] = (int8_t)(t == HARMONIC_FREE && harmonic_cell_no_path(h, i) ? 4 : t);
-        g_phi[i] = (float)((double)harmonic_cell_phi(h, i) / (double)HQ30_ONE);
-    }
-    for (int32_t k = 0; k < l->nav.n_learned; k++) {
-        g_learned[k] = (int32_t)l->nav.learned[k];
-        g_cells[l->nav.learned[k]] = 3;
+    const int rebuild = fw->target_m3 || !g_field_built.valid || g_field_built.h != h ||
+                        g_field_built.gen != h->gen || g_field_built.n_cells != m.n_cells ||
+                        g_field_built.n_learned != l->nav.n_learned;
+    if (rebuild) {
+        for (int32_t i = 0; i < m.n_cells && !fw->target_m3; i++) {
+            const int t = h->cell[i] & 3;
+            g_cells[i] = (int8_t)(t == HARMONIC_FREE && harmonic_cell_no_path(h, i) ? 4 : t);
+            g_phi[i] = (float)((double)harmonic_cell_phi(h, i) / (double)HQ30_ONE);
+        }
+        for (int32_t k = 0; k < l->nav.n_learned; k++) {
+            g_learned[k] = (int32_t)l->nav.learned[k];
+            g_cells[l->nav.learned[k]] = 3;
+        }
+        /* (the board fills g_cells / g_phi itself on every dump: never cached there) */
+        g_field_built.valid = !fw->target_m3;
+        g_field_built.h = h;
+        g_field_built.gen = h->gen;
+        g_field_built.n_cells = m.n_cells;
+        g_field_built.n_learned = l->nav.n_learned;
     }
     m.cell = g_cells;
     m.phi = g_phi;
