@@ -50,6 +50,8 @@ HAL_SRC   := $(wildcard firmware/hal/*.c)
 SIM_SRC   := $(filter-out sim/sim_main.c,$(wildcard sim/*.c)) firmware/hal/hal_sign.c
 CLI_SRC   := $(wildcard tools/cli/*.c)
 CLI_LIB_SRC := $(wildcard tools/cli/lib/*.c)
+# the HAL's number parsing, shared with the CLIs (firmware/hal/hal_num.h)
+CLI_HAL_SRC := firmware/hal/hal_num.c
 UNIT_SRC  := $(wildcard tests/unit/test_*.c)
 
 obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
@@ -126,7 +128,7 @@ $(SIMBIN): $(call obj,sim/sim_main.c) $(SIM_LIB) $(GEN_LIB)
 	@mkdir -p $(dir $@)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(LDFLAGS) $^ $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
-$(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(CORE_LIB)
+$(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(call obj,$(CLI_HAL_SRC)) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(LDFLAGS) $^ -lm -o $@
@@ -151,7 +153,7 @@ $(B)/test/%: $(B)/obj/tests/unit/%.o $(CORE_LIB) $(SIM_LIB) $(GEN_LIB)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(LDFLAGS) $^ -lcmocka $(ODE_LIBS) $(LCM_LIBS) $(SODIUM_LIBS) -lm -lstdc++ -o $@
 # tests of HAL modules link the module itself (the HAL is not in the core library)
-$(B)/test/test_hal_args: $(call obj,firmware/hal/hal_args.c)
+$(B)/test/test_hal_args: $(call obj,firmware/hal/hal_args.c firmware/hal/hal_num.c)
 
 # --- fuzzing: libFuzzer harnesses under ASan + UBSan, Debian clang (tests/fuzz/README.md) ---
 # `make fuzz` builds them and runs a short bounded pass over each (FUZZ_TIME seconds, default
@@ -189,7 +191,7 @@ $(FB)/bin/fuzz_sim_control: $(call fobj,tests/fuzz/fuzz_sim_control.c sim/sim_wi
 	$(FUZZ_LINK)
 $(FB)/bin/fuzz_operator_stop: $(call fobj,tests/fuzz/fuzz_operator_stop.c firmware/hal/hal_sign.c) $(FUZZ_BASE)
 	$(FUZZ_LINK)
-$(FB)/bin/fuzz_hal_args: $(call fobj,tests/fuzz/fuzz_hal_args.c firmware/hal/hal_args.c) $(FUZZ_BASE)
+$(FB)/bin/fuzz_hal_args: $(call fobj,tests/fuzz/fuzz_hal_args.c firmware/hal/hal_args.c firmware/hal/hal_num.c) $(FUZZ_BASE)
 	$(FUZZ_LINK)
 $(FB)/bin/fuzz_sim_args: $(call fobj,tests/fuzz/fuzz_sim_args.c $(SIM_SRC)) $(FUZZ_BASE)
 	$(FUZZ_LINK)

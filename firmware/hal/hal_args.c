@@ -3,11 +3,11 @@
  * against its range, nothing else accepted ("--flag value" or "--flag=value").
  */
 #include "hal/hal_args.h"
+#include "hal/hal_num.h"
 
 #include "harmonic/harmonic.h"
 #include "harmonic/harmonic_nav.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -115,70 +115,11 @@ static const char *shown(const char *v)
     return buf;
 }
 
-/* Whole-string decimal double, finite (strtod's hexadecimal and inf/nan forms are refused). */
-static int parse_double(const char *s, double *out)
-{
-    if (*s == '\0' || strpbrk(s, "xX") != NULL) {
-        return 0;
-    }
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(s, &end);
-    while (end != s && (*end == ' ' || *end == '\t')) {
-        end++;
-    }
-    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(v)) {
-        return 0;
-    }
-    *out = v;
-    return 1;
-}
-
-/* Whole-string decimal integer. */
-static int parse_int(const char *s, long lo, long hi, int32_t *out)
-{
-    if (*s == '\0') {
-        return 0;
-    }
-    char *end = NULL;
-    errno = 0;
-    long v = strtol(s, &end, 10);
-    if (end == s || *end != '\0' || errno == ERANGE || v < lo || v > hi) {
-        return 0;
-    }
-    *out = (int32_t)v;
-    return 1;
-}
-
-/* n comma-separated numbers, each in [lo, hi] */
-static int parse_n(const char *s, int n, double lo, double hi, double *out)
-{
-    char buf[512];
-    if (strlen(s) >= sizeof buf) {
-        return 0;
-    }
-    strcpy(buf, s);
-    int k = 0;
-    char *save = NULL;
-    for (char *t = strtok_r(buf, ",", &save); t != NULL; t = strtok_r(NULL, ",", &save)) {
-        double v;
-        if (k == n || !parse_double(t, &v) || v < lo || v > hi) {
-            return 0;
-        }
-        out[k++] = v;
-    }
-    int commas = 0;
-    for (const char *c = s; *c; c++) {
-        commas += *c == ',';
-    }
-    return k == n && commas == n - 1;
-}
-
 /* "a,b" with both in [lo, hi] (lo exclusive if lo_open). */
 static int parse_pair(const char *s, double lo, int lo_open, double hi, double out[2])
 {
     double v[2];
-    if (!parse_n(s, 2, lo, hi, v) || (lo_open && (v[0] <= lo || v[1] <= lo))) {
+    if (!hal_parse_n(s, 2, lo, hi, v) || (lo_open && (v[0] <= lo || v[1] <= lo))) {
         return 0;
     }
     out[0] = v[0];
@@ -236,7 +177,7 @@ static int parse_list(const char *s, int per, int min_items, int max_items, doub
                 *c = '\0';
             }
             double v;
-            if (nf == per || !parse_double(p, &v)) {
+            if (nf == per || !hal_parse_double(p, &v)) {
                 seterr(why, n, "%s %d is not %s", name, k + 1, form);
                 return 0;
             }
@@ -474,7 +415,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             }
             break;
         case F_RATE:
-            ok = parse_int(val, 1, 10000, &a->rate_hz) && 1000000 % a->rate_hz == 0;
+            ok = hal_parse_int(val, 1, 10000, &a->rate_hz) && 1000000 % a->rate_hz == 0;
             break;
         case F_WP:
             ok = parse_waypoints(val, &k_joint, a->wp, &a->n_wp, why, sizeof why);
@@ -494,10 +435,10 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             break;
         }
         case F_H0:
-            ok = parse_double(val, &a->h0) && a->h0 >= 0.0 && a->h0 <= 0.03;
+            ok = hal_parse_double(val, &a->h0) && a->h0 >= 0.0 && a->h0 <= 0.03;
             break;
         case F_HT:
-            ok = parse_double(val, &a->h_time_constant) && a->h_time_constant >= 0.0005 &&
+            ok = hal_parse_double(val, &a->h_time_constant) && a->h_time_constant >= 0.0005 &&
                  a->h_time_constant <= 10.0;
             break;
         case F_CONTACT:
@@ -517,18 +458,18 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             a->have_tau_max = 1;
             break;
         case F_TIMEOUT:
-            ok = parse_int(val, 1, 10000, &a->state_timeout_ms);
+            ok = hal_parse_int(val, 1, 10000, &a->state_timeout_ms);
             break;
         case F_TRACK:
-            ok = parse_double(val, &a->track_err_max) && a->track_err_max > 0.0 &&
+            ok = hal_parse_double(val, &a->track_err_max) && a->track_err_max > 0.0 &&
                  a->track_err_max <= 3.14;
             a->have_track_err_max = 1;
             break;
         case F_STATUS:
-            ok = parse_int(val, 1, 1000, &a->status_hz);
+            ok = hal_parse_int(val, 1, 1000, &a->status_hz);
             break;
         case F_RECOVER:
-            ok = parse_int(val, 0, 100000, &a->recover_states);
+            ok = hal_parse_int(val, 0, 100000, &a->recover_states);
             break;
         case F_GOAL:
             ok = parse_list(val, 2, 1, HAL_MAX_GOALS, 2.8, &a->goal[0][0], &a->n_goals, "goal",
@@ -548,7 +489,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             a->field_mode = 1;
             break;
         case F_GOAL_R:
-            ok = parse_double(val, &a->goal_radius) && a->goal_radius > 0.0 && a->goal_radius <= 1.0;
+            ok = hal_parse_double(val, &a->goal_radius) && a->goal_radius > 0.0 && a->goal_radius <= 1.0;
             a->have_goal_radius = 1;
             break;
         case F_START:
@@ -568,20 +509,20 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = parse_pair(val, 0.0, 0, 0.2, a->link_radius);
             break;
         case F_CELLS:
-            ok = parse_int(val, 8, HARMONIC_MAX_DIM, &a->field_cells);
+            ok = hal_parse_int(val, 8, HARMONIC_MAX_DIM, &a->field_cells);
             if (!ok) {
                 seterr(why, sizeof why, "this build holds at most %d x %d cells", HARMONIC_MAX_DIM,
                        HARMONIC_MAX_DIM);
             }
             break;
         case F_K:
-            ok = parse_double(val, &a->field_k) && a->field_k >= 0.0 && a->field_k <= 1.0;
+            ok = hal_parse_double(val, &a->field_k) && a->field_k >= 0.0 && a->field_k <= 1.0;
             break;
         case F_BUDGET:
-            ok = parse_int(val, 0, 10000000, &a->relax_budget);
+            ok = hal_parse_int(val, 0, 10000000, &a->relax_budget);
             break;
         case F_COST:
-            ok = parse_int(val, 0, 10000000, &a->relax_cost);
+            ok = hal_parse_int(val, 0, 10000000, &a->relax_cost);
             break;
         case F_ADM: {
             int n3 = 0;
@@ -595,17 +536,17 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             break;
         }
         case F_SPEED:
-            ok = parse_double(val, &a->speed) && a->speed > 0.0 && a->speed <= 5.0;
+            ok = hal_parse_double(val, &a->speed) && a->speed > 0.0 && a->speed <= 5.0;
             break;
         case F_FIELD_HZ:
-            ok = parse_int(val, 1, 50, &a->field_hz);
+            ok = hal_parse_int(val, 1, 50, &a->field_hz);
             break;
         case F_WTASK:
-            ok = parse_n(val, 6, 0.0, 1000.0, a->wrist_task);
+            ok = hal_parse_n(val, 6, 0.0, 1000.0, a->wrist_task);
             a->have_wrist = 1;
             break;
         case F_WCENTER:
-            ok = parse_n(val, 3, -1.0, 1.0, a->wrist_center);
+            ok = hal_parse_n(val, 3, -1.0, 1.0, a->wrist_center);
             break;
         default:
             ok = 0;

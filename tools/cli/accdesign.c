@@ -37,6 +37,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "hal/hal_num.h"
 #include "lib/cli_util.h"
 #include "wrist/wrist.h"
 
@@ -114,7 +115,7 @@ static int parse_list(const char *s, double *v, int cap, int allow_g)
             v[n++] = NAN;
             continue;
         }
-        if (!cli_parse_double(tok, &v[n])) {
+        if (!hal_parse_double(tok, &v[n])) {
             return -1;
         }
         n++;
@@ -151,7 +152,7 @@ static int read_matrix(const char *path, opts_t *o)
         int n = 0;
         char *save = NULL;
         for (char *tok = strtok_r(line, " ", &save); tok != NULL; tok = strtok_r(NULL, " ", &save)) {
-            if (n > WRIST_N_MAX || !cli_parse_double(tok, &v[n])) {
+            if (n > WRIST_N_MAX || !hal_parse_double(tok, &v[n])) {
                 fprintf(stderr, "accdesign: --task-matrix %s line %d: '%s' (allowed: up to 6 finite numbers per row)\n",
                         path, lineno, tok);
                 (void)fclose(f);   /* read-only stream */
@@ -278,11 +279,11 @@ static int parse_flags(int argc, char **argv, opts_t *o)
             o->center_n = n;
             o->have_center = 1;
         } else if (strcmp(a, "--gamma-max") == 0) {
-            if (!cli_parse_double(v, &o->gamma_max) || o->gamma_max <= 0 || o->gamma_max > ACC_MAX) {
+            if (!hal_parse_double(v, &o->gamma_max) || o->gamma_max <= 0 || o->gamma_max > ACC_MAX) {
                 return bad_value(a, v, "a number in (0, 1000]");
             }
         } else if (strcmp(a, "--extent") == 0) {
-            if (!cli_parse_double(v, &o->extent) || o->extent <= 0 || o->extent > CENTER_MAX) {
+            if (!hal_parse_double(v, &o->extent) || o->extent <= 0 || o->extent > CENTER_MAX) {
                 return bad_value(a, v, "a number in (0, 10] m");
             }
         } else if (strcmp(a, "--grid") == 0) {

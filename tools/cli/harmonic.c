@@ -35,6 +35,7 @@
 
 #include "harmonic/harmonic.h"
 #include "harmonic/harmonic_cspace.h"
+#include "hal/hal_num.h"
 #include "lib/cli_util.h"
 #include "lib/map_parse.h"
 
@@ -332,7 +333,7 @@ static int cmd_solve(int argc, char **argv)
             return EXIT_BADINPUT;
         } else if (strcmp(a, "--k") == 0) {
             const char *v = argv[++i];
-            if (!cli_parse_double(v, &o.k) || o.k < 0 || o.k > 1) {
+            if (!hal_parse_double(v, &o.k) || o.k < 0 || o.k > 1) {
                 return bad_value(a, v, "a number in [0, 1]");
             }
         } else if (strcmp(a, "--solver") == 0) {
@@ -348,7 +349,7 @@ static int cmd_solve(int argc, char **argv)
             }
         } else if (strcmp(a, "--tol") == 0) {
             const char *v = argv[++i];
-            if (!cli_parse_double(v, &o.tol) || o.tol < 1.0 / Q30 || o.tol > 1) {
+            if (!hal_parse_double(v, &o.tol) || o.tol < 1.0 / Q30 || o.tol > 1) {
                 return bad_value(a, v, "a number in [9.4e-10, 1] (>= one Q1.30 LSB)");
             }
         } else if (strcmp(a, "--periodic") == 0) {
@@ -368,18 +369,18 @@ static int cmd_solve(int argc, char **argv)
             o.png = argv[++i];
         } else if (strcmp(a, "--max-sweeps") == 0) {
             const char *v = argv[++i];
-            if (!cli_parse_double(v, &o.max_sweeps) || o.max_sweeps < 1 || o.max_sweeps > 1e12) {
+            if (!hal_parse_double(v, &o.max_sweeps) || o.max_sweeps < 1 || o.max_sweeps > 1e12) {
                 return bad_value(a, v, "a number of sweep equivalents in [1, 1e12]");
             }
         } else if (strcmp(a, "--omega") == 0) {
             const char *v = argv[++i];
-            if (!cli_parse_double(v, &o.omega) || o.omega < 1 || o.omega >= 2) {
+            if (!hal_parse_double(v, &o.omega) || o.omega < 1 || o.omega >= 2) {
                 return bad_value(a, v, "an SOR relaxation factor in [1, 2)");
             }
         } else if (strcmp(a, "--seeds") == 0) {
             const char *v = argv[++i];
             double s;
-            if (!cli_parse_double(v, &s) || s < 0 || s > 64 || s != floor(s)) {
+            if (!hal_parse_double(v, &s) || s < 0 || s > 64 || s != floor(s)) {
                 return bad_value(a, v, "an integer in [0, 64] (streamline seeds per side in the PNG)");
             }
             o.seeds = (int)s;
@@ -627,31 +628,6 @@ static int cmd_bench(int argc, char **argv)
 
 static q16_t q16d(double v) { return (q16_t)llround(v * 65536.0); }
 
-/* Parse exactly n comma-separated finite numbers. */
-static int parse_list(const char *s, double *v, int n)
-{
-    char buf[256];
-    snprintf(buf, sizeof buf, "%s", s);
-    char *p = buf;
-    for (int i = 0; i < n; i++) {
-        char *end;
-        errno = 0;
-        v[i] = strtod(p, &end);
-        if (errno != 0 || end == p || !isfinite(v[i]) || fabs(v[i]) > 8.0) {
-            return 0;
-        }
-        if (i + 1 < n) {
-            if (*end != ',') {
-                return 0;
-            }
-            p = end + 1;
-        } else if (*end != '\0') {
-            return 0;
-        }
-    }
-    return 1;
-}
-
 static int cmd_cspace(int argc, char **argv)
 {
     static hcs_config_t cfg;
@@ -670,51 +646,50 @@ static int cmd_cspace(int argc, char **argv)
         const char *v = argv[++i];
         double x[5];
         if (strcmp(a, "--rows") == 0 || strcmp(a, "--cols") == 0) {
-            char *end;
-            long n = strtol(v, &end, 10);
-            if (*end != '\0' || n < 4 || n > HARMONIC_MAX_DIM) {
+            int32_t n;
+            if (!hal_parse_int(v, 4, HARMONIC_MAX_DIM, &n)) {
                 return bad_value(a, v, "an integer in [4, 256]");
             }
             *(strcmp(a, "--rows") == 0 ? &rows : &cols) = (int)n;
         } else if (strcmp(a, "--box") == 0) {
-            if (!parse_list(v, x, 4) || x[0] >= x[2] || x[1] >= x[3] || cfg.n_boxes >= HCS_MAX_BOXES) {
+            if (!hal_parse_n(v, 4, -8.0, 8.0, x) || x[0] >= x[2] || x[1] >= x[3] || cfg.n_boxes >= HCS_MAX_BOXES) {
                 return bad_value(a, v, "x0,y0,x1,y1 in metres with x0 < x1, y0 < y1 (at most 16 boxes)");
             }
             hcs_box_t b = { q16d(x[0]), q16d(x[1]), q16d(x[2]), q16d(x[3]) };
             cfg.boxes[cfg.n_boxes++] = b;
         } else if (strcmp(a, "--segment") == 0) {
-            if (!parse_list(v, x, 5) || x[4] < 0 || cfg.n_segs >= HCS_MAX_SEGMENTS) {
+            if (!hal_parse_n(v, 5, -8.0, 8.0, x) || x[4] < 0 || cfg.n_segs >= HCS_MAX_SEGMENTS) {
                 return bad_value(a, v, "ax,ay,bx,by,radius in metres, radius >= 0 (at most 16)");
             }
             hcs_segment_t g = { q16d(x[0]), q16d(x[1]), q16d(x[2]), q16d(x[3]), q16d(x[4]) };
             cfg.segs[cfg.n_segs++] = g;
         } else if (strcmp(a, "--goal-ws") == 0) {
-            if (!parse_list(v, goal_ws, 3) || goal_ws[2] <= 0) {
+            if (!hal_parse_n(v, 3, -8.0, 8.0, goal_ws) || goal_ws[2] <= 0) {
                 return bad_value(a, v, "x,y,radius in metres, radius > 0");
             }
             have_gws = 1;
         } else if (strcmp(a, "--goal-joint") == 0) {
-            if (!parse_list(v, goal_j, 4) || goal_j[0] > goal_j[1] || goal_j[2] > goal_j[3]) {
+            if (!hal_parse_n(v, 4, -8.0, 8.0, goal_j) || goal_j[0] > goal_j[1] || goal_j[2] > goal_j[3]) {
                 return bad_value(a, v, "t1lo,t1hi,t3lo,t3hi in radians, lo <= hi");
             }
             have_gj = 1;
         } else if (strcmp(a, "--start") == 0) {
-            if (!parse_list(v, start, 2)) {
+            if (!hal_parse_n(v, 2, -8.0, 8.0, start)) {
                 return bad_value(a, v, "theta1,theta3 in radians");
             }
             have_start = 1;
         } else if (strcmp(a, "--det-min") == 0) {
-            if (!parse_list(v, x, 1) || x[0] < 0) {
+            if (!hal_parse_n(v, 1, -8.0, 8.0, x) || x[0] < 0) {
                 return bad_value(a, v, "a |det J| threshold in m^2, >= 0");
             }
             cfg.det_min = q16d(x[0]);
         } else if (strcmp(a, "--link-radius") == 0) {
-            if (!parse_list(v, x, 1) || x[0] < 0 || x[0] > 0.5) {
+            if (!hal_parse_n(v, 1, -8.0, 8.0, x) || x[0] < 0 || x[0] > 0.5) {
                 return bad_value(a, v, "a radius in metres in [0, 0.5]");
             }
             cfg.link_radius[0] = cfg.link_radius[1] = q16d(x[0]);
         } else if (strcmp(a, "--limits") == 0) {
-            if (!parse_list(v, lim, 4) || lim[0] >= lim[1] || lim[2] >= lim[3]) {
+            if (!hal_parse_n(v, 4, -8.0, 8.0, lim) || lim[0] >= lim[1] || lim[2] >= lim[3]) {
                 return bad_value(a, v, "lo1,hi1,lo3,hi3 in radians, lo < hi");
             }
             have_limits = 1;
@@ -824,11 +799,11 @@ static int cmd_kernel(int argc, char **argv)
                 return bad_value(a, solver, "jacobi, gs (red-black Gauss-Seidel) or sor");
             }
         } else if (strcmp(a, "--k") == 0 && v != NULL) {
-            if (!cli_parse_double(argv[++i], &k) || k < 0 || k > 1) {
+            if (!hal_parse_double(argv[++i], &k) || k < 0 || k > 1) {
                 return bad_value(a, v, "a number in [0, 1]");
             }
         } else if (strcmp(a, "--sweeps") == 0 && v != NULL) {
-            if (!cli_parse_double(argv[++i], &sweeps) || sweeps < 1 || sweeps > 1e6 || sweeps != floor(sweeps)) {
+            if (!hal_parse_double(argv[++i], &sweeps) || sweeps < 1 || sweeps > 1e6 || sweeps != floor(sweeps)) {
                 return bad_value(a, v, "an integer in [1, 1000000]");
             }
         } else if (strcmp(a, "--periodic") == 0 && v != NULL) {

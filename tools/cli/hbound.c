@@ -42,6 +42,7 @@
 #include <unistd.h>
 
 #include "arm/arm_bound.h"
+#include "hal/hal_num.h"
 #include "lib/cli_util.h"
 
 #define EXIT_BADINPUT 2
@@ -175,7 +176,7 @@ static int parse_path(const char *s, opts_t *o)
         }
         double v[3];
         for (int j = 0; j < 3; j++) {
-            if (!cli_parse_double(f[j], &v[j])) {
+            if (!hal_parse_double(f[j], &v[j])) {
                 return path_error("waypoint %d: %s = '%s' is not a number", k + 1, names[j],
                                   trimmed(f[j], shown, sizeof shown));
             }
@@ -202,32 +203,6 @@ static int parse_path(const char *s, opts_t *o)
     }
     o->n_wp = k;
     return 0;
-}
-
-/* "a,b": two numbers in [lo, hi]. */
-static int parse_pair(const char *s, double lo, double hi, double out[2])
-{
-    char buf[128];
-    if (strlen(s) >= sizeof buf) {
-        return 0;
-    }
-    strcpy(buf, s);
-    char *comma = strchr(buf, ',');
-    if (comma == NULL || strchr(comma + 1, ',') != NULL) {
-        return 0;
-    }
-    *comma = '\0';
-    double v[2];
-    if (!cli_parse_double(buf, &v[0]) || !cli_parse_double(comma + 1, &v[1])) {
-        return 0;
-    }
-    for (int i = 0; i < 2; i++) {
-        if (v[i] < lo || v[i] > hi) {
-            return 0;
-        }
-        out[i] = v[i];
-    }
-    return 1;
 }
 
 static int is_value_flag(const char *a)
@@ -271,7 +246,7 @@ static int parse_flags(int argc, char **argv, opts_t *o, int from_scenario)
             o->have_path = 1;
         } else if (strcmp(a, "--kp") == 0) {
             const char *v = argv[++i];
-            if (!parse_pair(v, KP_MIN, KP_MAX, o->kp)) {
+            if (!hal_parse_n(v, 2, KP_MIN, KP_MAX, o->kp)) {
                 return bad_value(a, v, "two gains a,b in N m/rad, each in [40, 10000]; below 40 sigma_max can "
                                        "exceed the 0.0327 m/N range of the firmware's um/N format");
             }
@@ -288,17 +263,15 @@ static int parse_flags(int argc, char **argv, opts_t *o, int from_scenario)
             o->have_elbow = 1;
         } else if (strcmp(a, "--samples") == 0) {
             const char *v = argv[++i];
-            char *end;
-            errno = 0;
-            long n = strtol(v, &end, 10);
-            if (end == v || *end != '\0' || errno != 0 || n < 2 || n > SAMPLES_MAX) {
+            int32_t n;
+            if (!hal_parse_int(v, 2, SAMPLES_MAX, &n)) {
                 return bad_value(a, v, "an integer in [2, 100000]");
             }
             o->samples = (int)n;
             o->have_samples = 1;
         } else if (strcmp(a, "--h0") == 0) {
             const char *v = argv[++i];
-            if (!cli_parse_double(v, &o->h0) || o->h0 < 0 || o->h0 > H0_MAX) {
+            if (!hal_parse_double(v, &o->h0) || o->h0 < 0 || o->h0 > H0_MAX) {
                 return bad_value(a, v, "the compensator gain H0 in m/N, in [0, 0.03]");
             }
             o->have_h0 = 1;

@@ -4,33 +4,11 @@
 #include "cli_util.h"
 
 #include <errno.h>
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
-int cli_parse_double(const char *s, double *out)
-{
-    if (strpbrk(s, "xX") != NULL) {
-        return 0;   /* decimal only: strtod would take "0x10" as 16 */
-    }
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (end == s) {
-        return 0;
-    }
-    while (*end == ' ' || *end == '\t') {
-        end++;
-    }
-    if (*end != '\0' || errno == ERANGE || !isfinite(v)) {
-        return 0;
-    }
-    *out = v;
-    return 1;
-}
 
 int cli_find_repo(const char *probe, char *out, size_t cap)
 {

@@ -1,17 +1,14 @@
 /*
  * cli_util.h - host-side helpers shared by the command-line tools in tools/cli/
- * (harmonic, hbound): number parsing, finding the repository the binary was built
- * in, and running a helper program (the Python plotters, the scenario loader)
- * without a shell. Not part of the firmware core.
+ * (harmonic, hbound): finding the repository the binary was built in, and running a
+ * helper program (the Python plotters, the scenario loader) without a shell. Numbers
+ * are parsed by the HAL's parser (firmware/hal/hal_num.h), shared with the firmware's
+ * flags. Not part of the firmware core.
  */
 #ifndef HC_CLI_UTIL_H
 #define HC_CLI_UTIL_H
 
 #include <stddef.h>
-
-/* Whole-string finite number (strtod syntax); leading and trailing blanks allowed.
- * 1 and *out set, or 0 (out unaltered). */
-int cli_parse_double(const char *s, double *out);
 
 /* The repository that holds the file `probe` (a path relative to the repository root,
  * e.g. "tools/plot_bound.py"): searched upwards from the executable (build/bin/X or
