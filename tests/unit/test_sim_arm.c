@@ -14,6 +14,7 @@
 #include "unit_util.h"
 
 #include "../../sim/sim_arm.h"
+#include "sim_fixture.h"
 
 /* Tolerances (stated once, used below). */
 #define TOL_ACCEL_REL 1e-6   /* one-step joint acceleration vs M^-1 tau, relative to |accel| */
@@ -23,42 +24,14 @@
 #define TOL_WRENCH_INERTIAL 1e-3 /* N: sensor force vs -m_tool a_tool while accelerating */
 
 
-typedef struct {
-    sim_arm_config_t cfg;
-    sim_arm_t arm;
-    int live;
-} fixture_t;
+typedef sim_fixture_t fixture_t;
 
 static int setup(void **state)
 {
     static fixture_t f;
-    memset(&f, 0, sizeof(f));
-    sim_arm_config_default(&f.cfg);
+    sim_fixture_reset(&f);
     *state = &f;
     return 0;
-}
-
-static int teardown(void **state)
-{
-    fixture_t *f = *state;
-    if (f->live)
-        sim_arm_destroy(&f->arm);
-    f->live = 0;
-    return 0;
-}
-
-static void start(fixture_t *f)
-{
-    if (f->live)
-        sim_arm_destroy(&f->arm);
-    assert_int_equal(sim_arm_init(&f->arm, &f->cfg), 0);
-    f->live = 1;
-}
-
-static void steps(sim_arm_t *a, int n)
-{
-    for (int i = 0; i < n; i++)
-        sim_arm_step(a);
 }
 
 static void test_reads_initial_configuration_any_quadrant(void **state)
@@ -68,12 +41,12 @@ static void test_reads_initial_configuration_any_quadrant(void **state)
     for (size_t k = 0; k < sizeof(cfgs) / sizeof(cfgs[0]); k++) {
         f->cfg.theta0[0] = cfgs[k][0];
         f->cfg.theta0[1] = cfgs[k][1];
-        start(f);
+        sim_fixture_start(f);
         sim_arm_reading_t r;
         sim_arm_read(&f->arm, &r);
         assert_near(r.theta[0], cfgs[k][0], 1e-12);
         assert_near(r.theta[1], cfgs[k][1], 1e-12);
-        steps(&f->arm, 10);
+        sim_fixture_steps(&f->arm, 10);
         sim_arm_read(&f->arm, &r);
         /* at rest without torque nothing moves; hinge angles unwrap to the same values */
         assert_near(r.theta[0], cfgs[k][0], 1e-9);
@@ -96,7 +69,7 @@ static void test_accel_from_rest_matches_inverse_inertia(void **state)
         for (size_t t = 0; t < sizeof(taus) / sizeof(taus[0]); t++) {
             f->cfg.theta0[0] = cfgs[k][0];
             f->cfg.theta0[1] = cfgs[k][1];
-            start(f);
+            sim_fixture_start(f);
             assert_int_equal(sim_arm_set_torque(&f->arm, taus[t]), 0);
             sim_arm_step(&f->arm);
             sim_arm_reading_t r;
@@ -129,7 +102,7 @@ static void test_energy_conserved_free_motion_one_second(void **state)
         f->cfg.theta0[1] = 1.0;
         f->cfg.theta_dot0[0] = rates[k][0];
         f->cfg.theta_dot0[1] = rates[k][1];
-        start(f);
+        sim_fixture_start(f);
         const double e0 = sim_arm_kinetic_energy(&f->arm);
         double m[4];
         sim_arm_model_inertia(&f->cfg.p, f->cfg.theta0, m);
@@ -162,9 +135,9 @@ static void test_energy_decays_with_joint_damping(void **state)
     f->cfg.theta_dot0[1] = -1.0;
     f->cfg.damping[0] = 2.0;
     f->cfg.damping[1] = 1.0;
-    start(f);
+    sim_fixture_start(f);
     const double e0 = sim_arm_kinetic_energy(&f->arm);
-    steps(&f->arm, 5000);
+    sim_fixture_steps(&f->arm, 5000);
     const double e1 = sim_arm_kinetic_energy(&f->arm);
     assert_true(e1 < 0.9 * e0);
     assert_true(e1 > 0.0);
@@ -173,8 +146,8 @@ static void test_energy_decays_with_joint_damping(void **state)
 static void test_wrench_zero_at_rest_free_space(void **state)
 {
     fixture_t *f = *state;
-    start(f);
-    steps(&f->arm, 100);
+    sim_fixture_start(f);
+    sim_fixture_steps(&f->arm, 100);
     sim_arm_reading_t r;
     sim_arm_read(&f->arm, &r);
     for (int i = 0; i < 6; i++)
@@ -187,10 +160,10 @@ static void test_wrench_is_tool_inertia_while_accelerating(void **state)
     fixture_t *f = *state;
     f->cfg.theta0[0] = 0.4;
     f->cfg.theta0[1] = 1.5;
-    start(f);
+    sim_fixture_start(f);
     const double tau[2] = {60.0, -20.0};
     assert_int_equal(sim_arm_set_torque(&f->arm, tau), 0);
-    steps(&f->arm, 200);
+    sim_fixture_steps(&f->arm, 200);
     const dReal *v = dBodyGetLinearVel(f->arm.tool);
     const double v0[2] = {v[0], v[1]};
     sim_arm_step(&f->arm);
@@ -220,7 +193,7 @@ static void test_wrench_reads_external_force_in_static_balance(void **state)
     for (size_t k = 0; k < sizeof(cfgs) / sizeof(cfgs[0]); k++) {
         f->cfg.theta0[0] = cfgs[k][0];
         f->cfg.theta0[1] = cfgs[k][1];
-        start(f);
+        sim_fixture_start(f);
         const double *F = forces[k];
         const double s1 = sin(cfgs[k][0]), c1 = cos(cfgs[k][0]);
         const double s13 = sin(cfgs[k][0] + cfgs[k][1]), c13 = cos(cfgs[k][0] + cfgs[k][1]);
@@ -229,7 +202,7 @@ static void test_wrench_reads_external_force_in_static_balance(void **state)
         const double tau[2] = {-(j[0] * F[0] + j[2] * F[1]), -(j[1] * F[0] + j[3] * F[1])};
         assert_int_equal(sim_arm_set_torque(&f->arm, tau), 0);
         sim_arm_set_external_force(&f->arm, F);
-        steps(&f->arm, 1000);
+        sim_fixture_steps(&f->arm, 1000);
         sim_arm_reading_t r;
         sim_arm_read(&f->arm, &r);
         assert_near(r.theta[0], cfgs[k][0], 1e-9);
@@ -277,9 +250,9 @@ static double traj_error(fixture_t *f, double hz, const double tau[2], double er
     f->cfg.theta0[1] = 1.2;
     f->cfg.theta_dot0[0] = 0.5;
     f->cfg.theta_dot0[1] = -0.3;
-    start(f);
+    sim_fixture_start(f);
     assert_int_equal(sim_arm_set_torque(&f->arm, tau), 0);
-    steps(&f->arm, (int)(0.5 * hz));
+    sim_fixture_steps(&f->arm, (int)(0.5 * hz));
     double th[2] = {f->cfg.theta0[0], f->cfg.theta0[1]};
     double w[2] = {f->cfg.theta_dot0[0], f->cfg.theta_dot0[1]};
     rk4(&f->cfg.p, th, w, tau, 1e-5, 50000);
@@ -319,8 +292,8 @@ static void test_theta_unwraps_past_pi(void **state)
     f->cfg.theta0[1] = 0.0;
     f->cfg.theta_dot0[0] = 5.0;
     f->cfg.theta_dot0[1] = 0.0;
-    start(f);
-    steps(&f->arm, 2000); /* 0.2 s at about 5 rad/s: well past pi and 2 pi */
+    sim_fixture_start(f);
+    sim_fixture_steps(&f->arm, 2000); /* 0.2 s at about 5 rad/s: well past pi and 2 pi */
     sim_arm_reading_t r;
     sim_arm_read(&f->arm, &r);
     assert_true(r.theta[0] > 3.5);
@@ -330,7 +303,7 @@ static void test_theta_unwraps_past_pi(void **state)
 static void test_invalid_torques_rejected_not_applied(void **state)
 {
     fixture_t *f = *state;
-    start(f);
+    sim_fixture_start(f);
     const double good[2] = {10.0, 5.0};
     assert_int_equal(sim_arm_set_torque(&f->arm, good), 0);
     const double bad[][2] = {{NAN, 0.0}, {0.0, INFINITY}, {-INFINITY, 1.0},
@@ -342,7 +315,7 @@ static void test_invalid_torques_rejected_not_applied(void **state)
         sim_arm_read(&f->arm, &r);
         assert_true(r.tau_applied[0] == 0.0 && r.tau_applied[1] == 0.0);
     }
-    steps(&f->arm, 100);
+    sim_fixture_steps(&f->arm, 100);
     assert_true(sim_arm_kinetic_energy(&f->arm) < 1e-20); /* round-off of the constraints */
     assert_true(sim_arm_state_finite(&f->arm));
 }
@@ -350,7 +323,7 @@ static void test_invalid_torques_rejected_not_applied(void **state)
 static void test_torque_clamped_to_limits(void **state)
 {
     fixture_t *f = *state;
-    start(f);
+    sim_fixture_start(f);
     const double big[2] = {400.0, -60.0};
     assert_true(sim_arm_torque_valid(big));
     assert_int_equal(sim_arm_set_torque(&f->arm, big), 2);
@@ -366,10 +339,10 @@ static void test_torque_clamped_to_limits(void **state)
 static void test_reset_returns_to_initial_state(void **state)
 {
     fixture_t *f = *state;
-    start(f);
+    sim_fixture_start(f);
     const double tau[2] = {20.0, 5.0};
     sim_arm_set_torque(&f->arm, tau);
-    steps(&f->arm, 1000);
+    sim_fixture_steps(&f->arm, 1000);
     sim_arm_reset(&f->arm);
     sim_arm_reading_t r;
     sim_arm_read(&f->arm, &r);
@@ -384,7 +357,7 @@ static void test_same_inputs_bit_identical(void **state)
 {
     fixture_t *f = *state;
     sim_arm_t b;
-    start(f);
+    sim_fixture_start(f);
     assert_int_equal(sim_arm_init(&b, &f->cfg), 0);
     for (int k = 0; k < 300; k++) {
         const double tau[2] = {30.0 * sin(0.01 * k), 10.0 * cos(0.02 * k)};
@@ -468,20 +441,20 @@ static void test_init_rejects_invalid_plant_extensions(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_reads_initial_configuration_any_quadrant, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_accel_from_rest_matches_inverse_inertia, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_energy_conserved_free_motion_one_second, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_energy_decays_with_joint_damping, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_wrench_zero_at_rest_free_space, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_wrench_is_tool_inertia_while_accelerating, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_wrench_reads_external_force_in_static_balance, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_constant_torque_trajectory_matches_model, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_theta_unwraps_past_pi, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_invalid_torques_rejected_not_applied, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_torque_clamped_to_limits, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_reset_returns_to_initial_state, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_same_inputs_bit_identical, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_init_rejects_invalid_config, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_reads_initial_configuration_any_quadrant, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_accel_from_rest_matches_inverse_inertia, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_energy_conserved_free_motion_one_second, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_energy_decays_with_joint_damping, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_wrench_zero_at_rest_free_space, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_wrench_is_tool_inertia_while_accelerating, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_wrench_reads_external_force_in_static_balance, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_constant_torque_trajectory_matches_model, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_theta_unwraps_past_pi, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_invalid_torques_rejected_not_applied, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_torque_clamped_to_limits, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_reset_returns_to_initial_state, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_same_inputs_bit_identical, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_init_rejects_invalid_config, setup, sim_fixture_teardown),
         cmocka_unit_test(test_init_rejects_invalid_plant_extensions),
     };
     return cmocka_run_group_tests_name("sim_arm", tests, NULL, NULL);

@@ -19,6 +19,7 @@
 #include "unit_util.h"
 
 #include "../../sim/sim_arm.h"
+#include "sim_fixture.h"
 #include "../../sim/sim_obstacles.h"
 
 /* Tolerances (stated once, used below). */
@@ -30,30 +31,16 @@
 #define TH1 0.0
 #define TH3 1.2
 
-typedef struct {
-    sim_arm_config_t cfg;
-    sim_arm_t arm;
-    int live;
-} fixture_t;
+typedef sim_fixture_t fixture_t;
 
 static int setup(void **state)
 {
     static fixture_t f;
-    memset(&f, 0, sizeof(f));
-    sim_arm_config_default(&f.cfg);
+    sim_fixture_reset(&f);
     f.cfg.theta0[0] = TH1;
     f.cfg.theta0[1] = TH3;
     sim_obstacles_config_default(&f.cfg.obstacles);
     *state = &f;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    fixture_t *f = *state;
-    if (f->live)
-        sim_arm_destroy(&f->arm);
-    f->live = 0;
     return 0;
 }
 
@@ -69,11 +56,8 @@ static void add_box(sim_obstacles_config_t *c, int hidden, double x0, double y0,
 
 static void start(fixture_t *f)
 {
-    if (f->live)
-        sim_arm_destroy(&f->arm);
     f->cfg.obstacles_enabled = sim_obstacles_count(&f->cfg.obstacles) > 0;
-    assert_int_equal(sim_arm_init(&f->arm, &f->cfg), 0);
-    f->live = 1;
+    sim_fixture_start(f);
 }
 
 /* The motor torque tau_ff - kp (theta - theta0) - d theta_dot, held for each of n control
@@ -453,17 +437,17 @@ int main(void)
         cmocka_unit_test(test_parse_accepts_boxes_and_names_flag_box_and_value_in_errors),
         cmocka_unit_test(test_start_overlap_names_the_link_and_the_box),
         cmocka_unit_test(test_config_ranges),
-        cmocka_unit_test_setup_teardown(test_free_space_tau_ext_is_zero, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_free_space_tau_ext_is_zero, setup, sim_fixture_teardown),
         cmocka_unit_test_setup_teardown(test_link_1_against_a_box_tau_ext_balances_the_motor,
-                                        setup, teardown),
+                                        setup, sim_fixture_teardown),
         cmocka_unit_test_setup_teardown(
-            test_link_2_against_a_hidden_box_tau_ext_balances_the_motor, setup, teardown),
+            test_link_2_against_a_hidden_box_tau_ext_balances_the_motor, setup, sim_fixture_teardown),
         cmocka_unit_test_setup_teardown(
             test_capsule_box_contact_is_one_joint_with_the_force_along_the_normal, setup,
-            teardown),
-        cmocka_unit_test_setup_teardown(test_wall_contact_is_in_tau_ext, setup, teardown),
+            sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_wall_contact_is_in_tau_ext, setup, sim_fixture_teardown),
         cmocka_unit_test_setup_teardown(
-            test_soft_box_depth_is_reported_for_the_penetration_limit, setup, teardown),
+            test_soft_box_depth_is_reported_for_the_penetration_limit, setup, sim_fixture_teardown),
     };
     return cmocka_run_group_tests_name("sim_obstacles", tests, NULL, NULL);
 }

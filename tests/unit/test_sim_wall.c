@@ -17,6 +17,7 @@
 #include "unit_util.h"
 
 #include "../../sim/sim_arm.h"
+#include "sim_fixture.h"
 #include "../../sim/sim_plant.h"
 #include "../../sim/sim_wall.h"
 
@@ -69,17 +70,12 @@ static double mass_x(const sim_arm_params_t *p, const double th[2])
     return g[3] / (g[0] * g[3] - g[1] * g[2]);
 }
 
-typedef struct {
-    sim_arm_config_t cfg;
-    sim_arm_t arm;
-    int live;
-} fixture_t;
+typedef sim_fixture_t fixture_t;
 
 static int setup(void **state)
 {
     static fixture_t f;
-    memset(&f, 0, sizeof(f));
-    sim_arm_config_default(&f.cfg);
+    sim_fixture_reset(&f);
     f.cfg.theta0[0] = TH1;
     f.cfg.theta0[1] = TH3;
     f.cfg.wall_enabled = 1;
@@ -89,29 +85,6 @@ static int setup(void **state)
     f.cfg.wall.x = e[0]; /* touching at rest */
     *state = &f;
     return 0;
-}
-
-static int teardown(void **state)
-{
-    fixture_t *f = *state;
-    if (f->live)
-        sim_arm_destroy(&f->arm);
-    f->live = 0;
-    return 0;
-}
-
-static void start(fixture_t *f)
-{
-    if (f->live)
-        sim_arm_destroy(&f->arm);
-    assert_int_equal(sim_arm_init(&f->arm, &f->cfg), 0);
-    f->live = 1;
-}
-
-static void steps(sim_arm_t *a, int n)
-{
-    for (int i = 0; i < n; i++)
-        sim_arm_step(a);
 }
 
 static void test_erp_cfm_match_the_implicit_euler_formulas(void **state)
@@ -174,8 +147,8 @@ static void test_no_contact_in_free_space(void **state)
 {
     fixture_t *f = *state;
     f->cfg.wall.x += 0.05;
-    start(f);
-    steps(&f->arm, 100);
+    sim_fixture_start(f);
+    sim_fixture_steps(&f->arm, 100);
     const sim_wall_t *w = sim_arm_wall(&f->arm);
     assert_non_null(w);
     assert_int_equal((int)w->contact_steps, 0);
@@ -192,7 +165,7 @@ static const sim_wall_t *push(fixture_t *f, double fx, double fy, int n)
     double tau[2];
     jt(&f->cfg.p, f->cfg.theta0, fv, tau);
     assert_int_equal(sim_arm_set_torque(&f->arm, tau), 0);
-    steps(&f->arm, n);
+    sim_fixture_steps(&f->arm, n);
     return sim_arm_wall(&f->arm);
 }
 
@@ -206,7 +179,7 @@ static void test_constant_push_settles_at_f_over_k_and_sensor_reads_minus_f(void
     for (size_t k = 0; k < sizeof(ks) / sizeof(ks[0]); k++) {
         f->cfg.wall.stiffness = ks[k];
         f->cfg.wall.damping = 200.0;   /* settles within the 1 s (the 50 N s/m default rings longer) */
-        start(f);
+        sim_fixture_start(f);
         const double F = 20.0, K = ks[k];
         const sim_wall_t *w = push(f, F, 0.0, 10000);
         sim_arm_reading_t r;
@@ -237,7 +210,7 @@ static void test_friction_holds_below_mu_n_and_slides_above(void **state)
 {
     fixture_t *f = *state;
     const double F = 20.0, mu = f->cfg.wall.friction;
-    start(f);
+    sim_fixture_start(f);
     push(f, F, 0.0, 10000);
     const double y0 = dBodyGetPosition(f->arm.tool)[1];
     const sim_wall_t *w = push(f, F, 0.5 * mu * F, 2000);
@@ -309,7 +282,7 @@ static void test_contact_dynamics_follow_the_spring_damper(void **state)
     const double mx = mass_x(&f->cfg.p, f->cfg.theta0);
     for (size_t k = 0; k < sizeof(cs) / sizeof(cs[0]); k++) {
         f->cfg.wall.damping = cs[k];
-        start(f);
+        sim_fixture_start(f);
         double worst = 0.0, pmax_ode = 0.0, pmax_ref = 0.0;
         const double fv[2] = {F, 0.0};
         double tau[2];
@@ -339,7 +312,7 @@ static void test_contact_dynamics_follow_the_spring_damper(void **state)
 static void test_wall_does_not_pull(void **state)
 {
     fixture_t *f = *state;
-    start(f);
+    sim_fixture_start(f);
     push(f, 20.0, 0.0, 5000);
     const sim_wall_t *w = push(f, -5.0, 0.0, 2000);
     assert_false(w->in_contact);
@@ -347,7 +320,7 @@ static void test_wall_does_not_pull(void **state)
     assert_true(dBodyGetPosition(f->arm.tool)[0] < f->cfg.wall.x - 1e-3);
     assert_true(w->max_depth > 1e-4); /* the maximum is remembered */
     const uint64_t n = w->contact_steps;
-    steps(&f->arm, 10);
+    sim_fixture_steps(&f->arm, 10);
     assert_true(w->contact_steps == n);
 }
 
@@ -359,7 +332,7 @@ static void test_soft_wall_depth_is_reported_for_the_penetration_limit(void **st
     fixture_t *f = *state;
     f->cfg.wall.stiffness = 1e4;
     f->cfg.wall.damping = 500.0;
-    start(f);
+    sim_fixture_start(f);
     const sim_wall_t *w = push(f, 120.0, 0.0, 20000); /* 2 s: the slow overdamped pole */
     print_message("120 N on 1e4 N/m: depth %.5f m, max %.5f m, normal force %.3f N\n", w->depth,
                   w->max_depth, w->normal_force);
@@ -388,7 +361,7 @@ static void test_pd_at_1khz_with_delay_settles_on_the_wall(void **state)
     sim_arm_model_endpoint(&f->cfg.p, f->cfg.theta0, e);
     f->cfg.wall.x = e[0] + 0.002; /* 2 mm of free approach */
     f->cfg.wall.friction = 0.5;   /* holds the small tangential servo residual */
-    start(f);
+    sim_fixture_start(f);
     sim_sensor_t sens;
     assert_int_equal(sim_sensor_init(&sens, &plant, 1.0 / f->cfg.physics_hz), 0);
     sim_rng_t rng;
@@ -475,13 +448,13 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_erp_cfm_match_the_implicit_euler_formulas),
         cmocka_unit_test(test_config_ranges),
-        cmocka_unit_test_setup_teardown(test_no_contact_in_free_space, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_constant_push_settles_at_f_over_k_and_sensor_reads_minus_f, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_friction_holds_below_mu_n_and_slides_above, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_contact_dynamics_follow_the_spring_damper, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_wall_does_not_pull, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_soft_wall_depth_is_reported_for_the_penetration_limit, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_pd_at_1khz_with_delay_settles_on_the_wall, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_no_contact_in_free_space, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_constant_push_settles_at_f_over_k_and_sensor_reads_minus_f, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_friction_holds_below_mu_n_and_slides_above, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_contact_dynamics_follow_the_spring_damper, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_wall_does_not_pull, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_soft_wall_depth_is_reported_for_the_penetration_limit, setup, sim_fixture_teardown),
+        cmocka_unit_test_setup_teardown(test_pd_at_1khz_with_delay_settles_on_the_wall, setup, sim_fixture_teardown),
     };
     return cmocka_run_group_tests_name("sim_wall", tests, NULL, NULL);
 }
