@@ -131,7 +131,9 @@ $(SIMBIN): $(call obj,sim/sim_main.c) $(SIM_LIB) $(GEN_LIB)
 $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(call obj,$(CLI_HAL_SRC)) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(call say,LD,$@)
-	$(Q)$(CC) $(LDFLAGS) $^ -lm -o $@
+	$(Q)$(CC) $(LDFLAGS) $(filter %.o,$^) $(filter %.a,$^) -lm -o $@
+# a CLI's own parts beyond its main file: tools/cli/NAME_cmd/*.c (harmonic's bench and cspace)
+$(B)/bin/harmonic: $(call obj,$(wildcard tools/cli/harmonic_cmd/*.c))
 
 # build/bin/tickbench: the firmware's hal_main.c around loop_step on a recorded ARM_STATE
 # sequence, for callgrind (make bench; tools/tickbench/tickbench.c).

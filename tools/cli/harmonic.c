@@ -38,13 +38,11 @@
 #include "hal/hal_num.h"
 #include "lib/cli_util.h"
 #include "lib/map_parse.h"
+#include "harmonic_cmd/harmonic_cli.h"
 
-#define EXIT_NOPATH 4
-#define EXIT_BADINPUT 2
-#define Q30 1073741824.0
 #define STEP_Q16 16384        /* streamline step 0.25 cell */
 
-static harmonic_t g_h;        /* ~1 MiB: static, not on the stack */
+harmonic_t g_h;               /* ~1 MiB: static storage, not on the stack */
 
 typedef struct {
     const char *map;
@@ -59,14 +57,14 @@ typedef struct {
     double omega;           /* 0: the module's choice */
 } opts_t;
 
-static double now_s(void)
+double now_s(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
 }
 
-static int usage(FILE *f)
+int usage(FILE *f)
 {
     fprintf(f,
             "usage: harmonic solve MAP [--k K] [--solver jacobi|sor|multigrid] [--tol T]\n"
@@ -81,7 +79,7 @@ static int usage(FILE *f)
     return EXIT_BADINPUT;
 }
 
-static int bad_value(const char *flag, const char *val, const char *allowed)
+int bad_value(const char *flag, const char *val, const char *allowed)
 {
     fprintf(stderr, "harmonic: bad value '%s' for %s (allowed: %s)\n", val, flag, allowed);
     return EXIT_BADINPUT;
@@ -504,257 +502,6 @@ static int cmd_solve(int argc, char **argv)
         }
     }
     return no_path ? EXIT_NOPATH : 0;
-}
-
-/* --- bench ------------------------------------------------------------------ */
-
-/* Fixed benchmark map: the "rooms" layout of maps/rooms_N.map (four rooms
- * joined by doors, four boxes, a goal in the top-right room, the start in the
- * bottom-left one), scaled to n x n; generated here so the bench needs no
- * files (identical to the committed maps for n = 64, 128, 256). */
-static int rf(double x, int n) { return (int)lround(x * n); }
-
-static void rooms_box(int n, double r0, double r1, double c0, double c1, harmonic_cell_t t)
-{
-    for (int r = rf(r0, n); r < rf(r1, n); r++) {
-        for (int c = rf(c0, n); c < rf(c1, n); c++) {
-            harmonic_set_cell(&g_h, r, c, t);
-        }
-    }
-}
-
-static void bench_map(int n, double k)
-{
-    harmonic_init(&g_h, n, n, 0);
-    int w = n / 32 > 1 ? n / 32 : 1;
-    for (int q = 0; q < n; q++) {
-        for (int d = rf(0.5, n) - w / 2; d < rf(0.5, n) - w / 2 + w; d++) {
-            harmonic_set_cell(&g_h, q, d, HARMONIC_OBSTACLE);
-            harmonic_set_cell(&g_h, d, q, HARMONIC_OBSTACLE);
-        }
-    }
-    rooms_box(n, 0.20, 0.28, 0.45, 0.55, HARMONIC_FREE);
-    rooms_box(n, 0.70, 0.78, 0.45, 0.55, HARMONIC_FREE);
-    rooms_box(n, 0.45, 0.55, 0.15, 0.23, HARMONIC_FREE);
-    rooms_box(n, 0.45, 0.55, 0.80, 0.88, HARMONIC_FREE);
-    rooms_box(n, 0.10, 0.30, 0.12, 0.22, HARMONIC_OBSTACLE);
-    rooms_box(n, 0.62, 0.70, 0.60, 0.90, HARMONIC_OBSTACLE);
-    rooms_box(n, 0.65, 0.90, 0.20, 0.26, HARMONIC_OBSTACLE);
-    rooms_box(n, 0.15, 0.25, 0.70, 0.80, HARMONIC_OBSTACLE);
-    rooms_box(n, 0.08, 0.14, 0.86, 0.92, HARMONIC_GOAL);
-    harmonic_set_cell(&g_h, rf(0.85, n), rf(0.10, n), HARMONIC_FREE);
-    harmonic_set_source(&g_h, rf(0.85, n), rf(0.10, n));
-    harmonic_set_k(&g_h, (hq30_t)llround(k * Q30));
-}
-
-static int cmd_bench(int argc, char **argv)
-{
-    int sizes[8] = { 64, 128, 256 }, ns = 3, quick = 0, dump = 0, full = 0;
-    for (int i = 0; i < argc; i++) {
-        if (strcmp(argv[i], "--quick") == 0) {
-            quick = 1;
-        } else if (strcmp(argv[i], "--full") == 0) {
-            full = 1;   /* k = 0.98 at every size (Jacobi needs ~5 min at 256) */
-        } else if (strcmp(argv[i], "--dump-map") == 0) {
-            dump = 1;   /* print the first size's map and stop (checks the generator) */
-        } else if (strcmp(argv[i], "--sizes") == 0 && i + 1 < argc) {
-            ns = 0;
-            char *s = argv[++i];
-            while (*s && ns < 8) {
-                char *end;
-                long v = strtol(s, &end, 10);
-                if (end == s || v < 8 || v > HARMONIC_MAX_DIM) {
-                    return bad_value("--sizes", argv[i], "comma-separated sizes in [8, 256]");
-                }
-                sizes[ns++] = (int)v;
-                s = *end == ',' ? end + 1 : end;
-            }
-        } else {
-            fprintf(stderr, "harmonic: unknown bench flag '%s'\n", argv[i]);
-            return usage(stderr);
-        }
-    }
-    if (quick) {
-        sizes[0] = 64;
-        sizes[1] = 128;
-        ns = 2;
-    }
-    if (dump) {
-        bench_map(sizes[0], 1.0);
-        for (int r = 0; r < sizes[0]; r++) {
-            for (int c = 0; c < sizes[0]; c++) {
-                int i = r * sizes[0] + c;
-                harmonic_cell_t t = harmonic_get_cell(&g_h, r, c);
-                putchar(i == g_h.source ? 'S' : t == HARMONIC_OBSTACLE ? '#' : t == HARMONIC_GOAL ? 'G' : '.');
-            }
-            putchar('\n');
-        }
-        return 0;
-    }
-    printf("harmonic bench: maps/rooms_N layout, tol 1e-6 (residual), one run per line;\n"
-           "speedup = Jacobi seconds / solver seconds on the same map and k, measured in this run\n");
-    printf("%-5s %-5s %-10s %9s %8s %12s %10s %9s\n", "size", "k", "solver", "sweeps", "vcycles", "sweep_equiv",
-           "seconds", "speedup");
-    const double ks[2] = { 1.0, 0.98 };
-    for (int s = 0; s < ns; s++) {
-        for (int q = 0; q < 2; q++) {
-            if (q == 1 && !full && s > 0) {
-                continue;   /* k = 0.98 only at the first size unless --full */
-            }
-            double tj = 0;
-            for (int sv = 0; sv < 3; sv++) {
-                bench_map(sizes[s], ks[q]);
-                harmonic_set_solver(&g_h, (harmonic_solver_t)sv);
-                harmonic_report_t rep;
-                double t0 = now_s();
-                harmonic_relax(&g_h, INT64_MAX / 4, &rep);
-                double t = now_s() - t0;
-                if (sv == 0) {
-                    tj = t;
-                }
-                int nf = ks[q] < 1.0 ? 2 : 1;
-                double cells = (double)sizes[s] * sizes[s] * nf;
-                printf("%-5d %-5g %-10s %9d %8d %12.1f %10.4f %9.1f%s\n", sizes[s], ks[q],
-                       harmonic_solver_name((harmonic_solver_t)sv), rep.sweeps, rep.vcycles, (double)rep.work / cells,
-                       t, t > 0 ? tj / t : 0.0, rep.converged ? "" : "  (not converged)");
-                fflush(stdout);
-            }
-        }
-    }
-    return 0;
-}
-
-/* --- cspace ---------------------------------------------------------------- */
-
-static q16_t q16d(double v) { return (q16_t)llround(v * 65536.0); }
-
-static int cmd_cspace(int argc, char **argv)
-{
-    static hcs_config_t cfg;
-    hcs_config_default(&cfg);
-    int rows = 64, cols = 64, have_start = 0, have_limits = 0;
-    double start[2] = { 0, 0 }, lim[4] = { 0, 0, 0, 0 };
-    double goal_ws[3] = { 0, 0, 0 }, goal_j[4] = { 0, 0, 0, 0 };
-    int have_gws = 0, have_gj = 0;
-    const char *out = NULL;
-    for (int i = 0; i < argc; i++) {
-        const char *a = argv[i];
-        if (i + 1 >= argc) {
-            fprintf(stderr, "harmonic cspace: %s needs a value (or is unknown)\n", a);
-            return EXIT_BADINPUT;
-        }
-        const char *v = argv[++i];
-        double x[5];
-        if (strcmp(a, "--rows") == 0 || strcmp(a, "--cols") == 0) {
-            int32_t n;
-            if (!hal_parse_int(v, 4, HARMONIC_MAX_DIM, &n)) {
-                return bad_value(a, v, "an integer in [4, 256]");
-            }
-            *(strcmp(a, "--rows") == 0 ? &rows : &cols) = (int)n;
-        } else if (strcmp(a, "--box") == 0) {
-            if (!hal_parse_n(v, 4, -8.0, 8.0, x) || x[0] >= x[2] || x[1] >= x[3] || cfg.n_boxes >= HCS_MAX_BOXES) {
-                return bad_value(a, v, "x0,y0,x1,y1 in metres with x0 < x1, y0 < y1 (at most 16 boxes)");
-            }
-            hcs_box_t b = { q16d(x[0]), q16d(x[1]), q16d(x[2]), q16d(x[3]) };
-            cfg.boxes[cfg.n_boxes++] = b;
-        } else if (strcmp(a, "--segment") == 0) {
-            if (!hal_parse_n(v, 5, -8.0, 8.0, x) || x[4] < 0 || cfg.n_segs >= HCS_MAX_SEGMENTS) {
-                return bad_value(a, v, "ax,ay,bx,by,radius in metres, radius >= 0 (at most 16)");
-            }
-            hcs_segment_t g = { q16d(x[0]), q16d(x[1]), q16d(x[2]), q16d(x[3]), q16d(x[4]) };
-            cfg.segs[cfg.n_segs++] = g;
-        } else if (strcmp(a, "--goal-ws") == 0) {
-            if (!hal_parse_n(v, 3, -8.0, 8.0, goal_ws) || goal_ws[2] <= 0) {
-                return bad_value(a, v, "x,y,radius in metres, radius > 0");
-            }
-            have_gws = 1;
-        } else if (strcmp(a, "--goal-joint") == 0) {
-            if (!hal_parse_n(v, 4, -8.0, 8.0, goal_j) || goal_j[0] > goal_j[1] || goal_j[2] > goal_j[3]) {
-                return bad_value(a, v, "t1lo,t1hi,t3lo,t3hi in radians, lo <= hi");
-            }
-            have_gj = 1;
-        } else if (strcmp(a, "--start") == 0) {
-            if (!hal_parse_n(v, 2, -8.0, 8.0, start)) {
-                return bad_value(a, v, "theta1,theta3 in radians");
-            }
-            have_start = 1;
-        } else if (strcmp(a, "--det-min") == 0) {
-            if (!hal_parse_n(v, 1, -8.0, 8.0, x) || x[0] < 0) {
-                return bad_value(a, v, "a |det J| threshold in m^2, >= 0");
-            }
-            cfg.det_min = q16d(x[0]);
-        } else if (strcmp(a, "--link-radius") == 0) {
-            if (!hal_parse_n(v, 1, -8.0, 8.0, x) || x[0] < 0 || x[0] > 0.5) {
-                return bad_value(a, v, "a radius in metres in [0, 0.5]");
-            }
-            cfg.link_radius[0] = cfg.link_radius[1] = q16d(x[0]);
-        } else if (strcmp(a, "--limits") == 0) {
-            if (!hal_parse_n(v, 4, -8.0, 8.0, lim) || lim[0] >= lim[1] || lim[2] >= lim[3]) {
-                return bad_value(a, v, "lo1,hi1,lo3,hi3 in radians, lo < hi");
-            }
-            have_limits = 1;
-        } else if (strcmp(a, "--out") == 0) {
-            out = v;
-        } else {
-            fprintf(stderr, "harmonic cspace: unknown flag '%s'\n", a);
-            return usage(stderr);
-        }
-    }
-    if (have_limits) {
-        cfg.wrap = 0;
-        cfg.lo[0] = cfg.limit_lo[0] = q16d(lim[0]);
-        cfg.hi[0] = cfg.limit_hi[0] = q16d(lim[1]);
-        cfg.lo[1] = cfg.limit_lo[1] = q16d(lim[2]);
-        cfg.hi[1] = cfg.limit_hi[1] = q16d(lim[3]);
-    }
-    harmonic_t *h = &g_h;
-    harmonic_init(h, rows, cols, cfg.wrap);
-    fix_sat_t sat = { 0 };
-    int32_t nobs = hcs_build(h, &cfg, &sat);
-    int32_t ngoal = 0;
-    if (have_gj) {
-        q16_t lo[2] = { q16d(goal_j[0]), q16d(goal_j[2]) }, hi[2] = { q16d(goal_j[1]), q16d(goal_j[3]) };
-        ngoal += hcs_goal_joint(h, &cfg, lo, hi);
-    }
-    if (have_gws) {
-        ngoal += hcs_goal_workspace(h, &cfg, q16d(goal_ws[0]), q16d(goal_ws[1]), q16d(goal_ws[2]), &sat);
-    }
-    int sr = -1, sc = -1;
-    if (have_start) {
-        q16_t th[2] = { q16d(start[0]), q16d(start[1]) }, y, x;
-        if (hcs_theta_to_cell(&cfg, rows, cols, th, &y, &x) != FIX_OK) {
-            fprintf(stderr, "harmonic cspace: --start outside the grid range\n");
-            return EXIT_BADINPUT;
-        }
-        sr = (int)floor(y / 65536.0 + 0.5) % rows;
-        sc = (int)floor(x / 65536.0 + 0.5) % cols;
-        if (harmonic_get_cell(h, sr, sc) != HARMONIC_FREE) {
-            fprintf(stderr, "harmonic cspace: the start configuration is in cell (%d, %d), which is %s\n", sr, sc,
-                    harmonic_get_cell(h, sr, sc) == HARMONIC_GOAL ? "a goal" : "an obstacle");
-            return EXIT_BADINPUT;
-        }
-    }
-    FILE *f = out != NULL ? fopen(out, "w") : stdout;
-    if (f == NULL) {
-        fprintf(stderr, "harmonic: cannot write '%s': %s\n", out, strerror(errno));
-        return EXIT_BADINPUT;
-    }
-    for (int r = 0; r < rows; r++) {
-        for (int c = 0; c < cols; c++) {
-            harmonic_cell_t t = harmonic_get_cell(h, r, c);
-            fputc(r == sr && c == sc ? 'S' : t == HARMONIC_OBSTACLE ? '#' : t == HARMONIC_GOAL ? 'G' : '.', f);
-        }
-        fputc('\n', f);
-    }
-    if (out != NULL && fclose(f) != 0) {
-        fprintf(stderr, "harmonic: cannot write '%s'\n", out);
-        return EXIT_BADINPUT;
-    }
-    fprintf(stderr, "harmonic cspace: %d x %d (theta1 = columns over [%.4f, %.4f), theta3 = rows over [%.4f, %.4f)%s), "
-            "%d obstacle cells, %d goal cells%s\n", rows, cols, cfg.lo[0] / 65536.0, cfg.hi[0] / 65536.0,
-            cfg.lo[1] / 65536.0, cfg.hi[1] / 65536.0, cfg.wrap ? ", periodic: solve with --periodic xy" : "",
-            nobs, ngoal, sat.count ? " (saturation events!)" : "");
-    return 0;
 }
 
 /* --- kernel ----------------------------------------------------------------- */
