@@ -132,8 +132,10 @@ $(B)/bin/%: $(B)/obj/tools/cli/%.o $(call obj,$(CLI_LIB_SRC)) $(call obj,$(CLI_H
 	@mkdir -p $(dir $@)
 	$(call say,LD,$@)
 	$(Q)$(CC) $(LDFLAGS) $(filter %.o,$^) $(filter %.a,$^) -lm -o $@
-# a CLI's own parts beyond its main file: tools/cli/NAME_cmd/*.c (harmonic's bench and cspace)
+# a CLI's own parts beyond its main file: tools/cli/NAME_cmd/*.c (harmonic's bench and cspace,
+# hbound's command line)
 $(B)/bin/harmonic: $(call obj,$(wildcard tools/cli/harmonic_cmd/*.c))
+$(B)/bin/hbound: $(call obj,$(wildcard tools/cli/hbound_cmd/*.c))
 
 # build/bin/tickbench: the firmware's hal_main.c around loop_step on a recorded ARM_STATE
 # sequence, for callgrind (make bench; tools/tickbench/tickbench.c).
