@@ -40,6 +40,7 @@ COMMANDS = {
     'tools/hctools/responder.py': False,
     'tools/view': False,              # no arguments: live on the interactive port
     'tools/pil': False,               # no arguments: the whole PIL set (make pil)
+    'tools/m3cost': True,             # RUN: the board's counts against the cost model
     'tools/hctools/view_check.py': True,
 }
 # Subcommands have their own --help too.
