@@ -56,7 +56,7 @@ JAR       := build/hc_types.jar
 # a recipe that fails or is interrupted leaves no half-written target behind (an empty ELF
 # from an interrupted LTO link was taken as up to date)
 .DELETE_ON_ERROR:
-.PHONY: pil all deps sim test unit integration integration-san spy view bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
+.PHONY: pil all deps sim test test-repeat unit integration integration-san spy view bench firmware-size lint clean gen fuzz fuzz-build soak m3-image
 all: deps $(FIRMWARE) $(SIMBIN) $(CLIS) $(TICKBENCH) $(BUSPING) $(JAR) gen-py
 
 deps:
@@ -201,6 +201,14 @@ test: deps
 	@$(MAKE) --no-print-directory unit
 	@$(MAKE) --no-print-directory integration
 	@$(MAKE) --no-print-directory firmware-size
+
+# `make test` N times in a row with a heavy job beside it, each run's verdict and wall time
+# (tools/test-repeat; docs/reliability.md §4): LOAD=cpu (or 1: a busy loop per core), sim
+# (`make sim` over and over), none.
+N    ?= 5
+LOAD ?= cpu
+test-repeat: deps
+	tools/test-repeat -n $(N) --load $(LOAD)
 
 spy: all
 	tools/spy

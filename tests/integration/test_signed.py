@@ -9,7 +9,11 @@ its own port, with a per-test bus key (HC_BUS_KEY in a temporary directory).
    not one forged message accepted (firmware 0, sim exactly the 1 genuine CMD_NONE), every one
    counted under its reason, and the run's result unchanged against a clean run of the same
    scenario: same verdict and mode, no safe stop, the logged ARM_STATE and ARM_COMMAND payloads
-   byte for byte the same (lockstep is deterministic).
+   byte for byte the same (lockstep is deterministic). The blast is paced by the run
+   (Blaster.pace): whenever the run is ahead of the blast's schedule the test pauses the sim
+   with a genuine signed CMD_PAUSE and resumes it once the blast has caught up, so on a loaded
+   machine the run waits for the blast instead of ending before it (the pauses and resumes
+   are counted as the sim's accepted messages, the only ones it may accept).
 2. WRIST_CONFIG (wrist_identify): forgeries of the same kinds, and replays of the firmware's
    own genuine messages captured from the bus, at the sim: 0 accepted beyond the firmware's
    genuine ones, all counted, the identification still met.
@@ -47,8 +51,19 @@ BATCH = 250            # messages per burst
 # tools/run fails a run whose log is short), so its count, read from the log file it flushes
 # every 50 ms, is held within WINDOW + LOG_SLACK of what was sent (a loaded machine starved the
 # Python recorder into dropping 20 % of an unthrottled flood in the kernel).
-WINDOW, STALL_S = 1500, 20.0
+WINDOW, STALL_S = 1500, 60.0
 LOG_SLACK = 1500
+# Pacing (the run waits for the blast, never the other way round): the blast starts at the
+# 200th ARM_COMMAND and is due to be complete when the firmware answers state PACE_END of the
+# run's 40000 (duration=40); while the answered state is more than AHEAD periods ahead of the
+# schedule (the blast sent less than its share), the sim is paused (a genuine signed CMD_PAUSE
+# on SIM_CONTROL) and resumed once the blast is back within AHEAD / 2. A pause is resumed after
+# PAUSE_MAX_S whatever the blast did and not requested again before the firmware has answered
+# a later state, so the firmware never goes state_timeout_ms (10 s in FLOOD_KEYS) without a
+# state: in lockstep a pause changes no payload (the firmware's wait ticks advance only its
+# watchdog clock). The 10000 periods after PACE_END leave the messages still in the sockets'
+# queues time to be counted, however late the sim acts on a pause.
+PACE_START, PACE_END, AHEAD, PAUSE_MAX_S = 200, 30000, 500, 2.0
 _LOG_HEAD = struct.Struct('>IqqII')   # lcm-logger event: magic, number, utime, channel, data
 
 
@@ -87,7 +102,9 @@ RECEIVER = {'OPERATOR_STOP': 'firmware', 'SIM_CONTROL': 'sim', 'WRIST_CONFIG': '
 # duration=40: the flood must meet a running firmware and sim from start to end; at a
 # lockstep real-time factor of 3 (a quiet machine) 10 s of free_space lasted 4 s of wall time,
 # shorter than 10^5 messages take at the ~10^4/s the receivers and the recorder keep up with.
-FLOOD_KEYS = ('state_timeout_ms=5000', 'resend_ms=3000', 'duration=40')
+# On a loaded machine the pacing (PACE_*) holds the run back until the blast is done; the
+# watchdog's 10 s (its maximum) is five times the longest pause (PAUSE_MAX_S).
+FLOOD_KEYS = ('state_timeout_ms=10000', 'resend_ms=3000', 'duration=40')
 SIMCTL = os.path.join(itutil.ROOT, 'tools', 'simctl')
 
 
@@ -139,9 +156,15 @@ class Blaster(threading.Thread):
     over (channel, kind), built before the run, in batches; counts what it sent per channel and
     expected reason."""
 
-    def __init__(self, port, plan, genuine=None):
+    def __init__(self, port, plan, genuine=None, signer=None):
         super().__init__(daemon=True)
         self.port, self.genuine = port, genuine
+        self.signer = signer                       # signs the pacing's CMD_PAUSE / CMD_RESUME
+        self.answered = -1                         # newest state seq the firmware answered
+        self.paused_at = None                      # monotonic time of the pause in force
+        self.resumed_from = -1                     # answered state at the last forced resume
+        self.genuine_sent = 0                      # genuine SIM_CONTROL published (accepted)
+        self.pauses = 0
         self.counted = {'firmware': 0, 'sim': 0}   # updated by the watcher from the statuses
         self.to = {'firmware': 0, 'sim': 0}        # sent to each receiver
         self.log = None                            # LogCounter of the recorder's file, if set
@@ -155,7 +178,34 @@ class Blaster(threading.Thread):
         self.t_start = self.t_end = None
         self.error = None
 
+    def control(self, lc, command):
+        """Publishes a genuine signed SIM_CONTROL command (counted as sent to the sim)."""
+        m = hc.sim_control_t()
+        m.command, m.scenario = command, 'pacing'
+        lc.publish('SIM_CONTROL', self.signer.encode('SIM_CONTROL', m))
+        self.genuine_sent += 1
+        self.to['sim'] += 1
+
+    def pace(self, lc, sent):
+        """Pauses the sim while the run is ahead of the blast's schedule, resumes it when the
+        blast has caught up (or the pause is PAUSE_MAX_S old)."""
+        if self.signer is None:
+            return
+        due_at = PACE_START + sent * (PACE_END - PACE_START) / N_BLAST
+        ahead = self.answered - due_at
+        if self.paused_at is None:
+            if ahead > AHEAD and self.answered > self.resumed_from:
+                self.control(lc, hc.sim_control_t.CMD_PAUSE)
+                self.paused_at = time.monotonic()
+                self.pauses += 1
+        elif ahead <= AHEAD / 2 or time.monotonic() - self.paused_at > PAUSE_MAX_S:
+            if ahead > AHEAD / 2:
+                self.resumed_from = self.answered
+            self.control(lc, hc.sim_control_t.CMD_RESUME)
+            self.paused_at = None
+
     def run(self):
+        lc = None
         try:
             lc = lcm.LCM(f'udpm://{GROUP}:{self.port}?ttl=0')
             if not self.go.wait(120):
@@ -163,11 +213,13 @@ class Blaster(threading.Thread):
             if self.genuine:
                 ch, payload = self.genuine
                 lc.publish(ch, payload)
+                self.genuine_sent += 1
                 time.sleep(0.05)
             self.t_start = time.monotonic()
             if self.genuine:
                 self.to['sim'] += 1
             for i in range(0, N_BLAST, BATCH):
+                self.pace(lc, i)
                 last_progress = time.monotonic()
                 seen = dict(self.counted, log=self.log.n if self.log else 0)
                 def behind():
@@ -178,6 +230,7 @@ class Blaster(threading.Thread):
                 while behind():
                     self.waits += 1
                     time.sleep(0.002)
+                    self.pace(lc, i)
                     now_seen = dict(self.counted, log=self.log.n if self.log else 0)
                     if now_seen != seen:
                         last_progress, seen = time.monotonic(), now_seen
@@ -192,6 +245,10 @@ class Blaster(threading.Thread):
             self.t_end = time.monotonic()
         except Exception as e:   # reported by the test
             self.error = e
+        finally:
+            if lc is not None and self.paused_at is not None:   # never leave the run paused
+                self.control(lc, hc.sim_control_t.CMD_RESUME)
+                self.paused_at = None
 
 
 class Signed(unittest.TestCase):
@@ -274,11 +331,12 @@ class Signed(unittest.TestCase):
         genuine = f.signer.encode('SIM_CONTROL', none)
         plan = [('SIM_CONTROL', v) for v in f.kinds('SIM_CONTROL', _quit(), genuine).values()]
         plan += [('OPERATOR_STOP', v) for v in f.kinds('OPERATOR_STOP', _stop()).values()]
-        blast = Blaster(None, plan, genuine=('SIM_CONTROL', genuine))
+        blast = Blaster(None, plan, genuine=('SIM_CONTROL', genuine), signer=f.signer)
         blast.log = LogCounter(os.path.join(itutil.IT_DIR, 'signed_attacked', 'run.lcmlog'),
                                ('SIM_CONTROL', 'OPERATOR_STOP'))
 
         def on_command(port, n, data):
+            blast.answered = max(blast.answered, hc.arm_command_t.decode(data).state_seq)
             if n == 200 and not blast.is_alive():
                 blast.port = port
                 blast.start()
@@ -300,15 +358,17 @@ class Signed(unittest.TestCase):
         self.assertEqual(total, N_BLAST)
         rate = total / (blast.t_end - blast.t_start)
         print(f'\nsigned: {total} forged/replayed messages in {blast.t_end - blast.t_start:.2f} s '
-              f'({rate:.0f}/s, {blast.waits} flow-control waits of 2 ms); kernel UDP '
+              f'({rate:.0f}/s, {blast.waits} flow-control waits of 2 ms, the run paused '
+              f'{blast.pauses} time(s) for the blast to catch up); kernel UDP '
               f'receive-buffer drops meanwhile (whole host) {drops}; sent {blast.sent}',
               file=sys.stderr)
 
         s, c = hit.summary, clean.summary
         sm = s['signed_messages']
-        # not one accepted: the firmware none, the sim only the genuine CMD_NONE
+        # not one accepted: the firmware none, the sim only the genuine CMD_NONE and the
+        # pacing's genuine pauses and resumes
         self.assertEqual(sm['firmware']['accepted'], 0, sm)
-        self.assertEqual(sm['sim']['accepted'], 1, sm)
+        self.assertEqual(sm['sim']['accepted'], blast.genuine_sent, sm)
         # every one counted, under the reason of its kind
         for proc, ch in (('firmware', 'OPERATOR_STOP'), ('sim', 'SIM_CONTROL')):
             want = {r: blast.sent[ch].get(r, 0) for r in signing.REASONS}
