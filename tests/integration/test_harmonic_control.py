@@ -119,19 +119,63 @@ class Unmodelled(FieldRun):
         self.assertEqual(f.n_learned, s['learned_cells'])
         cells = np.array(f.cell)
         self.assertEqual(sorted(np.flatnonzero(cells == 3).tolist()), sorted(f.learned))
-        # learned where the hidden box is in c-space: every learned cell is within two cells
-        # of a configuration the arm was in while in contact
-        th = r.log().state['theta']
-        cm = r.log().command
-        ci, si = itutil.logread.match_commands(r.log())
-        contact = th[si[cm['mode'][ci] == 2]]
+        # learned where the hidden box is in c-space. The c-space obstacle is computed here,
+        # independently of the firmware and the sim: a configuration is in it when a link
+        # capsule (axis from joint to joint, radius link_radius; the 0.02 m tool sphere lies
+        # inside link 2's 0.03 m end cap) overlaps the box hidden_obstacles of the scenario,
+        # in the plane. Tolerance: one cell, the grid's resolution. The firmware learns the
+        # neighbour of the arm's own cell on the -F side, rounded to one of the 8 directions
+        # (docs/harmonic_control.md section 5), and the arm in contact is on the obstacle's
+        # boundary, so a learned cell may lie just outside it, never further than a cell.
+        # Checked per learned cell: its square grown by one cell on every side holds
+        # configurations in the obstacle (16 x 16 samples per cell).
+        v = s['scenario_values']
+        box = [float(x) for x in v['hidden_obstacles'].split(',')]
+        radius = [float(x) for x in v['link_radius'].split(',')]
         lo, hi = np.array(f.theta_lo), np.array(f.theta_hi)
         size = (hi - lo) / np.array([f.cols, f.rows])
+
+        def in_obstacle(cell, grow):
+            """Fraction of the samples of cell's square, grown by `grow` cells, in the obstacle."""
+            rr, cc = divmod(cell, f.cols)
+            u = (np.arange(-grow * 16, (1 + grow) * 16) + 0.5) / 16
+            t1, t3 = np.meshgrid(lo[0] + (cc + u) * size[0], lo[1] + (rr + u) * size[1])
+            return float((_link_box_clearance(t1, t3, box, radius) <= 0).mean())
+        inside = {i: in_obstacle(i, 0) for i in f.learned}
         for i in f.learned:
-            rr, cc = divmod(i, f.cols)
-            centre = lo + (np.array([cc, rr]) + 0.5) * size
-            d = np.min(np.max(np.abs(contact - centre) / size, axis=1))
-            self.assertLessEqual(d, 2.0, f'learned cell {i} is {d:.1f} cells from any contact')
+            self.assertGreater(in_obstacle(i, 1), 0.0,
+                               f'learned cell {i} is more than a cell outside the hidden box '
+                               f'in c-space (inside fractions {inside})')
+        print(f'\n    learned cells: {len(inside)}, their squares inside the hidden box\'s '
+              f'c-space obstacle (fraction of each): '
+              f'{ {i: round(x, 2) for i, x in sorted(inside.items())} }', end=' ')
+        # the check can fail: the start's and the goal's cells are far from the box
+        cell_of = lambda th: (int((th[1] - lo[1]) // size[1]) * f.cols
+                              + int((th[0] - lo[0]) // size[0]))
+        for key in ('theta0', 'goal'):
+            th = [float(x) for x in v[key].split(',')]
+            self.assertEqual(in_obstacle(cell_of(th), 1), 0.0, key)
+
+
+L1, L2 = 0.50, 0.45     # m: link lengths (docs/arm.md; the plant's are the model's)
+
+
+def _link_box_clearance(t1, t3, box, radius):
+    """Per configuration (arrays t1, t3, rad): the smaller of the two links' clearances to the
+    axis-aligned box (x0, y0, x1, y1): distance from the link's axis (201 points from joint to
+    joint, 2.5 mm apart) to the box, minus the link's radius; <= 0 where the link overlaps it."""
+    x0, y0, x1, y1 = box
+    elbow = np.stack([L1 * np.cos(t1), L1 * np.sin(t1)], -1)
+    end = elbow + np.stack([L2 * np.cos(t1 + t3), L2 * np.sin(t1 + t3)], -1)
+    u = np.linspace(0.0, 1.0, 201)[:, None]
+    out = None
+    for a, b, r in ((np.zeros_like(elbow), elbow, radius[0]), (elbow, end, radius[1])):
+        pts = a[..., None, :] + u * (b - a)[..., None, :]
+        dx = np.maximum(np.maximum(x0 - pts[..., 0], pts[..., 0] - x1), 0.0)
+        dy = np.maximum(np.maximum(y0 - pts[..., 1], pts[..., 1] - y1), 0.0)
+        c = np.hypot(dx, dy).min(-1) - r
+        out = c if out is None else np.minimum(out, c)
+    return out
 
 
 class Chair(FieldRun):

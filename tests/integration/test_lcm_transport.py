@@ -30,7 +30,9 @@ import itutil
 
 sys.path.insert(0, os.path.join(itutil.ROOT, 'tools'))
 import lcm  # noqa: E402
-from hctools import runner  # noqa: E402
+from hctools import runner, use_generated_types  # noqa: E402
+
+arm_command_t = use_generated_types().arm_command_t
 
 GROUP = '239.255.76.67'
 SHORT, LONG = 0x4c433032, 0x4c433033
@@ -80,34 +82,35 @@ def attack_packets(seq):
     return p, seq + 1
 
 
-class Attacker(threading.Thread):
-    """Sends attack rounds to the group on port until stopped (at most max_s seconds), from one
-    socket (liblcm keys fragment buffers by sender): loopback only, TTL 0."""
+class Attacker:
+    """Sends attack rounds to the group on port from one socket (liblcm keys fragment buffers by
+    sender): loopback only, TTL 0. Paced by the run, not the wall clock: pace(state_seq), called
+    on each ARM_COMMAND the test sees, sends one round per EVERY states the firmware has
+    answered (catching up on answers the watcher's queue dropped), so however slowly a loaded
+    machine runs the scenario, the rounds meet a running firmware and sim."""
+    EVERY = 50
 
-    def __init__(self, port, max_s=120.0, pause_s=0.01):
-        super().__init__(daemon=True)
-        self.port, self.max_s, self.pause_s = port, max_s, pause_s
-        self.stop = threading.Event()
+    def __init__(self, port):
+        self.port = port
         self.sent, self.rounds, self.times = 0, 0, []
+        self.seq = 1
+        self.s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+        self.s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+        self.s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton('127.0.0.1'))
+        self.s.bind(('127.0.0.1', 0))
 
-    def run(self):
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton('127.0.0.1'))
-        s.bind(('127.0.0.1', 0))
-        seq, end = 1, time.monotonic() + self.max_s
-        try:
-            while not self.stop.is_set() and time.monotonic() < end:
-                pkts, seq = attack_packets(seq)
-                for b in pkts:
-                    s.sendto(b, (GROUP, self.port))
-                self.sent += len(pkts)
-                self.rounds += 1
-                self.times.append(time.monotonic())
-                time.sleep(self.pause_s)
-        finally:
-            s.close()
+    def pace(self, state_seq):
+        while self.rounds < (state_seq + self.EVERY // 2) // self.EVERY:
+            pkts, self.seq = attack_packets(self.seq)
+            for b in pkts:
+                self.s.sendto(b, (GROUP, self.port))
+            self.sent += len(pkts)
+            self.rounds += 1
+            self.times.append(time.monotonic())
+
+    def close(self):
+        self.s.close()
 
 
 def payloads(outdir, channel):
@@ -128,10 +131,13 @@ class LcmTransport(unittest.TestCase):
                     '--out', outdir, '-q', '--no-plot']
             watch = lcm.LCM(f'udpm://{GROUP}:{port}?ttl=0')    # when the firmware answers
             answers = []
-            watch.subscribe('ARM_COMMAND', lambda ch, d: answers.append(time.monotonic()))
             atk = Attacker(port) if attack else None
-            if atk:
-                atk.start()
+
+            def on_command(ch, d):
+                answers.append(time.monotonic())
+                if atk:
+                    atk.pace(arm_command_t.decode(d).state_seq)
+            watch.subscribe('ARM_COMMAND', on_command)
             p = subprocess.Popen(argv, cwd=itutil.ROOT, stdout=subprocess.PIPE,
                                  stderr=subprocess.PIPE, text=True)
             reader = threading.Thread(target=lambda: self._out.append(p.communicate(timeout=150)))
@@ -140,8 +146,7 @@ class LcmTransport(unittest.TestCase):
             while reader.is_alive():
                 watch.handle_timeout(20)
             if atk:
-                atk.stop.set()
-                atk.join()
+                atk.close()
             out, err = self._out[0]
             return itutil.Run(p.returncode, out, err, outdir, 0.0), atk, answers
         finally:
@@ -153,9 +158,11 @@ class LcmTransport(unittest.TestCase):
         hit, atk, answers = self.run_scenario('transport_attacked', attack=True)
         self.assertEqual(hit.rc, 0, hit.describe())
         # the attack overlapped the run: rounds sent between the first and the last answer
+        # (one per 50 answered states of the 3000: 59 or 60 of them, sent after an answer
+        # the run went on from)
         self.assertTrue(answers, 'no ARM_COMMAND seen')
         during = [t for t in atk.times if answers[0] <= t <= answers[-1]]
-        self.assertGreaterEqual(len(during), 20, f'{len(during)} attack rounds during the run')
+        self.assertGreaterEqual(len(during), 50, f'{len(during)} attack rounds during the run')
         print(f'\ntransport: {atk.sent} crafted packets in {atk.rounds} rounds, '
               f'{len(during)} rounds while the firmware answered', file=sys.stderr)
         s, c = hit.summary, clean.summary
