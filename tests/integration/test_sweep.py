@@ -1,4 +1,5 @@
-"""tools/sweep: scenario points as lockstep runs on a 2-worker Dask LocalCluster.
+"""tools/sweep: scenario points as lockstep runs on a 2-worker Dask LocalCluster, and through
+a separately started `dask scheduler` and `dask worker` (--scheduler), to the same results.
 
 A 4-point 1-D sweep of free_space (torque_noise over 0..0.3 N m, 0.5 s each), a 2 x 2 grid
 where half the points fail at run time (max_energy = 1e-9 J trips the sim's blow-up
@@ -336,6 +337,176 @@ class ArgumentForms(unittest.TestCase):
         self.assertEqual(varied[0].texts, ['1', '4', '7', '10'])
         varied, _, notes, errors = sw.classify(['physics_hz=1000:2000:3'], False)
         self.assertEqual(varied[0].values, [1000, 1500, 2000])
+
+
+class SweepThroughASchedulerEqualsLocal(unittest.TestCase):
+    """tools/sweep --scheduler ADDRESS: a real `dask scheduler` and a `dask worker`, each a
+    process of its own started here from the .venv (distributed as pinned in
+    tools/requirements.txt), both on 127.0.0.1 only, no dashboard. The same 3-point sweep
+    (torque_noise over 0..0.3 N m, free_space, 0.5 s) runs through them and on a local
+    1-worker cluster; lockstep runs are deterministic (the noise is seeded), so every point
+    must give the same result: values, verdict, metric, every summary field that does not
+    depend on the wall clock or the run's place, the logged ARM_STATE / ARM_COMMAND payloads
+    byte for byte. The scheduler and the worker are stopped (SIGTERM to their process
+    groups, SIGKILL after 20 s) and must be gone, with every process they started."""
+    ARGS = ('free_space', 'torque_noise=0:0.3:3', 'duration=0.5', 'expect=NO_SAFE_STOP')
+    # summary keys that follow the wall clock or where the run happened (test_two_hosts.py)
+    WALL_KEYS = {'lcm_url', 'log_file', 'wall_seconds', 'realtime_factor', 'ticks',
+                 'max_tick_us', 'messages_published', 'messages_logged', 'sim', 'signals_sent',
+                 'out_dir', 'started', 'finished'}
+    DASK = os.path.join(itutil.ROOT, '.venv', 'bin', 'dask')
+
+    @classmethod
+    def setUpClass(cls):
+        import tempfile
+        cls.tmp = tempfile.mkdtemp(prefix='hc-sweep-sched-')
+        cls.tag = uuid.uuid4().hex
+        env = dict(os.environ, **{TAG_VAR: cls.tag})
+        cls.procs = []
+        cls.addClassCleanup(shutil.rmtree, cls.tmp, ignore_errors=True)
+        cls.addClassCleanup(cls._stop_cluster)
+        sched_file = os.path.join(cls.tmp, 'scheduler.json')
+
+        def start(name, *argv):
+            log = open(os.path.join(cls.tmp, f'{name}.log'), 'w')
+            p = subprocess.Popen([cls.DASK, *argv], cwd=cls.tmp, env=env, stdout=log,
+                                 stderr=subprocess.STDOUT, start_new_session=True)
+            cls.procs.append((name, p, log))
+            return p
+        sched = start('scheduler', 'scheduler', '--host', '127.0.0.1', '--port', '0',
+                      '--no-dashboard', '--dashboard-address', '127.0.0.1:0', '--no-show',
+                      '--scheduler-file', sched_file)
+        cls.address = wait_for_address(sched, sched_file)
+        start('worker', 'worker', cls.address, '--host', '127.0.0.1', '--nworkers', '1',
+              '--nthreads', '1', '--no-dashboard', '--dashboard-address', '127.0.0.1:0',
+              '--name', 'hc-test-worker')
+        cls.remote = run_sweep('sweep-scheduler', *cls.ARGS, '--scheduler', cls.address,
+                               timeout=300)
+        cls.listen = {name: listening(p.pid) for name, p, _ in cls.procs}
+        with open(os.path.join(cls.tmp, 'worker.log')) as fh:
+            cls.worker_log = fh.read()
+        cls.local = run_sweep('sweep-scheduler-local', *cls.ARGS, '--workers', '1',
+                              timeout=300)
+
+    @classmethod
+    def _stop_cluster(cls):
+        import signal
+        for name, p, log in reversed(cls.procs):        # the worker first, then the scheduler
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGTERM)
+                except ProcessLookupError:
+                    pass
+                try:
+                    p.wait(20)
+                except subprocess.TimeoutExpired:
+                    os.killpg(p.pid, signal.SIGKILL)
+                    p.wait()
+            log.close()
+
+    def test_the_sweep_used_the_scheduler_and_its_worker(self):
+        self.assertEqual(self.remote.rc, 0, self.remote.describe())
+        j = self.remote.json
+        self.assertEqual(j['scheduler'], self.address)
+        self.assertEqual(j['workers'], 1)
+        self.assertEqual(self.local.json['scheduler'], 'LocalCluster')
+        self.assertIn('hc-test-worker', self.worker_log)
+        # the scheduler and the worker (with its nanny) listen, on 127.0.0.1 only
+        for name in ('scheduler', 'worker'):
+            self.assertTrue(self.listen[name], f'{name}: no listening socket found')
+            for addr in self.listen[name]:
+                self.assertTrue(addr.startswith('127.0.0.1:'), f'{name} listens on {addr}')
+
+    def test_every_point_equals_the_local_sweep(self):
+        self.assertEqual(self.remote.rc, 0, self.remote.describe())
+        self.assertEqual(self.local.rc, 0, self.local.describe())
+        a, b = self.remote.json['points'], self.local.json['points']
+        self.assertEqual(len(a), 3)
+        self.assertEqual(len(a), len(b))
+        for pa, pb in zip(a, b):
+            for k in ('index', 'values', 'ok', 'failure', 'exit_code', 'metric'):
+                self.assertEqual(pa.get(k), pb.get(k), f'point {pa["index"]}: {k}')
+            sa, sb = pa['summary'], pb['summary']
+            keys = (set(sa) | set(sb)) - self.WALL_KEYS
+            self.assertGreater(len(keys), 30)
+            for k in sorted(keys):
+                self.assertEqual(sa.get(k), sb.get(k), f'point {pa["index"]}: summary {k}')
+            for ch in ('ARM_STATE', 'ARM_COMMAND'):
+                la, lb = payloads(pa['out_dir'], ch), payloads(pb['out_dir'], ch)
+                self.assertEqual(len(la), 500, ch)
+                self.assertTrue(la == lb, f'point {pa["index"]}: {ch} payloads differ')
+        m = [p['metric'] for p in a]
+        self.assertLess(m[0], m[-1])        # the points differ: the comparison is not vacuous
+
+    def test_no_process_of_the_cluster_is_left_after_it_is_stopped(self):
+        self._stop_cluster()
+        left = processes_with(self.tag, wait=30)
+        self.assertEqual(left, [], 'left running: ' + '; '.join(f'{p}: {cmdline(p)}'
+                                                                for p in left))
+
+
+def wait_for_address(proc, path):
+    """The scheduler's address from its --scheduler-file, once it has written it (polled as
+    long as the scheduler runs; a generous 120 s bound against a hang)."""
+    end = time.monotonic() + 120
+    while time.monotonic() < end:
+        if proc.poll() is not None:
+            raise AssertionError(f'dask scheduler exited {proc.returncode}')
+        try:
+            with open(path) as fh:
+                return json.load(fh)['address']
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.1)
+    raise AssertionError('dask scheduler wrote no address in 120 s')
+
+
+def listening(pid):
+    """'ip:port' of the TCP sockets in LISTEN state owned by pid or its descendants."""
+    pids = {pid}
+    for _ in range(3):
+        for p in os.listdir('/proc'):
+            if p.isdigit():
+                try:
+                    with open(f'/proc/{p}/stat') as fh:
+                        if int(fh.read().rsplit(')', 1)[1].split()[1]) in pids:
+                            pids.add(int(p))
+                except (OSError, ValueError, IndexError):
+                    pass
+    inodes = set()
+    for p in pids:
+        try:
+            for fd in os.listdir(f'/proc/{p}/fd'):
+                try:
+                    t = os.readlink(f'/proc/{p}/fd/{fd}')
+                except OSError:
+                    continue
+                if t.startswith('socket:['):
+                    inodes.add(t[8:-1])
+        except OSError:
+            pass
+    out = []
+    for table in ('/proc/net/tcp', '/proc/net/tcp6'):
+        with open(table) as fh:
+            for ln in list(fh)[1:]:
+                f = ln.split()
+                if f[3] == '0A' and f[9] in inodes:           # 0A: LISTEN
+                    ip, port = f[1].split(':')
+                    if len(ip) == 8:
+                        ip = socket_ip4(ip)
+                    out.append(f'{ip}:{int(port, 16)}')
+    return out
+
+
+def socket_ip4(hexip):
+    return '.'.join(str(int(hexip[i:i + 2], 16)) for i in (6, 4, 2, 0))
+
+
+def payloads(outdir, channel):
+    import lcm
+    log = lcm.EventLog(os.path.join(outdir, 'run.lcmlog'), 'r')
+    out = [bytes(ev.data) for ev in log if ev.channel == channel]
+    log.close()
+    return out
 
 
 if __name__ == '__main__':
