@@ -178,11 +178,18 @@ sim: all
 	@tools/lo-route --quiet
 	$(PY) tools/run --interactive-port $(SCENARIO) $(SET) $(foreach v,$(sort $(CMDLINE_VARS)),--make-var $(call shq,$(v)=$($(v))))
 
+# Skipped tests are recorded in build/test-skips/ (one file per stage; tools/test-skips):
+# `make test` lists them with their reasons at its end, .ci/run fails on one it does not allow.
+SKIPS := build/test-skips
+SKIP_SFX := $(if $(filter 1,$(SAN)),-san)
 unit: deps $(UNITS)
-	@fail=0; for t in $(UNITS); do echo "== $$t"; $$t || fail=1; done; exit $$fail
+	@mkdir -p $(B)/unit-logs; fail=0; for t in $(UNITS); do echo "== $$t"; \
+	  $$t > $(B)/unit-logs/$${t##*/}.log 2>&1 || fail=1; cat $(B)/unit-logs/$${t##*/}.log; done; \
+	  $(PY) tools/test-skips unit --skips $(SKIPS)/unit$(SKIP_SFX).txt \
+	    $(foreach t,$(UNITS),$(B)/unit-logs/$(notdir $(t)).log); exit $$fail
 
 integration: all
-	$(PY) -m unittest discover -s tests/integration -p 'test_*.py' -v
+	$(PY) tests/integration/run.py --skips $(SKIPS)/integration.txt discover -s tests/integration -p 'test_*.py' -v
 
 # The integration tests again with the ASan+UBSan builds of sim and firmware: every test, or
 # the modules named in IT (IT="test_malformed test_signed"; .ci/run runs such a subset).
@@ -192,15 +199,15 @@ SAN_ENV = HC_SANITIZED=1 HC_SIM_BIN=build/san/bin/sim HC_FIRMWARE_BIN=build/san/
 integration-san: all
 	@$(MAKE) --no-print-directory SAN=1 build/san/bin/sim build/san/bin/firmware build/san/bin/hbound build/san/bin/accdesign
 ifeq ($(strip $(IT)),)
-	$(SAN_ENV) $(PY) -m unittest discover -s tests/integration -p 'test_*.py'
+	$(SAN_ENV) $(PY) tests/integration/run.py --skips $(SKIPS)/integration-san.txt --suite integration-san discover -s tests/integration -p 'test_*.py'
 else
-	$(SAN_ENV) PYTHONPATH=tests/integration $(PY) -m unittest $(IT)
+	$(SAN_ENV) PYTHONPATH=tests/integration $(PY) tests/integration/run.py --skips $(SKIPS)/integration-san.txt --suite integration-san $(IT)
 endif
 
 test: deps
-	@$(MAKE) --no-print-directory unit
-	@$(MAKE) --no-print-directory integration
-	@$(MAKE) --no-print-directory firmware-size
+	@rm -f $(SKIPS)/unit.txt $(SKIPS)/integration.txt
+	@$(MAKE) --no-print-directory unit && $(MAKE) --no-print-directory integration && \
+	  $(MAKE) --no-print-directory firmware-size; rc=$$?; $(PY) tools/test-skips report; exit $$rc
 
 # `make test` N times in a row with a heavy job beside it, each run's verdict and wall time
 # (tools/test-repeat; docs/reliability.md §4): LOAD=cpu (or 1: a busy loop per core), sim

@@ -19,6 +19,7 @@ import itutil
 REST_BOUND_S = 0.5          # s of sim time from the brake engaging to rest
 ANGLE_BOUND_RAD = 0.1       # rad per joint travelled meanwhile
 B = (50.0, 10.0)            # N m s/rad: the default drive_brake
+STARVED_RUNS = 3            # real-time runs before a starved one is accepted as a skip
 
 
 class _Common:
@@ -46,7 +47,8 @@ class _Common:
         self.assertTrue(s['drive_braking_at_end'])
         w = s['drive_rate_at_brake_rad_s']
         if abs(w[0]) <= self.moving_rate and self.starved():
-            self.skipTest(f'the machine starved this real-time run ({self.starved()}): the arm '
+            self.skipTest(f'the machine starved this real-time run ({self.starved()}; '
+                          f'{getattr(self, "attempts", 1)} run(s) in a row): the arm '
                           f'was at {w[0]:.3g} rad/s when the brake engaged, nothing to stop')
         self.assertGreater(abs(w[0]), self.moving_rate,
                            'the arm was not moving when the brake engaged')
@@ -69,17 +71,22 @@ class _Common:
     def starved(self):
         """On the real-time clock: '<overruns> overruns of <periods> periods' when the sim missed
         more than 5 % of its periods (a shared machine's CPU steal), else ''. Lockstep: ''."""
-        if self.r.summary.get('clock') != 'realtime':
-            return ''
-        import re
-        try:
-            with open(os.path.join(self.r.outdir, 'sim.log')) as fh:
-                m = re.search(r'states (\d+), .*?(\d+) overruns', fh.read())
-        except OSError:
-            return ''
-        if m and int(m.group(2)) > 0.05 * int(m.group(1)):
-            return f'{m.group(2)} overruns of {m.group(1)} periods'
+        return _starved(self.r)
+
+
+def _starved(r):
+    """_Common.starved for a run r."""
+    if (r.summary or {}).get('clock') != 'realtime':
         return ''
+    import re
+    try:
+        with open(os.path.join(r.outdir, 'sim.log')) as fh:
+            m = re.search(r'states (\d+), .*?(\d+) overruns', fh.read())
+    except OSError:
+        return ''
+    if m and int(m.group(2)) > 0.05 * int(m.group(1)):
+        return f'{m.group(2)} overruns of {m.group(1)} periods'
+    return ''
 
 
 class NanStateBrakeRequest(_Common, unittest.TestCase):
@@ -147,7 +154,13 @@ class KilledFirmwareDriveWatchdog(_Common, unittest.TestCase):
         # sanitized binaries: the 250 ms watchdog, or the slow firmware stops on a 21 ms gap
         # at start-up and its brake requests hold one episode from then on (CI: braked at
         # 0.452 s, 19 episodes, STATE_TIMEOUT at 0.415 s)
-        cls.r = itutil.run('drive_kill', 'kill_fault', 'clock=realtime', *itutil.RT_SLACK)
+        # A run the machine starved (_starved) is run again, at most STARVED_RUNS in all: the
+        # load lengthens the test; only a machine that starves every one of them skips the
+        # moving-arm check (listed at the end of make test; .ci/allowed-skips).
+        for cls.attempts in range(1, STARVED_RUNS + 1):
+            cls.r = itutil.run('drive_kill', 'kill_fault', 'clock=realtime', *itutil.RT_SLACK)
+            if not _starved(cls.r):
+                break
 
     def test_killed_then_braked_then_at_rest(self):
         s = self.s

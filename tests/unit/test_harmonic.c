@@ -1467,6 +1467,7 @@ static void multigrid_fast_path_matches_generic(void **state)
     }
 #else
     (void)state;
+    print_message("skip: built with HARMONIC_KERNEL_COMPACT: there is no fast path to compare\n");
     skip();
 #endif
 }
