@@ -32,21 +32,76 @@ def _compliance(t1, t3):
     return j @ np.diag([1 / KP[0], 1 / KP[1]]) @ j.T
 
 
-def path_bound(points, n=201):
-    """inf sigma_min(J Kp^-1 J^T) over n samples of the min-jerk end-point path (numpy)."""
-    total = sum(p[2] for p in points[1:])
-    best = math.inf
-    for t in np.linspace(0.0, total, n):
-        acc, k = 0.0, 1
-        while k < len(points) - 1 and acc + points[k][2] < t:
-            acc += points[k][2]
-            k += 1
-        u = min(1.0, max(0.0, (t - acc) / points[k][2]))
-        s = 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5
-        x = points[k - 1][0] + s * (points[k][0] - points[k - 1][0])
-        y = points[k - 1][1] + s * (points[k][1] - points[k - 1][1])
-        best = min(best, np.linalg.eigvalsh(_compliance(*_ik(x, y)))[0])
+Q16 = 1.0 / 65536            # one LSB of the firmware's q16 (Q15.16) numbers
+N_BOUND = 201                # the firmware's samples along the path (LOOP_BOUND_SAMPLES)
+
+
+def _sigma_min(j):
+    """sigma_min(J Kp^-1 J^T) of a 2x2 J in closed form (binary64): the smaller eigenvalue of
+    the symmetric [[a, b], [b, c]], (a + c) / 2 - hypot((a - c) / 2, b), no numpy."""
+    a = j[0][0] ** 2 / KP[0] + j[0][1] ** 2 / KP[1]
+    b = j[0][0] * j[1][0] / KP[0] + j[0][1] * j[1][1] / KP[1]
+    c = j[1][0] ** 2 / KP[0] + j[1][1] ** 2 / KP[1]
+    return (a + c) / 2 - math.hypot((a - c) / 2, b)
+
+
+def _jacobian(t1, t3):
+    return [[-L1 * math.sin(t1) - L2 * math.sin(t1 + t3), -L2 * math.sin(t1 + t3)],
+            [L1 * math.cos(t1) + L2 * math.cos(t1 + t3), L2 * math.cos(t1 + t3)]]
+
+
+def _sigma_at(x, y):
+    return _sigma_min(_jacobian(*_ik(x, y)))
+
+
+def _point(points, t):
+    """The minimum-jerk end-point path at t s (points: [x, y, segment duration])."""
+    acc, k = 0.0, 1
+    while k < len(points) - 1 and acc + points[k][2] < t:
+        acc += points[k][2]
+        k += 1
+    u = min(1.0, max(0.0, (t - acc) / points[k][2]))
+    s = 10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5
+    return (points[k - 1][0] + s * (points[k][0] - points[k - 1][0]),
+            points[k - 1][1] + s * (points[k][1] - points[k - 1][1]))
+
+
+def path_bound(points, n=N_BOUND):
+    """(inf sigma_min(J Kp^-1 J^T), t of the infimum) over the firmware's n sample instants of
+    the min-jerk end-point path (arm_bound.h: t_i = round(i T / (n - 1)) us on the
+    microsecond grid, T the path's end), in binary64."""
+    t_us = round(1e6 * sum(p[2] for p in points[1:]))
+    best = (math.inf, None)
+    for i in range(n):
+        t = round(i * t_us / (n - 1)) * 1e-6
+        best = min(best, (_sigma_at(*_point(points, t)), t))
     return best
+
+
+def q16_error_bound(x, y):
+    """Worst-case error of the firmware's q16 sigma_min at end point (x, y) against binary64,
+    to first order, from the error sources arm_bound.h and arm.h state: the end point (q16, 1
+    LSB per coordinate: waypoint rounding and traj_eval), the IK angles (1 LSB each), every
+    Jacobian entry (2 LSB: formed from q16 sin / cos and lengths), and the output rounding
+    (0.5 LSB of q16 um/N). Each source's effect is its sensitivity (central difference)
+    times its bound, summed with absolute values (no cancellation assumed)."""
+    h = 1e-7
+    tol = 0.5 * Q16 * 1e-6
+    for dx, dy in ((h, 0), (0, h)):
+        tol += abs(_sigma_at(x + dx, y + dy) - _sigma_at(x - dx, y - dy)) / (2 * h) * Q16
+    t1, t3 = _ik(x, y)
+    for d1, d3 in ((h, 0), (0, h)):
+        tol += abs(_sigma_min(_jacobian(t1 + d1, t3 + d3))
+                   - _sigma_min(_jacobian(t1 - d1, t3 - d3))) / (2 * h) * Q16
+    j = _jacobian(t1, t3)
+    for r in range(2):
+        for c in range(2):
+            jp = [row[:] for row in j]
+            jm = [row[:] for row in j]
+            jp[r][c] += h
+            jm[r][c] -= h
+            tol += abs(_sigma_min(jp) - _sigma_min(jm)) / (2 * h) * 2 * Q16
+    return tol
 
 
 class WallExperiments(unittest.TestCase):
@@ -78,17 +133,40 @@ class WallExperiments(unittest.TestCase):
                   f"lost {s['contact_lost_count']}, bound {s['h0_bound']:.4g} m/N", end=' ')
 
     def test_bound_matches_an_independent_computation_along_the_path(self):
+        # Reference: sigma_min(J Kp^-1 J^T) in binary64 and closed form (no numpy, nothing of
+        # the firmware's), at the firmware's own 201 sample instants of the min-jerk path, so
+        # the only difference left is the firmware's q16 arithmetic. Tolerance: the
+        # first-order worst case of that arithmetic's stated error sources at the infimum
+        # (q16_error_bound: end point and angles 1 LSB, Jacobian entries 2 LSB, output 0.5
+        # LSB), about 1e-4 of the bound here; arm.h's unit-tested limit, 1e-3 away from the
+        # singularity, is ten times looser. A bound computed from the wrong path, gains or
+        # sample instants is off by far more (the next sample is 0.03 s away).
         s = self.r['0.0003'].summary
         v = s['scenario_values']
         t1, t3 = (float(x) for x in v['theta0'].split(','))
         xw, push, gap = float(v['wall_position']), float(v['push_depth']), float(v['approach_gap'])
         ya, yb = (float(x) for x in v['wall_path'].split(','))
-        pts = [[L1 * math.cos(t1) + L2 * math.cos(t1 + t3), L1 * math.sin(t1) + L2 * math.sin(t1 + t3), 0],
-               [xw - gap, ya, float(v['approach_time'])], [xw + push, ya, float(v['press_time'])],
-               [xw + push, yb, float(v['slide_time'])]]
-        want = path_bound(pts)
-        self.assertLess(abs(s['h0_bound'] - want) / want, 2e-3, f'{s["h0_bound"]} vs {want}')
-        self.assertTrue(3e-4 < want < 5e-4)
+        pts = [[round(L1 * math.cos(t1) + L2 * math.cos(t1 + t3), 6),
+                round(L1 * math.sin(t1) + L2 * math.sin(t1 + t3), 6), 0],
+               [round(xw - gap, 6), ya, float(v['approach_time'])],
+               [round(xw + push, 6), ya, float(v['press_time'])],
+               [round(xw + push, 6), yb, float(v['slide_time'])]]
+        want, t_want = path_bound(pts)
+        tol = max(q16_error_bound(*_point(pts, t_want)),
+                  q16_error_bound(*_point(pts, s['h0_bound_t'])))
+        got = s['h0_bound']
+        print(f'\n    bound: firmware {got:.9g} m/N at t = {s["h0_bound_t"]:.4f} s, binary64 '
+              f'{want:.9g} m/N at t = {t_want:.4f} s, difference {got - want:.3g} '
+              f'({(got - want) / want:.2g} relative), tolerance {tol:.3g} ({tol / want:.2g})',
+              end=' ')
+        self.assertLessEqual(abs(got - want), tol, f'{got} vs {want} (tolerance {tol:.3g})')
+        self.assertLess(tol / want, 1e-3)           # the check is as tight as stated
+        # the firmware's infimum is at the reference's sample (t_inf is q16 s: 0.5 LSB), or at
+        # one whose reference value is as low within the tolerance
+        if abs(s['h0_bound_t'] - t_want) > Q16:
+            self.assertLessEqual(_sigma_at(*_point(pts, s['h0_bound_t'])) - want, 2 * tol)
+        # the experiment's design: H0 = 0.0003 below the bound, 0.0005 above it
+        self.assertTrue(3e-4 < want < 5e-4, want)
 
     def test_hbound_cli_gives_the_firmwares_bound_for_the_scenario(self):
         import json
@@ -128,11 +206,79 @@ class WallExperiments(unittest.TestCase):
             self.assertLess(r.summary['max_penetration_m'], 2e-3)
             self.assertGreater(r.summary['max_penetration_m'], 0.0)
 
-    def test_contact_plots_are_written(self):
-        for p in ('contact_force.png', 'wall_path.png', 'bound.png'):
-            path = os.path.join(self.r['0.0015'].outdir, p)
-            self.assertTrue(os.path.isfile(path), p)
-            self.assertGreater(os.path.getsize(path), 10000, p)
+    def test_contact_plots_show_the_runs_data(self):
+        """The three PNGs the run wrote are the figures plot_contact draws from this run's log
+        and summary (drawn again here, in-process, to the same pixels), and those figures
+        hold what their names say: the sensed normal force of the log, the logged commanded
+        path, command and end point beside the wall at wall_position, and sigma_min /
+        sigma_max of J Kp^-1 J^T along the logged angles (closed form here) with the
+        summary's bound and H0."""
+        import tempfile
+        import matplotlib.image as mpimg
+        from hctools import contact, plot_contact
+        r = self.r['0.0015']
+        rl, s = r.log(), r.summary
+        v = s['scenario_values']
+        figs = {}
+        orig = plot_contact._save
+
+        def keep(fig, path):
+            figs[os.path.basename(path)] = [
+                [(ln.get_label(), np.asarray(ln.get_xdata(), float),
+                  np.asarray(ln.get_ydata(), float)) for ln in ax.get_lines()]
+                for ax in fig.axes] + [[ax.get_title() for ax in fig.axes]]
+            return orig(fig, path)
+        with tempfile.TemporaryDirectory() as tmp:
+            plot_contact._save = keep
+            try:
+                files = plot_contact.plot_contact(tmp, rl, s, os.path.basename(r.outdir))
+            finally:
+                plot_contact._save = orig
+            names = ['contact_force.png', 'wall_path.png', 'bound.png']
+            self.assertEqual([os.path.basename(f) for f in files], names)
+            for n in names:
+                mine = mpimg.imread(os.path.join(tmp, n))
+                run = mpimg.imread(os.path.join(r.outdir, n))
+                self.assertEqual(mine.shape, run.shape, n)
+                self.assertTrue(np.array_equal(mine, run), f'{n}: the run wrote another figure')
+
+        def line(fig, label):
+            got = [(x, y) for lab, x, y in figs[fig][0] if lab.startswith(label)]
+            self.assertEqual(len(got), 1, f'{fig}: one line labelled {label!r}: {figs[fig][0]}')
+            return got[0]
+
+        # contact_force.png: the log's normal force n . wrench over time, and the verdict
+        t, f = contact.normal_force(rl, tuple(s.get('wall_normal') or (-1.0, 0.0)))
+        x, y = line('contact_force.png', 'sensed')
+        self.assertTrue(np.array_equal(x, t) and np.array_equal(y, f))
+        self.assertGreater(len(y), 1000)
+        self.assertGreater(np.ptp(y), 100.0)          # the 145 N peak-to-peak oscillation
+        self.assertIn(s['contact_verdict'], figs['contact_force.png'][-1][0])
+        # wall_path.png: commanded path, command and end point from the log
+        cm, st = rl.command, rl.state
+        for label, want in (('commanded path', cm['x_path']), ('tracked command', cm['x_cmd']),
+                            ('actual end point', st['endpoint'])):
+            x, y = line('wall_path.png', label)
+            ok = np.isfinite(want).all(axis=1)
+            self.assertTrue(np.array_equal(x, want[ok, 0] if label.startswith('actual')
+                                           else want[:, 0]), label)
+            self.assertTrue(np.array_equal(y, want[ok, 1] if label.startswith('actual')
+                                           else want[:, 1]), label)
+        xw = float(v['wall_position'])
+        self.assertTrue(any(np.allclose(x, xw) for _, x, _ in figs['wall_path.png'][0]),
+                        'no line at the wall position')
+        # the end point reaches the wall (0.75 mm into it at most: max_penetration_m)
+        self.assertGreater(np.nanmax(st['endpoint'][:, 0]), xw)
+        # bound.png: sigma values along the logged angles, the bound and H0
+        th = st['theta'][np.isfinite(st['theta']).all(axis=1)]
+        sig = np.array([_sigma_min(_jacobian(a, b)) for a, b in th])
+        x, y = line('bound.png', '$\\sigma_{min}$ (binary64)')
+        self.assertTrue(np.allclose(y, sig, rtol=1e-9, atol=0), 'sigma_min is not the logged path')
+        self.assertTrue(np.array_equal(x, st['utime'][np.isfinite(st['theta']).all(axis=1)] / 1e6))
+        flat = {lab.split(':')[0]: yy for lab, _, yy in figs['bound.png'][0] if len(set(yy)) == 1}
+        self.assertAlmostEqual(flat['eq. (39) bound'][0], s['h0_bound'], delta=1e-15)
+        self.assertAlmostEqual(next(yy[0] for k, yy in flat.items() if 'H_0' in k), s['h0'],
+                               delta=1e-15)
 
 
 class WallSweepOnDask(unittest.TestCase):
