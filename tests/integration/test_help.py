@@ -41,6 +41,8 @@ COMMANDS = {
     'tools/view': False,              # no arguments: live on the interactive port
     'tools/pil': False,               # no arguments: the whole PIL set (make pil)
     'tools/hctools/view_check.py': True,
+    'tools/test-repeat': False,       # no arguments: make test 5 times, no load
+    'tools/test-skips': True,
 }
 # Subcommands have their own --help too.
 SUBCOMMANDS = [['build/bin/harmonic', 'solve'], ['build/bin/harmonic', 'cspace'],
