@@ -6,7 +6,7 @@ Checked: the banner; 4 KiB echoed intact; 16 KiB each way intact (and the three 
 the plugin's count of the known interval (2 K + 2 instructions for K loop iterations, interrupts
 masked) exact for K = 1, 1000, 100000, without -icount and with -icount shift=3; 200 SysTick
 ticks served one by one by board_tick_due; board_ms against the host clock (no -icount: the
-virtual clock is the host's, so about 1000 ms a second); with -icount shift=3 a SysTick period
+virtual clock is the host's, so at most 1000 ms a second, fewer on a loaded host); with -icount shift=3 a SysTick period
 holds 125,000 instructions (8 ns each). qemu-system-arm missing is a failure
 (make deps installs it), never a skip. QEMU is killed in a finally."""
 import os
@@ -212,8 +212,12 @@ class M3BoardTest(unittest.TestCase):
               f'(x{rate:.3f}); 200 ticks by board_tick_due: {missed} missed, '
               f'plugin intervals {len(c)}, instructions per empty tick {sorted(set(x[1] for x in c))}')
         # no -icount: virtual time is host time; SysTick interrupts that QEMU delivers late
-        # coalesce (one pending bit), so a loaded host loses some: roughly, not exactly
-        self.assertGreater(rate, 0.5, 'SysTick far slower than 1 kHz of host time')
+        # coalesce (one pending bit), so a loaded host loses some, as many as the load takes
+        # (0.46 of 1 kHz seen beside a busy loop on both cores): how many is a figure of the
+        # machine, printed above, not a verdict. What holds on any load: SysTick runs, and
+        # never faster than 1 kHz of host time (5 % for the reads' own latency). The 1 ms
+        # period itself is checked exactly, in instructions, by the -icount test below.
+        self.assertGreater(ms1 - ms0, 0, 'SysTick does not run')
         self.assertLess(rate, 1.05, 'SysTick faster than 1 kHz of host time')
         self.assertEqual(len(c), 200, 'one plugin interval per served tick')
         self.assertEqual(len(set(x[1] for x in c)), 1, 'an empty tick has one instruction count')

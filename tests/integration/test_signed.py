@@ -282,7 +282,7 @@ class Signed(unittest.TestCase):
         return p, outdir
 
     def watch_run(self, name, scenario, on_command=None, on_wrist=None, counted=None,
-                  timeout=300):
+                  timeout=300, on_idle=None):
         """Runs scenario on a fresh port while a watcher handles the bus; on_command(port,
         message count) on each ARM_COMMAND, on_wrist(raw payload) on each WRIST_CONFIG; the
         signed messages each process has counted so far go into counted (a dict)."""
@@ -315,6 +315,8 @@ class Signed(unittest.TestCase):
             reader.start()
             while reader.is_alive():
                 watch.handle_timeout(20)
+                if on_idle:
+                    on_idle()
             return itutil.Run(p.returncode, out[0][0], out[0][1], outdir, 0.0), seen
         finally:
             os.close(fd)
@@ -463,13 +465,37 @@ class Signed(unittest.TestCase):
                                                                               _stop()))
                 state['stopped'] = 1
             if n == 1300 and 'genuine' not in state:      # then the CLI: a second, latched stop
+                # The run waits for the CLI (a Python process that takes seconds to start on
+                # a loaded machine): the sim is paused (a genuine signed CMD_PAUSE) until
+                # tools/simctl has exited and the firmware has counted its stop, then resumed
+                state['lc'] = lcm.LCM(f'udpm://{GROUP}:{port}?ttl=0')
+                state['signer'] = signing.Signer(self.key)
+                control(hc.sim_control_t.CMD_PAUSE)
                 state['genuine'] = subprocess.Popen(
                     [itutil.PY, SIMCTL, 'stop', '--port', str(port)], cwd=itutil.ROOT,
                     env=self.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        # the stop lands at a wall time, a few hundred ms of plant time after t = 2 s
+
+        def control(command):
+            m = hc.sim_control_t()
+            m.command, m.scenario = command, 'test'
+            state['lc'].publish('SIM_CONTROL', state['signer'].encode('SIM_CONTROL', m))
+
+        def on_idle():
+            p = state.get('genuine')
+            if p is None or 'resumed' in state or p.poll() is None:
+                return
+            # the firmware counted the CLI's stop (its live CONTROLLER_STATUS), or the CLI
+            # failed (the test then fails on the counts): go on
+            if counted['firmware'] >= 3 or p.returncode != 0:
+                control(hc.sim_control_t.CMD_RESUME)
+                state['resumed'] = 1
+        counted = {'firmware': 0, 'sim': 0}
+        # the stop lands at a wall time, a few hundred ms of plant time after t = 2 s; the 10 s
+        # watchdog (its maximum) outlasts the pause while tools/simctl starts
         r, _ = self.watch_run('signed_stop', ('free_space', 'clock=lockstep',
-                                              'expect=SAFE_STOP:OPERATOR'),
-                              on_command=on_command)
+                                              'expect=SAFE_STOP:OPERATOR',
+                                              'state_timeout_ms=10000'),
+                              on_command=on_command, counted=counted, on_idle=on_idle)
         self.assertIn('genuine', state, r.describe())
         out, err = state['genuine'].communicate(timeout=30)
         self.assertEqual(r.rc, 0, r.describe())
