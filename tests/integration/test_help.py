@@ -43,6 +43,8 @@ COMMANDS = {
     'tools/pil': False,               # no arguments: the whole PIL set (make pil)
     'tools/m3cost': True,             # RUN: the board's counts against the cost model
     'tools/hctools/view_check.py': True,
+    'tools/test-repeat': False,       # no arguments: make test 5 times, no load
+    'tools/test-skips': True,
 }
 # Subcommands have their own --help too.
 SUBCOMMANDS = [['build/bin/harmonic', 'solve'], ['build/bin/harmonic', 'cspace'],
