@@ -4,9 +4,10 @@ Cortex-M3 board ran, as the QEMU plugin counted them, against the run's m3_tick_
 left    instructions per tick over controller time, the mode shaded, the budget and the worst
         tick marked
 middle  their histogram (log scale), the budget and the median
-right   field runs: instructions over the cell visits the tick's relaxation spent, with the
-        least-squares line (its slope: instructions per visit); other runs: per mode, the
-        median and the worst tick
+right   field runs: instructions over the cell visits the tick's relaxation spent (ticks with
+        a state; the relaxation is bounded by its cost model in M3 instructions, relax_cost,
+        so the visits vary at about the same instructions: tools/m3cost fits the model's
+        items); other runs: per mode, the median and the worst tick
 In place of timing.png, whose wall-clock tick durations say nothing about the board.
 """
 import os
@@ -61,16 +62,17 @@ def plot_m3(outdir, summary, title):
                  fontsize=10)
     ax.legend(fontsize=8)
     ax = axs[2]
-    work = modes[:, 2]
+    state = modes[:, 3] == 1          # (a wait tick's line repeats the last relax_work)
+    work = np.where(state, modes[:, 2], 0)
     if (work > 0).sum() > 10 and np.ptp(work) > 0:
-        ax.plot(work, counts, '.', ms=2, alpha=0.5, label='tick')
-        k, c0 = np.polyfit(work.astype(float), counts.astype(float), 1)
-        x = np.array([0, work.max()])
-        ax.plot(x, c0 + k * x, 'r-', lw=1, label=f'fit: {c0:.0f} + {k:.1f} per visit')
+        ax.plot(work[state], counts[state], '.', ms=2, alpha=0.5, label='tick with a state')
         ax.axhline(budget, color='r', ls='--', lw=1, label=f'budget {budget}')
         ax.set_xlabel('cell visits of the relaxation in the tick')
         ax.set_ylabel('instructions per tick')
-        ax.set_title('the relaxation\'s share', fontsize=10)
+        # the relaxation is bounded by its cost model (relax_cost, M3 instructions), not by
+        # visits: a tick of few costly cells and one of many cheap ones take the same
+        ax.set_title('the relaxation\'s share (bounded by relax_cost:\n'
+                     'instructions, not visits; tools/m3cost fits the items)', fontsize=9)
     else:
         names, med_, worst = [], [], []
         for code in sorted(set(int(c) for c in modes[:, 1])):
