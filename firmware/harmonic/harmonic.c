@@ -431,29 +431,43 @@ static int64_t fine_work(harmonic_t *h, int64_t left, int64_t *cost_left, int *s
         int64_t used = 0;
         hq30_t m = 0;
         int32_t lim = h->rows - 1;
+        int64_t rows_cost = 0;
+        harmonic_count_t rows_cnt = { 0, 0, 0, 0, 0, 0, 0 };
         if (cost_left != NULL) {
-            /* the whole rows the cost limit covers */
-            int64_t rows_cost = 0;
+            /* the whole rows the cost limit covers, their cost and items */
             for (lim = r; lim < h->rows - 1; lim++) {
                 int64_t rc;
+                harmonic_count_t k = rows_cnt;
                 int32_t c0 = step == 2 ? (lim + cu->colour) & 1 : 0;
-                if (harmonic_cost_cut(h, kind_, f, lim, c0, h->cols, step, *cost_left - rows_cost, &rc, NULL) <
+                if (harmonic_cost_cut(h, kind_, f, lim, c0, h->cols, step, *cost_left - rows_cost, &rc, &k) <
                     h->cols) {
                     break;
                 }
                 rows_cost += rc;
+                rows_cnt = k;
             }
         }
         int32_t done = lim > r ? harmonic_kernel_rows(h, kind_, f, r, lim, step, cu->colour, h->omega_q24[f],
                                                       left, &used, &m)
                                : 0;
         if (done > 0 && cost_left != NULL) {
-            for (int32_t rr = r; rr < r + done; rr++) {
-                int64_t rc;
-                (void)harmonic_cost_cut(h, kind_, f, rr, step == 2 ? (rr + cu->colour) & 1 : 0, h->cols, step,
-                                        INT64_MAX, &rc, &h->cnt);
-                *cost_left -= rc;
+            if (done < lim - r) {
+                /* the visit budget ended it first (rare under a cost limit): count those rows */
+                rows_cost = 0;
+                memset(&rows_cnt, 0, sizeof rows_cnt);
+                for (int32_t rr = r; rr < r + done; rr++) {
+                    int64_t rc;
+                    (void)harmonic_cost_cut(h, kind_, f, rr, step == 2 ? (rr + cu->colour) & 1 : 0, h->cols,
+                                            step, INT64_MAX, &rc, &rows_cnt);
+                    rows_cost += rc;
+                }
             }
+            *cost_left -= rows_cost;
+            h->cnt.rows += rows_cnt.rows;
+            h->cnt.runs += rows_cnt.runs;
+            h->cnt.simple += rows_cnt.simple;
+            h->cnt.simple_check += rows_cnt.simple_check;
+            h->cnt.other += rows_cnt.other;
         }
         if (done > 0) {
             cu->r += done;
