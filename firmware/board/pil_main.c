@@ -131,12 +131,12 @@ static void on_config_end(const uint8_t *p, uint16_t len)
         return;
     }
     if (!r.ok || g_cfg_len == UINT32_MAX || total != g_cfg_len) {
-        send_init(FIX_EDOMAIN, "configuration incomplete: chunks missing or out of order");
+        send_init(PIL_INIT_RESEND, "configuration incomplete: chunks missing or out of order");
         g_cfg_len = 0;
         return;
     }
     if (pil_crc32(0, g_cfg, g_cfg_len) != crc) {
-        send_init(FIX_EDOMAIN, "configuration corrupt: CRC-32 mismatch");
+        send_init(PIL_INIT_RESEND, "configuration corrupt: CRC-32 mismatch");
         g_cfg_len = 0;
         return;
     }
@@ -146,6 +146,7 @@ static void on_config_end(const uint8_t *p, uint16_t len)
         return;
     }
     g_cfg_len = 0;
+    send(PIL_CONFIG_OK, NULL, 0);     /* the host stops waiting to resend; loop_init may take seconds */
     g_setup.cfg.field = &g_field;
     const fix_err_t e = loop_init(&g_loop, &g_setup.cfg, &g_setup.traj);
     if (e != FIX_OK) {

@@ -30,6 +30,12 @@
 #define RESEND_MS 1000        /* lockstep: a state without an answer after this much QEMU CPU
                                * time is sent again, at most RESENDS times (hal_pil_tick) */
 #define RESENDS 4
+#define CONFIG_SENDS 4        /* the configuration: sent at most this many times when the board
+                               * says it arrived incomplete (PIL_INIT_RESEND) or says nothing
+                               * within RESEND_MS of QEMU CPU time (neither PIL_CONFIG_OK nor
+                               * PIL_INIT: its end frame was lost) */
+#define PIL_STR_(x) #x
+#define PIL_STR(x) PIL_STR_(x)
 #define SILENT_MS 500         /* real-time clock: no PIL_OUTPUT for this long = board stopped */
 
 typedef struct {
@@ -46,7 +52,8 @@ typedef struct {
     int64_t bytes_in, bytes_out;
     int64_t logs, unknown, bad_payloads;
     /* answers */
-    int got_hello, got_init, got_output, got_status, field_done;
+    int got_hello, got_config_ok, got_init, got_output, got_status, field_done;
+    int config_resends;           /* configuration sent again (hal_pil_start) */
     int32_t init_err;
     char init_detail[LOOP_DETAIL_LEN];
     pil_output_t out;
@@ -159,8 +166,8 @@ static void dispatch(uint8_t type, const uint8_t *p, uint16_t len)
         if (version != PIL_PROTOCOL_VERSION) {
             char v[16];
             snprintf(v, sizeof v, "%d", (int)version);
-            fault("the board speaks link protocol %s, this bridge 1: rebuild the image (make "
-                  "m3-image)", v);
+            fault("the board speaks link protocol %s, this bridge " PIL_STR(PIL_PROTOCOL_VERSION)
+                  ": rebuild the image (make m3-image)", v);
         }
         g_pil.got_hello = 1;
         break;
@@ -244,6 +251,9 @@ static void dispatch(uint8_t type, const uint8_t *p, uint16_t len)
         break;
     case PIL_FIELD_END:
         g_pil.field_done = 1;
+        break;
+    case PIL_CONFIG_OK:
+        g_pil.got_config_ok = 1;
         break;
     case PIL_LOG: {
         char text[PIL_MAX_PAYLOAD + 1];
@@ -347,6 +357,29 @@ static int await_or(const int *flag, int timeout_ms, const char *what, int quiet
 static int await(const int *flag, int timeout_ms, const char *what)
 {
     return await_or(flag, timeout_ms, what, 0);
+}
+
+/* Waits for a or b (quietly, timeout_ms of QEMU CPU time): 0 when one came, 1 on the
+ * timeout, -1 on a fault. */
+static int await_either(const int *a, const int *b, int timeout_ms)
+{
+    static int either;
+    either = 0;
+    const int64_t t0 = hal_now_ns(), cpu0 = qemu_cpu_ms();
+    for (;;) {
+        if (*a || *b) {
+            return 0;
+        }
+        const int rc = await_or(&either, 20, "", 1);   /* pumps the link for 20 ms of QEMU CPU */
+        if (rc < 0) {
+            return -1;
+        }
+        const int64_t cpu = qemu_cpu_ms();
+        const int64_t spent = cpu0 >= 0 && cpu >= 0 ? cpu - cpu0 : (hal_now_ns() - t0) / 1000000;
+        if (!*a && !*b && (spent > timeout_ms || (hal_now_ns() - t0) / 1000000 > REPLY_WALL_MS)) {
+            return 1;
+        }
+    }
 }
 
 /* await, but quiet = 1: a timeout returns 1 and is no fault (the caller retries). */
@@ -581,13 +614,21 @@ static int send_config(const fw_t *fw, const loop_config_t *cfg, const traj_t *t
         fault("the configuration does not fit the link's %s bytes", "PIL_CONFIG_MAX");
         return -1;
     }
+    /* HC_PIL_DROP_CONFIG=N: a test's instrument (test_pil): the first chunk of the first N
+     * sends is not sent, as if the link had lost it */
+    static int sends;
+    const char *drop = getenv("HC_PIL_DROP_CONFIG");
+    const int lose_first = drop != NULL && sends < (int)strtol(drop, NULL, 10);
+    sends++;
     for (size_t at = 0; at < n;) {
         const size_t chunk = n - at < PIL_MAX_PAYLOAD - 4 ? n - at : PIL_MAX_PAYLOAD - 4;
         pil_wr_t w;
         pil_wr_init(&w, g_pil.pay, sizeof g_pil.pay);
         pil_put_i32(&w, (int32_t)at);
         pil_put_bytes(&w, buf + at, chunk);
-        send_frame(PIL_CONFIG, g_pil.pay, w.at);
+        if (!(lose_first && at == 0)) {
+            send_frame(PIL_CONFIG, g_pil.pay, w.at);
+        }
         at += chunk;
     }
     pil_wr_t w;
@@ -623,16 +664,42 @@ int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj)
                 "none); line k <-> the plugin's k-th tick\n");
     }
     if (open_link() != 0 || spawn_qemu(fw) != 0 || accept_link() != 0 ||
-        await(&g_pil.got_hello, HELLO_MS, "PIL_HELLO after reset") != 0 ||
-        send_config(fw, cfg, traj) != 0) {
+        await(&g_pil.got_hello, HELLO_MS, "PIL_HELLO after reset") != 0) {
         return 1;
     }
-    const int64_t t0 = hal_now_ns();
+    /* The configuration, again while the link lost part of it: a frame cut by a silence of
+     * the link (QEMU descheduled on a loaded host) is dropped by the board's decoder. */
+    int64_t t0 = 0;
+    for (int sends = 1;; sends++) {
+        g_pil.got_config_ok = 0;
+        g_pil.got_init = 0;
+        if (send_config(fw, cfg, traj) != 0) {
+            return 1;
+        }
+        t0 = hal_now_ns();
+        const int rc = await_either(&g_pil.got_config_ok, &g_pil.got_init, RESEND_MS);
+        if (rc < 0) {
+            return 1;
+        }
+        const int lost = rc == 1 || (g_pil.got_init && g_pil.init_err == PIL_INIT_RESEND);
+        if (!lost) {
+            break;
+        }
+        if (sends >= CONFIG_SENDS) {
+            fault("the configuration did not reach the board intact in %s sends (the link "
+                  "loses frames: a loaded host?)", PIL_STR(CONFIG_SENDS));
+            return 1;
+        }
+        g_pil.config_resends++;
+        fprintf(stderr, "firmware: m3: configuration sent again: %s\n",
+                rc == 1 ? "no answer from the board" : g_pil.init_detail);
+    }
     if (await(&g_pil.got_init, INIT_MS, "loop_init's answer (PIL_INIT)") != 0) {
         return 1;
     }
     if (g_pil.init_err != 0) {   /* the reason, as loop_init's on the host, in the mirror */
-        fprintf(stderr, "firmware: m3: the board's loop_init refused the configuration\n");
+        fprintf(stderr, "firmware: m3: the board's loop_init refused the configuration: %s\n",
+                g_pil.init_detail[0] != '\0' ? g_pil.init_detail : "(no detail)");
         memcpy(fw->loop.detail, g_pil.init_detail, sizeof fw->loop.detail);
         fw->loop.detail[sizeof fw->loop.detail - 1] = '\0';
         return 2;
@@ -774,11 +841,11 @@ void hal_pil_close(fw_t *fw)
     const pil_rx_t *r = &g_pil.rx;
     fprintf(stderr, "firmware: m3 link: in %lu frames (%lld bytes), %lu corrupt, %lu oversized, "
             "%lu truncated, %lu lost, %lu junk bytes, %lld undecodable, %lld unknown; out %lu "
-            "frames (%lld bytes); %lld tick outputs, %lld states resent, board log lines %lld, "
-            "board deadline misses %d\n", (unsigned long)r->frames, (long long)g_pil.bytes_in,
+            "frames (%lld bytes); %lld tick outputs, %lld states resent, configuration resent %d "
+            "times, board log lines %lld, board deadline misses %d\n", (unsigned long)r->frames, (long long)g_pil.bytes_in,
             (unsigned long)r->crc_errors, (unsigned long)r->oversized, (unsigned long)r->truncated,
             (unsigned long)r->lost, (unsigned long)r->junk_bytes, (long long)g_pil.bad_payloads,
             (long long)g_pil.unknown, (unsigned long)g_pil.tx.frames, (long long)g_pil.bytes_out,
-            (long long)g_pil.outputs, (long long)g_pil.resends, (long long)g_pil.logs,
-            (int)g_pil.board_missed);
+            (long long)g_pil.outputs, (long long)g_pil.resends, g_pil.config_resends,
+            (long long)g_pil.logs, (int)g_pil.board_missed);
 }

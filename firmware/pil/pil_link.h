@@ -46,10 +46,17 @@ typedef enum {
     PIL_FIELD_CELLS = 0x46,   /* a run of cells: first index, then type (1) + phi (4) each */
     PIL_FIELD_LEARNED = 0x47, /* a run of learned cell indices */
     PIL_FIELD_END = 0x48,     /* the field is complete */
-    PIL_LOG = 0x49            /* a line of text from the board (refusals, faults) */
+    PIL_LOG = 0x49,           /* a line of text from the board (refusals, faults) */
+    PIL_CONFIG_OK = 0x4A      /* the configuration arrived whole (length and CRC-32 right):
+                               * loop_init starts; the host resends a configuration that got
+                               * neither this nor PIL_INIT in time, or a PIL_INIT of
+                               * PIL_INIT_RESEND (hal_pil.c) */
 } pil_type_t;
 
-#define PIL_PROTOCOL_VERSION 1
+#define PIL_PROTOCOL_VERSION 2
+/* PIL_INIT's code when the configuration did not arrive intact (chunks missing, CRC-32
+ * mismatch): the link lost it, not loop_init refused it; the host sends it again */
+#define PIL_INIT_RESEND (-1)
 
 typedef struct {
     /* decoder state */

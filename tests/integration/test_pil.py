@@ -17,6 +17,7 @@ import signal
 import subprocess
 import time
 import unittest
+import unittest.mock
 
 import itutil
 
@@ -170,6 +171,30 @@ class PilFaults(unittest.TestCase):
                       'was refused: harmonic field: the start configuration lies in an obstacle '
                       'cell of the map', r.stdout)
         self.assertEqual(qemu_pids('pil_refused'), [])
+
+    def test_a_configuration_the_link_lost_is_sent_again(self):
+        """The link loses the first chunk of the configuration twice (HC_PIL_DROP_CONFIG=2, the
+        bridge's test instrument; on a loaded host a frame cut by a silence of the link is
+        dropped by the board's decoder): the board says so, the bridge sends it again, the
+        run is the run without the loss."""
+        with unittest.mock.patch.dict(os.environ, {'HC_PIL_DROP_CONFIG': '2'}):
+            r = itutil.run('pil_config_lost', 'free_space', 'target=m3', 'duration=0.2',
+                           'expect=NO_SAFE_STOP', timeout=300)
+        self.assertEqual(r.rc, 0, r.describe())
+        with open(os.path.join(r.outdir, 'firmware.log')) as fh:
+            log = fh.read()
+        self.assertEqual(log.count('firmware: m3: configuration sent again: configuration '
+                                   'incomplete: chunks missing or out of order'), 2, log)
+        self.assertIn('configuration resent 2 times', log)
+
+    def test_a_configuration_the_link_always_loses_fails_the_run(self):
+        """Lost every time: after 4 sends the run is FAILED with the reason, no QEMU left."""
+        with unittest.mock.patch.dict(os.environ, {'HC_PIL_DROP_CONFIG': '99'}):
+            r = itutil.run('pil_config_never', 'free_space', 'target=m3', 'duration=0.2',
+                           timeout=300)
+        self.assertEqual(r.rc, 1, r.describe())
+        self.assertIn('the configuration did not reach the board intact in 4 sends', r.stdout)
+        self.assertEqual(qemu_pids('pil_config_never'), [])
 
     def test_bad_image_fails_with_the_reason(self):
         """A file that is not an ELF image (QEMU would run it as raw code): refused with the
