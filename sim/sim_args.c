@@ -19,6 +19,7 @@ static const char k_usage[] =
     "           [--tool-mass KG] [--joint-damping b|b1,b2] [--coulomb-friction a,b]\n"
     "           [--encoder-bits B] [--velocity-lag-ms MS] [--current-lag-ms MS]\n"
     "           [--wrench-bias fx,fy] [--wrench-noise N]\n"
+    "           [--motor-torque-bias a,b] [--motor-torque-noise a,b]\n"
     "           [--wall-x X] [--wall-stiffness K] [--wall-damping C] [--wall-friction MU]\n"
     "           [--wall-max-penetration D]\n"
     "           [--obstacles BOXES] [--hidden-obstacles BOXES] [--link-radius r1,r2]\n"
@@ -46,6 +47,8 @@ static const char k_usage[] =
     "    --current-lag-ms      0.3                             0            ([0, 20])\n"
     "    --wrench-bias         0.1,-0.05 N                     0,0          ([-100, 100])\n"
     "    --wrench-noise        0.05 N                          0            ([0, 1000])\n"
+    "    --motor-torque-bias   0.15,-0.05 N m                  0,0          ([-10, 10])\n"
+    "    --motor-torque-noise  0.15,0.05 N m                   0,0          ([0, 10])\n"
     "    exact is the firmware's model; identified adds what an identified model misses\n"
     "  wall (only with --wall-x, m, the end point's x at contact; tool radius 0.02 m):\n"
     "    stiffness 2e5 N/m (0, 1e8], damping 50 N s/m [0, 1e5], friction 0.2 [0, 2],\n"
@@ -313,6 +316,14 @@ static int apply_plant(sim_args_t *a, const char *flag, const char *val, char *e
         if (parse_pair(val, -SIM_PLANT_BIAS_MAX, SIM_PLANT_BIAS_MAX, 0, a->plant.wrench_bias) != 0)
             BAD("two forces fx,fy in N, each in [-100, 100]");
         a->plant_set |= SIM_ARGS_SET_BIAS;
+    } else if (strcmp(flag, "--motor-torque-bias") == 0) {
+        if (parse_pair(val, -10.0, 10.0, 0, a->plant.motor_torque_bias) != 0)
+            BAD("two torques a,b in N m, each in [-10, 10]");
+        a->plant_set |= SIM_ARGS_SET_MOTOR_BIAS;
+    } else if (strcmp(flag, "--motor-torque-noise") == 0) {
+        if (parse_pair(val, 0.0, 10.0, 0, a->plant.motor_torque_noise) != 0)
+            BAD("two standard deviations a,b in N m, each in [0, 10]");
+        a->plant_set |= SIM_ARGS_SET_MOTOR_NOISE;
     } else if (strcmp(flag, "--command-delay") == 0) {
         if (parse_int(val, 0, SIM_CMDQ_MAX_DELAY, &iv) != 0)
             BAD("an integer number of control periods in [0, 10]");
@@ -440,7 +451,8 @@ static int apply_other(sim_args_t *a, const char *flag, const char *val, char *e
                  "sim: unknown flag '%s': allowed --lcm-url --clock --duration --physics-hz "
                  "--control-hz --theta0 --tau-max --torque-noise --command-delay --plant "
                  "--plant-scale --tool-mass --joint-damping --coulomb-friction --encoder-bits "
-                 "--velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise --wall-x "
+                 "--velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise --motor-torque-bias "
+                 "--motor-torque-noise --wall-x "
                  "--wall-stiffness --wall-damping --wall-friction --wall-max-penetration "
                  "--obstacles --hidden-obstacles --link-radius --obstacle-stiffness "
                  "--obstacle-damping --obstacle-friction --obstacle-max-penetration "
@@ -491,6 +503,10 @@ static void resolve_plant(sim_args_t *a)
         memcpy(p->wrench_bias, pre.wrench_bias, sizeof(p->wrench_bias));
     if (!(set & SIM_ARGS_SET_NOISE))
         p->wrench_noise = pre.wrench_noise;
+    if (!(set & SIM_ARGS_SET_MOTOR_BIAS))
+        memcpy(p->motor_torque_bias, pre.motor_torque_bias, sizeof(p->motor_torque_bias));
+    if (!(set & SIM_ARGS_SET_MOTOR_NOISE))
+        memcpy(p->motor_torque_noise, pre.motor_torque_noise, sizeof(p->motor_torque_noise));
 }
 
 int sim_args_parse(int argc, char *const argv[], sim_args_t *a, char *err, size_t errlen)

@@ -7,7 +7,7 @@
  *
  * Plant settings (sim_plant.h): --plant identified|exact picks a preset that gives the value
  * of every plant setting (--plant-scale --tool-mass --joint-damping --coulomb-friction
- * --encoder-bits --velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise) not given
+ * --encoder-bits --velocity-lag-ms --current-lag-ms --wrench-bias --wrench-noise --motor-torque-bias --motor-torque-noise) not given
  * explicitly; explicit ones win whatever their order on the line. The result is in a->plant
  * after sim_args_parse. --command-delay and --torque-noise are not part of a preset.
  * Wall settings (sim_wall.h) are accepted without --wall-x (then there is no wall and they
@@ -84,6 +84,8 @@ typedef struct {
 #define SIM_ARGS_SET_CUR_LAG (1u << 6)
 #define SIM_ARGS_SET_BIAS (1u << 7)
 #define SIM_ARGS_SET_NOISE (1u << 8)
+#define SIM_ARGS_SET_MOTOR_BIAS (1u << 9)
+#define SIM_ARGS_SET_MOTOR_NOISE (1u << 10)
 
 /* Defaults of docs/interfaces.md: the identified plant, command delay 1, no wall, no
  * obstacles, tau_ext noise 0.02 N m. */

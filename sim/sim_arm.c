@@ -381,12 +381,29 @@ void sim_arm_step(sim_arm_t *a)
         sim_tau_ext_add(tool_p, a->f_ext, elbow, 1, tau);
     a->tau_ext[0] = tau[0];
     a->tau_ext[1] = tau[1];
+    if (a->has_obstacles && a->obstacles.in_contact) {
+        a->truth_contact = 1;
+        a->truth_force = fmax(a->truth_force, a->obstacles.force);
+    }
+    if (a->has_wall && a->wall.contact) {
+        const double *f = a->wall.fb.f1;
+        a->truth_contact = 1;
+        a->truth_force = fmax(a->truth_force, sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]));
+    }
     a->steps++;
     for (int i = 0; i < SIM_ARM_DOF; i++) {
         /* hinge angles are wrapped to (-pi, pi]: follow them continuously (|step| << pi) */
         const double wrapped = dJointGetHingeAngle(j[i]);
         a->theta[i] += remainder(wrapped - a->theta[i], SIM_ARM_TWO_PI);
     }
+}
+
+void sim_arm_truth_take(sim_arm_t *a, double *force, int *contact)
+{
+    *force = a->truth_force;
+    *contact = a->truth_contact;
+    a->truth_force = 0.0;
+    a->truth_contact = 0;
 }
 
 void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r)

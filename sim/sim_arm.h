@@ -143,6 +143,10 @@ typedef struct {
                                       * (sim_arm_set_brake) */
     double brake_tau[SIM_ARM_DOF];   /* N m: brake torque of the last step (0 when not braking) */
     uint64_t steps;                  /* physics steps since init (reset keeps counting) */
+    double truth_force;              /* N: ground truth since the last sim_arm_truth_take: the
+                                      * largest contact force magnitude on the arm in a step
+                                      * (boxes: the largest joint; the wall: its normal force) */
+    int truth_contact;               /* 1: some step since then had a contact */
     uint64_t clamps;                 /* torque components clamped to tau_max */
     /* --- wrist hook: called right before every dWorldStep when set (NULL after init), so a
      * module owning extra bodies in this world (sim_wrist_run.h) adds its forces --- */
@@ -195,6 +199,9 @@ void sim_arm_set_external_force(sim_arm_t *a, const double f[3]);
 /* One ODE step of h = 1/physics_hz (with the wall's contact joint, if any). */
 void sim_arm_step(sim_arm_t *a);
 
+/* The ground truth of the steps since the last call (truth_force, truth_contact), then both
+ * reset: what ARM_STATE.truth_contact_force / truth_contact report for a control period. */
+void sim_arm_truth_take(sim_arm_t *a, double *force, int *contact);
 void sim_arm_read(const sim_arm_t *a, sim_arm_reading_t *r);
 /* The true joint rates theta1', theta3' (rad/s), as sim_arm_read gives them, cheaper. */
 void sim_arm_joint_rates(const sim_arm_t *a, double rate[SIM_ARM_DOF]);

@@ -31,6 +31,10 @@ void sim_plant_preset(sim_plant_preset_t which, sim_plant_t *out)
     out->wrench_bias[0] = 0.1;
     out->wrench_bias[1] = -0.05;
     out->wrench_noise = 0.05;
+    out->motor_torque_bias[0] = 0.15;
+    out->motor_torque_bias[1] = -0.05;
+    out->motor_torque_noise[0] = 0.15;
+    out->motor_torque_noise[1] = 0.05;
 }
 
 const char *sim_plant_preset_name(sim_plant_preset_t which)

@@ -29,6 +29,12 @@
  *   wrench_bias (N)         0,0       0.1, -0.05   F/T sensor offset left after taring
  *        (thermal drift of the strain gauges, ~0.1 % of a 100 N range)
  *   wrench_noise (N, N m)   0         0.05         strain-gauge noise at 1 kHz
+ *   motor_torque_bias (N m) 0,0       0.15, -0.05  offset of the phase-current sensors (Hall)
+ *        left after the drive's zero calibration, ~0.1 % of full scale (150, 50 N m peak)
+ *   motor_torque_noise (N m) 0,0      0.15, 0.05   their noise at 1 kHz: ADC quantisation and
+ *        PWM ripple left by the current loop's filtering, ~0.1 % of full scale rms
+ *        (ARM_STATE.tau_motor = tau_applied + bias + noise; K_t is taken as exact: its error
+ *        would scale the torque like an inertia error, docs/contact_sensing.md)
  * exact = the firmware's model exactly: sim_arm_params_default, no tool, friction, lags,
  * quantisation, bias or noise. The command delay and torque noise are not part of a preset.
  *
@@ -72,6 +78,8 @@ typedef struct {
     double current_lag_ms;           /* ms: current loop time constant */
     double wrench_bias[2];           /* N: sensed force offset, x, y (world) */
     double wrench_noise;             /* N and N m: std dev on each wrench component */
+    double motor_torque_bias[2];     /* N m: offset of the current sensors' torque (K_t i) */
+    double motor_torque_noise[2];    /* N m: std dev of their noise, per joint */
 } sim_plant_t;
 
 /* The preset's values (table above). */

@@ -410,6 +410,7 @@ int sim_run(const sim_args_t *args, volatile sig_atomic_t *stop)
         r.periods_total = 1;
     sim_rng_seed(&r.rng, args->seed);
     sim_rng_seed(&r.rng_tau_ext, args->seed ^ SIM_RUN_TAU_EXT_STREAM);
+    sim_rng_seed(&r.rng_tau_motor, args->seed ^ SIM_RUN_TAU_MOTOR_STREAM);
 
     sim_arm_config_t cfg;
     sim_arm_config_default(&cfg);

@@ -83,6 +83,7 @@
 /* The tau_ext noise generator is seeded with --seed XOR this ("tau_ext" in ASCII): a stream of
  * its own, so the wrench and torque noise of a run are the same with and without it. */
 #define SIM_RUN_TAU_EXT_STREAM 0x7461755f657874ULL
+#define SIM_RUN_TAU_MOTOR_STREAM 0x7461755f6d6f74ULL
 
 /* Run one scenario. *stop is polled (set it from a signal handler to end the run cleanly).
  * Returns a SIM_EXIT_* code. */

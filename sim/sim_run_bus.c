@@ -287,6 +287,17 @@ void run_prepare_state(run_t *r)
         m->tau_ext[i] = rd.tau_ext[i] + (r->a->tau_ext_noise > 0.0
                                              ? r->a->tau_ext_noise * sim_rng_gauss(&r->rng_tau_ext)
                                              : 0.0);
+    /* the drives' current sensors: the motor torque with the sensor's offset and noise (its
+     * own stream: the other noise is the same whatever this noise is) */
+    const sim_plant_t *pl = &r->a->plant;
+    for (int i = 0; i < 2; i++)
+        m->tau_motor[i] = rd.tau_applied[i] + pl->motor_torque_bias[i] +
+                          (pl->motor_torque_noise[i] > 0.0
+                               ? pl->motor_torque_noise[i] * sim_rng_gauss(&r->rng_tau_motor)
+                               : 0.0);
+    int contact = 0;
+    sim_arm_truth_take(&r->arm, &m->truth_contact_force, &contact);
+    m->truth_contact = (int8_t)contact;
     if (r->a->fault_nan_at >= 0.0 && sim_time(r) >= r->a->fault_nan_at)
         m->theta[0] = (double)NAN;   /* NAN is a float constant */
 }

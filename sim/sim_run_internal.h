@@ -43,6 +43,7 @@ typedef struct {
     sim_sensor_t sensor;        /* encoders, rate sensing, force sensor bias/noise */
     sim_cmdq_t cmdq;            /* commands in flight (--command-delay) */
     sim_rng_t rng;
+    sim_rng_t rng_tau_motor;    /* tau_motor noise: its own stream (--seed ^ SIM_RUN_TAU_MOTOR_STREAM) */
     sim_rng_t rng_tau_ext;      /* tau_ext noise: its own stream (from --seed), so the other
                                  * noise sequences are those of a run without it */
     int steps_per_period;       /* physics_hz / control_hz */

@@ -199,6 +199,8 @@ int64_t fix_mul_q30_s64(int64_t b, int64_t x);
 q16_t q16_sin(q16_t rad);
 q16_t q16_cos(q16_t rad);
 void  q16_sincos(q16_t rad, q16_t *s, q16_t *c);
+/* sin and cos in Q1.30 (the values q16_sincos rounds), each in [-2^30, 2^30]. */
+void  q30_sincos(q16_t rad, int32_t *s, int32_t *c);
 q16_t q16_atan2(q16_t y, q16_t x);   /* in (-pi, pi]; atan2(0,0) = 0 */
 q16_t q16_wrap_pi(q16_t rad);        /* wrap to [-pi, pi) */
 

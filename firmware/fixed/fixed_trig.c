@@ -232,6 +232,18 @@ __attribute__((noinline)) void q16_sincos(q16_t rad, q16_t *s, q16_t *c)
     *c = (q16_t)fix_rshift_round_s64(c30, 14u);
 }
 
+/* The same sine and cosine before their rounding to q16: Q1.30 (error <= ~2^-29 + the table's;
+ * what a smooth product needs, e.g. the momentum M(theta) theta_dot of arm_observer.c, whose
+ * q16 cosine would step by 1 LSB every few micro-radians). */
+void q30_sincos(q16_t rad, int32_t *s, int32_t *c)
+{
+    int64_t s30;
+    int64_t c30;
+    sincos_phase_q30(phase_of(rad), &s30, &c30);
+    *s = (int32_t)s30;
+    *c = (int32_t)c30;
+}
+
 /* Scaling and overflow: as q16_sincos. */
 q16_t q16_sin(q16_t rad)
 {

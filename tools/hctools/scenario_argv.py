@@ -11,7 +11,8 @@ PLANT_FLAGS = [('plant_scale', '--plant-scale'), ('tool_mass', '--tool-mass'),
                ('joint_damping', '--joint-damping'), ('coulomb_friction', '--coulomb-friction'),
                ('encoder_bits', '--encoder-bits'), ('velocity_lag_ms', '--velocity-lag-ms'),
                ('current_lag_ms', '--current-lag-ms'), ('wrench_bias', '--wrench-bias'),
-               ('wrench_noise', '--wrench-noise')]
+               ('wrench_noise', '--wrench-noise'), ('motor_torque_bias', '--motor-torque-bias'),
+               ('motor_torque_noise', '--motor-torque-noise')]
 
 
 class ProcessArgs:

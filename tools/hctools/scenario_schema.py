@@ -141,6 +141,12 @@ SCHEMA = [
         'the applied torques', 'sim --torque-noise', unit='N m', lo=0.0, hi=100.0),
     Key('wrench_noise', 'float', None, 'standard deviation of Gaussian noise on the sensed '
         'wrench', 'sim --wrench-noise', unit='N, N m', lo=0.0, hi=1000.0, preset=True),
+    Key('motor_torque_bias', 'pair', None, 'offset of the motor torque the drives\' current '
+        'sensors report (ARM_STATE.tau_motor), joints 1, 3', 'sim --motor-torque-bias',
+        unit='N m', lo=-10.0, hi=10.0, preset=True),
+    Key('motor_torque_noise', 'pair', None, 'standard deviation of the Gaussian noise on that '
+        'motor torque, joints 1, 3', 'sim --motor-torque-noise', unit='N m', lo=0.0, hi=10.0,
+        preset=True),
     # --- the wall and the compliance compensator (Kazerooni, Waibel & Kim 1990) ---
     Key('wall_position', 'optfloat', None, "x of the end point when the tool touches the wall "
         "(the wall is the plane x = wall_position, the arm on the x < wall_position side). "
