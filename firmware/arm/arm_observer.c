@@ -24,6 +24,36 @@ fix_err_t arm_observer_init(arm_observer_t *o, int32_t gain_per_s, int32_t perio
     return FIX_OK;
 }
 
+fix_err_t arm_observer_set_current_lag(arm_observer_t *o, int32_t lag_us, int32_t period_us)
+{
+    if (lag_us < 0 || period_us <= 0) {
+        return FIX_EDOMAIN;
+    }
+    if (lag_us == 0) {
+        o->lag_e = 0;
+        o->lag_gamma = 0;
+        return FIX_OK;
+    }
+    int64_t e;
+    if (fix_exp_neg_ratio_q30(period_us, lag_us, &e) != FIX_OK) {
+        return FIX_EDOMAIN;
+    }
+    o->lag_e = e;
+    o->lag_gamma = (((int64_t)1 << 30) - e) * lag_us / period_us;
+    return FIX_OK;
+}
+
+/* The mean motor torque over the period that ends with this state (q16 N m, int64). */
+static int64_t period_mean_torque(const arm_observer_t *o, int i, q16_t y)
+{
+    if (o->lag_e == 0) {
+        return y;
+    }
+    const int64_t one = (int64_t)1 << 30, y0 = o->tau_prev[i];
+    const int64_t u = (((int64_t)y << 30) - o->lag_e * y0) / (one - o->lag_e);
+    return u - ((o->lag_gamma * (u - y0)) >> 30);
+}
+
 void arm_observer_restart(arm_observer_t *o)
 {
     o->have = 0;
@@ -86,6 +116,8 @@ const q16_t *arm_observer_step(arm_observer_t *o, const arm_model_t *mdl, const 
             o->r[i] = 0;
         }
         o->n1 = n1;
+        o->tau_prev[0] = tau_m[0];
+        o->tau_prev[1] = tau_m[1];
         o->have = 1;
         return o->r;
     }
@@ -94,7 +126,9 @@ const q16_t *arm_observer_step(arm_observer_t *o, const arm_model_t *mdl, const 
     const int64_t n_mean2[ARM_DOF] = { 0, (int64_t)n1 + o->n1 };   /* 2 x mean, q16 N m */
     o->n1 = n1;
     for (int i = 0; i < ARM_DOF; i++) {
-        const int64_t rate2 = 2 * ((int64_t)tau_m[i] + o->r[i]) + n_mean2[i];   /* < 2^35 */
+        const int64_t tau_mean = period_mean_torque(o, i, tau_m[i]);
+        o->tau_prev[i] = tau_m[i];
+        const int64_t rate2 = 2 * (tau_mean + o->r[i]) + n_mean2[i];   /* < 2^36 */
         o->p_hat[i] += us_to_q32_s(rate2 * dt_us) / 2;     /* dt <= 1e6 us: product < 2^55 */
         int64_t e = p[i] - o->p_hat[i];                    /* Q32 N m s */
         const int64_t lim = (int64_t)1 << 45;              /* K_O e < 2^62 */

@@ -50,11 +50,25 @@ typedef struct {
     q16_t   r[ARM_DOF];           /* N m: the residual, the estimate of tau_ext */
     q16_t   n1;                   /* N m: n[1] of the last state (n[0] = 0) */
     uint32_t restarts;            /* gaps with K_O dt > 1 (and dt <= 0) that restarted it */
+    /* the drives' current loop (arm_observer_set_current_lag): the torque a current sensor
+     * reports at a state is the loop's output at that instant, not its mean over the period */
+    int64_t lag_e;                /* Q30: e^(-P / T_c), 0 = no lag model */
+    int64_t lag_gamma;            /* Q30: (T_c / P)(1 - e^(-P / T_c)) */
+    q16_t   tau_prev[ARM_DOF];    /* N m: the torque reported with the previous state */
 } arm_observer_t;
 
 /* K_O in [ARM_OBSERVER_GAIN_MIN, ARM_OBSERVER_GAIN_MAX] 1/s with K_O period_us <= 1e6 (else
  * FIX_EDOMAIN, o untouched). r = 0 until the first state. */
 fix_err_t arm_observer_init(arm_observer_t *o, int32_t gain_per_s, int32_t period_us);
+/* The drives' current loop as a first-order lag of T_c = lag_us (their specification; 0 = none)
+ * with the command held over each period of period_us: the torque that moved the arm over the
+ * period is the lag's mean, not the value y_k the sensor reports at its end. With y_(k-1) and
+ * y_k the command u of the period follows, u = (y_k - e y_(k-1)) / (1 - e), and its mean is
+ * u - gamma (u - y_(k-1)) (e = e^(-P/T_c), gamma = (T_c/P)(1 - e); sim_lag.h's exact mean).
+ * Without this every change of the command by d between two periods leaves about 0.29 d of
+ * momentum error at T_c = 0.3 ms and 1 kHz, which r reports as a contact torque.
+ * FIX_EDOMAIN (o unchanged) if lag_us < 0 or P / T_c beyond fix_exp_neg_ratio_q30's domain. */
+fix_err_t arm_observer_set_current_lag(arm_observer_t *o, int32_t lag_us, int32_t period_us);
 /* Forget the history: the next state starts it again with r = 0. */
 void arm_observer_restart(arm_observer_t *o);
 /* One state: theta (rad), theta_dot (rad/s), the measured motor torques tau_m (N m) and the

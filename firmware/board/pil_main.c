@@ -173,6 +173,7 @@ static void tick(const loop_input_t *in, int32_t missed)
     for (int i = 0; i < 2; i++) {
         o.x_path[i] = g_loop.x_path[i];
         o.x_cmd[i] = g_loop.x_cmd[i];
+        o.tau_hat[i] = g_loop.tau_hat[i];
     }
     o.relax_work = g_loop.relax_work;
     o.missed = missed;

@@ -7,6 +7,7 @@
 
 #include "harmonic/harmonic.h"
 #include "harmonic/harmonic_nav.h"
+#include "loop/loop.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -27,6 +28,7 @@ static const char *const k_flags =
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
     "--link-radius --field-cells --field-k --relax-budget --relax-cost --admittance --speed --field-hz "
+    "--contact-sensing --observer-gain "
     "--wrist-task --wrist-center --bus-key --recover-states --target --m3-image --m3-counts --help";
 
 void hal_args_usage(FILE *f)
@@ -74,6 +76,11 @@ void hal_args_usage(FILE *f)
         "                           entries in [-100, 100] (default 0.05,0,0.05)\n"
         "  --speed V                streamline speed, rad/s, in (0, 5] (default 0.5)\n"
         "  --field-hz N             HARMONIC_FIELD rate, integer in [1, 50] (default 2)\n"
+        "  --contact-sensing S      where the external torques come from: observer (the momentum\n"
+        "                           observer on the measured motor torques) or ideal (ARM_STATE.\n"
+        "                           tau_ext, the sim's exact torques; default, docs/contact_sensing.md)\n"
+        "  --observer-gain K        the observer's K_O, 1/s, integer in [1, 1e6 / period in us]\n"
+        "                           (default 500)\n"
         "  --wrist-task d1,...,d6   passive wrist: the diagonal of the task-space accommodation A_t\n"
         "                           (m/(N s) x3, rad/(N m s) x3), each in [0, 1000]; the firmware\n"
         "                           synthesizes the 66 damper values and publishes WRIST_CONFIG, or\n"
@@ -275,19 +282,23 @@ static void defaults(hal_args_t *a)
     a->admittance[2] = 0.05;
     a->speed = 0.5;
     a->field_hz = 2;
+    a->contact_sensing_ideal = 1;   /* ideal until the observer's runs reach their goals as
+                                     * fast (docs/contact_sensing.md) */
+    a->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
     a->wrist_center[2] = 0.001;
 }
 
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
        F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
-       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST, F_ADM, F_SPEED, F_FIELD_HZ, F_WTASK, F_WCENTER,
+       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST, F_ADM, F_SPEED, F_FIELD_HZ, F_SENSING, F_OBS_GAIN, F_WTASK, F_WCENTER,
     F_BUS_KEY, F_RECOVER, F_TARGET, F_M3_IMAGE, F_M3_COUNTS, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
     "--state-timeout-ms", "--track-err-max", "--status-hz", "--path", "--elbow", "--wall-normal",
     "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
     "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
-    "--relax-cost", "--admittance", "--speed", "--field-hz", "--wrist-task", "--wrist-center", "--bus-key",
+    "--relax-cost", "--admittance", "--speed", "--field-hz", "--contact-sensing", "--observer-gain",
+    "--wrist-task", "--wrist-center", "--bus-key",
     "--recover-states", "--target", "--m3-image", "--m3-counts"
 };
 static const char *const k_allowed[F_N] = {
@@ -321,6 +332,8 @@ static const char *const k_allowed[F_N] = {
      "semidefinite matrix (a11, a22 >= 0, a11*a22 >= a12^2)"),   /* one entry (F_ADM) */
     "a number of rad/s in (0, 5]",
     "an integer in [1, 50] Hz",
+    "observer or ideal",
+    "an integer in [1, 100000] 1/s with gain x period <= 1 (--rate-hz 1000: at most 1000)",
     "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",
     "three numbers tx,ty,tz in m, each in [-1, 1]",
     "a path to the bus key file (32 bytes, mode 0600), shorter than 512 characters",
@@ -541,6 +554,13 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         case F_FIELD_HZ:
             ok = hal_parse_int(val, 1, 50, &a->field_hz);
             break;
+        case F_SENSING:
+            ok = strcmp(val, "observer") == 0 || strcmp(val, "ideal") == 0;
+            a->contact_sensing_ideal = strcmp(val, "ideal") == 0;
+            break;
+        case F_OBS_GAIN:
+            ok = hal_parse_int(val, 1, 100000, &a->observer_gain);
+            break;
         case F_WTASK:
             ok = hal_parse_n(val, 6, 0.0, 1000.0, a->wrist_task);
             a->have_wrist = 1;
@@ -578,7 +598,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
     }
     if (!a->field_mode) {
         static const int field_only[] = { F_GOAL_R, F_START, F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST,
-                                          F_ADM, F_SPEED, F_FIELD_HZ };
+                                          F_ADM, F_SPEED, F_FIELD_HZ, F_SENSING, F_OBS_GAIN };
         for (size_t k = 0; k < sizeof field_only / sizeof field_only[0]; k++) {
             if (seen[field_only[k]]) {
                 seterr(err, errlen, "%s applies to the field mode only: give --goal or --goal-ws, or "
@@ -591,6 +611,11 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         seterr(err, errlen, "--relax-cost: bad value '%d'; expected 0 (no limit) or at least %lld at "
                "--field-cells %d (a learned obstacle, a row step and one generic cell: harmonic_cost.h)",
                (int)a->relax_cost, (long long)HNAV_TICK_COST_MIN(a->field_cells), (int)a->field_cells);
+        return HAL_ARGS_BAD;
+    }
+    if ((int64_t)a->observer_gain * (1000000 / a->rate_hz) > 1000000) {
+        seterr(err, errlen, "--observer-gain: bad value '%d'; expected %s", (int)a->observer_gain,
+               k_allowed[F_OBS_GAIN]);
         return HAL_ARGS_BAD;
     }
     if (a->goal_ws && !a->have_goal_radius) {

@@ -109,6 +109,8 @@ static int build_field(const hal_args_t *a, loop_config_t *cfg, harmonic_t *fiel
     n->k = (hq30_t)(a->field_k * (double)HQ30_ONE + 0.5);
     n->tick_budget = a->relax_budget;
     n->tick_cost = a->relax_cost;
+    cfg->contact_sensing = a->contact_sensing_ideal ? LOOP_SENSING_IDEAL : LOOP_SENSING_OBSERVER;
+    cfg->observer_gain = a->observer_gain;
     for (int i = 0; i < 3; i++) {
         if (!to_q16(a->admittance[i], &cfg->accommodation.a[i], "--admittance")) {
             return 0;

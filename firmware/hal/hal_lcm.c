@@ -34,13 +34,15 @@ void hal_state_to_input(const hc_arm_state_t *s, loop_input_t *in)
     in->seq = s->seq;
     in->utime = s->utime;
     in->conv_err = FIX_OK;
-    const double *src[12] = { &s->theta[0], &s->theta[1], &s->theta_dot[0], &s->theta_dot[1],
+    const double *src[14] = { &s->theta[0], &s->theta[1], &s->theta_dot[0], &s->theta_dot[1],
                               &s->wrench[0], &s->wrench[1], &s->wrench[2], &s->wrench[3],
-                              &s->wrench[4], &s->wrench[5], &s->tau_ext[0], &s->tau_ext[1] };
-    q16_t *dst[12] = { &in->theta[0], &in->theta[1], &in->theta_dot[0], &in->theta_dot[1],
+                              &s->wrench[4], &s->wrench[5], &s->tau_ext[0], &s->tau_ext[1],
+                              &s->tau_motor[0], &s->tau_motor[1] };
+    q16_t *dst[14] = { &in->theta[0], &in->theta[1], &in->theta_dot[0], &in->theta_dot[1],
                        &in->wrench[0], &in->wrench[1], &in->wrench[2], &in->wrench[3],
-                       &in->wrench[4], &in->wrench[5], &in->tau_ext[0], &in->tau_ext[1] };
-    for (int k = 0; k < 12; k++) {
+                       &in->wrench[4], &in->wrench[5], &in->tau_ext[0], &in->tau_ext[1],
+                       &in->tau_motor[0], &in->tau_motor[1] };
+    for (int k = 0; k < 14; k++) {
         fix_err_t e = hal_q16_from_double(*src[k], dst[k]);
         if (e != FIX_OK && in->conv_err == FIX_OK) {
             in->conv_err = e;

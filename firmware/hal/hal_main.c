@@ -126,6 +126,7 @@ void fill_command(fw_t *fw, const loop_output_t *out, int64_t utime, int64_t sta
         c->theta_dot_d[i] = hal_q16_to_double(out->ref.theta_dot[i]);
         c->x_path[i] = hal_q16_to_double(fw->loop.x_path[i]);
         c->x_cmd[i] = hal_q16_to_double(fw->loop.x_cmd[i]);
+        c->tau_ext_hat[i] = hal_q16_to_double(fw->loop.tau_hat[i]);
     }
     c->mode = (int8_t)out->mode;
     c->tick_us = tick_us;

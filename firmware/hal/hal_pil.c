@@ -198,6 +198,7 @@ static void dispatch(uint8_t type, const uint8_t *p, uint16_t len)
             for (int i = 0; i < 2; i++) {
                 l->x_path[i] = g_pil.out.x_path[i];
                 l->x_cmd[i] = g_pil.out.x_cmd[i];
+                l->tau_hat[i] = g_pil.out.tau_hat[i];
             }
             g_pil.board_missed = g_pil.out.missed;
         }

@@ -104,10 +104,10 @@ const char *loop_stop_name(loop_stop_t r)
 }
 
 /* Names of the loop_input_t fields by conv_field number (1-based). */
-static const char *const field_name[13] = {
+static const char *const field_name[15] = {
     "a field", "theta[0]", "theta[1]", "theta_dot[0]", "theta_dot[1]",
     "wrench[0]", "wrench[1]", "wrench[2]", "wrench[3]", "wrench[4]", "wrench[5]",
-    "tau_ext[0]", "tau_ext[1]"
+    "tau_ext[0]", "tau_ext[1]", "tau_motor[0]", "tau_motor[1]"
 };
 
 /* ---- configuration --------------------------------------------------------- */
@@ -141,6 +141,9 @@ void loop_config_default(loop_config_t *cfg)
     cfg->accommodation.a[0] = Q16_RATIO(5, 100);   /* rad/(s N m) */
     cfg->accommodation.a[1] = 0;
     cfg->accommodation.a[2] = Q16_RATIO(5, 100);
+    cfg->contact_sensing = LOOP_SENSING_IDEAL;
+    cfg->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
+    cfg->current_lag_us = LOOP_CURRENT_LAG_US;
     cfg->tau_filter_us = 20000;
     cfg->contact_on = Q16_INT(2);
     cfg->contact_off = Q16_INT(1);
@@ -338,7 +341,7 @@ static int state_accept(loop_t *l, const loop_input_t *in)
     const loop_config_t *c = &l->cfg;
     if (in->conv_err != FIX_OK) {
         if (stop_begin(l, LOOP_STOP_STATE_INVALID, &f)) {
-            int k = (in->conv_field >= 1 && in->conv_field <= 12) ? in->conv_field : 0;
+            int k = (in->conv_field >= 1 && in->conv_field <= 14) ? in->conv_field : 0;
             fmt_str(&f, "ARM_STATE ");
             fmt_str(&f, field_name[k]);
             if (in->conv_err == FIX_ENAN) {
@@ -479,6 +482,7 @@ void loop_step(loop_t *l, const loop_input_t *in, loop_output_t *out)
                 l->theta_dot[i] = in->theta_dot[i];
                 l->wrench[i] = in->wrench[i];
                 l->tau_ext[i] = in->tau_ext[i];
+                l->tau_motor[i] = in->tau_motor[i];
             }
             l->last_seq = in->seq;
             l->last_utime = in->utime;

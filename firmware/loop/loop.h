@@ -12,6 +12,7 @@
 #include "admittance/compliance.h"
 #include "arm/arm.h"
 #include "arm/arm_bound.h"
+#include "arm/arm_observer.h"
 #include "arm/traj.h"
 #include "harmonic/harmonic_nav.h"
 
@@ -52,6 +53,15 @@ typedef struct {
     hnav_config_t nav;              /* the field: grid, known obstacles, goals, k, budgets, speed */
     q16_t    field_start[ARM_DOF];  /* rad: start configuration (the Neumann source) */
     acc_matrix_t accommodation;     /* A, rad/(s N m): symmetric positive semidefinite */
+    int      contact_sensing;       /* where F comes from (docs/contact_sensing.md; default
+                                       IDEAL for now):
+                                       LOOP_SENSING_OBSERVER: the momentum observer's residual
+                                       on the measured motor torques (arm_observer.h);
+                                       LOOP_SENSING_IDEAL: ARM_STATE.tau_ext, the sim's exact
+                                       external torques (no real arm has that sensor) */
+    int32_t  observer_gain;         /* 1/s: K_O of the observer, K_O period <= 1 */
+    int32_t  current_lag_us;        /* us: the drives' current-loop time constant as specified
+                                       (the observer's torque mean, arm_observer.h); 0 = none */
     int32_t  tau_filter_us;         /* us: time constant of the external-torque low-pass */
     q16_t    contact_on;            /* N m: contact begins when |F| exceeds this ... */
     q16_t    contact_off;           /* N m: ... and ends when |F| stays below this ... */
@@ -73,6 +83,19 @@ typedef struct {
     q16_t    frozen_rate;           /* rad/s */
 } loop_config_t;
 
+#define LOOP_SENSING_OBSERVER 0
+#define LOOP_SENSING_IDEAL 1
+#define LOOP_OBSERVER_GAIN_DEFAULT 500   /* 1/s: a 2 ms time constant (docs/contact_sensing.md) */
+#define LOOP_CURRENT_LAG_US 300          /* us: the drives' current loop, ~530 Hz (docs/arm.md) */
+/* The observer's residual holds the joints' friction, which the model lacks: a dead band of
+ * c_i + b_i |theta_dot_i| per joint is taken off it (loop_field.c step 2; docs/contact_sensing.md):
+ * bounds above the identified plant's friction (0.5, 0.2 N m; 0.3, 0.1 N m s/rad) that also
+ * cover the inertia error times the field mode's accelerations and the sensors' offsets. */
+#define LOOP_FRICTION_C1 Q16_RATIO(6, 10)    /* N m */
+#define LOOP_FRICTION_C3 Q16_RATIO(25, 100)  /* N m */
+#define LOOP_FRICTION_B1 Q16_INT(1)          /* N m s/rad */
+#define LOOP_FRICTION_B3 Q16_RATIO(3, 10)    /* N m s/rad */
+
 /* Samples of the planned path for the eq. (39) infimum at loop_init. */
 #define LOOP_BOUND_SAMPLES 201
 
@@ -86,7 +109,8 @@ typedef struct {
     fix_err_t conv_err;             /* wire conversion result */
     int      conv_field;            /* with conv_err: which field failed, 1..12 =
                                        theta[0..1], theta_dot[0..1], wrench[0..5],
-                                       11..12 = tau_ext[0..1]; 0 = not said */
+                                       11..12 = tau_ext[0..1], 13..14 = tau_motor[0..1];
+                                       0 = not said */
     int      wait_tick;             /* lockstep only: 1 = watchdog tick while the HAL waits for the
                                        plant (present must be 0): the watchdog runs and controller
                                        time advances, the trajectory clock does not, the previous
@@ -94,7 +118,8 @@ typedef struct {
     q16_t    theta[ARM_DOF];        /* rad */
     q16_t    theta_dot[ARM_DOF];    /* rad/s */
     q16_t    wrench[6];             /* N, N*m: by the environment on the arm, world frame */
-    q16_t    tau_ext[ARM_DOF];      /* N*m: sensed external joint torques (whole-arm sensing) */
+    q16_t    tau_ext[ARM_DOF];      /* N*m: sensed external joint torques (ideal sensing) */
+    q16_t    tau_motor[ARM_DOF];    /* N*m: motor torques from the drives' current sensors */
 } loop_input_t;
 
 typedef struct {
@@ -149,7 +174,12 @@ typedef struct {
     /* field mode (loop_field.c) */
     hnav_t   nav;                   /* the field and what was built and learned */
     acc_filter_t tau_filter;        /* external-torque low-pass */
-    q16_t    tau_ext[ARM_DOF];      /* N m: external torques of the last valid state */
+    q16_t    tau_ext[ARM_DOF];      /* N m: external torques of the last valid state (ideal) */
+    q16_t    tau_motor[ARM_DOF];    /* N m: measured motor torques of the last valid state */
+    arm_observer_t observer;        /* the momentum observer (contact_sensing observer) */
+    int64_t  observer_utime;        /* us: utime of the state the observer took last */
+    q16_t    tau_hat[ARM_DOF];      /* N m: the external torques of the last tick: the
+                                       observer's residual, or tau_ext (ideal); unfiltered */
     q16_t    f_ext[ARM_DOF];        /* N m: F, filtered, last tick */
     int64_t  theta_ref_q32[ARM_DOF];/* rad, Q32: the integrated reference (sub-LSB increments) */
     q16_t    v_cmd[ARM_DOF];        /* rad/s: commanded velocity after the rate limit */

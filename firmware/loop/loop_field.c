@@ -7,11 +7,18 @@
  *  1. The field relaxes for cfg.nav.tick_budget cell visits and at most
  *     cfg.nav.tick_cost M3 instructions of the cost model (anytime: learned
  *     cells propagate while the arm moves; hnav_relax_tick, harmonic_cost.h).
- *  2. F = low-pass (T = tau_filter_us, exact ZOH) of the sensed external joint
- *     torques (whole-arm force sensing: contacts on any link show here).
+ *  2. The external joint torques tau^ (whole-arm force sensing: contacts on
+ *     any link show here): with contact_sensing observer the residual of the
+ *     momentum observer (arm_observer.h) on the measured angles, rates and
+ *     motor torques, less a friction dead band (c_i + b_i |theta_dot_i|,
+ *     loop.h LOOP_FRICTION_*); with ideal the sim's exact tau_ext.
+ *     F = low-pass (T = tau_filter_us, exact ZOH) of tau^.
  *  3. Contact: begins when |F| > contact_on; ends when |F| has stayed below
  *     contact_off for release_us (the arm keeps following the equipotential
- *     a little past the point where the force went away).
+ *     a little past the point where the force went away). (Detecting on
+ *     tau^ itself with the observer detects in the first contact period, but
+ *     without a reflex the bouncing link then enters and leaves CONTACT more
+ *     often and unmodelled ended in NO_PATH: docs/contact_sensing.md.)
  *  4. v_psi = the streamline velocity of the field at the MEASURED
  *     configuration (hnav_velocity: -grad phi normalised, speed-limited,
  *     slowing near the goal). NO_PATH there -> mode NO_PATH (latched; the
@@ -63,9 +70,12 @@ fix_err_t field_init(loop_t *l, const loop_config_t *cfg)
     if (cfg->contact_off < 0 || cfg->contact_on <= cfg->contact_off || cfg->release_us < 0 ||
         cfg->stuck_us <= 0 || cfg->stuck_dist <= 0 ||
         cfg->learn_us <= 0 || cfg->leash <= 0 || cfg->accel_max <= 0 ||
-        acc_filter_init(&l->tau_filter, cfg->period_us, cfg->tau_filter_us) != FIX_OK) {
+        acc_filter_init(&l->tau_filter, cfg->period_us, cfg->tau_filter_us) != FIX_OK ||
+        (cfg->contact_sensing != LOOP_SENSING_OBSERVER && cfg->contact_sensing != LOOP_SENSING_IDEAL) ||
+        arm_observer_init(&l->observer, cfg->observer_gain, cfg->period_us) != FIX_OK ||
+        arm_observer_set_current_lag(&l->observer, cfg->current_lag_us, cfg->period_us) != FIX_OK) {
         fmt_str(&f, "a field-mode limit is out of range (contact thresholds, times, leash, "
-                    "acceleration, torque filter)");
+                    "acceleration, torque filter, contact sensing, observer gain)");
         return FIX_EDOMAIN;
     }
     const hnav_err_t e = hnav_build(&l->nav, cfg->field, &cfg->nav, cfg->field_start, &l->sat);
@@ -97,11 +107,37 @@ void field_start(loop_t *l)
     }
 }
 
+/* Step 2: the external torques of this state. */
+static void sense_external(loop_t *l, int64_t utime)
+{
+    const loop_config_t *c = &l->cfg;
+    if (c->contact_sensing == LOOP_SENSING_OBSERVER) {
+        if (l->observer.have && utime == l->observer_utime) {
+            return;       /* the real-time clock's tick without a new state: the same estimate */
+        }
+        const q16_t *r = arm_observer_step(&l->observer, &l->arm_model, l->theta, l->theta_dot,
+                                           l->tau_motor, utime - l->observer_utime, &l->sat);
+        /* the friction dead band: |r_i| less c_i + b_i |theta_dot_i|, sign kept, 0 inside */
+        static const q16_t fc[ARM_DOF] = { LOOP_FRICTION_C1, LOOP_FRICTION_C3 };
+        static const q16_t fb[ARM_DOF] = { LOOP_FRICTION_B1, LOOP_FRICTION_B3 };
+        for (int i = 0; i < ARM_DOF; i++) {
+            const q16_t band = q16_sadd(fc[i], q16_smul(fb[i], q16_sabs(l->theta_dot[i], &l->sat),
+                                                         &l->sat), &l->sat);
+            const q16_t mag = q16_ssub(q16_sabs(r[i], &l->sat), band, &l->sat);
+            l->tau_hat[i] = mag <= 0 ? 0 : (r[i] > 0 ? mag : q16_sneg(mag, &l->sat));
+        }
+    } else {
+        l->tau_hat[0] = l->tau_ext[0];
+        l->tau_hat[1] = l->tau_ext[1];
+    }
+    l->observer_utime = utime;
+}
+
 /* Steps 2-3: filtered external torques and the contact hysteresis. */
 static void contact_update(loop_t *l)
 {
     const loop_config_t *c = &l->cfg;
-    acc_filter_step(&l->tau_filter, l->tau_ext, l->f_ext);
+    acc_filter_step(&l->tau_filter, l->tau_hat, l->f_ext);
     const q16_t mag = acc_norm2(l->f_ext);
     if (mag > c->contact_on) {
         if (!l->contact) {
@@ -240,6 +276,7 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
 {
     const loop_config_t *c = &l->cfg;
     l->relax_work = hnav_relax_tick(&l->nav);
+    sense_external(l, l->last_utime);
     contact_update(l);
 
     q16_t v_psi[2];

@@ -163,6 +163,7 @@ static void io_input(pil_io_t *io, void *obj)
     ARR(in->theta_dot);
     ARR(in->wrench);
     ARR(in->tau_ext);
+    ARR(in->tau_motor);
 }
 
 static void io_ref(pil_io_t *io, arm_ref_t *r)
@@ -185,6 +186,7 @@ static void io_output(pil_io_t *io, void *obj)
     LEAF(o->out.brake);
     ARR(o->x_path);
     ARR(o->x_cmd);
+    ARR(o->tau_hat);
     LEAF(o->relax_work);
     LEAF(o->missed);
     if (o->out.mode == LOOP_MODE_SAFE_STOP) {   /* the detail only where it says something */

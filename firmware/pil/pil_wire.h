@@ -38,6 +38,7 @@ typedef struct {
     int64_t tick;          /* l->tick after the tick */
     loop_output_t out;     /* out.stop_detail points at detail */
     q16_t x_path[2], x_cmd[2];  /* m */
+    q16_t tau_hat[2];      /* N m: the loop's tau_hat after the tick (field mode) */
     int64_t relax_work;    /* cell visits spent in the tick */
     int32_t missed;        /* board: SysTick periods missed before this tick (realtime) */
     char detail[LOOP_DETAIL_LEN];

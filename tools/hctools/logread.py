@@ -52,9 +52,9 @@ class RunLog:
 
 # Fields of the per-tick messages kept as columns (plus t_log, the recorder's time stamp).
 STATE_FIELDS = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint',
-                'tau_ext')
+                'tau_ext', 'tau_motor', 'truth_contact_force', 'truth_contact')
 COMMAND_FIELDS = ('seq', 'state_seq', 'utime', 'tau', 'theta_d', 'theta_dot_d', 'mode',
-                  'tick_us', 'x_path', 'x_cmd', 'brake')
+                  'tick_us', 'x_path', 'x_cmd', 'tau_ext_hat', 'brake')
 
 
 def _collect(cols, msg, fields, t_log):
@@ -98,16 +98,14 @@ def read_log(path, keep_raw=False):
             out.raw[ch].append(bytes(ev.data))
     log.close()
     shapes = {'theta': 2, 'theta_dot': 2, 'wrench': 6, 'tau_applied': 2, 'endpoint': 2, 'tau_ext': 2,
-              'tau': 2, 'theta_d': 2, 'theta_dot_d': 2, 'x_path': 2, 'x_cmd': 2}
+              'tau_motor': 2, 'tau': 2, 'theta_d': 2, 'theta_dot_d': 2, 'x_path': 2, 'x_cmd': 2,
+              'tau_ext_hat': 2}
     for src, dst in ((st, out.state), (cm, out.command)):
-        keys = ('seq', 'utime', 'theta', 'theta_dot', 'wrench', 'tau_applied', 'endpoint',
-                'tau_ext', 't_log') if src is st else ('seq', 'state_seq', 'utime', 'tau', 'theta_d',
-                                           'theta_dot_d', 'mode', 'tick_us', 'x_path',
-                                           'x_cmd', 'brake', 't_log')
+        keys = STATE_FIELDS + ('t_log',) if src is st else COMMAND_FIELDS + ('t_log',)
         for k in keys:
             if k in shapes:
                 dst[k] = np.array(src[k], dtype=float).reshape(-1, shapes[k])
-            elif k in ('mode', 'tick_us'):
+            elif k in ('mode', 'tick_us', 'truth_contact'):
                 dst[k] = np.array(src[k], dtype=np.int64)
             else:
                 dst[k] = np.array(src[k], dtype=np.int64)

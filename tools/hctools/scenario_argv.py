@@ -89,7 +89,9 @@ class ProcessArgs:
         return argv + ['--field-k', f('k'), '--field-cells', f('field_cells'),
                        '--relax-budget', f('relax_budget'), '--relax-cost', f('relax_cost'),
                        '--admittance', f('admittance'),
-                       '--speed', f('speed'), '--field-hz', f('field_hz')]
+                       '--speed', f('speed'), '--field-hz', f('field_hz'),
+                       '--contact-sensing', v['contact_sensing'],
+                       '--observer-gain', f('observer_gain')]
 
     def end_point_path(self):
         """The end-point path r of a wall scenario: [[x, y, T], ...] (m, m, s from the
