@@ -213,7 +213,8 @@ fuzz: fuzz-build
 # key is applied like SET="key=value", anything else is refused (exit 2) with the SET= hint.
 # NOPLOT=1: tools/run --no-plot (no PNGs; `tools/plot out/<run>` draws them later).
 NOPLOT  ?=
-MAKEFILE_VARS := CC CSTD WARN OPT SAN V NOPLOT SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK IT
+MAKEFILE_VARS := CC CSTD WARN OPT SAN V NOPLOT SCENARIO SET CFLAGS LDFLAGS PY LCM LCM_GEN FUZZ_CC FUZZ_TIME FUZZ_RUNS SOAK_S SOAK_SCENARIO QUICK IT \
+                 N LOAD LOG RUN PORT HTTP_PORT PIL_QUICK PIL_ONLY M3_MAIN
 CMDLINE_VARS = $(filter-out $(MAKEFILE_VARS),$(foreach v,$(.VARIABLES),$(if $(filter command line,$(origin $(v))),$(v))))
 shq = '$(subst ','\'',$(1))'
 sim: all

@@ -89,17 +89,25 @@ class BadInputStartsNothing(unittest.TestCase):
         self.assertIn('free_space', p.stderr)
 
 
+# make as a user's shell starts it: no outer make's variables or flags (`make test-repeat
+# N=5` exports N=5 to every make below it through MAKEFLAGS)
+MAKE_ENV = {k: v for k, v in os.environ.items()
+            if k not in ('MAKEFLAGS', 'MFLAGS', 'MAKEOVERRIDES', 'MAKELEVEL')}
+
+
 class MakeVariables(unittest.TestCase):
     """`make sim duration=2`: a scenario key given as a make variable reaches tools/run;
     anything else is refused with the SET= hint; a misspelt SCENARIO gets a suggestion."""
 
     def make(self, *args):
         return subprocess.run(['make', '--no-print-directory', '-s', 'sim', *args],
-                              cwd=itutil.ROOT, capture_output=True, text=True, timeout=300)
+                              cwd=itutil.ROOT, env=MAKE_ENV, capture_output=True, text=True,
+                              timeout=300)
 
     def test_key_as_make_variable_is_forwarded_to_tools_run(self):
         p = subprocess.run(['make', '-n', 'sim', 'duration=2', 'waypoints=0,1.2,0; 0.5,1,2',
-                            'SAN='], cwd=itutil.ROOT, capture_output=True, text=True, timeout=60)
+                            'SAN='], cwd=itutil.ROOT, env=MAKE_ENV, capture_output=True, text=True,
+                           timeout=60)
         self.assertEqual(p.returncode, 0, p.stderr)
         line = [x for x in p.stdout.splitlines() if 'tools/run' in x][-1]
         self.assertIn("--make-var 'duration=2'", line)
@@ -107,15 +115,21 @@ class MakeVariables(unittest.TestCase):
         self.assertNotIn('SAN', line)
 
     def test_noplot_and_v_are_the_makefiles_own(self):
-        """NOPLOT=1 is tools/run --no-plot; NOPLOT and V are not forwarded as scenario keys."""
-        p = subprocess.run(['make', '-n', 'sim', 'NOPLOT=1', 'V=1'], cwd=itutil.ROOT,
+        """NOPLOT=1 is tools/run --no-plot; NOPLOT and V are not forwarded as scenario keys, nor
+        the variables of the Makefile's other targets (N and LOAD of test-repeat, PORT of view)."""
+        p = subprocess.run(['make', '-n', 'sim', 'NOPLOT=1', 'V=1'], cwd=itutil.ROOT, env=MAKE_ENV,
                            capture_output=True, text=True, timeout=60)
         self.assertEqual(p.returncode, 0, p.stderr)
         line = [x for x in p.stdout.splitlines() if 'tools/run' in x][-1]
         self.assertIn(' --no-plot ', line)
         self.assertNotIn('--make-var', line)
-        p = subprocess.run(['make', '-n', 'sim'], cwd=itutil.ROOT, capture_output=True,
-                           text=True, timeout=60)
+        p = subprocess.run(['make', '-n', 'sim', 'N=5', 'LOAD=cpu', 'PORT=7700'], cwd=itutil.ROOT,
+                           env=MAKE_ENV, capture_output=True, text=True, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertNotIn('--make-var', [x for x in p.stdout.splitlines() if 'tools/run' in x][-1])
+        p = subprocess.run(['make', '-n', 'sim'], cwd=itutil.ROOT, env=MAKE_ENV,
+                           capture_output=True, text=True, timeout=60)
+        self.assertEqual(p.returncode, 0, p.stderr)
         self.assertNotIn('--no-plot', [x for x in p.stdout.splitlines() if 'tools/run' in x][-1])
 
     def test_forwarded_key_is_validated_as_a_make_variable(self):
