@@ -1,7 +1,7 @@
 /*
  * hal_args.h - strict command-line parsing for build/bin/firmware
  * (docs/interfaces.md, "Process command lines"). Values stay in double here;
- * hal_main converts them to the core's q16 through q16_from_f64_bits().
+ * hal_config.c converts them to the core's q16 through q16_from_f64_bits().
  */
 #ifndef HC_HAL_ARGS_H
 #define HC_HAL_ARGS_H

@@ -1,6 +1,7 @@
 /*
- * hal_fw.h - the host firmware's process state (hal_main.c), shared with the
- * processor-in-the-loop bridge (hal_pil.c), which runs the same publishing code around a
+ * hal_fw.h - the host firmware's process state (hal_main.c; its tick loops hal_realtime.c,
+ * hal_lockstep.c; its publishers hal_publish.c; its stderr lines hal_report.c), shared with
+ * the processor-in-the-loop bridge (hal_pil.c), which runs the same publishing code around a
  * loop that runs on the Cortex-M3 board: there fw_t.loop is the mirror of the board's loop
  * state, filled from its PIL_STATUS and PIL_OUTPUT frames.
  */
@@ -61,7 +62,9 @@ extern hal_opstop_t g_opstop;
 extern int8_t g_cells[HARMONIC_MAX_CELLS];
 extern float g_phi[HARMONIC_MAX_CELLS];
 
+/* hal_report.c */
 void print_mode_change(fw_t *fw, const loop_output_t *out, int64_t t_us);
+/* hal_publish.c */
 void fill_command(fw_t *fw, const loop_output_t *out, int64_t utime, int64_t state_seq,
                   int32_t tick_us, hc_arm_command_t *c);
 void publish_status(fw_t *fw, int is_final);

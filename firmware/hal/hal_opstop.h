@@ -1,8 +1,8 @@
 /*
  * hal_opstop.h - the operator stop on the bus (channel OPERATOR_STOP, hc.operator_stop_t;
  * docs/signing.md). Every payload goes through hal_sign_check first; only a validly signed,
- * fresh one that decodes exactly sets the pending flag, which hal_main turns into
- * loop_request_stop() before the next tick (SAFE_STOP, reason OPERATOR, the drive brake).
+ * fresh one that decodes exactly sets the pending flag, which the tick loops (hal_run.h
+ * operator_stop) turn into loop_request_stop() before the next tick (SAFE_STOP, reason OPERATOR, the drive brake).
  * Rejections are counted by reason (CONTROLLER_STATUS.signed_rejected), the first of each
  * reason described on stderr.
  */

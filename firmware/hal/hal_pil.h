@@ -30,7 +30,7 @@ int hal_pil_start(fw_t *fw, const loop_config_t *cfg, const traj_t *traj);
 /* A signed OPERATOR_STOP the host verified since the last tick goes to the board as
  * PIL_STOP (it stops before its next tick, as the host firmware's loop would). */
 void hal_pil_operator_stop(fw_t *fw);
-/* Lockstep: one tick on the board (hal_main.c's lockstep loop calls it instead of
+/* Lockstep: one tick on the board (hal_lockstep.c's loop calls it instead of
  * loop_step); out is the board's output (out->stop_detail valid until the next tick). 0, or -1 after a fault
  * (printed, fw->failed set). */
 int hal_pil_tick(fw_t *fw, const loop_input_t *in, loop_output_t *out);

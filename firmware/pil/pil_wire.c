@@ -200,8 +200,8 @@ static void io_output(pil_io_t *io, void *obj)
     }
 }
 
-/* The loop_t leaves behind the status (hal_main.c publish_status, print_mode_change and the
- * exit lines). */
+/* The loop_t leaves behind the status (hal_publish.c publish_status; hal_report.c
+ * print_mode_change and the exit lines). */
 static void io_status(pil_io_t *io, loop_t *l, harmonic_t *h, int32_t *start_no_path)
 {
     LEAF(l->mode);

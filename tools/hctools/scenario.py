@@ -228,8 +228,8 @@ def q16_round(x):
 
 
 def _firmware_fixed_keys(sc):
-    """(key, scale, unit) of the keys the firmware converts to Q15.16 (firmware/hal/hal_main.c
-    build_config): the value times scale is what is quantised (H0 goes in um/N)."""
+    """(key, scale, unit) of the keys the firmware converts to Q15.16 (firmware/hal/hal_config.c
+    hal_build_config): the value times scale is what is quantised (H0 goes in um/N)."""
     keys = [('kp', 1.0), ('kv', 1.0), ('tau_max', 1.0), ('track_err_max', 1.0)]
     if sc['wall_position'] is not None:
         keys += [('h0', 1e6), ('contact_force', 1.0)]

@@ -24,6 +24,11 @@
 #include "hal/hal_main.c"
 #undef main
 
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
 #include <lcm/eventlog.h>
 #include <valgrind/callgrind.h>
 
