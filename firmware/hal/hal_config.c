@@ -111,6 +111,10 @@ static int build_field(const hal_args_t *a, loop_config_t *cfg, harmonic_t *fiel
     n->tick_cost = a->relax_cost;
     cfg->contact_sensing = a->contact_sensing_ideal ? LOOP_SENSING_IDEAL : LOOP_SENSING_OBSERVER;
     cfg->observer_gain = a->observer_gain;
+    cfg->reflex_on = a->reflex_on;
+    if (!to_q16(a->reflex_gain, &cfg->reflex_gain, "--reflex-gain")) {
+        return 0;
+    }
     for (int i = 0; i < 3; i++) {
         if (!to_q16(a->admittance[i], &cfg->accommodation.a[i], "--admittance")) {
             return 0;

@@ -53,8 +53,7 @@ typedef struct {
     hnav_config_t nav;              /* the field: grid, known obstacles, goals, k, budgets, speed */
     q16_t    field_start[ARM_DOF];  /* rad: start configuration (the Neumann source) */
     acc_matrix_t accommodation;     /* A, rad/(s N m): symmetric positive semidefinite */
-    int      contact_sensing;       /* where F comes from (docs/contact_sensing.md; default
-                                       IDEAL for now):
+    int      contact_sensing;       /* where F comes from (docs/contact_sensing.md):
                                        LOOP_SENSING_OBSERVER: the momentum observer's residual
                                        on the measured motor torques (arm_observer.h);
                                        LOOP_SENSING_IDEAL: ARM_STATE.tau_ext, the sim's exact
@@ -63,6 +62,12 @@ typedef struct {
     int32_t  current_lag_us;        /* us: the drives' current-loop time constant as specified
                                        (the observer's torque mean, arm_observer.h); 0 = none */
     int32_t  tau_filter_us;         /* us: time constant of the external-torque low-pass */
+    int      reflex_on;             /* 1: the collision reflex on a contact's first tick
+                                       (loop_reflex.c), 0: off */
+    q16_t    reflex_gain;           /* K_R: tau = -Kv theta_dot + K_R tau^ during the reflex */
+    int32_t  reflex_min_us;         /* us: the reflex lasts at least this long ... */
+    int32_t  reflex_max_us;         /* us: ... and at most this long */
+
     q16_t    contact_on;            /* N m: contact begins when |F| exceeds this ... */
     q16_t    contact_off;           /* N m: ... and ends when |F| stays below this ... */
     int32_t  release_us;            /* us: ... for this long (equipotential following kept) */
@@ -190,6 +195,9 @@ typedef struct {
     int      contact;               /* 1 while following the equipotential */
     int      eq_side;               /* the side of the last regular projection (+1/-1) */
     int64_t  below_off_us;          /* us: how long |F| has been below contact_off */
+    int      reflex;                /* 1 while the collision reflex acts */
+    int64_t  reflex_us;             /* us: since it began */
+    uint32_t reflexes;              /* reflexes begun (saturating) */
     int64_t  contact_us;            /* us: contact time in the current cell */
     int32_t  contact_cell;          /* cell of the arm while in contact (-1 none) */
     uint32_t contacts;              /* contact episodes (saturating) */

@@ -139,8 +139,14 @@ static void contact_update(loop_t *l)
     const loop_config_t *c = &l->cfg;
     acc_filter_step(&l->tau_filter, l->tau_hat, l->f_ext);
     const q16_t mag = acc_norm2(l->f_ext);
-    if (mag > c->contact_on) {
+    /* a contact begins on |F|, or with the reflex on already on the unfiltered estimate (the
+     * reflex cannot wait for F's 20 ms); it ends on |F| only */
+    const int fast = c->reflex_on && acc_norm2(l->tau_hat) > c->contact_on;
+    if (mag > c->contact_on || (!l->contact && fast)) {
         if (!l->contact) {
+            if (c->reflex_on) {
+                reflex_begin(l);
+            }
             l->contact = 1;
             l->contacts = l->contacts == UINT32_MAX ? UINT32_MAX : l->contacts + 1;
             l->contact_us = 0;
@@ -278,6 +284,14 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
     l->relax_work = hnav_relax_tick(&l->nav);
     sense_external(l, l->last_utime);
     contact_update(l);
+    if (l->reflex && l->mode != LOOP_MODE_NO_PATH && reflex_tick(l, tau)) {
+        arm_fk(&c->arm, l->ref.theta, l->x_cmd, &l->sat);
+        l->x_path[0] = l->x_cmd[0];
+        l->x_path[1] = l->x_cmd[1];
+        learn_update(l);
+        l->mode = LOOP_MODE_CONTACT;
+        return;
+    }
 
     q16_t v_psi[2];
     l->field_status = hnav_velocity(&l->nav, l->theta, &l->phi, v_psi, &l->sat);

@@ -22,6 +22,10 @@ void path_track(loop_t *l, q16_t tau[ARM_DOF]);
 fix_err_t field_init(loop_t *l, const loop_config_t *cfg);
 void field_start(loop_t *l);
 void field_tick(loop_t *l, q16_t tau[ARM_DOF]);
+/* The collision reflex (loop_reflex.c): begin on the first tick of a contact; one tick of it
+ * (tau and the reference), 0 once it has ended (then the tick follows as usual). */
+void reflex_begin(loop_t *l);
+int reflex_tick(loop_t *l, q16_t tau[ARM_DOF]);
 
 /* Rule 9 after an accepted state (l->theta is its theta; in_sequence: its seq was the
  * previous accepted seq + 1). */

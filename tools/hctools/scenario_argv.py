@@ -91,7 +91,8 @@ class ProcessArgs:
                        '--admittance', f('admittance'),
                        '--speed', f('speed'), '--field-hz', f('field_hz'),
                        '--contact-sensing', v['contact_sensing'],
-                       '--observer-gain', f('observer_gain')]
+                       '--observer-gain', f('observer_gain'), '--reflex', v['reflex'],
+                       '--reflex-gain', f('reflex_gain')]
 
     def end_point_path(self):
         """The end-point path r of a wall scenario: [[x, y, T], ...] (m, m, s from the
