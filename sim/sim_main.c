@@ -19,7 +19,7 @@ static void on_signal(int sig)
 int main(int argc, char **argv)
 {
     sim_args_t args;
-    char err[4096];
+    char err[8192];
     sim_args_default(&args);
     const int pr = sim_args_parse(argc, argv, &args, err, sizeof(err));
     if (pr == 1) {

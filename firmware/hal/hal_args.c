@@ -628,6 +628,9 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
                (int)a->relax_cost, (long long)HNAV_TICK_COST_MIN(a->field_cells), (int)a->field_cells);
         return HAL_ARGS_BAD;
     }
+    if (!seen[F_OBS_GAIN] && a->observer_gain > a->rate_hz) {
+        a->observer_gain = a->rate_hz;   /* the default at a slow rate: K_O period = 1 */
+    }
     if ((int64_t)a->observer_gain * (1000000 / a->rate_hz) > 1000000) {
         seterr(err, errlen, "--observer-gain: bad value '%d'; expected %s", (int)a->observer_gain,
                k_allowed[F_OBS_GAIN]);

@@ -90,7 +90,8 @@ typedef struct {
 
 #define LOOP_SENSING_OBSERVER 0
 #define LOOP_SENSING_IDEAL 1
-#define LOOP_OBSERVER_GAIN_DEFAULT 500   /* 1/s: a 2 ms time constant (docs/contact_sensing.md) */
+#define LOOP_OBSERVER_GAIN_DEFAULT 500   /* 1/s: a 2 ms time constant (docs/contact_sensing.md);
+                                          * the firmware lowers it to --rate-hz below 500 Hz */
 #define LOOP_CURRENT_LAG_US 300          /* us: the drives' current loop, ~530 Hz (docs/arm.md) */
 /* The observer's residual holds the joints' friction, which the model lacks: a dead band of
  * c_i + b_i |theta_dot_i| per joint is taken off it (loop_field.c step 2; docs/contact_sensing.md):

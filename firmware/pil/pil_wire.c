@@ -134,7 +134,14 @@ static void io_setup(pil_io_t *io, void *obj)
     io_nav_config(io, &c->nav);
     ARR(c->field_start);
     ARR(c->accommodation.a);
+    LEAF(c->contact_sensing);
+    LEAF(c->observer_gain);
+    LEAF(c->current_lag_us);
     LEAF(c->tau_filter_us);
+    LEAF(c->reflex_on);
+    LEAF(c->reflex_gain);
+    LEAF(c->reflex_min_us);
+    LEAF(c->reflex_max_us);
     LEAF(c->contact_on);
     LEAF(c->contact_off);
     LEAF(c->release_us);

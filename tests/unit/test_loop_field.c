@@ -41,6 +41,10 @@ static void setup_field(fixture_t *fx, double g1, double g3)
     loop_config_default(&fx->cfg);
     fx->cfg.field_mode = 1;
     fx->cfg.field = &g_field;
+    /* these tests hand the loop its external torques (ARM_STATE.tau_ext) and check the
+     * following logic: ideal sensing, and the reflex only where a test turns it on */
+    fx->cfg.contact_sensing = LOOP_SENSING_IDEAL;
+    fx->cfg.reflex_on = 0;
     fx->cfg.nav.rows = fx->cfg.nav.cols = 32;
     fx->cfg.nav.goal[0][0] = q(g1);
     fx->cfg.nav.goal[0][1] = q(g3);
@@ -162,6 +166,72 @@ static void test_persistent_contact_learns_and_the_leash_holds(void **state)
     assert_true(fx->l.tick > 0);
 }
 
+/* The collision reflex (loop_reflex.c): on the contact's first tick the reference stops at
+ * the measured configuration and tau = -Kv theta_dot + K_R tau^ (clamped); it lasts while the
+ * arm moves into the obstacle, at least reflex_min_us, at most reflex_max_us; the mode is
+ * CONTACT; then the following resumes. */
+static void test_reflex_stops_the_reference_and_pushes_along_the_force(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.reflex_on = 1;
+    fx->cfg.reflex_gain = q(2.0);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    for (int k = 0; k < 300; k++) {
+        tick(fx, 0);
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_TRACKING);
+    /* moving at theta_dot = (0.08, 0.05) rad/s (below the frozen-sensor rule's 0.1: the test's
+     * plant holds theta) into an obstacle that pushes back (-6, -2) N m */
+    fx->in.theta_dot[0] = q(0.08);
+    fx->in.theta_dot[1] = q(0.05);
+    fx->in.tau_ext[0] = q(-6.0);
+    fx->in.tau_ext[1] = q(-2.0);
+    tick(fx, 1);
+    assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
+    assert_int_equal(fx->l.reflexes, 1);
+    assert_int_equal(fx->l.reflex, 1);
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(fx->out.ref.theta[i], fx->in.theta[i]);
+        assert_int_equal(fx->out.ref.theta_dot[i], 0);
+    }
+    /* tau = -Kv w + 2 tau^: -40 * 0.08 - 12 = -15.2, -15 * 0.05 - 4 = -4.75 N m */
+    assert_near(d(fx->out.tau[0]), -15.2, 1e-3);
+    assert_near(d(fx->out.tau[1]), -4.75, 1e-3);
+    /* still moving into it: the reflex goes on to reflex_max_us (50 ms) */
+    int k;
+    for (k = 1; k < 100 && fx->l.reflex; k++) {
+        fx->in.theta_dot[0] = q(0.08);
+        fx->in.theta_dot[1] = q(0.05);
+        tick(fx, 1);
+    }
+    assert_int_equal(k, 50);
+    assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
+    /* a saturating push is clamped to tau_max and counted */
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.reflex_on = 1;
+    fx->cfg.reflex_gain = q(10.0);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    for (k = 0; k < 300; k++) {
+        tick(fx, 0);
+    }
+    const uint32_t clamps = fx->l.torque_clamps;
+    fx->in.theta_dot[0] = q(0.08);
+    fx->in.theta_dot[1] = 0;
+    fx->in.tau_ext[0] = q(-30.0);
+    fx->in.tau_ext[1] = q(-1.0);
+    tick(fx, 1);
+    assert_int_equal(fx->out.tau[0], -fx->cfg.gains.tau_max[0]);
+    assert_true(fx->l.torque_clamps > clamps);
+    /* the arm moving away (theta_dot . tau^ >= 0): the reflex ends after reflex_min_us (5 ms) */
+    for (k = 1; k < 100 && fx->l.reflex; k++) {
+        fx->in.theta_dot[0] = q(-0.1);
+        tick(fx, 1);
+    }
+    assert_int_equal(k, 5);
+}
+
 static void test_no_path_does_not_move(void **state)
 {
     (void)state;
@@ -203,6 +273,7 @@ int main(void)
         cmocka_unit_test(test_streamline_reaches_the_goal),
         cmocka_unit_test(test_contact_follows_the_equipotential_and_releases),
         cmocka_unit_test(test_persistent_contact_learns_and_the_leash_holds),
+        cmocka_unit_test(test_reflex_stops_the_reference_and_pushes_along_the_force),
         cmocka_unit_test(test_no_path_does_not_move),
         cmocka_unit_test(test_bad_accommodation_is_refused_with_the_reason),
     };

@@ -180,9 +180,9 @@ static void test_setup_every_byte_crosses(void **state)
     print_message("pil_setup_t: %zu bytes, %zu packed, %zu not carried (padding)\n", sizeof a, n,
                   uncovered);
 #if defined(__x86_64__)
-    /* measured: 15 bytes of padding in pil_setup_t on x86-64 (a new field of loop_config_t
+    /* measured: 11 bytes of padding in pil_setup_t on x86-64 (a new field of loop_config_t
      * that is not on pil_wire.c's list adds its size here) */
-    assert_int_equal(uncovered, 15);
+    assert_int_equal(uncovered, 11);
 #else
     assert_true(uncovered <= 32);
 #endif

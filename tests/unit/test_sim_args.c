@@ -17,7 +17,7 @@
 
 typedef struct {
     sim_args_t a;
-    char err[4096];
+    char err[8192];
 } fixture_t;
 
 static int setup(void **state)
@@ -132,7 +132,8 @@ static void test_preset_fills_only_what_is_not_given(void **state)
     char *const all[] = {"sim", "--plant-scale", "1,1,1,1,1,1", "--tool-mass", "0",
                          "--joint-damping", "0", "--coulomb-friction", "0,0", "--encoder-bits",
                          "0", "--velocity-lag-ms", "0", "--current-lag-ms", "0", "--wrench-bias",
-                         "0,0", "--wrench-noise", "0", NULL};
+                         "0,0", "--wrench-noise", "0", "--motor-torque-bias", "0,0",
+                         "--motor-torque-noise", "0,0", NULL};
     sim_args_default(&f->a);
     assert_int_equal(parse_argv(f, all), 0);
     assert_memory_equal(&f->a.plant, &ex, sizeof(ex));
