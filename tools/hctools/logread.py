@@ -105,6 +105,8 @@ def read_log(path, keep_raw=False):
         for k in keys:
             if k in shapes:
                 dst[k] = np.array(src[k], dtype=float).reshape(-1, shapes[k])
+            elif k == 'truth_contact_force':        # the one scalar double column
+                dst[k] = np.array(src[k], dtype=float)
             elif k in ('mode', 'tick_us', 'truth_contact'):
                 dst[k] = np.array(src[k], dtype=np.int64)
             else:
