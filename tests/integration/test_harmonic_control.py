@@ -70,6 +70,8 @@ class Reach(FieldRun):
         self.assertGreater(s['min_clearance_m'], 0.0)
         self.assertEqual(s['learned_cells'], 0)
         self.assertLess(s['time_to_goal_s'], 9.0)
+        self.assertEqual(s['contact_encounters'], [])
+        self.assertIsNone(s['peak_contact_force_N'])
         itutil.assert_published_equals_logged(self, r)
 
     def test_the_field_is_on_the_bus_and_the_budget_holds(self):
@@ -190,6 +192,41 @@ class Chair(FieldRun):
         self.assertGreater(s['end_point_clearance_in_contact_m'], 0.05)
         self.assertGreater(s['equipotential_ticks'], 0)
         self.assertTrue(s['reached_goal'], s['failures'])
+
+    def test_contact_encounters_against_the_truth(self):
+        """summary.json's contact encounters (tools/hctools/encounters.py) of a run whose
+        link 2 meets the hidden post: their structure, every one sensed (ideal sensing), the
+        peak against the sim's own maximum, the printed line."""
+        r, s = self.ok('chair')
+        enc = s['contact_encounters']
+        self.assertGreaterEqual(len(enc), 1)
+        self.assertEqual(s['contact_sensing'], s['scenario_values']['contact_sensing'])
+        self.assertIn('following_force', s)
+        keys = {'t_start_s', 't_end_s', 'peak_force_N', 'separations', 'detection_latency_ms',
+                'following_force_N'}
+        prev_end = -1.0
+        for e in enc:
+            self.assertEqual(set(e), keys)
+            self.assertLessEqual(e['t_start_s'], e['t_end_s'])
+            self.assertGreaterEqual(e['t_start_s'] - prev_end, 0.3)     # GAP_S apart
+            prev_end = e['t_end_s']
+            self.assertGreater(e['peak_force_N'], 0.0)
+            self.assertIsInstance(e['separations'], int)
+            self.assertGreaterEqual(e['separations'], 0)
+            self.assertIsNotNone(e['detection_latency_ms'], e)
+            self.assertLess(e['detection_latency_ms'], 50.0, e)
+            fol = e['following_force_N']
+            if fol is not None:
+                self.assertLessEqual(fol['p10'], fol['p50'])
+                self.assertLessEqual(fol['p50'], fol['p90'])
+                self.assertLessEqual(fol['p90'], e['peak_force_N'])
+        self.assertTrue(any(e['following_force_N'] for e in enc), enc)
+        self.assertEqual(s['peak_contact_force_N'], max(e['peak_force_N'] for e in enc))
+        # the sim's final SIM_STATUS keeps its own maximum over the physics steps
+        self.assertAlmostEqual(s['peak_contact_force_N'], s['max_contact_force_N'],
+                               delta=0.01 * s['max_contact_force_N'])
+        self.assertEqual(s['false_contacts'], 0)
+        self.assertIn(f"contact         {len(enc)} encounter(s): peak ", r.stdout)
 
 
 class NoPath(FieldRun):

@@ -18,7 +18,8 @@ wrist.png           passive wrist runs only: the six leg forces and velocities (
 contact_force.png, wall_path.png, bound.png   wall runs only (plot_contact.py; needs the
                     run's summary.json next to the log)
 harmonic.png, harmonic.gif   field runs only (plot_harmonic.py: workspace and c-space with the
-                    firmware's field, the paper's two-pane figure, and its animation)
+                    firmware's field, the paper's two-pane figure, a time pane of the contact
+                    encounters under it, and its animation)
 """
 import os
 

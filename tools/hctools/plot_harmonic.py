@@ -10,6 +10,10 @@ harmonic.png   left: the workspace with the obstacles (the map's grey, hidden on
                cells black, cells learned from contact red with a circle (Fig. 19), free cells
                without a path dark; equipotentials as contours, streamlines of -grad phi thin,
                the joint path thick. Every mark is in the legend under its pane.
+               below, over simulated time: the contact force on the arm (the sim's ground
+               truth, ARM_STATE.truth_contact_force) and the norm of the external joint
+               torques the firmware used (ARM_COMMAND.tau_ext_hat), the firmware's mode shaded,
+               each contact encounter (encounters.py) a hatched span.
 harmonic.gif   the same two panes over time (one frame per 0.25 s of simulated time, at most
                40 frames), the field as last published before each frame.
 """
@@ -224,7 +228,9 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
         return []
     known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode = _inputs(rl, summary)
     files = []
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 7.6))
+    fig = plt.figure(figsize=(13, 10.8))
+    gs = fig.add_gridspec(2, 2, height_ratios=[3.4, 1.0])
+    a1, a2, a3 = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])
     at_goal = np.flatnonzero(mode == 3)
     idx = _draw_workspace(a1, known, hidden, goal_ws, goal_joint, goal_r, th, ep, mode,
                           snap_end=int(at_goal[0]) if len(at_goal) else None)
@@ -248,6 +254,7 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
     a2.set_title(f'c-space: field {f.rows}x{f.cols}, k = {f.k:.3g}, residual {f.residual:.2g}, '
                  f'{f.n_learned} learned cell(s)', fontsize=9)
     _cspace_legend(a2, f)
+    _draw_contact_time(a3, rl, summary)
     from .verdict import field_verdict
     verdict = field_verdict(summary)
     fig.suptitle(f"{title}: {verdict}; {summary.get('contacts_sensed', 0)} contact(s) sensed, "
@@ -262,6 +269,51 @@ def plot_harmonic(outdir, rl, summary, title, gif=True):
         files += _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode,
                           title)
     return files
+
+
+ENCOUNTER_STYLE = {'facecolor': 'none', 'edgecolor': '#d62728', 'hatch': '////', 'lw': 0,
+                   'alpha': 0.45}
+
+
+def _draw_contact_time(ax, rl, summary):
+    """The time pane: the sim's contact force (ground truth) and the norm of the external
+    torques the firmware used (ARM_COMMAND.tau_ext_hat) over simulated time, the firmware's
+    mode shaded (plot_common), each contact encounter (encounters.py) a hatched span."""
+    from . import encounters
+    from .plot_common import _shade_modes
+    p = encounters.periods(rl)
+    if p is None or not len(p['t']):
+        ax.set_axis_off()
+        return
+    t = p['t']
+    _shade_modes(ax, t, p['mode'])
+    enc = summary.get('contact_encounters')
+    if enc is None:
+        enc = encounters.find(t, p['contact'], p['force'], p['mode'])
+    for n, e in enumerate(enc):
+        ax.axvspan(e['t_start_s'], e['t_end_s'], **ENCOUNTER_STYLE,
+                   label='physical contact (sim truth): an encounter' if n == 0 else None)
+    ax.plot(t, p['force'], color='black', lw=0.8,
+            label='contact force on the arm (sim truth, ARM_STATE.truth_contact_force)')
+    ax.set_ylabel('force [N]')
+    ax.set_xlabel('simulated time [s]')
+    ax.set_xlim(t[0], t[-1])
+    ax.grid(alpha=0.25)
+    tw = ax.twinx()
+    tw.plot(t, p['tau_ext_hat'], color='#1f77b4', lw=2.2, alpha=0.55,
+            label='|external joint torques| the firmware used (ARM_COMMAND.tau_ext_hat)')
+    tw.set_ylabel('torque [N m]')
+    tw.set_ylim(bottom=0)
+    ax.set_ylim(bottom=0)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = tw.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, loc='upper center', bbox_to_anchor=(0.5, -0.28), ncol=3,
+              fontsize=7, frameon=False)
+    ax.set_zorder(tw.get_zorder() + 1)          # the truth force over the firmware's torque
+    ax.patch.set_visible(False)
+    ax.set_title(f"contact: {len(enc)} encounter(s) (sim truth) against the firmware's "
+                 f"CONTACT mode; contact_sensing {summary.get('contact_sensing', 'n/a')}, "
+                 f"{summary.get('false_contacts', 'n/a')} false contact(s)", fontsize=9)
 
 
 def _animate(outdir, rl, known, hidden, goal_ws, goal_joint, goal_r, th, t, ep, mode, title):

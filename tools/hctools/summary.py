@@ -272,6 +272,9 @@ def _field_figures(s, sc, rl, last_c):
     if f is not None:
         s['field_cells'] = [f.rows, f.cols]
         s['learned_cells_logged'] = f.n_learned
+    # contact encounters: the sim's ground truth against the firmware's CONTACT mode
+    from . import encounters
+    s.update(encounters.figures(rl, sc['contact_sensing'], sc.values.get('following_force')))
 
 
 DRIVE_CAUSES = {0: None, 1: 'WATCHDOG', 2: 'REQUEST'}

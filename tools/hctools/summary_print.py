@@ -87,6 +87,9 @@ def print_summary(s):
               f"{s.get('equipotential_ticks', 0)} ticks ({s.get('singular_ticks', 0)} singular), "
               f"{s.get('learned_cells', 0)} learned cell(s); relaxation at most "
               f"{s.get('relax_work_max', 0)} of {s.get('relax_budget', 0)} cell visits per tick")
+    if s.get('contact_encounters') is not None:
+        from .encounters import summary_line
+        print(summary_line(s))
     if s.get('drive_brake_engaged_s') is not None:
         rest = (f"at rest {s['rest_after_stop_s']:.3f} s later" if s['rest_after_stop_s'] is not None
                 else 'released by fresh commands before it was at rest'
