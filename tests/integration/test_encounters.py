@@ -79,8 +79,10 @@ class Encounters(unittest.TestCase):
                          [(0.1, 0.6, 1), (0.9, 1.0, 0)])
 
     def test_detection_latency(self):
+        # from the start of the period the contact began in (one period before its first
+        # state): 3 ms after the first contact state is 4 ms; 0 when already in CONTACT
         self.assertEqual([e['detection_latency_ms'] for e in self.enc],
-                         [3.0, None, 0.0, 40.0, None])
+                         [4.0, None, 0.0, 41.0, None])
 
     def test_following_force_percentiles(self):
         a = self.enc[0]['following_force_N']
@@ -160,7 +162,7 @@ class FromTheLog(unittest.TestCase):
                           'detection_latency_ms', 'following_force_N'})
         line = encounters.summary_line(f)
         self.assertEqual(line, 'contact         5 encounter(s): peak 80.0 N (max), 2 separations, '
-                               'latency 0.0-40.0 ms (2 undetected), following p50 10.0 N; '
+                               'latency 0.0-41.0 ms (2 undetected), following p50 10.0 N; '
                                '3 false contact(s); sensing observer, target 8 N m')
 
     def test_no_log_or_no_ground_truth(self):

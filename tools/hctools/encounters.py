@@ -16,9 +16,12 @@ next) belong to the same encounter. Per encounter:
   peak_force_N          the largest truth_contact_force in it
   separations           the gaps inside it: contact -> no contact -> contact again
   detection_latency_ms  the time of the first period at or after t_start_s whose mode is
-                        CONTACT minus t_start_s, in ms; 0 when the firmware was already in
-                        CONTACT as the encounter began; null when it was not in CONTACT at any
-                        period from t_start_s to t_end_s + DETECT_AFTER_END_S (0.1 s)
+                        CONTACT minus the start of the period t_start_s ends (t_start_s less
+                        one period: the contact's first physics step lies in that period), in
+                        ms: an upper bound, 1 ms for a contact the firmware saw in the first
+                        state that shows it; 0 when the firmware was already in CONTACT in the
+                        period before; null when it was not in CONTACT at any period from
+                        t_start_s to t_end_s + DETECT_AFTER_END_S (0.1 s)
   following_force_N     {p10, p50, p90} of truth_contact_force over the encounter's periods
                         with truth_contact = 1 and mode CONTACT at least FOLLOW_AFTER_S
                         (0.1 s) after t_start_s (the impact and the reflex left out: the force
@@ -99,13 +102,16 @@ def find(t, contact, force, mode):
         else:
             groups.append([a, b, 0])
     in_contact = mode == MODE_CONTACT
+    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     out = []
     for a, b, sep in groups:
         t0, t1 = float(t[a]), float(t[b])
         lat = None
         k = np.flatnonzero(in_contact[a:] & (t[a:] <= t1 + DETECT_AFTER_END_S + 1e-9))
-        if len(k):
-            lat = round((float(t[a + k[0]]) - t0) * 1e3, 3)
+        if a > 0 and in_contact[a - 1]:
+            lat = 0.0
+        elif len(k):
+            lat = round((float(t[a + k[0]]) - t0 + period) * 1e3, 3)
         sl = slice(a, b + 1)
         fol = contact[sl] & in_contact[sl] & (t[sl] >= t0 + FOLLOW_AFTER_S - 1e-9)
         out.append({'t_start_s': round(t0, 4), 't_end_s': round(t1, 4),
