@@ -45,6 +45,7 @@ COMMANDS = {
     'tools/hctools/view_check.py': True,
     'tools/test-repeat': False,       # no arguments: make test 5 times, no load
     'tools/test-skips': True,
+    'tools/contact-compare': False,   # no arguments: every case in four variants
 }
 # Subcommands have their own --help too.
 SUBCOMMANDS = [['build/bin/harmonic', 'solve'], ['build/bin/harmonic', 'cspace'],
