@@ -77,11 +77,12 @@ void hal_args_usage(FILE *f)
         "  --speed V                streamline speed, rad/s, in (0, 5] (default 0.5)\n"
         "  --field-hz N             HARMONIC_FIELD rate, integer in [1, 50] (default 2)\n"
         "  --contact-sensing S      where the external torques come from: observer (the momentum\n"
-        "                           observer on the measured motor torques; default) or ideal\n"
-        "                           (ARM_STATE.tau_ext, the sim's exact torques: for comparison)\n"
+        "                           observer on the measured motor torques) or ideal (ARM_STATE.\n"
+        "                           tau_ext, the sim's exact torques; the default for now:\n"
+        "                           docs/contact_sensing.md)\n"
         "  --observer-gain K        the observer's K_O, 1/s, integer in [1, 1e6 / period in us]\n"
         "                           (default 500)\n"
-        "  --reflex on|off          the collision reflex on a contact's first tick (default on)\n"
+        "  --reflex on|off          the collision reflex on a contact's first tick (default off)\n"
         "  --reflex-gain K          its K_R: tau = -Kv theta_dot + K_R tau_ext^, in [0, 10] (default 1)\n"
         "  --wrist-task d1,...,d6   passive wrist: the diagonal of the task-space accommodation A_t\n"
         "                           (m/(N s) x3, rad/(N m s) x3), each in [0, 1000]; the firmware\n"
@@ -284,9 +285,10 @@ static void defaults(hal_args_t *a)
     a->admittance[2] = 0.05;
     a->speed = 0.5;
     a->field_hz = 2;
-    a->contact_sensing_ideal = 0;
+    a->contact_sensing_ideal = 1;   /* until observer and reflex reach the goals of held-out
+                                     * placements too (docs/contact_sensing.md) */
     a->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
-    a->reflex_on = 1;
+    a->reflex_on = 0;
     a->reflex_gain = 1.0;
     a->wrist_center[2] = 0.001;
 }

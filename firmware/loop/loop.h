@@ -53,7 +53,8 @@ typedef struct {
     hnav_config_t nav;              /* the field: grid, known obstacles, goals, k, budgets, speed */
     q16_t    field_start[ARM_DOF];  /* rad: start configuration (the Neumann source) */
     acc_matrix_t accommodation;     /* A, rad/(s N m): symmetric positive semidefinite */
-    int      contact_sensing;       /* where F comes from (docs/contact_sensing.md):
+    int      contact_sensing;       /* where F comes from (docs/contact_sensing.md; default
+                                       IDEAL for now):
                                        LOOP_SENSING_OBSERVER: the momentum observer's residual
                                        on the measured motor torques (arm_observer.h);
                                        LOOP_SENSING_IDEAL: ARM_STATE.tau_ext, the sim's exact
@@ -63,7 +64,7 @@ typedef struct {
                                        (the observer's torque mean, arm_observer.h); 0 = none */
     int32_t  tau_filter_us;         /* us: time constant of the external-torque low-pass */
     int      reflex_on;             /* 1: the collision reflex on a contact's first tick
-                                       (loop_reflex.c), 0: off */
+                                       (loop_reflex.c), 0: off (the default for now) */
     q16_t    reflex_gain;           /* K_R: tau = -Kv theta_dot + K_R tau^ during the reflex */
     int32_t  reflex_min_us;         /* us: the reflex lasts at least this long ... */
     int32_t  reflex_max_us;         /* us: ... and at most this long */

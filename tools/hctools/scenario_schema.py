@@ -244,15 +244,16 @@ SCHEMA = [
     Key('speed', 'float', 0.5, 'joint-space speed along the streamline and the equipotential '
         '(slowing within 0.3 rad of the goal)', 'firmware --speed', unit='rad/s', lo=0.0,
         hi=5.0, lo_open=True),
-    Key('contact_sensing', 'choice', 'observer', 'field mode: where the firmware\'s external '
+    Key('contact_sensing', 'choice', 'ideal', 'field mode: where the firmware\'s external '
         'joint torques come from: observer = its momentum observer on the measured motor torques, '
         'angles and rates (what a real arm has; docs/contact_sensing.md); ideal = ARM_STATE.tau_ext, '
-        'the sim\'s exact torques (no real sensor gives them: for comparison)',
+        'the sim\'s exact torques (no real sensor gives them; the default until observer and '
+        'reflex reach the goals of held-out placements: docs/contact_sensing.md)',
         'firmware --contact-sensing', choices=['observer', 'ideal']),
     Key('observer_gain', 'int', 500, 'field mode: the momentum observer\'s gain K_O (its residual '
         'is the external torque through a first-order lag of 1/K_O; K_O / control_hz <= 1)',
         'firmware --observer-gain', unit='1/s', lo=1, hi=100000),
-    Key('reflex', 'choice', 'on', 'field mode: the collision reflex on the first tick of a '
+    Key('reflex', 'choice', 'off', 'field mode: the collision reflex on the first tick of a '
         'contact: the reference stops at the arm, tau = -Kv theta_dot + reflex_gain tau_ext^ until '
         'the arm moves away (5-50 ms; firmware/loop/loop_reflex.c)', 'firmware --reflex',
         choices=['on', 'off']),
