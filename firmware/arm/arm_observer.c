@@ -50,7 +50,7 @@ static int64_t period_mean_torque(const arm_observer_t *o, int i, q16_t y)
         return y;
     }
     const int64_t one = (int64_t)1 << 30, y0 = o->tau_prev[i];
-    const int64_t u = (((int64_t)y << 30) - o->lag_e * y0) / (one - o->lag_e);
+    const int64_t u = ((int64_t)y * ((int64_t)1 << 30) - o->lag_e * y0) / (one - o->lag_e);
     return u - ((o->lag_gamma * (u - y0)) >> 30);
 }
 
@@ -91,8 +91,8 @@ const q16_t *arm_observer_step(arm_observer_t *o, const arm_model_t *mdl, const 
     q30_sincos(theta[1], &s30, &c30);
     /* M in Q32 kg m^2: the q16 constants << 16, h cos theta3 = (Q16 x Q30) >> 14; |M| < 2^35 */
     const int64_t hc = ((int64_t)mdl->h * c30) >> 14;
-    const int64_t m22 = (int64_t)mdl->m22 << 16;
-    const int64_t m11 = ((int64_t)mdl->m11c << 16) + 2 * hc, m12 = m22 + hc;
+    const int64_t m22 = (int64_t)mdl->m22 * 65536;
+    const int64_t m11 = ((int64_t)mdl->m11c * 65536) + 2 * hc, m12 = m22 + hc;
     /* p in Q32 N m s: (Q32 x Q16) >> 16; |theta_dot| <= 2^31 LSB is bounded by the loop's
      * accepted range (theta_dot_max), here by the q16 range: |M w| < 2^35 x 2^31 needs care */
     const int64_t w1 = theta_dot[0], w3 = theta_dot[1];
@@ -136,7 +136,7 @@ const q16_t *arm_observer_step(arm_observer_t *o, const arm_model_t *mdl, const 
         o->r[i] = sat_q16(fix_rshift_round_s64(e * o->gain, 16u), sat);
         /* keep p^ consistent with a saturated r (the integral does not wind up) */
         if (o->r[i] == Q16_MAX || o->r[i] == Q16_MIN) {
-            o->p_hat[i] = p[i] - ((int64_t)o->r[i] << 16) / o->gain;
+            o->p_hat[i] = p[i] - ((int64_t)o->r[i] * 65536) / o->gain;
         }
     }
     return o->r;
