@@ -77,6 +77,7 @@ void sim_wall_before_step(sim_wall_t *w)
 {
     dJointGroupEmpty(w->group);
     w->contact = 0;
+    w->geom_depth = 0.0;
     dContactGeom cg;
     if (dCollide(w->sphere, w->plane, 1, &cg, (int)sizeof(cg)) < 1)
         return;
@@ -96,7 +97,9 @@ void sim_wall_before_step(sim_wall_t *w)
     for (int i = 0; i < 3; i++) {
         w->normal[i] = cg.normal[i];
         w->pos[i] = cg.pos[i];
+        w->fdir[i] = c.fdir1[i];
     }
+    w->geom_depth = cg.depth;
     w->contact = dJointCreateContact(w->world, w->group, &c);
     /* geom 1 is the sphere (the tool), geom 2 the static plane: body1 = tool, body2 = world;
      * the normal points into body 1 and the feedback f1 is the force on the tool */

@@ -66,6 +66,8 @@ typedef struct {
     dJointFeedback fb;             /* filled by ODE for the contact joint */
     double normal[3];              /* contact normal of the current step (into the tool) */
     double pos[3];                 /* m: contact point of the current step, world */
+    double fdir[3];                /* unit: its friction direction 1 (+y), world */
+    double geom_depth;             /* m: its dContactGeom depth (0 without a contact) */
     double erp, cfm;               /* soft_erp (1), soft_cfm (m/(N s)) of the contact */
     double depth;                  /* m: penetration after the last step (>= 0) */
     double max_depth;              /* m: deepest penetration since init */

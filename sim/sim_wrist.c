@@ -107,6 +107,12 @@ int sim_wrist_set_center_spring(sim_wrist_t *w, double k)
     return 0;
 }
 
+void sim_wrist_set_wall(sim_wrist_t *w, const sim_wall_t *wall)
+{
+    w->wall = wall;
+    memset(&w->contact, 0, sizeof w->contact);
+}
+
 void sim_wrist_reset(sim_wrist_t *w)
 {
     const dReal *pb = dBodyGetPosition(w->base), *rb = dBodyGetRotation(w->base);
@@ -165,6 +171,30 @@ void sim_wrist_jacobian(const sim_wrist_t *w, double jac[36])
     }
 }
 
+/* this step's contact rows on the platform, as ODE's contact joint will build them (sim_wall.c's
+ * surface: soft ERP/CFM normal, Approx1 friction along fdir1, no friction row for mu = 0) */
+static void wall_contact(const sim_wrist_t *w, sim_wrist_contact_t *c)
+{
+    memset(c, 0, sizeof *c);
+    const sim_wall_t *wl = w->wall;
+    if (wl == NULL || wl->contact == 0 || wl->tool != w->plat || dJointGetBody(wl->contact, 0) != w->plat)
+        return;
+    const dReal *pp = dBodyGetPosition(w->plat);
+    c->active = 1;
+    for (int i = 0; i < 3; i++) {
+        c->normal[i] = wl->normal[i];
+        c->fdir[i] = wl->fdir[i];
+        c->arm[i] = wl->pos[i] - pp[i];
+    }
+    c->depth = wl->geom_depth;
+    c->layer = dWorldGetContactSurfaceLayer(w->world);
+    c->max_vel = dWorldGetContactMaxCorrectingVel(w->world);
+    c->erp = wl->erp;
+    c->cfm = wl->cfm;
+    c->mu = wl->cfg.friction;
+    c->cfm_f = dWorldGetCFM(w->world);
+}
+
 void sim_wrist_pre_step(sim_wrist_t *w)
 {
     double l[6][3], r[6][3], bw[6][3];
@@ -187,6 +217,7 @@ void sim_wrist_pre_step(sim_wrist_t *w)
         } else if (ex < -SIM_WRIST_STROKE) {
             fstop[i] += -SIM_WRIST_K_STOP * (ex + SIM_WRIST_STROKE);
         }
+        w->force_el[i] = fstop[i];
     }
     int on_stop = 0;
     for (int i = 0; i < 6; i++) {
@@ -218,7 +249,8 @@ void sim_wrist_pre_step(sim_wrist_t *w)
             mm[(3 + a) * 6 + 3 + b] = iw[a * 3 + b];
         }
     }
-    /* lhs = M + h C, C = J^T D J; rhs = M v + h (w_ext + J^T F_spring + J^T D u) */
+    /* lhs = M + h C, C = J^T D J; rhs = M v + h (w_ext + J^T F_el + J^T D u); the contact rows
+     * join in sim_wrist_contact_solve */
     double dj[36], du[6], rhs[6], lhs[36];
     for (int i = 0; i < 6; i++) {
         du[i] = 0.0;
@@ -248,9 +280,10 @@ void sim_wrist_pre_step(sim_wrist_t *w)
         rhs[a] = s + w->h * (w->w_ext[a] + jt);
     }
     double vp[6];
-    memcpy(vp, rhs, sizeof vp);
-    if (sim_net_solve(lhs, vp, 6, 1) != 0) {
+    wall_contact(w, &w->contact);
+    if (sim_wrist_contact_solve(lhs, rhs, w->h, &w->contact, vp, w->contact_force) != 0) {
         memcpy(vp, v, sizeof vp);   /* cannot happen for M > 0, C >= 0 */
+        w->contact_force[0] = w->contact_force[1] = 0.0;
     }
     /* leg forces: damper (implicit) + end stop */
     double f_lin[3] = { 0 }, f_ang[3] = { 0 };

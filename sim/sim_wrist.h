@@ -16,20 +16,30 @@
  * would let it sink): its gravity is off (a counterbalance spring, not modelled, in the real
  * wrist); everything else in the world acts on it (contacts with the wall).
  *
- * Stiff damping, implicit: before every dWorldStep sim_wrist_pre_step solves the linearly
- * implicit (backward Euler) platform velocity
- *     (M + h J^T D J) v+ = M v + h (w_ext + J^T F_stop) + h J^T D u
- * (M = diag(m I, R I_body R^T), h the physics step, w_ext the applied push) and applies the damper
- * forces F_d = -D (J v+ - u) it implies, as ordinary forces (equal and opposite on the base). With
- * the base held and nothing else on the platform this is exactly backward Euler for the damper:
+ * Stiff damping, implicit, with the contact: before every dWorldStep sim_wrist_pre_step solves
+ * the linearly implicit (backward Euler) platform velocity together with the wall contact that
+ * ODE's step will apply to the platform (sim_wrist_contact.h):
+ *     (M + h J^T D J) v+ = M v + h (w_ext + J^T F_el) + h J^T D u + h J_c^T lambda,
+ *     lambda = the contact rows' forces (normal >= 0, Coulomb friction), the same rows, ERP and
+ *     CFM as ODE's contact joint (a 2 x 2 box LCP, solved exactly)
+ * (M = diag(m I, R I_body R^T), h the physics step, w_ext the applied push, F_el the elastic leg
+ * forces: centring spring and end stops) and applies the damper forces F_d = -D (J v+ - u) it
+ * implies, as ordinary forces (equal and opposite on the base). ODE's step then solves the same
+ * contact rows for the platform (its own island: the legs are forces, not joints) and arrives at
+ * the same lambda and v+: the damper force is the one of the platform's actual velocity. At rest
+ * on the wall v+ = 0, F_d = 0 and the wall carries the whole elastic force J^T F_el, at every step
+ * and every damping (D up to 1/SIM_NET_A_MIN = 1e6 N s/m). (Predicted without the contact, as
+ * before, v+ = h (M + hC)^-1 J^T F_el at rest: the damper then cancelled hC/(M + hC) of the spring
+ * force and the wall got only M/(M + hC) of it, 1-D m/(m + h d): 66 % in wall_wrist at 10 kHz.)
+ * With the base held and no contact this is exactly backward Euler for the damper:
  * v+ = (M + hC)^-1 (M v + h w), C = J^T D J >= 0, whose velocity map has all eigenvalues in
- * (0, 1]: unconditionally stable and never overshooting, for any damping (D up to 1/SIM_NET_A_MIN
- * = 1e6 N s/m) at any step. Explicit damping would need h lambda_max(M^-1 C) < 2: for this
- * platform (0.1 kg, 8e-5 kg m^2) and a leg damping of 1000 N s/m that is h < 1e-4 s already,
- * and the synthesis routinely asks for near-zero accommodations (rigid directions). Contact and
- * base motion act on the platform within the same step through ODE's solver; the damper force
- * uses their start-of-step values (the base's velocity) or none (contact): first order, like the
- * rest of the step. The end stop is explicit (k h^2 / m = 2e-4: far inside the stability limit 4).
+ * (0, 1]: unconditionally stable and never overshooting, for any damping at any step. Explicit
+ * damping would need h lambda_max(M^-1 C) < 2: for this platform (0.1 kg, 8e-5 kg m^2) and a leg
+ * damping of 1000 N s/m that is h < 1e-4 s already, and the synthesis routinely asks for
+ * near-zero accommodations (rigid directions). The base's motion enters at its start-of-step
+ * velocity u (first order, like the rest of the step); the gyroscopic torque is left out of the
+ * prediction (it is second order in the platform's rate). The elastic forces are explicit
+ * (k h^2 / m = 2e-4 for the end stop: far inside the stability limit 4).
  *
  * Storage: caller-owned sim_wrist_t; the platform body lives in the caller's world and is
  * destroyed with it (or by sim_wrist_destroy).
@@ -42,6 +52,8 @@
 #include <ode/ode.h>
 
 #include "sim_damper_net.h"
+#include "sim_wall.h"
+#include "sim_wrist_contact.h"
 
 #define SIM_WRIST_LEGS 6
 #define SIM_WRIST_MASS 0.1            /* kg: platform + tool */
@@ -67,6 +79,10 @@ typedef struct {
     double len[SIM_WRIST_LEGS];            /* m: leg lengths at the last pre-step */
     double rate[SIM_WRIST_LEGS];           /* m/s: leg rates implied by the implicit step */
     double force[SIM_WRIST_LEGS];          /* N: leg forces applied in the last step */
+    double force_el[SIM_WRIST_LEGS];       /* N: their elastic part (centring spring + end stop) */
+    const sim_wall_t *wall;                /* the wall contact on the platform (NULL: none) */
+    sim_wrist_contact_t contact;           /* its rows in the last pre-step (active 0: none) */
+    double contact_force[2];               /* N: normal, friction (along contact.fdir) predicted */
     uint64_t stops;                        /* steps with a leg on its end stop */
     double k_center;                       /* N/m: centring spring per leg (0: pure dampers) */
 } sim_wrist_t;
@@ -90,14 +106,21 @@ int sim_wrist_set_net(sim_wrist_t *w, const sim_net_t *net);
  * Returns 0 or -1 (out of range; unchanged). */
 int sim_wrist_set_center_spring(sim_wrist_t *w, double k);
 
+/* The wall whose contact joint ODE's step applies to the platform (its tool body must be w->plat;
+ * NULL: none). Its rows are solved with the dampers in every following pre-step; the wall must
+ * outlive the wrist or be detached. Without it (NULL) the damper velocity is predicted without the
+ * contact, i.e. the behaviour before this was added (docs/wrist.md's comparison). */
+void sim_wrist_set_wall(sim_wrist_t *w, const sim_wall_t *wall);
+
 /* Back to the nominal pose relative to the base, at the base's velocity; push cleared. */
 void sim_wrist_reset(sim_wrist_t *w);
 
 /* The push (wrench at {p}, world frame, N and N m) applied on every following step. */
 void sim_wrist_set_push(sim_wrist_t *w, const double wrench[6]);
 
-/* Call right before each dWorldStep: leg kinematics, the implicit damper forces, end stops,
- * the push; adds the forces to platform and base. */
+/* Call right before each dWorldStep, after the wall's sim_wall_before_step (its contact joint of
+ * this step exists): leg kinematics, the implicit damper forces solved with the contact, end
+ * stops, the push; adds the forces to platform and base. */
 void sim_wrist_pre_step(sim_wrist_t *w);
 
 /* Leg Jacobian (6 x 6, row-major, world frame, twist at {p}) at the current pose. */

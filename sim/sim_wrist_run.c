@@ -161,6 +161,7 @@ int sim_wrist_run_init(sim_wrist_run_t *r, sim_arm_t *arm, lcm_t *lcm, const sim
             return -1;
         }
         r->wall_moved = 1;
+        sim_wrist_set_wall(&r->w, &arm->wall);   /* its contact solved with the dampers */
     }
     arm->pre_step = pre_step;
     arm->pre_step_ctx = r;
