@@ -106,7 +106,7 @@ if __name__ == '__main__':
 class WallWristLockstep(unittest.TestCase):
     """scenarios/wall_wrist.scn: H0 = 0.0015 m/N (violates eq. 39): through the passive wrist the
     contact is STABLE, the same push with the wrist rigid OSCILLATES (the contact rule of
-    docs/scenarios.md, both runs in one summary). Measured: passive mean 3.85 N, peak-to-peak
+    docs/scenarios.md, both runs in one summary). Measured: passive mean 4.23 N, peak-to-peak
     0.15 N (the sensor noise); rigid mean 9.2 N, peak-to-peak 145 N."""
 
     def test_passive_stable_where_rigid_oscillates(self):
