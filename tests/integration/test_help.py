@@ -46,6 +46,7 @@ COMMANDS = {
     'tools/test-repeat': False,       # no arguments: make test 5 times, no load
     'tools/test-skips': True,
     'tools/contact-compare': False,   # no arguments: every case in four variants
+    'tools/plot_reflex.py': True,     # SWEEP_ON SWEEP_OFF OUT.png
 }
 # Subcommands have their own --help too.
 SUBCOMMANDS = [['build/bin/harmonic', 'solve'], ['build/bin/harmonic', 'cspace'],

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""The collision reflex over the approach speed: peak contact force with the reflex on and off
+beside the passive impact estimate v sqrt(k m), from two tools/sweep runs of the same scenario
+over `speed` (docs/contact_sensing.md).
+
+Usage: plot_reflex.py SWEEP_ON SWEEP_OFF OUT.png
+
+SWEEP_ON, SWEEP_OFF: the folders (or sweep.json files) of `tools/sweep SCENARIO speed=a:b:n
+reflex=on ...` and of the same with reflex=off. Per point: the run's peak_contact_force_N
+(summary.json, the sim's ground truth, the largest over the run's encounters) and whether it
+reached the goal (hollow marker if not). The passive estimate, per point of the reflex-off
+sweep: the first physical contact of its log (ARM_STATE.truth_contact), the end point's speed v
+in the state before it (J theta_dot) and the arm's effective mass along that velocity,
+m = 1 / (u^T J M^-1 J^T u) (M of the firmware's model, arm.h's parameters; the plant's differ by a
+few %), k the scenario's obstacle_stiffness: v sqrt(k m) is the peak of a mass m running at v
+into a spring k with nothing else acting (an estimate: the contact point is not always the end
+point, and the link shell is in series). A table of the points goes to stdout.
+"""
+import json
+import math
+import os
+import sys
+
+L1, L2 = 0.50, 0.45
+M1, M2, LC1, LC2, I1, I2 = 7.0, 3.5, 0.20, 0.30, 0.37, 0.12   # arm.h's arm_params_default
+
+
+def load(path):
+    f = os.path.join(path, 'sweep.json') if os.path.isdir(path) else path
+    with open(f) as fh:
+        return json.load(fh)
+
+
+def passive_estimate(point, np, logread):
+    """v sqrt(k m) at the first contact of the point's log, or None."""
+    s = point.get('summary') or {}
+    log = s.get('log_file')
+    k = float((s.get('scenario_values') or {}).get('obstacle_stiffness', 5e4))
+    if not log or not os.path.exists(log):
+        return None
+    st = logread.read_log(log).state
+    idx = np.flatnonzero(np.asarray(st['truth_contact']) != 0)
+    if not len(idx) or idx[0] == 0:
+        return None
+    th, w = st['theta'][idx[0] - 1], st['theta_dot'][idx[0] - 1]
+    t1, t3 = th
+    s1, c1, s13, c13 = math.sin(t1), math.cos(t1), math.sin(t1 + t3), math.cos(t1 + t3)
+    J = np.array([[-L1 * s1 - L2 * s13, -L2 * s13], [L1 * c1 + L2 * c13, L2 * c13]])
+    h = M2 * L1 * LC2
+    m22 = I2 + M2 * LC2 ** 2
+    m11 = I1 + m22 + M1 * LC1 ** 2 + M2 * L1 ** 2 + 2 * h * math.cos(t3)
+    m12 = m22 + h * math.cos(t3)
+    M = np.array([[m11, m12], [m12, m22]])
+    v = J @ w
+    speed = float(np.hypot(*v))
+    if speed <= 0:
+        return None
+    u = v / speed
+    m_eff = 1.0 / float(u @ J @ np.linalg.solve(M, J.T) @ u)
+    return speed * math.sqrt(k * m_eff), speed, m_eff
+
+
+def main(argv):
+    if argv[1:] in (['-h'], ['--help']):
+        print(__doc__)
+        return 0
+    if len(argv) != 4:
+        print(__doc__, file=sys.stderr)
+        return 2
+    try:
+        on, off = load(argv[1]), load(argv[2])
+    except (OSError, ValueError) as e:
+        print(f'plot_reflex.py: {e}', file=sys.stderr)
+        return 2
+    import numpy as np
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__))))
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'build', 'gen', 'python'))
+    from hctools import logread
+
+    def series(sw):
+        out = []
+        for p in sw['points']:
+            s = p.get('summary') or {}
+            out.append((p['values']['speed'], s.get('peak_contact_force_N'), bool(p.get('ok'))))
+        return sorted(out)
+    s_on, s_off = series(on), series(off)
+    est = [(p['values']['speed'], passive_estimate(p, np, logread)) for p in off['points']]
+    est = sorted((sp, e) for sp, e in est if e is not None)
+    print('| speed rad/s | peak, reflex on N | peak, reflex off N | reduction | v at contact m/s | m_eff kg | v sqrt(k m) N |')
+    print('|---|---|---|---|---|---|---|')
+    e_of = dict(est)
+    for (sp, pon, okon), (_, poff, okoff) in zip(s_on, s_off):
+        red = f'{100 * (1 - pon / poff):.0f} %' if pon and poff else '-'
+        e = e_of.get(sp)
+        print(f"| {sp:g} | {pon:.1f}{'' if okon else ' (goal not reached)'} | "
+              f"{poff:.1f}{'' if okoff else ' (goal not reached)'} | {red} | "
+              f"{e[1]:.3f} | {e[2]:.2f} | {e[0]:.1f} |" if e else
+              f"| {sp:g} | {pon} | {poff} | {red} | - | - | - |")
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    for ser, colour, label in ((s_on, 'tab:blue', 'reflex on'), (s_off, 'tab:red', 'reflex off')):
+        x = [a for a, b, _ in ser if b is not None]
+        y = [b for a, b, _ in ser if b is not None]
+        ax.plot(x, y, '-', color=colour, label=f'peak contact force, {label}')
+        for a, b, ok in ser:
+            if b is not None:
+                ax.plot(a, b, 'o', color=colour, mfc=colour if ok else 'white')
+    if est:
+        ax.plot([a for a, _ in est], [e[0] for _, e in est], 'k--',
+                label='passive impact v sqrt(k m), first contact (estimate)')
+    ax.plot([], [], 'o', color='grey', mfc='white', label='goal not reached')
+    ax.set_xlabel('speed (scenario key, joint-space rad/s)')
+    ax.set_ylabel('peak contact force (N, sim ground truth)')
+    ax.set_title(f"{on.get('scenario', '')}: the collision reflex over the approach speed")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc='upper left')
+    fig.tight_layout()
+    fig.savefig(argv[3], dpi=110)
+    print(f'plot: {argv[3]}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main(sys.argv))
