@@ -37,6 +37,7 @@ def main():
     put('fuzz_arm_state', 'seed-zero', s.encode())
     s.utime, s.seq, s.theta, s.theta_dot = 1000, 1, [0.1, 1.2], [0.5, -0.25]
     s.wrench, s.tau_ext = [1.0, -2.0, 0.0, 0.0, 0.0, 0.5], [0.01, -0.02]
+    s.tau_motor, s.truth_contact_force, s.truth_contact = [3.5, -1.25], 12.5, 1
     put('fuzz_arm_state', 'seed-typical', s.encode())
     s.theta = [float('nan'), 1e300]
     put('fuzz_arm_state', 'seed-nan-huge', s.encode())
