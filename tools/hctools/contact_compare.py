@@ -77,7 +77,7 @@ def table(rows):
 def main(argv=None):
     ap = argparse.ArgumentParser(prog='tools/contact-compare', description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
-                                 epilog='cases: ' + ', '.join(f'{k} ({v[0]} {" ".join(v[1])})'.strip()
+                                 epilog='cases: ' + ', '.join(f"{k} ({' '.join([v[0]] + v[1])})"
                                                               for k, v in CASES.items()))
     ap.add_argument('cases', nargs='*', help='cases to run (default: all); key=value arguments '
                     'are overrides for every run')
