@@ -15,10 +15,12 @@
  *     F = low-pass (T = tau_filter_us, exact ZOH) of tau^.
  *  3. Contact: begins when |F| > contact_on; ends when |F| has stayed below
  *     contact_off for release_us (the arm keeps following the equipotential
- *     a little past the point where the force went away). (Detecting on
- *     tau^ itself with the observer detects in the first contact period, but
- *     without a reflex the bouncing link then enters and leaves CONTACT more
- *     often and unmodelled ended in NO_PATH: docs/contact_sensing.md.)
+ *     a little past the point where the force went away). With reflex_on a
+ *     contact begins already when the unfiltered |tau^| > contact_on, and the
+ *     collision reflex (loop_reflex.c) takes the tick until the arm no longer
+ *     moves into the obstacle. (The fast entry without the reflex was tried:
+ *     the bouncing link entered and left CONTACT more often and unmodelled
+ *     ended in NO_PATH: docs/contact_sensing.md.)
  *  4. v_psi = the streamline velocity of the field at the MEASURED
  *     configuration (hnav_velocity: -grad phi normalised, speed-limited,
  *     slowing near the goal). NO_PATH there -> mode NO_PATH (latched; the
