@@ -183,9 +183,12 @@ class PilFaults(unittest.TestCase):
         self.assertEqual(r.rc, 0, r.describe())
         with open(os.path.join(r.outdir, 'firmware.log')) as fh:
             log = fh.read()
-        self.assertEqual(log.count('firmware: m3: configuration sent again: configuration '
-                                   'incomplete: chunks missing or out of order'), 2, log)
-        self.assertIn('configuration resent 2 times', log)
+        # at least the two losses the instrument made (a loaded host can lose a chunk for real:
+        # one CI run resent 3 times), each said with the board's reason and counted
+        again = log.count('firmware: m3: configuration sent again: configuration incomplete: '
+                          'chunks missing or out of order')
+        self.assertGreaterEqual(again, 2, log)
+        self.assertIn(f'configuration resent {again} times', log)
 
     def test_a_configuration_the_link_always_loses_fails_the_run(self):
         """Lost every time: after 4 sends the run is FAILED with the reason, no QEMU left."""

@@ -29,8 +29,8 @@ KNOWN_CHANNELS = ('ARM_STATE', 'ARM_COMMAND', 'CONTROLLER_STATUS', 'SIM_STATUS',
                   'OPERATOR_STOP', 'HC_RUN_PROBE', 'LCM_SELF_TEST')
 FIELD_STATUS = {0: 'ok', 1: 'no path', 2: 'in an obstacle cell', 3: 'at a goal', 4: 'outside'}
 
-_STATE = struct.Struct('>qq2d2d6d2d2d2d')        # arm_state_t after its fingerprint
-_COMMAND = struct.Struct('>qqq2d2d2d2d2dbib')   # arm_command_t after its fingerprint
+_STATE = struct.Struct('>qq2d2d6d2d2d2d2ddb')     # arm_state_t after its fingerprint (lcmtypes/)
+_COMMAND = struct.Struct('>qqq2d2d2d2d2d2dbib') # arm_command_t after its fingerprint
 _LOG_HEAD = struct.Struct('>IqqII')              # lcm-logger event header
 _LOG_MAGIC = 0xEDA1DA01
 
@@ -51,6 +51,13 @@ class Model:
         self.hc = use_generated_types()
         self.fp_state = _fp(self.hc.arm_state_t)
         self.fp_command = _fp(self.hc.arm_command_t)
+        # the hand-written layouts above must be the generated types' (a field added to
+        # lcmtypes/ without them here would make every message 'not an hc.arm_state_t')
+        for name, layout in (('arm_state_t', _STATE), ('arm_command_t', _COMMAND)):
+            size = len(getattr(self.hc, name)().encode()) - 8
+            if size != layout.size:
+                raise RuntimeError(f'view_model: the {name} layout ({layout.size} bytes) is not the '
+                                   f'generated type\'s ({size} bytes): update _STATE/_COMMAND')
         self.reset()
 
     def reset(self):
@@ -137,8 +144,8 @@ class Model:
         if len(data) != 8 + _COMMAND.size or data[:8] != self.fp_command:
             raise ValueError('not an hc.arm_command_t (size or fingerprint)')
         v = _COMMAND.unpack_from(data, 8)
-        self.mode = int(v[13])
-        self.cmd_tick_us = int(v[14])
+        self.mode = int(v[15])           # after tau, theta_d, theta_dot_d, x_path, x_cmd, tau_ext_hat
+        self.cmd_tick_us = int(v[16])
         if self.cmd_tick_us > self._tick_max:
             self._tick_max = self.cmd_tick_us
 
