@@ -16,7 +16,7 @@
 
 /* One lockstep tick, here or (--target m3) on the board, after the signed operator stop
  * that arrived since the last tick (operator_stop, or PIL_STOP to the board). 0, or -1 when
- * the board did not answer (hal_pil.c printed why; fw->failed is set). */
+ * the board did not answer (the bridge printed why; fw->failed is set). */
 static int lockstep_tick(fw_t *fw, const loop_input_t *in, loop_output_t *out)
 {
     if (fw->target_m3) {

@@ -14,6 +14,8 @@
  * USART1 on a Unix socket this process listens on; with --m3-counts the project's TCG
  * plugin (build/m3/tickcount.so beside the image) counts the instructions of every tick.
  * QEMU dies with this process (PR_SET_PDEATHSIG) and is killed by hal_pil_close.
+ * Files: hal_pil.c (this API), hal_pil_link.c (the serial link), hal_pil_qemu.c (the QEMU
+ * process); what they share: hal_pil_internal.h.
  * Faults (QEMU missing or dead, the board silent, a corrupt link): the reason on stderr,
  * nothing more published (the sim's drive brakes when the commands stop), exit status 1.
  */

@@ -127,7 +127,7 @@ class ProcessArgs:
     def _give_up(self):
         """--give-up-s: target m3 in lockstep gets at least M3_GIVE_UP_S, since a board tick on
         a loaded host can take seconds of wall time; a hung board is the bridge's to detect
-        (by QEMU's CPU time: hal_pil.c), which ends the run as FAILED with the reason."""
+        (by QEMU's CPU time: hal_pil_link.c), which ends the run as FAILED with the reason."""
         g = self.values['give_up_s']
         if self.values['target'] == 'm3' and self.values['clock'] == 'lockstep':
             g = max(g, M3_GIVE_UP_S)
