@@ -71,6 +71,8 @@
  */
 #include "loop/loop.h"
 
+#include <string.h>
+
 #include "admittance/cart_ref.h"
 #include "loop/loop_check.h"
 #include "loop/loop_modes.h"
@@ -115,6 +117,10 @@ static const char *const field_name[15] = {
 void loop_config_default(loop_config_t *cfg)
 {
     const q16_t margin = Q16_RATIO(1, 10);          /* 0.1 rad beyond the joint limits */
+    /* every byte defined: the fields no default names (the unused part of the path, the map's
+     * box list beyond its count) were the caller's stack, and the PIL link sent them to the
+     * board (the configuration's packed size varied from run to run: 1067-1081 bytes) */
+    memset(cfg, 0, sizeof *cfg);
     cfg->period_us = 1000;
     cfg->state_timeout_us = 20000;
     cfg->theta_min[0] = -Q16_PI - margin;           /* theta1 limits [-pi, pi] */

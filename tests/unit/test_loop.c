@@ -129,6 +129,19 @@ static void spoil_wp(loop_config_t *c, traj_t *t) { (void)c; t->wp[1].theta[1] =
  * beyond the q16 range that traj_init refuses */
 static void spoil_fast(loop_config_t *c, traj_t *t) { (void)c; t->wp[1].duration = 1; }
 
+/* Every byte of the default configuration is defined, whatever the memory held before (the
+ * PIL link sends the configuration byte for byte: garbage made its packed size vary). */
+static void test_config_default_defines_every_byte(void **state)
+{
+    (void)state;
+    static loop_config_t a, b;
+    memset(&a, 0x00, sizeof a);
+    memset(&b, 0xa5, sizeof b);
+    loop_config_default(&a);
+    loop_config_default(&b);
+    assert_memory_equal(&a, &b, sizeof a);
+}
+
 static void test_init_rejects_bad_config_and_leaves_the_loop_unaltered(void **state)
 {
     fixture_t *f = *state;
@@ -961,6 +974,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(test_config_default_values_match_the_contract, setup),
+        cmocka_unit_test(test_config_default_defines_every_byte),
         cmocka_unit_test_setup(test_init_rejects_bad_config_and_leaves_the_loop_unaltered, setup),
         cmocka_unit_test_setup(test_init_clears_state_and_starts_idle, setup),
         cmocka_unit_test_setup(test_idle_before_first_state_gives_zero_torque_and_no_watchdog, setup),
