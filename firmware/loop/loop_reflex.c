@@ -28,22 +28,10 @@ void reflex_begin(loop_t *l)
     l->reflexes = l->reflexes == UINT32_MAX ? UINT32_MAX : l->reflexes + 1;
 }
 
-/* theta_d = theta, at rest (step 1), also when the reflex ends. */
-static void hold_here(loop_t *l)
-{
-    for (int i = 0; i < ARM_DOF; i++) {
-        l->theta_ref_q32[i] = (int64_t)l->theta[i] * 65536;
-        l->ref.theta[i] = l->theta[i];
-        l->ref.theta_dot[i] = 0;
-        l->ref.theta_ddot[i] = 0;
-        l->v_cmd[i] = 0;
-    }
-}
-
 int reflex_tick(loop_t *l, q16_t tau[ARM_DOF])
 {
     const loop_config_t *c = &l->cfg;
-    hold_here(l);
+    field_start(l);   /* theta_d = theta, at rest (step 1; loop_field.c) */
     /* the arm's motion along the sensed force: >= 0 means it moves away from the obstacle */
     const int64_t along = (int64_t)l->theta_dot[0] * l->tau_hat[0] +
                           (int64_t)l->theta_dot[1] * l->tau_hat[1];
