@@ -170,9 +170,9 @@ uint32_t fix_isqrt_u64(uint64_t x);
 
 /* Number of significant bits of x: the least n with x < 2^n (0 for 0), from the
  * count-leading-zeros instruction (one CLZ on the Cortex-M3 and x86-64) instead of a loop
- * of one shift per bit. The one bit-length primitive of the core (fixed_mat.c's matrix
- * scaling, the multigrid's step length, the navigation's normalisation, atan2's argument
- * scaling, fix_isqrt_u64's first guess). An inline definition like those above; fixed.c
+ * of one shift per bit. The one bit-length primitive of the core (fixed_mat.c's and
+ * fixed_eig.c's matrix scaling, the multigrid's step length, the navigation's
+ * normalisation, atan2's argument scaling, fix_isqrt_u64's first guess). An inline definition like those above; fixed.c
  * holds its external definition. */
 inline unsigned fix_bitlen_u64(uint64_t x)
 {
@@ -211,7 +211,8 @@ q16_t q16_wrap_pi(q16_t rad);        /* wrap to [-pi, pi) */
 fix_err_t q16_from_f64_bits(uint64_t bits, q16_t *out);
 uint64_t  q16_to_f64_bits(q16_t x);
 
-/* Small dense matrices (fixed/fixed_mat.c), row-major, dimensions 1..6.
+/* Small dense matrices (fixed/fixed_mat.c; the eigenvalues: fixed/fixed_eig.c), row-major,
+ * dimensions 1..6.
  * All products accumulate exactly and round once per element (<= 0.5 LSB).
  * Dimensions outside 1..6: the void functions do nothing, the others return
  * FIX_EDOMAIN; outputs are unaltered in both cases. */

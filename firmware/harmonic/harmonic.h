@@ -49,7 +49,7 @@
  * itself (the mirror value); goals contribute 0, the source 1, a periodic axis
  * wraps. The residual of the blend is the maximum over the relaxed fields.
  *
- * Solvers (harmonic.c, harmonic_mg.c):
+ * Solvers (harmonic.c, harmonic_mg.c, harmonic_mg_build.c):
  *   JACOBI     every cell to the mean of its neighbours' old values, what the
  *              analog grid does; in place with three line buffers.
  *   SOR        red-black successive over-relaxation, omega = 2/(1 + sigma),
@@ -63,7 +63,7 @@
  *              sweeps instead of 2861 with the Dirichlet omega). The
  *              over-relaxation excess is truncated toward zero, so SOR
  *              reaches a 1-LSB residual like Jacobi (harmonic_internal.h).
- *   MULTIGRID  W-cycles (harmonic_mg.c MG_GAMMA; counted in "vcycles") of
+ *   MULTIGRID  W-cycles (MG_GAMMA, harmonic_mg_internal.h; counted in "vcycles") of
  *              an aggregation multigrid: 2 x 2 aggregates,
  *              piecewise-constant transfer and the Galerkin coarse operator
  *              P^T A P, which is again a 5-point stencil with small integer

@@ -1,6 +1,8 @@
 /*
- * harmonic_internal.h - helpers shared by harmonic.c, harmonic_mg.c and
- * harmonic_lookup.c. Not part of the module's contract.
+ * harmonic_internal.h - helpers shared by harmonic.c, harmonic_kernel.c,
+ * harmonic_label.c, harmonic_lookup.c and the multigrid (harmonic_mg.c,
+ * harmonic_mg_build.c, through harmonic_mg_internal.h). Not part of the module's
+ * contract.
  */
 #ifndef HC_HARMONIC_INTERNAL_H
 #define HC_HARMONIC_INTERNAL_H
@@ -186,7 +188,8 @@ void harmonic_kernel_runs_rows(harmonic_t *h, int32_t r0, int32_t r1);
 int32_t harmonic_cost_cut(const harmonic_t *h, int kind, int f, int32_t r, int32_t c, int32_t e, int32_t step,
                           int64_t cost_left, int64_t *cost, harmonic_count_t *cnt);
 
-/* Multigrid (harmonic_mg.c). */
+/* Multigrid (harmonic_mg_build.c: the levels, their operators, the cost of a cycle;
+ * harmonic_mg.c: the cycle). */
 void harmonic_mg_build(harmonic_t *h);
 /* One V-cycle on field f; returns the cell visits spent. */
 int64_t harmonic_mg_vcycle(harmonic_t *h, int f);

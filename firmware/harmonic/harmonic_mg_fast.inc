@@ -3,9 +3,10 @@
  * (harmonic_mg.c; h->mg_generic = 0): row pointers instead of per-cell wrap
  * tests, reciprocals instead of the division. Included by harmonic_mg.c inside
  * #if !HARMONIC_KERNEL_COMPACT, never compiled on its own: it shares the file's
- * static helpers (parent, wrap_x/y, coarse_nsum) and the Cortex-M3 build never
- * sees it. Same results bit for bit as the generic code (tests/unit/test_harmonic.c
- * compares the two).
+ * static helpers (coarse_gs_cell) and harmonic_mg_internal.h's (wrap_x/y,
+ * mg_u128), and the Cortex-M3 build never sees it. The reciprocals it
+ * reads are built by build_rcp (harmonic_mg_build.c). Same results bit for bit as
+ * the generic code (tests/unit/test_harmonic.c compares the two).
  */
 /* Host fast path of the coarse levels (h->mg_generic = 0): the same sums and quotients as
  * the generic code, without its per-cell wrap tests and division.
@@ -30,8 +31,6 @@
  * floor(a/d) over the next integer (the fraction of a/d is at most (d-1)/d): exact for every
  * a < 2^62, larger a (never on a legal grid: |n| <= 2^61) divides. m <= 2^63; formed as
  * the high word of (4 a) m (< 2^127) shifted by lg. */
-__extension__ typedef unsigned __int128 mg_u128;
-
 static const uint16_t mg_zero_w[HARMONIC_MAX_DIM];
 
 typedef struct {
@@ -115,25 +114,6 @@ static inline int64_t rshr(int64_t x, int s)
     uint64_t m = x < 0 ? (uint64_t)0 - (uint64_t)x : (uint64_t)x;
     m = (m + ((uint64_t)1 << (s - 1))) >> s;
     return x < 0 ? -(int64_t)m : (int64_t)m;
-}
-
-/* Reciprocals of the diagonals of field f (all coarse levels). */
-static void build_rcp(harmonic_t *h, int f)
-{
-    const harmonic_level_t *lt = &h->mg_level[h->mg_nlevels - 1];
-    int32_t n = lt->off + lt->rows * lt->cols;
-    for (int32_t i = 0; i < n; i++) {
-        int32_t d = h->mg_diag[f][i];
-        if (d <= 0) {
-            h->mg_rcp[f][i] = 0;
-            h->mg_rsh[f][i] = 0;
-            continue;
-        }
-        unsigned lg = d == 1 ? 0u : fix_bitlen_u64((uint64_t)d - 1u);   /* ceil(log2 d) */
-        mg_u128 p = (mg_u128)1 << (62u + lg);
-        h->mg_rcp[f][i] = (uint64_t)((p + (mg_u128)(d - 1)) / (mg_u128)d);
-        h->mg_rsh[f][i] = (uint8_t)lg;
-    }
 }
 
 /* Gauss-Seidel updates of columns c, c + 2, ... <= hi of the row (the row pointers are

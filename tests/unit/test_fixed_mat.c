@@ -1,7 +1,8 @@
 /*
- * test_fixed_mat.c - fixed/fixed_mat.c against double references computed
- * here: Gaussian elimination with partial pivoting (solve, inverse), the 2x2
- * closed form and cyclic Jacobi in double (symmetric eigenvalues).
+ * test_fixed_mat.c - fixed/fixed_mat.c and fixed/fixed_eig.c against double
+ * references computed here: Gaussian elimination with partial pivoting (solve,
+ * inverse), the 2x2 closed form and cyclic Jacobi in double (symmetric
+ * eigenvalues).
  * The q16 inputs are exact in double, so the references are the exact answers
  * for the same inputs (up to ~1e-12 relative).
  */

@@ -130,7 +130,7 @@ def multigrid_figures(quick):
                 d = solve(_map(family, n), family, k)
                 v = d["vcycles"]
                 conv = bool(d["converged"])
-                # the cycle is a W-cycle (harmonic_mg.c, MG_GAMMA 2); the target is the issue's
+                # the cycle is a W-cycle (MG_GAMMA 2, harmonic_mg_internal.h); the target is the issue's
                 # "30 V-cycles (or the equivalent work)", the sweep equivalents say the work
                 figs.append(_fig("harmonic multigrid W-cycles to 1e-6, %s_%d k=%g (%.0f sweep eq.)%s" %
                                  (family, n, k, d["sweep_equivalent"], "" if conv else
