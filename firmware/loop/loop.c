@@ -159,7 +159,7 @@ void loop_config_default(loop_config_t *cfg)
     cfg->contact_on = Q16_INT(2);
     cfg->contact_off = Q16_INT(1);
     cfg->release_us = 150000;
-    cfg->learn_us = 200000;
+    cfg->learn_us = 100000;
     cfg->leash = Q16_RATIO(5, 100);
     cfg->accel_max = Q16_INT(2);
     cfg->stuck_us = 500000;

@@ -202,6 +202,7 @@ typedef struct {
     uint32_t reflexes;              /* reflexes begun (saturating) */
     int64_t  contact_us;            /* us: contact time in the current cell */
     int32_t  contact_cell;          /* cell of the arm while in contact (-1 none) */
+    int64_t  learn_f_sum[ARM_DOF];  /* N m, Q16: F summed over the ticks of contact_us */
     uint32_t contacts;              /* contact episodes (saturating) */
     int64_t  equipotential_ticks;   /* ticks following the equipotential */
     int64_t  singular_ticks;        /* of those, singular (the documented rule applied) */

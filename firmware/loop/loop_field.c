@@ -49,7 +49,10 @@
  *  9. Tracking check and eq. (29) as in the other modes.
  * 10. Learning: contact that lasts learn_us while the arm stays in one cell
  *     marks the neighbouring cell on the -F side as an obstacle (hnav_learn),
- *     then the timer restarts.
+ *     then the timer restarts. F is the mean of F over those ticks, not the
+ *     last tick's: a bouncing contact's F swings between the impact and the
+ *     filter's tail, whose direction is noise; a mean below contact_off (the
+ *     arm did not press on average) learns nothing.
  * 11. Modes: CONTACT while in contact; AT_GOAL once the measured
  *     configuration's cell is a goal cell, every |theta_dot| <= goal_rate_tol
  *     and no contact (AT_GOAL then holds the reference still); TRACKING
@@ -135,6 +138,14 @@ static void sense_external(loop_t *l, int64_t utime)
     l->observer_utime = utime;
 }
 
+/* Step 10's dwell: restarts in cell (-1: none). */
+static void learn_restart(loop_t *l, int32_t cell)
+{
+    l->contact_cell = cell;
+    l->contact_us = 0;
+    l->learn_f_sum[0] = l->learn_f_sum[1] = 0;
+}
+
 /* Steps 2-3: filtered external torques and the contact hysteresis. */
 static void contact_update(loop_t *l)
 {
@@ -151,8 +162,7 @@ static void contact_update(loop_t *l)
             }
             l->contact = 1;
             l->contacts = l->contacts == UINT32_MAX ? UINT32_MAX : l->contacts + 1;
-            l->contact_us = 0;
-            l->contact_cell = hnav_cell_of(&l->nav, l->theta);
+            learn_restart(l, hnav_cell_of(&l->nav, l->theta));
             l->stuck_t_us = 0;
             l->stuck_anchor[0] = l->theta[0];
             l->stuck_anchor[1] = l->theta[1];
@@ -225,14 +235,20 @@ static void learn_update(loop_t *l)
     }
     const int32_t cell = hnav_cell_of(&l->nav, l->theta);
     if (cell != l->contact_cell) {
-        l->contact_cell = cell;
-        l->contact_us = 0;
+        learn_restart(l, cell);
         return;
     }
     l->contact_us += l->cfg.period_us;
+    l->learn_f_sum[0] += l->f_ext[0];
+    l->learn_f_sum[1] += l->f_ext[1];
     if (l->contact_us >= l->cfg.learn_us) {
-        (void)hnav_learn(&l->nav, l->theta, l->f_ext, &l->sat);
-        l->contact_us = 0;
+        const int64_t ticks = l->contact_us / l->cfg.period_us;
+        const q16_t mean[2] = { (q16_t)(l->learn_f_sum[0] / ticks),
+                                (q16_t)(l->learn_f_sum[1] / ticks) };
+        if (acc_norm2(mean) >= l->cfg.contact_off) {
+            (void)hnav_learn(&l->nav, l->theta, mean, &l->sat);
+        }
+        learn_restart(l, cell);
     }
 }
 

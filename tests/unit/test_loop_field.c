@@ -155,7 +155,7 @@ static void test_persistent_contact_learns_and_the_leash_holds(void **state)
     }
     assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
     assert_true(fx->l.leash_ticks > 0);
-    /* 1 s in one cell at learn_us = 0.2 s: learned, each a distinct cell on the -f side */
+    /* 1 s in one cell at learn_us = 0.1 s: learned, each a distinct cell on the -f side */
     assert_true(fx->l.nav.n_learned >= 1);
     const int32_t own = (int32_t)(fx->l.nav.learned[0]);
     q16_t y, x;
@@ -164,6 +164,63 @@ static void test_persistent_contact_learns_and_the_leash_holds(void **state)
     assert_int_equal(own % 32, col + 1);           /* -f points to +theta1: the next column */
     assert_int_equal(harmonic_get_cell(&g_field, own / 32, own % 32), HARMONIC_OBSTACLE);
     assert_true(fx->l.tick > 0);
+}
+
+/* Learning takes the direction of F's mean over the dwell, not the last tick's F: a bouncing
+ * contact (an impact toward -theta1 every 50 ms, then F's tail and a small torque the other
+ * way) learns the cell behind the impacts; a dwell whose mean |F| stays below contact_off
+ * (the arm did not press on average) learns nothing. */
+static void test_learning_takes_the_dwell_mean_of_f(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.accommodation.a[0] = fx->cfg.accommodation.a[2] = 0;
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    tick(fx, 0);
+    q16_t y, x;
+    assert_int_equal(hcs_theta_to_cell(&fx->cfg.nav.cs, 32, 32, fx->in.theta, &y, &x), FIX_OK);
+    const int32_t col = (x + Q16_HALF) >> 16, row = (y + Q16_HALF) >> 16;
+    /* learn_us = 100 ms: ticks 0..99 of each period; the last tick of the dwell is 99 */
+    const int learn_ticks = (int)(fx->cfg.learn_us / fx->cfg.period_us);
+    assert_int_equal(learn_ticks, 100);
+    q16_t f_last[2] = { 0, 0 };
+    for (int k = 0; k < 2 * learn_ticks && fx->l.nav.n_learned == 0; k++) {
+        /* 5 ms of 30 N m along +theta1 at ticks 0 and 50, then in the dwell's last 20 ticks
+         * a small torque along -theta3: the filter's tail has decayed, and the last tick's F
+         * alone would point at the cell diagonally up and back */
+        fx->in.tau_ext[0] = (k < 80 && k % 50 < 5) ? q(30.0) : 0;
+        fx->in.tau_ext[1] = k >= learn_ticks - 20 ? q(-0.5) : 0;
+        tick(fx, 1);
+        f_last[0] = fx->l.f_ext[0];
+        f_last[1] = fx->l.f_ext[1];
+    }
+    assert_int_equal(fx->l.nav.n_learned, 1);
+    /* the impacts push toward +theta1: the obstacle is the column before, same row */
+    assert_int_equal((int32_t)fx->l.nav.learned[0], row * 32 + col - 1);
+    /* and the last tick's F would have marked another cell (-F rounded: up and back) */
+    assert_true(f_last[0] > 0 && f_last[1] < 0);
+    assert_true(labs((long)f_last[1]) * 1000 >= labs((long)f_last[0]) * 414);
+    assert_true(labs((long)f_last[0]) * 1000 >= labs((long)f_last[1]) * 414);
+
+    /* a dwell that never pressed on average: a single 3 ms blip of 20 N m (F passes
+     * contact_on) and nothing else keeps the contact (release_us 1 s), but F's mean over the
+     * dwell is about 60 N m ms / 100 ms = 0.6 N m, below contact_off */
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.accommodation.a[0] = fx->cfg.accommodation.a[2] = 0;
+    fx->cfg.release_us = 1000000;
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    tick(fx, 0);
+    for (int k = 0; k < 3 * learn_ticks; k++) {
+        fx->in.tau_ext[0] = k < 3 ? q(20.0) : 0;
+        fx->in.tau_ext[1] = 0;
+        tick(fx, 1);
+        if (k == 2) {
+            assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
+        }
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
+    assert_int_equal(fx->l.nav.n_learned, 0);
 }
 
 /* The collision reflex (loop_reflex.c): on the contact's first tick the reference stops at
@@ -273,6 +330,7 @@ int main(void)
         cmocka_unit_test(test_streamline_reaches_the_goal),
         cmocka_unit_test(test_contact_follows_the_equipotential_and_releases),
         cmocka_unit_test(test_persistent_contact_learns_and_the_leash_holds),
+        cmocka_unit_test(test_learning_takes_the_dwell_mean_of_f),
         cmocka_unit_test(test_reflex_stops_the_reference_and_pushes_along_the_force),
         cmocka_unit_test(test_no_path_does_not_move),
         cmocka_unit_test(test_bad_accommodation_is_refused_with_the_reason),
