@@ -21,7 +21,9 @@ import math
 import os
 import sys
 
-L1, L2 = 0.50, 0.45
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from hctools import kin  # noqa: E402  the one copy of the arm's kinematics
+L1 = kin.ARM_L1
 M1, M2, LC1, LC2, I1, I2 = 7.0, 3.5, 0.20, 0.30, 0.37, 0.12   # arm.h's arm_params_default
 
 
@@ -44,8 +46,7 @@ def passive_estimate(point, np, logread):
         return None
     th, w = st['theta'][idx[0] - 1], st['theta_dot'][idx[0] - 1]
     t1, t3 = th
-    s1, c1, s13, c13 = math.sin(t1), math.cos(t1), math.sin(t1 + t3), math.cos(t1 + t3)
-    J = np.array([[-L1 * s1 - L2 * s13, -L2 * s13], [L1 * c1 + L2 * c13, L2 * c13]])
+    J = np.array(kin.jacobian(t1, t3))
     h = M2 * L1 * LC2
     m22 = I2 + M2 * LC2 ** 2
     m11 = I1 + m22 + M1 * LC1 ** 2 + M2 * L1 ** 2 + 2 * h * math.cos(t3)
@@ -76,7 +77,6 @@ def main(argv):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__))))
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'build', 'gen', 'python'))
     from hctools import logread
 

@@ -1,4 +1,4 @@
-"""The arm's two-link planar forward kinematics, the one copy every Python tool uses.
+"""The arm's two-link planar forward kinematics and Jacobian, the one copy every Python tool uses.
 
 Link lengths are the firmware's (firmware/arm/arm.c arm_params_default); joint angles
 theta1 (joint 1) and theta3 (joint 3, relative to link 1), in rad.
@@ -13,3 +13,10 @@ def fk(t1, t3, m=math, l1=ARM_L1, l2=ARM_L2):
     numpy for arrays (element-wise); the end point is the elbow plus link 2."""
     ex, ey = l1 * m.cos(t1), l1 * m.sin(t1)
     return (ex, ey), (ex + l2 * m.cos(t1 + t3), ey + l2 * m.sin(t1 + t3))
+
+
+def jacobian(t1, t3, m=math, l1=ARM_L1, l2=ARM_L2):
+    """d(end point x, y)/d(theta1, theta3) as rows ((dx/dt1, dx/dt3), (dy/dt1, dy/dt3)), in m/rad;
+    m as for fk (numpy: each entry an array of the shape of t1)."""
+    s1, c1, s13, c13 = m.sin(t1), m.cos(t1), m.sin(t1 + t3), m.cos(t1 + t3)
+    return ((-l1 * s1 - l2 * s13, -l2 * s13), (l1 * c1 + l2 * c13, l2 * c13))

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import contact  # noqa: E402
-from .kin import ARM_L1 as L1, ARM_L2 as L2  # noqa: E402
+from . import kin  # noqa: E402
 
 
 def _save(fig, path):
@@ -31,12 +31,7 @@ def _save(fig, path):
 def sigmas(theta, kp):
     """sigma_min, sigma_max of J Kp^-1 J^T per row of theta (binary64)."""
     t1, t3 = theta[:, 0], theta[:, 1]
-    s1, c1, s13, c13 = np.sin(t1), np.cos(t1), np.sin(t1 + t3), np.cos(t1 + t3)
-    j = np.empty((len(t1), 2, 2))
-    j[:, 0, 0] = -L1 * s1 - L2 * s13
-    j[:, 0, 1] = -L2 * s13
-    j[:, 1, 0] = L1 * c1 + L2 * c13
-    j[:, 1, 1] = L2 * c13
+    j = np.moveaxis(np.array(kin.jacobian(t1, t3, np)), (0, 1), (1, 2))   # (n, 2, 2)
     c = j @ np.diag(1.0 / np.asarray(kp, dtype=float)) @ np.transpose(j, (0, 2, 1))
     ev = np.linalg.eigvalsh(c)
     return ev[:, 0], ev[:, 1]
