@@ -10,7 +10,9 @@ void hnav_config_default(hnav_config_t *c)
     c->cols = 64;
     hcs_config_default(&c->cs);
     /* theta1 bounded at +-pi (the loop accepts theta1 within +-(pi + 0.1): the arm does not
-     * turn through the wrap), theta3 periodic with its joint limits +-2.8 as obstacle cells */
+     * turn through the wrap), theta3 periodic. Its limits +-2.8 are set, but hcs applies
+     * limits on bounded axes only, so they mark no cell (docs/harmonic_navigation.md §8:
+     * marking them slows the shipped paths); the loop keeps its reference within them */
     c->cs.wrap = HARMONIC_WRAP_Y;
     c->cs.limit_lo[1] = -Q16_RATIO(28, 10);
     c->cs.limit_hi[1] = Q16_RATIO(28, 10);

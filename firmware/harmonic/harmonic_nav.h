@@ -110,7 +110,8 @@ typedef struct {
                                            * field (h->gen) */
 } hnav_t;
 
-/* Defaults: 64 x 64, hcs defaults with theta3 limits [-2.8, 2.8] and the band
+/* Defaults: 64 x 64, hcs defaults with theta3 limits [-2.8, 2.8] (periodic: no cell marked,
+ * harmonic_nav.c) and the band
  * |sin theta3| < 0.1, joint goal (0, 1.2) radius 0.1 rad, k 0.98, start_tol
  * 1e-7, tol 1e-7,
  * start budget 2e8 visits, tick budget 4096 (one sweep of 64 x 64), tick cost 36,000, speed

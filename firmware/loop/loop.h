@@ -94,6 +94,9 @@ typedef struct {
 #define LOOP_OBSERVER_GAIN_DEFAULT 500   /* 1/s: a 2 ms time constant (docs/contact_sensing.md);
                                           * the firmware lowers it to --rate-hz below 500 Hz */
 #define LOOP_CURRENT_LAG_US 300          /* us: the drives' current loop, ~530 Hz (docs/arm.md) */
+/* Field mode keeps its reference this far inside [theta_min, theta_max] (rad, Q16): room for
+ * the tracking error before the state range refuses the arm (loop_field.c step 8). */
+#define LOOP_REF_MARGIN Q16_RATIO(1, 10)
 /* The observer's residual holds the joints' friction, which the model lacks: a dead band of
  * c_i + b_i |theta_dot_i| per joint is taken off it (loop_field.c step 2; docs/contact_sensing.md):
  * bounds above the identified plant's friction (0.5, 0.2 N m; 0.3, 0.1 N m s/rad) that also

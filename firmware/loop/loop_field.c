@@ -44,8 +44,9 @@
  *  8. Leash: |theta_d - theta| is kept within leash per joint (the reference
  *     never runs away from an arm held by an obstacle; theta_dot_d and
  *     theta_ddot_d of a leashed joint are 0). The push on an obstacle is thus
- *     at most about Kp * leash per joint. theta_d is also kept inside
- *     [theta_min, theta_max] (held the same way: velocity and acceleration 0).
+ *     at most about Kp * leash per joint. theta_d is also kept LOOP_REF_MARGIN
+ *     inside [theta_min, theta_max] (held the same way: velocity and
+ *     acceleration 0), so the tracking error has room before the state range.
  *  9. Tracking check and eq. (29) as in the other modes.
  * 10. Learning: contact that lasts learn_us while the arm stays in one cell
  *     marks the neighbouring cell on the -F side as an obstacle (hnav_learn),
@@ -57,7 +58,9 @@
  *     configuration's cell is a goal cell, every |theta_dot| <= goal_rate_tol
  *     and no contact (AT_GOAL then holds the reference still); TRACKING
  *     otherwise. NO_PATH: from the first tick if the start has no path (the
- *     arm never moves), or when learning closes the last passage.
+ *     arm never moves), or when learning closes the last passage; on entering
+ *     it the reference is set to the measured configuration at rest (it no
+ *     longer presses on the obstacle), and it stays there.
  */
 #include "loop/loop_check.h"
 #include "loop/loop_modes.h"
@@ -273,9 +276,15 @@ static void integrate(loop_t *l, int i, q16_t v)
         l->theta_ref_q32[i] = th - lim;
         leashed = 1;
     }
-    /* and inside the accepted state range (an arm measured at its edge would otherwise
-     * drag the reference up to leash beyond it) */
-    const int64_t lo = (int64_t)c->theta_min[i] * 65536, hi = (int64_t)c->theta_max[i] * 65536;
+    /* and LOOP_REF_MARGIN inside the accepted state range: an arm measured at its edge would
+     * otherwise drag the reference up to leash beyond it, and a reference at the edge itself
+     * leaves the tracking error no room (an arm pushed along a box to the elbow's limit
+     * overshot 2.9 rad and the state was refused: SAFE_STOP) */
+    int64_t lo = ((int64_t)c->theta_min[i] + LOOP_REF_MARGIN) * 65536;
+    int64_t hi = ((int64_t)c->theta_max[i] - LOOP_REF_MARGIN) * 65536;
+    if (lo > hi) {
+        lo = hi = ((int64_t)c->theta_min[i] + c->theta_max[i]) * 32768;
+    }
     if (l->theta_ref_q32[i] > hi) {
         l->theta_ref_q32[i] = hi;
         leashed = 1;
@@ -315,6 +324,10 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
     l->field_status = hnav_velocity(&l->nav, l->theta, &l->phi, v_psi, &l->sat);
     switch (l->field_status) {
     case HARMONIC_NO_PATH:
+        if (l->mode != LOOP_MODE_NO_PATH) {
+            field_start(l);   /* held where it is: a reference leashed into the obstacle that
+                                 closed the passage would go on pressing on it */
+        }
         l->mode = LOOP_MODE_NO_PATH;
         break;
     case HARMONIC_IN_OBSTACLE:

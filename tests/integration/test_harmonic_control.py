@@ -121,42 +121,58 @@ class Unmodelled(FieldRun):
         self.assertEqual(f.n_learned, s['learned_cells'])
         cells = np.array(f.cell)
         self.assertEqual(sorted(np.flatnonzero(cells == 3).tolist()), sorted(f.learned))
-        # learned where the hidden box is in c-space. The c-space obstacle is computed here,
-        # independently of the firmware and the sim: a configuration is in it when a link
-        # capsule (axis from joint to joint, radius link_radius; the 0.02 m tool sphere lies
-        # inside link 2's 0.03 m end cap) overlaps the box hidden_obstacles of the scenario,
-        # in the plane. Tolerance: one cell, the grid's resolution. The firmware learns the
-        # neighbour of the arm's own cell on the -F side, rounded to one of the 8 directions
-        # (docs/harmonic_control.md section 5), and the arm in contact is on the obstacle's
-        # boundary, so a learned cell may lie just outside it, never further than a cell.
-        # Checked per learned cell: its square grown by one cell on every side holds
-        # configurations in the obstacle (16 x 16 samples per cell).
-        v = s['scenario_values']
-        box = [float(x) for x in v['hidden_obstacles'].split(',')]
-        radius = [float(x) for x in v['link_radius'].split(',')]
-        lo, hi = np.array(f.theta_lo), np.array(f.theta_hi)
-        size = (hi - lo) / np.array([f.cols, f.rows])
-
-        def in_obstacle(cell, grow):
-            """Fraction of the samples of cell's square, grown by `grow` cells, in the obstacle."""
-            rr, cc = divmod(cell, f.cols)
-            u = (np.arange(-grow * 16, (1 + grow) * 16) + 0.5) / 16
-            t1, t3 = np.meshgrid(lo[0] + (cc + u) * size[0], lo[1] + (rr + u) * size[1])
-            return float((_link_box_clearance(t1, t3, box, radius) <= 0).mean())
-        inside = {i: in_obstacle(i, 0) for i in f.learned}
-        for i in f.learned:
-            self.assertGreater(in_obstacle(i, 1), 0.0,
-                               f'learned cell {i} is more than a cell outside the hidden box '
-                               f'in c-space (inside fractions {inside})')
+        # learned where the hidden box is in c-space (learned_in_obstacle below)
+        inside = learned_in_obstacle(self, s, f)
         print(f'\n    learned cells: {len(inside)}, their squares inside the hidden box\'s '
               f'c-space obstacle (fraction of each): '
               f'{ {i: round(x, 2) for i, x in sorted(inside.items())} }', end=' ')
+        v = s['scenario_values']
+        in_obstacle = _in_obstacle_fn(s, f)
+        lo, hi = np.array(f.theta_lo), np.array(f.theta_hi)
+        size = (hi - lo) / np.array([f.cols, f.rows])
         # the check can fail: the start's and the goal's cells are far from the box
         cell_of = lambda th: (int((th[1] - lo[1]) // size[1]) * f.cols
                               + int((th[0] - lo[0]) // size[0]))
         for key in ('theta0', 'goal'):
             th = [float(x) for x in v[key].split(',')]
             self.assertEqual(in_obstacle(cell_of(th), 1), 0.0, key)
+
+
+def _in_obstacle_fn(s, f):
+    """in_obstacle(cell, grow): the fraction of cell's square (grown by `grow` cells on every
+    side; 16 x 16 samples per cell) whose configurations put a link into the scenario's
+    hidden box. The c-space obstacle is computed here, independently of the firmware and the
+    sim: a configuration is in it when a link capsule (axis from joint to joint, radius
+    link_radius; the 0.02 m tool sphere lies inside link 2's 0.03 m end cap) overlaps the box
+    hidden_obstacles, in the plane."""
+    v = s['scenario_values']
+    box = [float(x) for x in v['hidden_obstacles'].split(',')]
+    radius = [float(x) for x in v['link_radius'].split(',')]
+    lo, hi = np.array(f.theta_lo), np.array(f.theta_hi)
+    size = (hi - lo) / np.array([f.cols, f.rows])
+
+    def in_obstacle(cell, grow):
+        rr, cc = divmod(cell, f.cols)
+        u = (np.arange(-grow * 16, (1 + grow) * 16) + 0.5) / 16
+        t1, t3 = np.meshgrid(lo[0] + (cc + u) * size[0], lo[1] + (rr + u) * size[1])
+        return float((_link_box_clearance(t1, t3, box, radius) <= 0).mean())
+    return in_obstacle
+
+
+def learned_in_obstacle(test, s, f):
+    """Asserts every learned cell of the final field f lies in the hidden box's c-space
+    obstacle within one cell, the grid's resolution: the firmware learns the neighbour of the
+    arm's own cell on the -F side, rounded to one of the 8 directions
+    (docs/harmonic_navigation.md section 5), and the arm in contact is on the obstacle's
+    boundary, so a learned cell may lie just outside it, never further than a cell. Returns
+    {cell: fraction of its square inside}."""
+    in_obstacle = _in_obstacle_fn(s, f)
+    inside = {i: in_obstacle(i, 0) for i in f.learned}
+    for i in f.learned:
+        test.assertGreater(in_obstacle(i, 1), 0.0,
+                           f'learned cell {i} is more than a cell outside the hidden box '
+                           f'in c-space (inside fractions {inside})')
+    return inside
 
 
 L1, L2 = 0.50, 0.45     # m: link lengths (docs/arm.md; the plant's are the model's)

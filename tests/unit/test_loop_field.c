@@ -223,6 +223,32 @@ static void test_learning_takes_the_dwell_mean_of_f(void **state)
     assert_int_equal(fx->l.nav.n_learned, 0);
 }
 
+/* The reference stays LOOP_REF_MARGIN inside the accepted state range: a contact force that
+ * pushes the elbow toward its limit (A F along +theta3, the arm following its reference)
+ * brings theta_d to theta_max - 0.1 rad and no further, and the arm's state stays valid. */
+static void test_the_reference_keeps_its_margin_to_the_state_range(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.field_start[1] = q(2.5);
+    fx->in.theta[1] = q(2.5);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    tick(fx, 0);
+    const q16_t top = fx->cfg.theta_max[1] - LOOP_REF_MARGIN;
+    q16_t highest = 0;
+    for (int k = 0; k < 3000; k++) {
+        fx->in.tau_ext[0] = 0;
+        fx->in.tau_ext[1] = q(10.0);             /* A F = 0.5 rad/s along +theta3 */
+        tick(fx, 0);
+        assert_true(fx->out.ref.theta[1] <= top);
+        highest = fx->out.ref.theta[1] > highest ? fx->out.ref.theta[1] : highest;
+        assert_int_not_equal(fx->out.mode, LOOP_MODE_SAFE_STOP);
+    }
+    assert_true(highest >= top - 1);              /* it went there */
+    assert_near(d(top), 2.8, 1e-4);
+}
+
 /* The collision reflex (loop_reflex.c): on the contact's first tick the reference stops at
  * the measured configuration and tau = -Kv theta_dot + K_R tau^ (clamped); it lasts while the
  * arm moves into the obstacle, at least reflex_min_us, at most reflex_max_us; the mode is
@@ -295,7 +321,8 @@ static void test_no_path_does_not_move(void **state)
     fixture_t *fx = &g_fx;
     setup_field(fx, 1.5, 1.0);
     /* the start in the theta3 < 0 half, the goal in theta3 > 0: the singular bands at
-     * theta3 = 0 and +-pi and the joint limits +-2.8 separate them */
+     * theta3 = 0 and +-pi separate them (the map has no elbow limit: harmonic_cspace
+     * applies limits on bounded axes only, docs/harmonic_navigation.md section 8) */
     fx->cfg.field_start[1] = q(-1.2);
     fx->in.theta[1] = q(-1.2);
     assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
@@ -306,6 +333,46 @@ static void test_no_path_does_not_move(void **state)
         assert_int_equal(fx->out.ref.theta[1], q(-1.2));
     }
     assert_int_equal(fx->in.theta[0], 0);
+}
+
+/* Learning that closes the last passage: the arm held (by an obstacle) while the leashed
+ * reference runs ahead of it; its four neighbours learned; once the labelling has run the
+ * mode is NO_PATH and the reference is the measured configuration at rest, so the arm no
+ * longer presses on what closed the way; it stays there. */
+static void test_no_path_by_learning_holds_the_reference_at_the_arm(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    setup_field(fx, 1.5, 1.0);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    for (int k = 0; k < 400; k++) {
+        tick(fx, 1);                                 /* the arm does not move */
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_TRACKING);
+    q16_t gap = 0;
+    for (int i = 0; i < 2; i++) {
+        const q16_t e = (q16_t)abs(fx->out.ref.theta[i] - fx->in.theta[i]);
+        gap = e > gap ? e : gap;
+    }
+    assert_true(gap > fx->cfg.leash / 2);            /* the reference is ahead: it presses */
+    /* the four neighbours of the arm's cell: -f points at each */
+    const q16_t push[4][2] = { { q(-5.0), 0 }, { q(5.0), 0 }, { 0, q(-5.0) }, { 0, q(5.0) } };
+    for (int k = 0; k < 4; k++) {
+        assert_true(hnav_learn(&fx->l.nav, fx->in.theta, push[k], NULL) >= 0);
+    }
+    int k;
+    for (k = 0; k < 5000 && fx->out.mode != LOOP_MODE_NO_PATH; k++) {
+        tick(fx, 1);
+    }
+    assert_int_equal(fx->out.mode, LOOP_MODE_NO_PATH);
+    for (k = 0; k < 500; k++) {
+        assert_int_equal(fx->out.ref.theta[0], fx->in.theta[0]);
+        assert_int_equal(fx->out.ref.theta[1], fx->in.theta[1]);
+        assert_int_equal(fx->out.ref.theta_dot[0], 0);
+        assert_int_equal(fx->out.ref.theta_dot[1], 0);
+        tick(fx, 1);
+        assert_int_equal(fx->out.mode, LOOP_MODE_NO_PATH);
+    }
 }
 
 static void test_bad_accommodation_is_refused_with_the_reason(void **state)
@@ -331,8 +398,10 @@ int main(void)
         cmocka_unit_test(test_contact_follows_the_equipotential_and_releases),
         cmocka_unit_test(test_persistent_contact_learns_and_the_leash_holds),
         cmocka_unit_test(test_learning_takes_the_dwell_mean_of_f),
+        cmocka_unit_test(test_the_reference_keeps_its_margin_to_the_state_range),
         cmocka_unit_test(test_reflex_stops_the_reference_and_pushes_along_the_force),
         cmocka_unit_test(test_no_path_does_not_move),
+        cmocka_unit_test(test_no_path_by_learning_holds_the_reference_at_the_arm),
         cmocka_unit_test(test_bad_accommodation_is_refused_with_the_reason),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
