@@ -19,6 +19,8 @@ RUNS = {
     # name: (scenario, overrides)
     'reach': ('reach', ('duration=9',)),
     'unmodelled': ('unmodelled', ('duration=17',)),
+    # the noise seed that walled the arm in (NO_PATH) when learning took the last tick's F
+    'unmodelled_seed7': ('unmodelled', ('duration=17', 'seed=7')),
     'chair': ('chair', ('duration=13',)),
     'no_path': ('no_path', ('duration=1.5',)),
     'two_goal': ('two_goal', ('duration=6',)),
@@ -194,6 +196,20 @@ def _link_box_clearance(t1, t3, box, radius):
         c = np.hypot(dx, dy).min(-1) - r
         out = c if out is None else np.minimum(out, c)
     return out
+
+
+class UnmodelledOtherSeed(FieldRun):
+    def test_a_bouncing_contact_does_not_wall_the_arm_in(self):
+        """Seed 7 changes the sensor noise and so the contact history. Learning from the last
+        tick's F of a bouncing contact marked free cells there and closed the arm into a pocket
+        against the singular band (NO_PATH at 28 s); from the dwell's mean F it learns the box
+        (docs/harmonic_navigation.md section 5)."""
+        r, s = self.ok('unmodelled_seed7')
+        self.assertEqual(r.rc, 0, r.describe())
+        self.assertFalse(s['no_path'])
+        self.assertTrue(s['reached_goal'], s['failures'])
+        self.assertGreaterEqual(s['learned_cells'], 1)
+        learned_in_obstacle(self, s, r.log().final_field())
 
 
 class Chair(FieldRun):
