@@ -73,14 +73,20 @@ typedef struct {
     double worst_after;     /* N m: max |r - tau_ext| from 5 / K_O after the step on */
 } result_t;
 
+/* The firmware's model of the default arm (what the observer runs on). */
+static void default_model(arm_model_t *mdl)
+{
+    arm_params_t p;
+    arm_params_default(&p);
+    arm_model_init(&p, mdl);
+}
+
 /* A swinging arm: tau_m a pair of sines, tau_ext a step at t_step (0 = none). */
 static result_t run(int32_t gain, double t_step, const double ext[2], double seconds)
 {
     const dmodel_t dm = dmodel();
-    arm_params_t p;
-    arm_params_default(&p);
     arm_model_t mdl;
-    arm_model_init(&p, &mdl);
+    default_model(&mdl);
     arm_observer_t o;
     assert_int_equal(arm_observer_init(&o, gain, 1000), FIX_OK);
     fix_sat_t sat = {0};
@@ -174,10 +180,8 @@ static void test_gain_limits(void **state)
 static void test_gap_restarts(void **state)
 {
     (void)state;
-    arm_params_t p;
-    arm_params_default(&p);
     arm_model_t mdl;
-    arm_model_init(&p, &mdl);
+    default_model(&mdl);
     arm_observer_t o;
     assert_int_equal(arm_observer_init(&o, 500, 1000), FIX_OK);
     fix_sat_t sat = {0};
@@ -199,10 +203,8 @@ static void test_gap_restarts(void **state)
 static void test_saturation_is_counted(void **state)
 {
     (void)state;
-    arm_params_t p;
-    arm_params_default(&p);
     arm_model_t mdl;
-    arm_model_init(&p, &mdl);
+    default_model(&mdl);
     arm_observer_t o;
     assert_int_equal(arm_observer_init(&o, 1000, 1000), FIX_OK);
     fix_sat_t sat = {0};
