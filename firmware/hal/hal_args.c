@@ -351,6 +351,17 @@ static const char *const k_allowed[F_N] = {
     "a path for the per-tick instruction counts, shorter than 512 characters"
 };
 
+/* A flag's value of two words: *out = 0 for `no`, 1 for `yes`; 0 (and *out unchanged) for
+ * anything else. */
+static int one_of_two(const char *val, const char *no, const char *yes, int *out)
+{
+    if (strcmp(val, no) != 0 && strcmp(val, yes) != 0) {
+        return 0;
+    }
+    *out = strcmp(val, yes) == 0;
+    return 1;
+}
+
 /* A non-empty path shorter than HAL_PATH_MAX into dst (its size); 0 if not allowed. */
 static int copy_path(char *dst, const char *val)
 {
@@ -409,10 +420,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = copy_path(a->bus_key, val);
             break;
         case F_TARGET:
-            ok = strcmp(val, "host") == 0 || strcmp(val, "m3") == 0;
-            if (ok) {
-                a->target_m3 = strcmp(val, "m3") == 0;
-            }
+            ok = one_of_two(val, "host", "m3", &a->target_m3);
             break;
         case F_M3_IMAGE:
             ok = copy_path(a->m3_image, val);
@@ -427,13 +435,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             }
             break;
         case F_CLOCK:
-            if (strcmp(val, "realtime") == 0) {
-                a->lockstep = 0;
-            } else if (strcmp(val, "lockstep") == 0) {
-                a->lockstep = 1;
-            } else {
-                ok = 0;
-            }
+            ok = one_of_two(val, "realtime", "lockstep", &a->lockstep);
             break;
         case F_RATE:
             ok = hal_parse_int(val, 1, 10000, &a->rate_hz) && 1000000 % a->rate_hz == 0;
@@ -563,15 +565,13 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = hal_parse_int(val, 1, 50, &a->field_hz);
             break;
         case F_SENSING:
-            ok = strcmp(val, "observer") == 0 || strcmp(val, "ideal") == 0;
-            a->contact_sensing_ideal = strcmp(val, "ideal") == 0;
+            ok = one_of_two(val, "observer", "ideal", &a->contact_sensing_ideal);
             break;
         case F_OBS_GAIN:
             ok = hal_parse_int(val, 1, 100000, &a->observer_gain);
             break;
         case F_REFLEX:
-            ok = strcmp(val, "on") == 0 || strcmp(val, "off") == 0;
-            a->reflex_on = strcmp(val, "on") == 0;
+            ok = one_of_two(val, "off", "on", &a->reflex_on);
             break;
         case F_REFLEX_GAIN:
             ok = hal_parse_double(val, &a->reflex_gain) && a->reflex_gain >= 0.0 && a->reflex_gain <= 10.0;
