@@ -60,18 +60,6 @@ void arm_observer_restart(arm_observer_t *o)
     o->r[0] = o->r[1] = 0;
 }
 
-/* q16 of an int64 value, saturated (counted). */
-static q16_t sat_q16(int64_t v, fix_sat_t *sat)
-{
-    if (v > Q16_MAX || v < Q16_MIN) {
-        if (sat != NULL) {
-            sat->count++;
-        }
-        return v > 0 ? Q16_MAX : Q16_MIN;
-    }
-    return (q16_t)v;
-}
-
 /* x * 2^16 / 1e6 for |x| < 2^62, truncated toward zero, without overflow: the quotient and
  * the remainder by 1e6 scaled apart (|x / 1e6| * 2^16 < 2^59, remainder * 2^16 < 2^36). */
 static int64_t us_to_q32_s(int64_t x)
@@ -99,9 +87,6 @@ const q16_t *arm_observer_step(arm_observer_t *o, const arm_model_t *mdl, const 
     int64_t p[ARM_DOF];
     p[0] = (m11 >> 8) * w1 / 256 + (m12 >> 8) * w3 / 256;   /* (Q24 x Q16) / 2^8: < 2^58 */
     p[1] = (m12 >> 8) * w1 / 256 + (m22 >> 8) * w3 / 256;
-    for (int i = 0; i < ARM_DOF; i++) {
-        o->p[i] = sat_q16(p[i] >> 16, sat);
-    }
     if (o->have && (dt_us <= 0 || (int64_t)o->gain * dt_us > US_PER_S)) {
         o->restarts++;
         arm_observer_restart(o);
@@ -133,7 +118,7 @@ const q16_t *arm_observer_step(arm_observer_t *o, const arm_model_t *mdl, const 
         int64_t e = p[i] - o->p_hat[i];                    /* Q32 N m s */
         const int64_t lim = (int64_t)1 << 45;              /* K_O e < 2^62 */
         e = e > lim ? lim : (e < -lim ? -lim : e);
-        o->r[i] = sat_q16(fix_rshift_round_s64(e * o->gain, 16u), sat);
+        o->r[i] = q16_sat_from_q32_16(fix_rshift_round_s64(e * o->gain, 16u), sat);
         /* keep p^ consistent with a saturated r (the integral does not wind up) */
         if (o->r[i] == Q16_MAX || o->r[i] == Q16_MIN) {
             o->p_hat[i] = p[i] - ((int64_t)o->r[i] * 65536) / o->gain;

@@ -46,7 +46,6 @@ typedef struct {
     int32_t gain;                 /* 1/s: K_O */
     int     have;                 /* 0 before the first state (and after a restart) */
     int64_t p_hat[ARM_DOF];       /* Q32 N m s: p^ */
-    q16_t   p[ARM_DOF];           /* N m s: the model momentum M^ theta_dot of the last state */
     q16_t   r[ARM_DOF];           /* N m: the residual, the estimate of tau_ext */
     q16_t   n1;                   /* N m: n[1] of the last state (n[0] = 0) */
     uint32_t restarts;            /* gaps with K_O dt > 1 (and dt <= 0) that restarted it */

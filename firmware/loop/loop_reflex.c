@@ -42,13 +42,8 @@ int reflex_tick(loop_t *l, q16_t tau[ARM_DOF])
     }
     for (int i = 0; i < ARM_DOF; i++) {
         const q16_t damp = q16_sneg(q16_smul(c->gains.kv[i], l->theta_dot[i], &l->sat), &l->sat);
-        q16_t t = q16_sadd(damp, q16_smul(c->reflex_gain, l->tau_hat[i], &l->sat), &l->sat);
-        const q16_t lim = c->gains.tau_max[i];
-        if (t > lim || t < -lim) {
-            t = t > lim ? lim : -lim;
-            l->torque_clamps++;
-        }
-        tau[i] = t;
+        /* clamped to tau_max, and counted, with every tick's torque in loop_step */
+        tau[i] = q16_sadd(damp, q16_smul(c->reflex_gain, l->tau_hat[i], &l->sat), &l->sat);
     }
     return 1;
 }
