@@ -19,26 +19,19 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from hctools.kin import fk as _fk  # noqa: E402  (the one two-link FK)
+from hctools import kin  # noqa: E402  (the one copy of the arm's kinematics and masses)
+from hctools.kin import fk as _fk  # noqa: E402
 
-P = dict(l1=0.50, l2=0.45, m1=7.0, lc1=0.20, i1=0.37, m2=3.5, lc2=0.30, i2=0.12)
+P = kin.ARM_PARAMS
 G0 = 9.80665
 
 
 def mass(th3, p=P):
-    c3 = np.cos(th3)
-    m11 = p["i1"] + p["i2"] + p["m1"] * p["lc1"]**2 + p["m2"] * (
-        p["l1"]**2 + p["lc2"]**2 + 2 * p["l1"] * p["lc2"] * c3)
-    m12 = p["i2"] + p["m2"] * (p["lc2"]**2 + p["l1"] * p["lc2"] * c3)
-    m22 = p["i2"] + p["m2"] * p["lc2"]**2
-    return np.array([[m11, m12], [m12, m22]])
+    return np.array(kin.mass(th3, np, p))
 
 
 def jac(th1, th3, p=P):
-    s1, c1 = np.sin(th1), np.cos(th1)
-    s13, c13 = np.sin(th1 + th3), np.cos(th1 + th3)
-    return np.array([[-p["l1"] * s1 - p["l2"] * s13, -p["l2"] * s13],
-                     [p["l1"] * c1 + p["l2"] * c13, p["l2"] * c13]])
+    return np.array(kin.jacobian(th1, th3, np, p["l1"], p["l2"]))
 
 
 def fk(th1, th3, p=P):

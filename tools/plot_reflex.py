@@ -23,8 +23,6 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from hctools import kin  # noqa: E402  the one copy of the arm's kinematics
-L1 = kin.ARM_L1
-M1, M2, LC1, LC2, I1, I2 = 7.0, 3.5, 0.20, 0.30, 0.37, 0.12   # arm.h's arm_params_default
 
 
 def load(path):
@@ -47,11 +45,7 @@ def passive_estimate(point, np, logread):
     th, w = st['theta'][idx[0] - 1], st['theta_dot'][idx[0] - 1]
     t1, t3 = th
     J = np.array(kin.jacobian(t1, t3))
-    h = M2 * L1 * LC2
-    m22 = I2 + M2 * LC2 ** 2
-    m11 = I1 + m22 + M1 * LC1 ** 2 + M2 * L1 ** 2 + 2 * h * math.cos(t3)
-    m12 = m22 + h * math.cos(t3)
-    M = np.array([[m11, m12], [m12, m22]])
+    M = np.array(kin.mass(t3))
     v = J @ w
     speed = float(np.hypot(*v))
     if speed <= 0:
@@ -77,7 +71,6 @@ def main(argv):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'build', 'gen', 'python'))
     from hctools import logread
 
     def series(sw):
