@@ -145,7 +145,9 @@ typedef struct {
     uint64_t steps;                  /* physics steps since init (reset keeps counting) */
     double truth_force;              /* N: ground truth since the last sim_arm_truth_take: the
                                       * largest contact force magnitude on the arm in a step
-                                      * (boxes: the largest joint; the wall: its normal force) */
+                                      * (boxes: the largest joint's; the wall: its contact
+                                      * joint's, normal and friction together, not only the
+                                      * normal force wall.normal_force) */
     int truth_contact;               /* 1: some step since then had a contact */
     uint64_t clamps;                 /* torque components clamped to tau_max */
     /* --- wrist hook: called right before every dWorldStep when set (NULL after init), so a

@@ -568,7 +568,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
             ok = one_of_two(val, "observer", "ideal", &a->contact_sensing_ideal);
             break;
         case F_OBS_GAIN:
-            ok = hal_parse_int(val, 1, 100000, &a->observer_gain);
+            ok = hal_parse_int(val, ARM_OBSERVER_GAIN_MIN, ARM_OBSERVER_GAIN_MAX, &a->observer_gain);
             break;
         case F_REFLEX:
             ok = one_of_two(val, "off", "on", &a->reflex_on);
