@@ -55,6 +55,20 @@ q16_t acc_norm2(const q16_t v[2])
     return r > (uint64_t)Q16_MAX ? Q16_MAX : (q16_t)r;
 }
 
+void acc_force_error(const q16_t f[2], q16_t f_d, q16_t e[2])
+{
+    const q16_t m = acc_norm2(f);
+    if (m == 0 || f_d <= 0) {
+        e[0] = m == 0 ? 0 : f[0];
+        e[1] = m == 0 ? 0 : f[1];
+        return;
+    }
+    /* f (m - f_d) / m: |f_i| <= m, so |e_i| <= |m - f_d| < 2^32 (Q16): no overflow in int64 */
+    for (int i = 0; i < 2; i++) {
+        e[i] = (q16_t)((int64_t)f[i] * ((int64_t)m - f_d) / m);
+    }
+}
+
 /* speed * p / |p| per component (|p| > 0), rounded toward zero. */
 static void scale_to(const int64_t p[2], int64_t norm, q16_t speed, q16_t out[2])
 {

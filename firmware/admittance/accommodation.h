@@ -62,6 +62,13 @@ typedef enum {
 acc_check_t acc_check(const acc_matrix_t *a);
 const char *acc_check_name(acc_check_t r);
 
+/* The force a regulated following accommodates: e = F (1 - F_d / |F|), the sensed torque less
+ * the target norm F_d (N m, >= 0) along its own direction, so that V = V0 + A e retreats from
+ * the obstacle while |F| > F_d and presses toward it (along -F) while |F| < F_d: an integral
+ * force loop through the reference velocity. F_d = 0 gives e = F (the accommodation law as it
+ * is); F = 0 gives e = 0 (no direction: nothing to press along). Rounded toward zero. */
+void acc_force_error(const q16_t f[2], q16_t f_d, q16_t e[2]);
+
 /* V = V0 + A F (saturating; Q16 products rounded). */
 void acc_law(const acc_matrix_t *a, const q16_t v0[2], const q16_t f[2], q16_t v[2], fix_sat_t *sat);
 

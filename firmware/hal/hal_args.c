@@ -28,7 +28,7 @@ static const char *const k_flags =
     "--h-time-constant --contact-force --kp --kv --tau-max --state-timeout-ms "
     "--track-err-max --status-hz --goal --goal-ws --goal-radius --field-start --obstacles "
     "--link-radius --field-cells --field-k --relax-budget --relax-cost --admittance --speed --field-hz "
-    "--contact-sensing --observer-gain --reflex --reflex-gain "
+    "--contact-sensing --observer-gain --reflex --reflex-gain --reflex-stop-ms --following-force "
     "--wrist-task --wrist-center --bus-key --recover-states --target --m3-image --m3-counts --help";
 
 void hal_args_usage(FILE *f)
@@ -83,7 +83,11 @@ void hal_args_usage(FILE *f)
         "  --observer-gain K        the observer's K_O, 1/s, integer in [1, 1e6 / period in us]\n"
         "                           (default 500)\n"
         "  --reflex on|off          the collision reflex on a contact's first tick (default off)\n"
-        "  --reflex-gain K          its K_R: tau = -Kv theta_dot + K_R tau_ext^, in [0, 10] (default 1)\n"
+        "  --reflex-gain K          its K_R: tau = M theta_ddot_s + K_R tau_ext^, in [0, 10] (default 0)\n"
+        "  --reflex-stop-ms T       its stop: theta_ddot_s = -theta_dot / T, in [2, 1000] ms and at least\n"
+        "                           two periods (default 3)\n"
+        "  --following-force F      the contact torque norm the equipotential following holds, N*m,\n"
+        "                           in [0, 100] (default 0: none, V = V0 + A F)\n"
         "  --wrist-task d1,...,d6   passive wrist: the diagonal of the task-space accommodation A_t\n"
         "                           (m/(N s) x3, rad/(N m s) x3), each in [0, 1000]; the firmware\n"
         "                           synthesizes the 66 damper values and publishes WRIST_CONFIG, or\n"
@@ -289,13 +293,15 @@ static void defaults(hal_args_t *a)
                                      * placements too (docs/contact_sensing.md) */
     a->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
     a->reflex_on = 0;
-    a->reflex_gain = 1.0;
+    a->reflex_gain = 0.0;
+    a->reflex_stop_ms = 3.0;
+    a->following_force = 0.0;
     a->wrist_center[2] = 0.001;
 }
 
 enum { F_URL, F_CLOCK, F_RATE, F_WP, F_KP, F_KV, F_TAU, F_TIMEOUT, F_TRACK, F_STATUS,
        F_PATH, F_ELBOW, F_NORMAL, F_H0, F_HT, F_CONTACT, F_GOAL, F_GOAL_WS, F_GOAL_R, F_START,
-       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST, F_ADM, F_SPEED, F_FIELD_HZ, F_SENSING, F_OBS_GAIN, F_REFLEX, F_REFLEX_GAIN, F_WTASK, F_WCENTER,
+       F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST, F_ADM, F_SPEED, F_FIELD_HZ, F_SENSING, F_OBS_GAIN, F_REFLEX, F_REFLEX_GAIN, F_REFLEX_STOP, F_FOLLOW, F_WTASK, F_WCENTER,
     F_BUS_KEY, F_RECOVER, F_TARGET, F_M3_IMAGE, F_M3_COUNTS, F_N };
 static const char *const k_names[F_N] = {
     "--lcm-url", "--clock", "--rate-hz", "--waypoints", "--kp", "--kv", "--tau-max",
@@ -303,7 +309,7 @@ static const char *const k_names[F_N] = {
     "--h0", "--h-time-constant", "--contact-force", "--goal", "--goal-ws", "--goal-radius",
     "--field-start", "--obstacles", "--link-radius", "--field-cells", "--field-k", "--relax-budget",
     "--relax-cost", "--admittance", "--speed", "--field-hz", "--contact-sensing", "--observer-gain",
-    "--reflex", "--reflex-gain",
+    "--reflex", "--reflex-gain", "--reflex-stop-ms", "--following-force",
     "--wrist-task", "--wrist-center", "--bus-key",
     "--recover-states", "--target", "--m3-image", "--m3-counts"
 };
@@ -342,6 +348,8 @@ static const char *const k_allowed[F_N] = {
     "an integer in [1, 100000] 1/s with gain x period <= 1 (--rate-hz 1000: at most 1000)",
     "on or off",
     "a number in [0, 10]",
+    "a number of milliseconds in [2, 1000], at least two periods of --rate-hz",
+    "a number of N*m in [0, 100]",
     "six numbers d1,...,d6 (the diagonal of A_t: m/(N s) x3, rad/(N m s) x3), each in [0, 1000]",
     "three numbers tx,ty,tz in m, each in [-1, 1]",
     "a path to the bus key file (32 bytes, mode 0600), shorter than 512 characters",
@@ -576,6 +584,14 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         case F_REFLEX_GAIN:
             ok = hal_parse_double(val, &a->reflex_gain) && a->reflex_gain >= 0.0 && a->reflex_gain <= 10.0;
             break;
+        case F_FOLLOW:
+            ok = hal_parse_double(val, &a->following_force) && a->following_force >= 0.0 &&
+                 a->following_force <= 100.0;
+            break;
+        case F_REFLEX_STOP:
+            ok = hal_parse_double(val, &a->reflex_stop_ms) && a->reflex_stop_ms >= 2.0 &&
+                 a->reflex_stop_ms <= 1000.0;
+            break;
 
         case F_WTASK:
             ok = hal_parse_n(val, 6, 0.0, 1000.0, a->wrist_task);
@@ -615,7 +631,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
     if (!a->field_mode) {
         static const int field_only[] = { F_GOAL_R, F_START, F_OBST, F_LINK_R, F_CELLS, F_K, F_BUDGET, F_COST,
                                           F_ADM, F_SPEED, F_FIELD_HZ, F_SENSING, F_OBS_GAIN, F_REFLEX,
-                                          F_REFLEX_GAIN };
+                                          F_REFLEX_GAIN, F_REFLEX_STOP, F_FOLLOW };
         for (size_t k = 0; k < sizeof field_only / sizeof field_only[0]; k++) {
             if (seen[field_only[k]]) {
                 seterr(err, errlen, "%s applies to the field mode only: give --goal or --goal-ws, or "

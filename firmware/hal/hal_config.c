@@ -115,6 +115,15 @@ static int build_field(const hal_args_t *a, loop_config_t *cfg, harmonic_t *fiel
     if (!to_q16(a->reflex_gain, &cfg->reflex_gain, "--reflex-gain")) {
         return 0;
     }
+    if (!to_q16(a->following_force, &cfg->following_force, "--following-force")) {
+        return 0;
+    }
+    cfg->reflex_stop_us = (int32_t)(a->reflex_stop_ms * 1000.0 + 0.5);
+    if (cfg->reflex_on && cfg->reflex_stop_us < 2 * cfg->period_us) {
+        fprintf(stderr, "firmware: --reflex-stop-ms %.6g: %s (the period is %d us)\n", a->reflex_stop_ms,
+                "the reflex's stop needs at least two periods", (int)cfg->period_us);
+        return 0;
+    }
     for (int i = 0; i < 3; i++) {
         if (!to_q16(a->admittance[i], &cfg->accommodation.a[i], "--admittance")) {
             return 0;

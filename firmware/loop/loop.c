@@ -152,7 +152,9 @@ void loop_config_default(loop_config_t *cfg)
     cfg->current_lag_us = LOOP_CURRENT_LAG_US;
     cfg->tau_filter_us = 20000;
     cfg->reflex_on = 0;
-    cfg->reflex_gain = Q16_INT(1);
+    cfg->reflex_gain = 0;
+    cfg->reflex_stop_us = 3000;
+    cfg->following_force = 0;
     cfg->reflex_min_us = 5000;
     cfg->reflex_max_us = 50000;
 
@@ -184,6 +186,10 @@ static int config_ok(const loop_config_t *c)
         if (c->gains.kp[i] < 0 || c->gains.kv[i] < 0 || c->gains.tau_max[i] <= 0) {
             return 0;
         }
+    }
+    if (c->reflex_gain < 0 || (c->reflex_on && c->reflex_stop_us < 2 * c->period_us) ||
+        c->following_force < 0) {
+        return 0;
     }
     if (c->theta_dot_max <= 0 || c->track_err_max <= 0 || c->goal_tol <= 0 || c->goal_rate_tol <= 0) {
         return 0;

@@ -65,7 +65,11 @@ typedef struct {
     int32_t  tau_filter_us;         /* us: time constant of the external-torque low-pass */
     int      reflex_on;             /* 1: the collision reflex on a contact's first tick
                                        (loop_reflex.c), 0: off (the default for now) */
-    q16_t    reflex_gain;           /* K_R: tau = -Kv theta_dot + K_R tau^ during the reflex */
+    q16_t    reflex_gain;           /* K_R: tau = M^ theta_ddot_s + K_R tau^ during the reflex */
+    q16_t    following_force;       /* N m: F_d, the norm of the contact torque the following
+                                       holds (loop_field.c step 6); 0 = none (A F alone) */
+    int32_t  reflex_stop_us;        /* us: T_R, the reflex's stop theta_ddot_s = -theta_dot / T_R;
+                                       at least 2 periods (loop_reflex.c) */
     int32_t  reflex_min_us;         /* us: the reflex lasts at least this long ... */
     int32_t  reflex_max_us;         /* us: ... and at most this long */
 
@@ -202,6 +206,7 @@ typedef struct {
     int64_t  below_off_us;          /* us: how long |F| has been below contact_off */
     int      reflex;                /* 1 while the collision reflex acts */
     int64_t  reflex_us;             /* us: since it began */
+    int64_t  reflex_tau_sum[ARM_DOF]; /* N m, Q16: tau^ summed over the reflex's ticks */
     uint32_t reflexes;              /* reflexes begun (saturating) */
     int64_t  contact_us;            /* us: contact time in the current cell */
     int32_t  contact_cell;          /* cell of the arm while in contact (-1 none) */

@@ -36,7 +36,10 @@
  *     points into a concave corner, or f is along the streamline) never
  *     stalls. Look-ahead rule: v_phi never leads the arm into a blocked cell
  *     (lookahead_check below).
- *  6. V = V0 + A F (the accommodation law, acc_law).
+ *  6. V = V0 + A F (the accommodation law, acc_law); in contact with
+ *     following_force F_d > 0, V = V0 + A F (1 - F_d/|F|) (acc_force_error):
+ *     the reference retreats while |F| > F_d and presses along -F while
+ *     |F| < F_d, an integral loop on the contact torque's norm (N m).
  *  7. The commanded velocity moves toward V by at most accel_max * P per tick;
  *     theta_d += v_cmd * P (integrated in Q32 rad, so slow speeds are not
  *     lost to the Q16 LSB); theta_dot_d = v_cmd, theta_ddot_d = its change
@@ -356,8 +359,11 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
         v0[1] = l->v_phi[1];
         l->equipotential_ticks++;
     }
-    q16_t v[2];
-    acc_law(&c->accommodation, v0, l->f_ext, v, &l->sat);
+    q16_t v[2], f_acc[2] = { l->f_ext[0], l->f_ext[1] };
+    if (l->contact && l->mode != LOOP_MODE_NO_PATH) {
+        acc_force_error(l->f_ext, c->following_force, f_acc);   /* F_d = 0: f_acc = F */
+    }
+    acc_law(&c->accommodation, v0, f_acc, v, &l->sat);
     if (l->mode == LOOP_MODE_NO_PATH || l->mode == LOOP_MODE_AT_GOAL) {
         v[0] = v[1] = 0;              /* hold: the reference decelerates and stays */
     }

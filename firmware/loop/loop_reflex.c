@@ -9,14 +9,24 @@
  * |tau^| > contact_on (the unfiltered estimate, not the 20 ms low-pass F):
  *   1. the reference stops where the arm is: theta_d = theta, theta_dot_d = theta_ddot_d = 0,
  *      v_cmd = 0 (nothing more is fed into the obstacle: Kp's push is gone);
- *   2. the torque is the damping of eq. (29) about the arm at rest plus K_R times the sensed
- *      external torque, tau = -Kv theta_dot + K_R tau^ (clamped to tau_max): the motors push
- *      along the force the obstacle exerts, the arm's approach is braked by K_R + 1 times what
- *      the contact alone would do (a torque reflex in the sense of Haddadin, De Luca &
- *      Albu-Schaeffer 2017, sec. VI);
+ *   2. the torque stops the whole arm: tau = M^(theta) theta_ddot_s + K_R tau^ with
+ *      theta_ddot_s = -theta_dot / T_R (T_R = reflex_stop_us), every joint decelerated at the
+ *      same rate, so the arm's motion, and the contact point's with it, shrinks along its own
+ *      direction; if a joint's torque would pass tau_max the whole vector is scaled down (its
+ *      direction kept, the largest joint at its limit): the quickest straight stop the motors
+ *      give. It needs no estimate of the contact normal, which the first tick's tau^ (a few
+ *      N m through the observer's lag) gives poorly. T_R >= 2 periods: with the one period of
+ *      command delay the stop's discrete loop z^2 - z + P/T_R = 0 is damped for P/T_R < 1;
+ *      K_R tau^ pushes along the force the obstacle exerts (a torque reflex in the sense of
+ *      Haddadin, De Luca & Albu-Schaeffer 2017, sec. VI; 0 by default: it pushes the link off);
  *   3. it ends when the arm no longer moves into the obstacle (theta_dot . tau^ >= 0, after
  *      reflex_min_us at least) or after reflex_max_us; the reference restarts at the measured
- *      configuration and the following of loop_field.c resumes.
+ *      configuration and the following of loop_field.c resumes;
+ *   4. at its end the mean of tau^ over the reflex, if its norm is at least contact_on, marks
+ *      the cell on its -tau^ side as an obstacle (hnav_learn, as a dwell does in loop_field.c
+ *      step 10): an impact is as certain a contact as a dwell, and a reflex backs the link off
+ *      before it has stayed learn_us in one cell (without this the observer's runs bumped the
+ *      same face 50-60 times: docs/contact_sensing.md).
  * The tick's mode is CONTACT throughout. Counted in reflexes.
  */
 #include "loop/loop_modes.h"
@@ -25,6 +35,7 @@ void reflex_begin(loop_t *l)
 {
     l->reflex = 1;
     l->reflex_us = 0;
+    l->reflex_tau_sum[0] = l->reflex_tau_sum[1] = 0;
     l->reflexes = l->reflexes == UINT32_MAX ? UINT32_MAX : l->reflexes + 1;
 }
 
@@ -36,14 +47,37 @@ int reflex_tick(loop_t *l, q16_t tau[ARM_DOF])
     const int64_t along = (int64_t)l->theta_dot[0] * l->tau_hat[0] +
                           (int64_t)l->theta_dot[1] * l->tau_hat[1];
     l->reflex_us += c->period_us;
+    l->reflex_tau_sum[0] += l->tau_hat[0];
+    l->reflex_tau_sum[1] += l->tau_hat[1];
     if ((l->reflex_us >= c->reflex_min_us && along >= 0) || l->reflex_us >= c->reflex_max_us) {
         l->reflex = 0;
+        /* step 4 */
+        const int64_t ticks = l->reflex_us / c->period_us;
+        const q16_t mean[2] = { (q16_t)(l->reflex_tau_sum[0] / ticks), (q16_t)(l->reflex_tau_sum[1] / ticks) };
+        if (acc_norm2(mean) >= c->contact_on) {
+            (void)hnav_learn(&l->nav, l->theta, mean, &l->sat);
+        }
         return 0;
     }
+    /* step 2: theta_ddot_s = -theta_dot / T_R (rad/s^2), tau = M^ theta_ddot_s + K_R tau^ */
+    q16_t m[4];
+    arm_inertia(&c->arm, l->theta, m, &l->sat);
+    q16_t acc[ARM_DOF];
     for (int i = 0; i < ARM_DOF; i++) {
-        const q16_t damp = q16_sneg(q16_smul(c->gains.kv[i], l->theta_dot[i], &l->sat), &l->sat);
-        /* clamped to tau_max, and counted, with every tick's torque in loop_step */
-        tau[i] = q16_sadd(damp, q16_smul(c->reflex_gain, l->tau_hat[i], &l->sat), &l->sat);
+        acc[i] = q16_sat_from_q32_16(-((int64_t)l->theta_dot[i] * 1000000) / c->reflex_stop_us, &l->sat);
+    }
+    int64_t worst = Q16_ONE;   /* Q16: the largest |tau_i| / tau_max_i, at least 1 */
+    for (int i = 0; i < ARM_DOF; i++) {
+        const q16_t inertial = q16_sadd(q16_smul(m[2 * i], acc[0], &l->sat),
+                                        q16_smul(m[2 * i + 1], acc[1], &l->sat), &l->sat);
+        tau[i] = q16_sadd(inertial, q16_smul(c->reflex_gain, l->tau_hat[i], &l->sat), &l->sat);
+        const int64_t mag = tau[i] < 0 ? -(int64_t)tau[i] : tau[i];
+        const int64_t ratio = (mag * Q16_ONE + c->gains.tau_max[i] - 1) / c->gains.tau_max[i];   /* up */
+        worst = ratio > worst ? ratio : worst;
+    }
+    for (int i = 0; i < ARM_DOF; i++) {
+        /* the direction kept; loop_step's clamp then counts nothing for this torque */
+        tau[i] = (q16_t)((int64_t)tau[i] * Q16_ONE / worst);
     }
     return 1;
 }

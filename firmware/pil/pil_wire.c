@@ -140,6 +140,8 @@ static void io_setup(pil_io_t *io, void *obj)
     LEAF(c->tau_filter_us);
     LEAF(c->reflex_on);
     LEAF(c->reflex_gain);
+    LEAF(c->reflex_stop_us);
+    LEAF(c->following_force);
     LEAF(c->reflex_min_us);
     LEAF(c->reflex_max_us);
     LEAF(c->contact_on);

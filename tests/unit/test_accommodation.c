@@ -3,7 +3,8 @@
  * V = V0 + A F against binary64, equation 1 of Connolly & Grupen (1992)
  * against its binary64 form c (f |v|^2 - v (v . f)) (direction within 1e-4
  * rad, magnitude within 1e-3 of the speed, orthogonal to v_psi within 2e-4 of
- * the speed), its singular case, and the exact-ZOH low-pass against
+ * the speed), its singular case, the regulated following's force error
+ * F (1 - F_d/|F|) against binary64, and the exact-ZOH low-pass against
  * 1 - exp(-kP/T).
  */
 #include <math.h>
@@ -129,6 +130,41 @@ static void test_singular_case_moves_along_the_last_side(void **state)
     assert_int_equal(out[1], 0);
 }
 
+/* e = F (1 - F_d / |F|) against binary64 within (2 + |F_i| F_d / |F|^2) LSB per component
+ * (|F| is rounded down by up to 1 LSB, which moves e_i by |F_i| F_d / |F|^2 of it; the
+ * division's rounding 1 more), over directions and magnitudes on both sides of F_d; F_d = 0 gives F
+ * exactly, F = 0 gives 0, and a saturated F does not overflow. */
+static void test_force_error_matches_binary64(void **state)
+{
+    (void)state;
+    const double fd = 8.0;
+    for (int k = 0; k < 24; k++) {
+        const double ang = -3.0 + 0.25 * k, mag[] = { 0.5, 4.0, 7.99, 8.0, 12.0, 150.0 };
+        for (size_t j = 0; j < sizeof mag / sizeof mag[0]; j++) {
+            const q16_t f[2] = { q(mag[j] * cos(ang)), q(mag[j] * sin(ang)) };
+            q16_t e[2];
+            acc_force_error(f, q(fd), e);
+            const double m = hypot(d(f[0]), d(f[1]));
+            for (int i = 0; i < 2; i++) {
+                assert_near(d(e[i]), d(f[i]) * (1.0 - fd / m), (2.0 + fabs(d(f[i])) * fd / (m * m)) * LSB);
+            }
+            /* below the target it presses along -F, above it retreats along F */
+            const double dot = d(e[0]) * d(f[0]) + d(e[1]) * d(f[1]);
+            assert_true(mag[j] < fd - 0.01 ? dot < 0 : (mag[j] > fd + 0.01 ? dot > 0 : 1));
+            acc_force_error(f, 0, e);
+            assert_int_equal(e[0], f[0]);
+            assert_int_equal(e[1], f[1]);
+        }
+    }
+    const q16_t zero[2] = { 0, 0 }, big[2] = { Q16_MIN, Q16_MAX };
+    q16_t e[2];
+    acc_force_error(zero, q(fd), e);
+    assert_int_equal(e[0], 0);
+    assert_int_equal(e[1], 0);
+    acc_force_error(big, q(fd), e);
+    assert_true(e[0] < 0 && e[1] > 0);
+}
+
 static void test_norm_never_overflows(void **state)
 {
     (void)state;
@@ -165,6 +201,7 @@ int main(void)
         cmocka_unit_test(test_law_matches_binary64),
         cmocka_unit_test(test_equipotential_matches_eq1),
         cmocka_unit_test(test_singular_case_moves_along_the_last_side),
+        cmocka_unit_test(test_force_error_matches_binary64),
         cmocka_unit_test(test_norm_never_overflows),
         cmocka_unit_test(test_filter_step_response),
     };

@@ -249,11 +249,42 @@ static void test_the_reference_keeps_its_margin_to_the_state_range(void **state)
     assert_near(d(top), 2.8, 1e-4);
 }
 
+/* The model's M(theta3) in binary64, from the configuration's q16 parameters (arm.h's form). */
+static void model_inertia(const arm_params_t *p, double th3, double m[4])
+{
+    const double m2 = d(p->m2), lc2 = d(p->lc2), l1 = d(p->l1), h = m2 * l1 * lc2;
+    const double m22 = d(p->i2) + m2 * lc2 * lc2;
+    const double m11c = d(p->i1) + m22 + d(p->m1) * d(p->lc1) * d(p->lc1) + m2 * l1 * l1;
+    m[0] = m11c + 2.0 * h * cos(th3);
+    m[1] = m[2] = m22 + h * cos(th3);
+    m[3] = m22;
+}
+
+/* The reflex's torque in binary64: M (-theta_dot / T_R) + K_R tau^, scaled down as a whole
+ * when a joint would pass tau_max. */
+static void reflex_reference(const loop_config_t *c, const double th[2], const double w[2],
+                             const double th_hat[2], double kr, double out[2])
+{
+    double m[4];
+    model_inertia(&c->arm, th[1], m);
+    const double t_r = c->reflex_stop_us * 1e-6, worst_min = 1.0;
+    double worst = worst_min;
+    for (int i = 0; i < 2; i++) {
+        out[i] = m[2 * i] * (-w[0] / t_r) + m[2 * i + 1] * (-w[1] / t_r) + kr * th_hat[i];
+        const double r = fabs(out[i]) / d(c->gains.tau_max[i]);
+        worst = r > worst ? r : worst;
+    }
+    out[0] /= worst;
+    out[1] /= worst;
+}
+
 /* The collision reflex (loop_reflex.c): on the contact's first tick the reference stops at
- * the measured configuration and tau = -Kv theta_dot + K_R tau^ (clamped); it lasts while the
- * arm moves into the obstacle, at least reflex_min_us, at most reflex_max_us; the mode is
- * CONTACT; then the following resumes. */
-static void test_reflex_stops_the_reference_and_pushes_along_the_force(void **state)
+ * the measured configuration and the motors stop the whole arm, tau = M^ (-theta_dot / T_R)
+ * + K_R tau^, scaled down as a whole to the torque limits (direction kept); checked against
+ * binary64 within 0.05 N m (q16 M and the Q16 acceleration). It lasts while the arm moves into
+ * the obstacle, at least reflex_min_us, at most reflex_max_us; the mode is CONTACT; at its end
+ * the mean tau^ over it learns the cell on its -tau^ side; then the following resumes. */
+static void test_reflex_stops_the_arm_and_learns_the_impact(void **state)
 {
     (void)state;
     fixture_t *fx = &g_fx;
@@ -271,6 +302,7 @@ static void test_reflex_stops_the_reference_and_pushes_along_the_force(void **st
     fx->in.theta_dot[1] = q(0.05);
     fx->in.tau_ext[0] = q(-6.0);
     fx->in.tau_ext[1] = q(-2.0);
+    const uint32_t clamps0 = fx->l.torque_clamps;
     tick(fx, 1);
     assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
     assert_int_equal(fx->l.reflexes, 1);
@@ -279,9 +311,13 @@ static void test_reflex_stops_the_reference_and_pushes_along_the_force(void **st
         assert_int_equal(fx->out.ref.theta[i], fx->in.theta[i]);
         assert_int_equal(fx->out.ref.theta_dot[i], 0);
     }
-    /* tau = -Kv w + 2 tau^: -40 * 0.08 - 12 = -15.2, -15 * 0.05 - 4 = -4.75 N m */
-    assert_near(d(fx->out.tau[0]), -15.2, 1e-3);
-    assert_near(d(fx->out.tau[1]), -4.75, 1e-3);
+    const double th[2] = { d(fx->in.theta[0]), d(fx->in.theta[1]) };
+    double ref[2];
+    reflex_reference(&fx->cfg, th, (const double[2]){ 0.08, 0.05 }, (const double[2]){ -6.0, -2.0 }, 2.0, ref);
+    assert_true(fabs(ref[0]) < d(fx->cfg.gains.tau_max[0]));     /* this one does not saturate */
+    assert_near(d(fx->out.tau[0]), ref[0], 0.05);
+    assert_near(d(fx->out.tau[1]), ref[1], 0.05);
+    assert_int_equal(fx->l.torque_clamps, clamps0);
     /* still moving into it: the reflex goes on to reflex_max_us (50 ms) */
     int k;
     for (k = 1; k < 100 && fx->l.reflex; k++) {
@@ -291,28 +327,83 @@ static void test_reflex_stops_the_reference_and_pushes_along_the_force(void **st
     }
     assert_int_equal(k, 50);
     assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
-    /* a saturating push is clamped to tau_max and counted */
+    /* its end learned the cell on the -tau^ side of the arm's: (-6, -2) rounds to (+1, 0) */
+    assert_int_equal(fx->l.nav.n_learned, 1);
+    const int32_t own = hnav_cell_of(&fx->l.nav, fx->in.theta);
+    const int32_t cols = fx->cfg.nav.cols;
+    assert_int_equal((int32_t)fx->l.nav.learned[0], (own / cols) * cols + (own % cols + 1) % cols);
+
+    /* a stop beyond the limits (lowered to 20, 5 N m here: the test's plant needs rates below
+     * 0.1 rad/s): scaled as a whole, one joint at its limit, no clamp counted */
     setup_field(fx, 1.5, 1.0);
     fx->cfg.reflex_on = 1;
-    fx->cfg.reflex_gain = q(10.0);
+    fx->cfg.gains.tau_max[0] = q(20.0);
+    fx->cfg.gains.tau_max[1] = q(5.0);
     assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
     for (k = 0; k < 300; k++) {
         tick(fx, 0);
     }
-    const uint32_t clamps = fx->l.torque_clamps;
-    fx->in.theta_dot[0] = q(0.08);
-    fx->in.theta_dot[1] = 0;
+    const uint32_t clamps1 = fx->l.torque_clamps;
+    fx->in.theta_dot[0] = q(0.09);
+    fx->in.theta_dot[1] = q(-0.09);
     fx->in.tau_ext[0] = q(-30.0);
     fx->in.tau_ext[1] = q(-1.0);
     tick(fx, 1);
-    assert_int_equal(fx->out.tau[0], -fx->cfg.gains.tau_max[0]);
-    assert_true(fx->l.torque_clamps > clamps);
+    const double th2[2] = { d(fx->in.theta[0]), d(fx->in.theta[1]) };
+    reflex_reference(&fx->cfg, th2, (const double[2]){ 0.09, -0.09 }, (const double[2]){ -30.0, -1.0 }, 0.0, ref);
+    assert_near(d(fx->out.tau[0]), ref[0], 0.05);
+    assert_near(d(fx->out.tau[1]), ref[1], 0.05);
+    assert_true(fabs(d(fx->out.tau[0])) > 0.999 * d(fx->cfg.gains.tau_max[0]) ||
+                fabs(d(fx->out.tau[1])) > 0.999 * d(fx->cfg.gains.tau_max[1]));
+    assert_int_equal(fx->l.torque_clamps, clamps1);
     /* the arm moving away (theta_dot . tau^ >= 0): the reflex ends after reflex_min_us (5 ms) */
     for (k = 1; k < 100 && fx->l.reflex; k++) {
-        fx->in.theta_dot[0] = q(-0.1);
+        fx->in.theta_dot[0] = q(-0.09);
+        fx->in.theta_dot[1] = 0;
         tick(fx, 1);
     }
     assert_int_equal(k, 5);
+}
+
+/* Regulated following (following_force F_d, step 6): V = V0 + A F (1 - F_d/|F|). Against the
+ * same contact with F_d = 0 (the default: V0 + A F), the reference's rate differs by exactly
+ * -A F_d F/|F| (A = 0.05 I rad/(s N m) here): it presses along -F by 0.05 F_d rad/s more, for a
+ * contact torque below F_d and above it alike (V0, the equipotential, is the same in both). */
+static double following_rate(fixture_t *fx, double force, double fd)
+{
+    setup_field(fx, 1.5, 1.0);
+    fx->cfg.following_force = q(fd);
+    assert_int_equal(loop_init(&fx->l, &fx->cfg, NULL), FIX_OK);
+    for (int k = 0; k < 300; k++) {
+        tick(fx, 0);
+    }
+    /* a force along -theta1 (the obstacle on the +theta1 side), held for 1 s */
+    fx->in.tau_ext[0] = q(-force);
+    fx->in.tau_ext[1] = 0;
+    double rate = 0;   /* the reference's mean theta1 rate over the last 0.2 s */
+    for (int k = 0; k < 1000; k++) {
+        tick(fx, 1);
+        if (k >= 100) {   /* the 20 ms low-pass of tau^ is past contact_on by then */
+            assert_int_equal(fx->out.mode, LOOP_MODE_CONTACT);
+        }
+        if (k >= 800) {
+            rate += d(fx->l.v_cmd[0]) / 200;
+        }
+    }
+    return rate;
+}
+
+static void test_following_force_presses_along_minus_f_by_a_f_d(void **state)
+{
+    (void)state;
+    fixture_t *fx = &g_fx;
+    const double forces[] = { 4.0, 12.0 }, fd = 8.0;
+    for (int c = 0; c < 2; c++) {
+        const double plain = following_rate(fx, forces[c], 0.0);
+        const double regulated = following_rate(fx, forces[c], fd);
+        /* -A F_d F/|F| = -0.05 * 8 * (-1, 0) = +0.4 rad/s on theta1 */
+        assert_near(regulated - plain, 0.05 * fd, 0.01);
+    }
 }
 
 static void test_no_path_does_not_move(void **state)
@@ -399,7 +490,8 @@ int main(void)
         cmocka_unit_test(test_persistent_contact_learns_and_the_leash_holds),
         cmocka_unit_test(test_learning_takes_the_dwell_mean_of_f),
         cmocka_unit_test(test_the_reference_keeps_its_margin_to_the_state_range),
-        cmocka_unit_test(test_reflex_stops_the_reference_and_pushes_along_the_force),
+        cmocka_unit_test(test_reflex_stops_the_arm_and_learns_the_impact),
+        cmocka_unit_test(test_following_force_presses_along_minus_f_by_a_f_d),
         cmocka_unit_test(test_no_path_does_not_move),
         cmocka_unit_test(test_no_path_by_learning_holds_the_reference_at_the_arm),
         cmocka_unit_test(test_bad_accommodation_is_refused_with_the_reason),

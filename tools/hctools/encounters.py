@@ -27,6 +27,9 @@ next) belong to the same encounter. Per encounter:
                         (0.1 s) after t_start_s (the impact and the reflex left out: the force
                         the arm keeps while it follows the obstacle); null with fewer than
                         MIN_FOLLOW_PERIODS (20) such periods
+  following_torque_Nm   {p10, p50, p90} of |ARM_STATE.tau_ext| over the same periods (N m: the
+                        sim's exact external joint torques, what following_force regulates;
+                        null as following_force_N)
 
 and over the run (figures()): contact_encounters (the list), peak_contact_force_N (the largest
 peak, null without encounters), false_contacts (the firmware's CONTACT episodes, rising edges
@@ -62,6 +65,8 @@ def periods(rl):
            'contact': np.asarray(st['truth_contact'])[first] != 0,
            'force': np.asarray(st['truth_contact_force'], dtype=float)[first],
            'mode': np.full(n, -1, dtype=np.int64),
+           'tau_ext': (np.linalg.norm(np.asarray(st['tau_ext'], dtype=float)[first], axis=1)
+                       if 'tau_ext' in st and len(st['tau_ext']) == len(seq) else np.full(n, np.nan)),
            'tau_ext_hat': np.full(n, np.nan)}
     ss = np.asarray(c.get('state_seq', np.zeros(0, dtype=np.int64)))
     if n == 0 or len(ss) == 0:
@@ -87,10 +92,11 @@ def _pct(x):
     return {f'p{q}': round(float(np.percentile(x, q)), 3) for q in (10, 50, 90)}
 
 
-def find(t, contact, force, mode):
+def find(t, contact, force, mode, tau_ext=None):
     """The encounters of the periods (arrays in time order; see the module doc)."""
     t, contact = np.asarray(t, dtype=float), np.asarray(contact, dtype=bool)
     force, mode = np.asarray(force, dtype=float), np.asarray(mode)
+    tau_ext = np.full(len(t), np.nan) if tau_ext is None else np.asarray(tau_ext, dtype=float)
     starts, ends = _runs(contact)
     if not len(starts):
         return []
@@ -118,7 +124,10 @@ def find(t, contact, force, mode):
                     'peak_force_N': round(float(np.max(force[sl])), 3),
                     'separations': int(sep), 'detection_latency_ms': lat,
                     'following_force_N': (_pct(force[sl][fol]) if fol.sum() >= MIN_FOLLOW_PERIODS
-                                          else None)})
+                                          else None),
+                    'following_torque_Nm': (_pct(tau_ext[sl][fol])
+                                            if fol.sum() >= MIN_FOLLOW_PERIODS and
+                                            np.isfinite(tau_ext[sl][fol]).all() else None)})
     return out
 
 
@@ -147,7 +156,7 @@ def figures(rl, contact_sensing=None, following_force=None):
     p = periods(rl) if rl is not None else None
     if p is None:
         return out
-    enc = find(p['t'], p['contact'], p['force'], p['mode'])
+    enc = find(p['t'], p['contact'], p['force'], p['mode'], p['tau_ext'])
     out['contact_encounters'] = enc
     out['false_contacts'] = false_contacts(p['t'], p['contact'], p['mode'])
     out['peak_contact_force_N'] = max(e['peak_force_N'] for e in enc) if enc else None
@@ -164,13 +173,16 @@ def summary_line(s):
         lat = [e['detection_latency_ms'] for e in enc if e['detection_latency_ms'] is not None]
         und = len(enc) - len(lat)
         fol = [e['following_force_N']['p50'] for e in enc if e['following_force_N']]
+        tq = [e['following_torque_Nm'] for e in enc if e.get('following_torque_Nm')]
         rng = lambda v, f: (f.format(min(v)) if min(v) == max(v)
                             else f.format(min(v)) + '-' + f.format(max(v)))
         parts[0] += (f": peak {s['peak_contact_force_N']:.1f} N (max), "
                      f"{sum(e['separations'] for e in enc)} separations, latency "
                      + (rng(lat, '{:.1f}') + ' ms' if lat else 'n/a')
                      + (f" ({und} undetected)" if und else '')
-                     + (', following p50 ' + rng(fol, '{:.1f}') + ' N' if fol else ''))
+                     + (', following p50 ' + rng(fol, '{:.1f}') + ' N' if fol else '')
+                     + (', following torque p10-p90 ' + rng([x['p10'] for x in tq], '{:.1f}') + ' to '
+                        + rng([x['p90'] for x in tq], '{:.1f}') + ' N m' if tq else ''))
     tgt = s.get('following_force')
     return ('contact         ' + '; '.join(parts) + f"; {s.get('false_contacts')} false contact(s)"
             + f"; sensing {s.get('contact_sensing')}"

@@ -92,7 +92,8 @@ class ProcessArgs:
                        '--speed', f('speed'), '--field-hz', f('field_hz'),
                        '--contact-sensing', v['contact_sensing'],
                        '--observer-gain', f('observer_gain'), '--reflex', v['reflex'],
-                       '--reflex-gain', f('reflex_gain')]
+                       '--reflex-gain', f('reflex_gain'), '--reflex-stop-ms', f('reflex_stop_ms'),
+                       '--following-force', f('following_force')]
 
     def end_point_path(self):
         """The end-point path r of a wall scenario: [[x, y, T], ...] (m, m, s from the

@@ -254,11 +254,18 @@ SCHEMA = [
         'is the external torque through a first-order lag of 1/K_O; K_O / control_hz <= 1)',
         'firmware --observer-gain', unit='1/s', lo=1, hi=100000),
     Key('reflex', 'choice', 'off', 'field mode: the collision reflex on the first tick of a '
-        'contact: the reference stops at the arm, tau = -Kv theta_dot + reflex_gain tau_ext^ until '
-        'the arm moves away (5-50 ms; firmware/loop/loop_reflex.c)', 'firmware --reflex',
+        'contact: the reference stops at the arm and the motors stop the whole arm, '
+        'tau = M theta_ddot_s + reflex_gain tau_ext^ with theta_ddot_s = -theta_dot / reflex_stop_ms '
+        '(scaled to the torque limits, its direction kept), until the arm moves away (5-50 ms; '
+        'firmware/loop/loop_reflex.c)', 'firmware --reflex',
         choices=['on', 'off']),
-    Key('reflex_gain', 'float', 1.0, 'field mode: K_R of the reflex', 'firmware --reflex-gain',
-        lo=0.0, hi=10.0),
+    Key('reflex_gain', 'float', 0.0, 'field mode: K_R of the reflex (a push along the sensed '
+        'force; 0: stop only)', 'firmware --reflex-gain', lo=0.0, hi=10.0),
+    Key('following_force', 'float', 0.0, 'field mode: F_d, the norm of the contact torque the '
+        'equipotential following holds, V = V0 + A F (1 - F_d/|F|) (0: none, V = V0 + A F; '
+        'docs/contact_sensing.md)', 'firmware --following-force', unit='N m', lo=0.0, hi=100.0),
+    Key('reflex_stop_ms', 'float', 3.0, 'field mode: T_R, the time constant of the reflex\'s stop '
+        '(at least two control periods)', 'firmware --reflex-stop-ms', unit='ms', lo=2.0, hi=1000.0),
     Key('field_hz', 'int', 2, 'HARMONIC_FIELD publication rate (wall time)', 'firmware --field-hz',
         unit='Hz', lo=1, hi=50),
     Key('sweep', 'text', '', "a family of runs: when set, tools/run hands the scenario to "
