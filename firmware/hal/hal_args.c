@@ -82,12 +82,12 @@ void hal_args_usage(FILE *f)
         "                           docs/contact_sensing.md)\n"
         "  --observer-gain K        the observer's K_O, 1/s, integer in [1, 1e6 / period in us]\n"
         "                           (default 500)\n"
-        "  --reflex on|off          the collision reflex on a contact's first tick (default off)\n"
+        "  --reflex on|off          the collision reflex on a contact's first tick (default on)\n"
         "  --reflex-gain K          its K_R: tau = M theta_ddot_s + K_R tau_ext^, in [0, 10] (default 0)\n"
         "  --reflex-stop-ms T       its stop: theta_ddot_s = -theta_dot / T, in [2, 1000] ms and at least\n"
-        "                           two periods (default 3)\n"
+        "                           two periods (default 3, or two periods if that is longer)\n"
         "  --following-force F      the contact torque norm the equipotential following holds, N*m,\n"
-        "                           in [0, 100] (default 0: none, V = V0 + A F)\n"
+        "                           in [0, 100] (default 8; 0: none, V = V0 + A F)\n"
         "  --wrist-task d1,...,d6   passive wrist: the diagonal of the task-space accommodation A_t\n"
         "                           (m/(N s) x3, rad/(N m s) x3), each in [0, 1000]; the firmware\n"
         "                           synthesizes the 66 damper values and publishes WRIST_CONFIG, or\n"
@@ -292,10 +292,10 @@ static void defaults(hal_args_t *a)
     a->contact_sensing_ideal = 1;   /* until observer and reflex reach the goals of held-out
                                      * placements too (docs/contact_sensing.md) */
     a->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
-    a->reflex_on = 0;
+    a->reflex_on = 1;
     a->reflex_gain = 0.0;
     a->reflex_stop_ms = 3.0;
-    a->following_force = 0.0;
+    a->following_force = 8.0;
     a->wrist_center[2] = 0.001;
 }
 
@@ -591,6 +591,7 @@ hal_args_rc_t hal_args_parse(int argc, char **argv, hal_args_t *a, char *err, si
         case F_REFLEX_STOP:
             ok = hal_parse_double(val, &a->reflex_stop_ms) && a->reflex_stop_ms >= 2.0 &&
                  a->reflex_stop_ms <= 1000.0;
+            a->have_reflex_stop = 1;
             break;
 
         case F_WTASK:

@@ -64,7 +64,8 @@ typedef struct {
     int32_t observer_gain;            /* 1/s: --observer-gain (default LOOP_OBSERVER_GAIN_DEFAULT) */
     int     reflex_on;                /* --reflex on|off (default 0) */
     double  reflex_gain;              /* --reflex-gain K_R (default 0) */
-    double  reflex_stop_ms;           /* --reflex-stop-ms T_R, ms (default 3) */
+    double  reflex_stop_ms;           /* --reflex-stop-ms T_R, ms (default 3, or two periods if longer) */
+    int     have_reflex_stop;         /* 1 if --reflex-stop-ms was given */
     double  following_force;          /* --following-force F_d, N m (default 0: none) */
     /* the passive wrist (hal_wrist.h) */
     int     have_wrist;               /* --wrist-task given */

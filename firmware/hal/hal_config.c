@@ -119,6 +119,9 @@ static int build_field(const hal_args_t *a, loop_config_t *cfg, harmonic_t *fiel
         return 0;
     }
     cfg->reflex_stop_us = (int32_t)(a->reflex_stop_ms * 1000.0 + 0.5);
+    if (!a->have_reflex_stop && cfg->reflex_stop_us < 2 * cfg->period_us) {
+        cfg->reflex_stop_us = 2 * cfg->period_us;   /* the default at a slow rate: two periods */
+    }
     if (cfg->reflex_on && cfg->reflex_stop_us < 2 * cfg->period_us) {
         fprintf(stderr, "firmware: --reflex-stop-ms %.6g: %s (the period is %d us)\n", a->reflex_stop_ms,
                 "the reflex's stop needs at least two periods", (int)cfg->period_us);

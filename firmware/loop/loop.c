@@ -151,10 +151,10 @@ void loop_config_default(loop_config_t *cfg)
     cfg->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
     cfg->current_lag_us = LOOP_CURRENT_LAG_US;
     cfg->tau_filter_us = 20000;
-    cfg->reflex_on = 0;
+    cfg->reflex_on = 1;
     cfg->reflex_gain = 0;
     cfg->reflex_stop_us = 3000;
-    cfg->following_force = 0;
+    cfg->following_force = Q16_INT(8);
     cfg->reflex_min_us = 5000;
     cfg->reflex_max_us = 50000;
 

@@ -64,7 +64,7 @@ typedef struct {
                                        (the observer's torque mean, arm_observer.h); 0 = none */
     int32_t  tau_filter_us;         /* us: time constant of the external-torque low-pass */
     int      reflex_on;             /* 1: the collision reflex on a contact's first tick
-                                       (loop_reflex.c), 0: off (the default for now) */
+                                       (loop_reflex.c), 0: off; on by default */
     q16_t    reflex_gain;           /* K_R: tau = M^ theta_ddot_s + K_R tau^ during the reflex */
     q16_t    following_force;       /* N m: F_d, the norm of the contact torque the following
                                        holds (loop_field.c step 6); 0 = none (A F alone) */

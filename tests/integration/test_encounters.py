@@ -126,9 +126,11 @@ def runlog(t, contact, force, mode):
     n = len(t)
     order = list(range(n)) + [10]
     rl = logread.RunLog()
+    tau_ext = np.zeros((n, 2))
+    tau_ext[:, 1] = -0.4 * np.asarray(force)         # the exact joint torque: 0.4 m of lever
     rl.state = {'seq': np.array(order), 'utime': np.round(np.asarray(t)[order] * 1e6).astype(int),
                 'truth_contact': np.asarray(contact, dtype=np.int64)[order],
-                'truth_contact_force': np.asarray(force)[order]}
+                'truth_contact_force': np.asarray(force)[order], 'tau_ext': tau_ext[order]}
     ans = [i for i in order if i != 20]
     tau = np.zeros((len(ans), 2))
     tau[:, 0] = np.asarray(force)[ans] * 0.5
@@ -159,10 +161,19 @@ class FromTheLog(unittest.TestCase):
         self.assertEqual((f['contact_sensing'], f['following_force']), ('observer', 8.0))
         self.assertEqual(set(f['contact_encounters'][0]),
                          {'t_start_s', 't_end_s', 'peak_force_N', 'separations',
-                          'detection_latency_ms', 'following_force_N'})
+                          'detection_latency_ms', 'following_force_N', 'following_torque_Nm'})
+        # |tau_ext| is 0.4 times the force in every period: its percentiles are 0.4 times
+        for e in f['contact_encounters']:
+            if e['following_force_N'] is None:
+                self.assertIsNone(e['following_torque_Nm'])
+                continue
+            for q in ('p10', 'p50', 'p90'):
+                self.assertAlmostEqual(e['following_torque_Nm'][q], 0.4 * e['following_force_N'][q],
+                                       places=2)
         line = encounters.summary_line(f)
         self.assertEqual(line, 'contact         5 encounter(s): peak 80.0 N (max), 2 separations, '
-                               'latency 0.0-41.0 ms (2 undetected), following p50 10.0 N; '
+                               'latency 0.0-41.0 ms (2 undetected), following p50 10.0 N, '
+                               'following torque p10-p90 0.8 to 7.2 N m; '
                                '3 false contact(s); sensing observer, target 8 N m')
 
     def test_no_log_or_no_ground_truth(self):

@@ -21,6 +21,8 @@ RUNS = {
     'unmodelled': ('unmodelled', ('duration=17',)),
     # the noise seed that walled the arm in (NO_PATH) when learning took the last tick's F
     'unmodelled_seed7': ('unmodelled', ('duration=17', 'seed=7')),
+    # the same first impact without the collision reflex (on by default)
+    'unmodelled_no_reflex': ('unmodelled', ('duration=3', 'reflex=off')),
     'chair': ('chair', ('duration=13',)),
     'no_path': ('no_path', ('duration=1.5',)),
     'two_goal': ('two_goal', ('duration=6',)),
@@ -212,6 +214,25 @@ class UnmodelledOtherSeed(FieldRun):
         learned_in_obstacle(self, s, r.log().final_field())
 
 
+class Reflex(FieldRun):
+    def test_the_reflex_takes_a_third_off_the_first_impact(self):
+        """The collision reflex (on by default, firmware/loop/loop_reflex.c) stops the arm from
+        the first state that shows the contact: the first impact's peak against the same run
+        without it (measured 79 N against 138 N: 43 % off; docs/contact_sensing.md). The runs
+        are lockstep: the physics is the same whatever the load."""
+        _, on = self.ok('unmodelled')
+        _, off = self.ok('unmodelled_no_reflex')
+        self.assertEqual((on['scenario_values']['reflex'], off['scenario_values']['reflex']),
+                         ('on', 'off'))
+        first_on, first_off = on['contact_encounters'][0], off['contact_encounters'][0]
+        # the same approach: the same first touch (to the period), the passive peak without
+        self.assertAlmostEqual(first_on['t_start_s'], first_off['t_start_s'], delta=0.0011)
+        self.assertGreater(first_off['peak_force_N'], 120.0)
+        self.assertLess(first_on['peak_force_N'], 0.65 * first_off['peak_force_N'],
+                        (first_on, first_off))
+        self.assertLessEqual(first_on['detection_latency_ms'], 2.0)
+
+
 class Chair(FieldRun):
     def test_a_link_not_the_end_point_is_deflected(self):
         r, s = self.ok('chair')
@@ -227,15 +248,15 @@ class Chair(FieldRun):
 
     def test_contact_encounters_against_the_truth(self):
         """summary.json's contact encounters (tools/hctools/encounters.py) of a run whose
-        link 2 meets the hidden post: their structure, every one sensed (ideal sensing), the
-        peak against the sim's own maximum, the printed line."""
+        link 2 meets the hidden post: their structure, every one sensed (ideal sensing) but a
+        graze lighter than the threshold, the peak against the sim's own maximum, the printed line."""
         r, s = self.ok('chair')
         enc = s['contact_encounters']
         self.assertGreaterEqual(len(enc), 1)
         self.assertEqual(s['contact_sensing'], s['scenario_values']['contact_sensing'])
         self.assertIn('following_force', s)
         keys = {'t_start_s', 't_end_s', 'peak_force_N', 'separations', 'detection_latency_ms',
-                'following_force_N'}
+                'following_force_N', 'following_torque_Nm'}
         prev_end = -1.0
         for e in enc:
             self.assertEqual(set(e), keys)
@@ -245,13 +266,20 @@ class Chair(FieldRun):
             self.assertGreater(e['peak_force_N'], 0.0)
             self.assertIsInstance(e['separations'], int)
             self.assertGreaterEqual(e['separations'], 0)
-            self.assertIsNotNone(e['detection_latency_ms'], e)
+            if e['detection_latency_ms'] is None:
+                # a graze below what the 2 N m threshold can sense (about 4-5 N at the link's
+                # 0.4-0.5 m of lever) may pass unsensed; nothing heavier
+                self.assertLess(e['peak_force_N'], 4.0, e)
+                continue
             self.assertLess(e['detection_latency_ms'], 50.0, e)
             fol = e['following_force_N']
             if fol is not None:
                 self.assertLessEqual(fol['p10'], fol['p50'])
                 self.assertLessEqual(fol['p50'], fol['p90'])
                 self.assertLessEqual(fol['p90'], e['peak_force_N'])
+                tq = e['following_torque_Nm']
+                self.assertLessEqual(tq['p10'], tq['p50'])
+                self.assertLessEqual(tq['p50'], tq['p90'])
         self.assertTrue(any(e['following_force_N'] for e in enc), enc)
         self.assertEqual(s['peak_contact_force_N'], max(e['peak_force_N'] for e in enc))
         # the sim's final SIM_STATUS keeps its own maximum over the physics steps

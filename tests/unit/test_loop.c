@@ -475,6 +475,7 @@ static void test_watchdog_stops_within_two_ticks_of_the_timeout_exactly(void **s
             f->cfg.period_us = periods[p];
             f->cfg.comp.period_us = periods[p];
             f->cfg.state_timeout_us = to;
+            f->cfg.reflex_stop_us = 3 * periods[p];   /* at least two periods (config_ok) */
             assert_int_equal(loop_init(&f->l, &f->cfg, &f->traj), FIX_OK);
             f->seq = 0;
             for (int k = 0; k < 3; k++) {

@@ -45,6 +45,7 @@ static void setup_field(fixture_t *fx, double g1, double g3)
      * following logic: ideal sensing, and the reflex only where a test turns it on */
     fx->cfg.contact_sensing = LOOP_SENSING_IDEAL;
     fx->cfg.reflex_on = 0;
+    fx->cfg.following_force = 0;   /* the plain law V0 + A F; one test sets F_d */
     fx->cfg.nav.rows = fx->cfg.nav.cols = 32;
     fx->cfg.nav.goal[0][0] = q(g1);
     fx->cfg.nav.goal[0][1] = q(g3);

@@ -253,7 +253,7 @@ SCHEMA = [
     Key('observer_gain', 'int', 500, 'field mode: the momentum observer\'s gain K_O (its residual '
         'is the external torque through a first-order lag of 1/K_O; K_O / control_hz <= 1)',
         'firmware --observer-gain', unit='1/s', lo=1, hi=100000),
-    Key('reflex', 'choice', 'off', 'field mode: the collision reflex on the first tick of a '
+    Key('reflex', 'choice', 'on', 'field mode: the collision reflex on the first tick of a '
         'contact: the reference stops at the arm and the motors stop the whole arm, '
         'tau = M theta_ddot_s + reflex_gain tau_ext^ with theta_ddot_s = -theta_dot / reflex_stop_ms '
         '(scaled to the torque limits, its direction kept), until the arm moves away (5-50 ms; '
@@ -261,7 +261,7 @@ SCHEMA = [
         choices=['on', 'off']),
     Key('reflex_gain', 'float', 0.0, 'field mode: K_R of the reflex (a push along the sensed '
         'force; 0: stop only)', 'firmware --reflex-gain', lo=0.0, hi=10.0),
-    Key('following_force', 'float', 0.0, 'field mode: F_d, the norm of the contact torque the '
+    Key('following_force', 'float', 8.0, 'field mode: F_d, the norm of the contact torque the '
         'equipotential following holds, V = V0 + A F (1 - F_d/|F|) (0: none, V = V0 + A F; '
         'docs/contact_sensing.md)', 'firmware --following-force', unit='N m', lo=0.0, hi=100.0),
     Key('reflex_stop_ms', 'float', 3.0, 'field mode: T_R, the time constant of the reflex\'s stop '
