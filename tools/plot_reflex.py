@@ -6,9 +6,11 @@ over `speed` (docs/contact_sensing.md).
 Usage: plot_reflex.py SWEEP_ON SWEEP_OFF OUT.png
 
 SWEEP_ON, SWEEP_OFF: the folders (or sweep.json files) of `tools/sweep SCENARIO speed=a:b:n
-reflex=on ...` and of the same with reflex=off. Per point: the run's peak_contact_force_N
-(summary.json, the sim's ground truth, the largest over the run's encounters) and whether it
-reached the goal (hollow marker if not). The passive estimate, per point of the reflex-off
+reflex=on ...` and of the same with reflex=off. Per point: the first impact's peak (the first
+of summary.json's contact_encounters: the impact from free motion, the one the passive estimate
+describes and the reflex alone decides), the run's peak_contact_force_N (the sim's ground truth,
+the largest over all its encounters: later ones come from the arm's own following and
+re-approaches) and whether it reached the goal (hollow marker if not). The passive estimate, per point of the reflex-off
 sweep: the first physical contact of its log (ARM_STATE.truth_contact), the end point's speed v
 in the state before it (J theta_dot) and the arm's effective mass along that velocity,
 m = 1 / (u^T J M^-1 J^T u) (M of the firmware's model, arm.h's parameters; the plant's differ by a
@@ -77,29 +79,36 @@ def main(argv):
         out = []
         for p in sw['points']:
             s = p.get('summary') or {}
-            out.append((p['values']['speed'], s.get('peak_contact_force_N'), bool(p.get('ok'))))
+            enc = s.get('contact_encounters') or []
+            out.append((p['values']['speed'], s.get('peak_contact_force_N'), bool(p.get('ok')),
+                        enc[0]['peak_force_N'] if enc else None))
         return sorted(out)
     s_on, s_off = series(on), series(off)
     est = [(p['values']['speed'], passive_estimate(p, np, logread)) for p in off['points']]
     est = sorted((sp, e) for sp, e in est if e is not None)
-    print('| speed rad/s | peak, reflex on N | peak, reflex off N | reduction | v at contact m/s | m_eff kg | v sqrt(k m) N |')
-    print('|---|---|---|---|---|---|---|')
+    print('| speed rad/s | first impact, reflex on N | first impact, reflex off N | reduction | '
+          'run peak, reflex on N | run peak, reflex off N | v at contact m/s | m_eff kg | v sqrt(k m) N |')
+    print('|---|---|---|---|---|---|---|---|---|')
     e_of = dict(est)
-    for (sp, pon, okon), (_, poff, okoff) in zip(s_on, s_off):
-        red = f'{100 * (1 - pon / poff):.0f} %' if pon and poff else '-'
+    f1 = lambda x: '-' if x is None else f'{x:.1f}'
+    for (sp, pon, okon, fon), (_, poff, okoff, foff) in zip(s_on, s_off):
+        red = f'{100 * (1 - fon / foff):.0f} %' if fon and foff else '-'
         e = e_of.get(sp)
-        print(f"| {sp:g} | {pon:.1f}{'' if okon else ' (goal not reached)'} | "
-              f"{poff:.1f}{'' if okoff else ' (goal not reached)'} | {red} | "
-              f"{e[1]:.3f} | {e[2]:.2f} | {e[0]:.1f} |" if e else
-              f"| {sp:g} | {pon} | {poff} | {red} | - | - | - |")
+        print(f"| {sp:g} | {f1(fon)} | {f1(foff)} | {red} | {f1(pon)}{'' if okon else ' (goal not reached)'} | "
+              f"{f1(poff)}{'' if okoff else ' (goal not reached)'} | "
+              + (f"{e[1]:.3f} | {e[2]:.2f} | {e[0]:.1f} |" if e else "- | - | - |"))
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     for ser, colour, label in ((s_on, 'tab:blue', 'reflex on'), (s_off, 'tab:red', 'reflex off')):
-        x = [a for a, b, _ in ser if b is not None]
-        y = [b for a, b, _ in ser if b is not None]
-        ax.plot(x, y, '-', color=colour, label=f'peak contact force, {label}')
-        for a, b, ok in ser:
-            if b is not None:
-                ax.plot(a, b, 'o', color=colour, mfc=colour if ok else 'white')
+        x = [a for a, _, _, f in ser if f is not None]
+        y = [f for _, _, _, f in ser if f is not None]
+        ax.plot(x, y, '-', color=colour, label=f'first impact, {label}')
+        x = [a for a, b, _, _ in ser if b is not None]
+        y = [b for _, b, _, _ in ser if b is not None]
+        ax.plot(x, y, ':', color=colour, label=f'largest peak of the run, {label}')
+        for a, b, ok, f in ser:
+            for v in (b, f):
+                if v is not None:
+                    ax.plot(a, v, 'o', color=colour, mfc=colour if ok else 'white')
     if est:
         ax.plot([a for a, _ in est], [e[0] for _, e in est], 'k--',
                 label='passive impact v sqrt(k m), first contact (estimate)')

@@ -47,6 +47,7 @@ COMMANDS = {
     'tools/test-skips': True,
     'tools/contact-compare': False,   # no arguments: every case in four variants
     'tools/plot_reflex.py': True,     # SWEEP_ON SWEEP_OFF OUT.png
+    'tools/contact-timeline': True,   # RUN: a run's folder
     'tools/hctools/contact_compare.py': False,   # tools/contact-compare's module
 }
 # Subcommands have their own --help too.
