@@ -62,11 +62,11 @@ typedef struct {
     int32_t field_hz;                 /* HARMONIC_FIELD rate, Hz (default 2) */
     int     contact_sensing_ideal;    /* --contact-sensing ideal (default 1; 0: observer) */
     int32_t observer_gain;            /* 1/s: --observer-gain (default LOOP_OBSERVER_GAIN_DEFAULT) */
-    int     reflex_on;                /* --reflex on|off (default 0) */
+    int     reflex_on;                /* --reflex on|off (default 1: on) */
     double  reflex_gain;              /* --reflex-gain K_R (default 0) */
     double  reflex_stop_ms;           /* --reflex-stop-ms T_R, ms (default 3, or two periods if longer) */
     int     have_reflex_stop;         /* 1 if --reflex-stop-ms was given */
-    double  following_force;          /* --following-force F_d, N m (default 0: none) */
+    double  following_force;          /* --following-force F_d, N m (default 8; 0: none) */
     /* the passive wrist (hal_wrist.h) */
     int     have_wrist;               /* --wrist-task given */
     double  wrist_task[6];            /* diagonal of A_t: m/(N s) x3, rad/(N m s) x3 */
