@@ -101,6 +101,11 @@ typedef struct {
 /* Field mode keeps its reference this far inside [theta_min, theta_max] (rad, Q16): room for
  * the tracking error before the state range refuses the arm (loop_field.c step 8). */
 #define LOOP_REF_MARGIN Q16_RATIO(1, 10)
+/* In contact the torque adds a damping along the contact's normal, -(m_n / T)(n . theta_dot) n
+ * (acc_normal_damping; loop_field.c step 9): the arm on a 5e4 N/m face rings at ~15 Hz,
+ * lightly damped by Kv, and the link separates from the face again and again while it follows.
+ * T = 20 ms (us): measured over 3 placements x 10 seeds (docs/contact_sensing.md section 3b). */
+#define LOOP_FOLLOW_DAMPING_US 20000
 /* The observer's residual holds the joints' friction, which the model lacks: a dead band of
  * c_i + b_i |theta_dot_i| per joint is taken off it (loop_field.c step 2; docs/contact_sensing.md):
  * bounds above the identified plant's friction (0.5, 0.2 N m; 0.3, 0.1 N m s/rad) that also

@@ -50,7 +50,9 @@
  *     at most about Kp * leash per joint. theta_d is also kept LOOP_REF_MARGIN
  *     inside [theta_min, theta_max] (held the same way: velocity and
  *     acceleration 0), so the tracking error has room before the state range.
- *  9. Tracking check and eq. (29) as in the other modes.
+ *  9. Tracking check and eq. (29) as in the other modes; in contact plus the
+ *     damping along the contact's normal, -(m_n / T)(n . theta_dot) n with
+ *     n = F/|F| and T = LOOP_FOLLOW_DAMPING_US (acc_normal_damping).
  * 10. Learning: contact that lasts learn_us while the arm stays in one cell
  *     marks the neighbouring cell on the -F side as an obstacle (hnav_learn),
  *     then the timer restarts. F is the mean of F over those ticks, not the
@@ -380,6 +382,13 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
     }
     arm_torque_eq29_m(&l->arm_model, &c->gains, &l->ref, l->theta, l->theta_dot, tau, &l->torque_clamps,
                     &l->sat);
+    if (l->contact && l->mode != LOOP_MODE_NO_PATH && l->mode != LOOP_MODE_AT_GOAL) {
+        q16_t m[4], damp[2];
+        arm_inertia(&c->arm, l->theta, m, &l->sat);
+        acc_normal_damping(l->f_ext, m, l->theta_dot, LOOP_FOLLOW_DAMPING_US, damp, &l->sat);
+        tau[0] = q16_sadd(tau[0], damp[0], &l->sat);   /* clamped to tau_max in loop_step */
+        tau[1] = q16_sadd(tau[1], damp[1], &l->sat);
+    }
     learn_update(l);
 
     if (l->mode == LOOP_MODE_NO_PATH || l->mode == LOOP_MODE_AT_GOAL) {

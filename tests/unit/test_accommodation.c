@@ -4,7 +4,8 @@
  * against its binary64 form c (f |v|^2 - v (v . f)) (direction within 1e-4
  * rad, magnitude within 1e-3 of the speed, orthogonal to v_psi within 2e-4 of
  * the speed), its singular case, the regulated following's force error
- * F (1 - F_d/|F|) against binary64, and the exact-ZOH low-pass against
+ * F (1 - F_d/|F|) against binary64, the damping along the contact's normal
+ * -(n^T M n / T)(n . theta_dot) n against binary64 (and nothing along the face), and the exact-ZOH low-pass against
  * 1 - exp(-kP/T).
  */
 #include <math.h>
@@ -165,6 +166,46 @@ static void test_force_error_matches_binary64(void **state)
     assert_true(e[0] < 0 && e[1] > 0);
 }
 
+/* tau = -(n^T M n / T)(n . theta_dot) n, n = F/|F|, against binary64 within 0.01 N m over
+ * force directions and rates (M of a 2R arm at theta3 = 1.5); a rate along the face (n . w =
+ * 0) gives no torque; F = 0 or T = 0 gives 0. */
+static void test_normal_damping_matches_binary64(void **state)
+{
+    (void)state;
+    const double md[4] = { 1.95, 0.55, 0.55, 0.45 };
+    const q16_t m[4] = { q(md[0]), q(md[1]), q(md[2]), q(md[3]) };
+    const int32_t t_us = 20000;
+    for (int k = 0; k < 16; k++) {
+        const double ang = -3.1 + 0.4 * k, n0 = cos(ang), n1 = sin(ang);
+        const q16_t f[2] = { q(12.0 * n0), q(12.0 * n1) };
+        const double ws[3][2] = { { 0.3, -0.2 }, { -0.05, 0.4 }, { 0.0, 0.0 } };
+        for (int j = 0; j < 3; j++) {
+            const q16_t w[2] = { q(ws[j][0]), q(ws[j][1]) };
+            q16_t tau[2];
+            acc_normal_damping(f, m, w, t_us, tau, NULL);
+            const double mn = md[0] * n0 * n0 + 2 * md[1] * n0 * n1 + md[3] * n1 * n1;
+            const double vn = n0 * ws[j][0] + n1 * ws[j][1];
+            assert_near(d(tau[0]), -(mn / 0.02) * vn * n0, 0.01);
+            assert_near(d(tau[1]), -(mn / 0.02) * vn * n1, 0.01);
+        }
+        /* along the face: w orthogonal to n */
+        const q16_t w_face[2] = { q(-0.3 * n1), q(0.3 * n0) };
+        q16_t tau[2];
+        acc_normal_damping(f, m, w_face, t_us, tau, NULL);
+        assert_near(d(tau[0]), 0.0, 0.01);
+        assert_near(d(tau[1]), 0.0, 0.01);
+    }
+    const q16_t zero[2] = { 0, 0 }, f[2] = { q(5.0), 0 }, w[2] = { q(0.2), q(0.1) };
+    q16_t tau[2] = { 1, 1 };
+    acc_normal_damping(zero, m, w, t_us, tau, NULL);
+    assert_int_equal(tau[0], 0);
+    assert_int_equal(tau[1], 0);
+    tau[0] = tau[1] = 1;
+    acc_normal_damping(f, m, w, 0, tau, NULL);
+    assert_int_equal(tau[0], 0);
+    assert_int_equal(tau[1], 0);
+}
+
 static void test_norm_never_overflows(void **state)
 {
     (void)state;
@@ -202,6 +243,7 @@ int main(void)
         cmocka_unit_test(test_equipotential_matches_eq1),
         cmocka_unit_test(test_singular_case_moves_along_the_last_side),
         cmocka_unit_test(test_force_error_matches_binary64),
+        cmocka_unit_test(test_normal_damping_matches_binary64),
         cmocka_unit_test(test_norm_never_overflows),
         cmocka_unit_test(test_filter_step_response),
     };
