@@ -214,21 +214,39 @@ class UnmodelledOtherSeed(FieldRun):
         learned_in_obstacle(self, s, r.log().final_field())
 
 
+def passive_peak(log, k):
+    """v sqrt(k m): the peak of the arm's effective mass m at the first contact running at the end
+    point's speed v into a spring k with nothing else acting (tools/plot_reflex.py's estimate;
+    the firmware's model M, hctools.kin)."""
+    from hctools import kin
+    st = log.state
+    i = int(np.flatnonzero(np.asarray(st['truth_contact']) != 0)[0])
+    t1, t3 = st['theta'][i - 1]
+    J, M = np.array(kin.jacobian(t1, t3)), np.array(kin.mass(t3))
+    v = J @ st['theta_dot'][i - 1]
+    u = v / np.hypot(*v)
+    return float(np.hypot(*v)) * np.sqrt(k / float(u @ J @ np.linalg.solve(M, J.T) @ u))
+
+
 class Reflex(FieldRun):
     def test_the_reflex_takes_a_third_off_the_first_impact(self):
         """The collision reflex (on by default, firmware/loop/loop_reflex.c) stops the arm from
-        the first state that shows the contact: the first impact's peak against the same run
-        without it (measured 79 N against 138 N: 43 % off; docs/contact_sensing.md). The runs
-        are lockstep: the physics is the same whatever the load."""
-        _, on = self.ok('unmodelled')
-        _, off = self.ok('unmodelled_no_reflex')
+        the first state that shows the contact. Its first impact against the passive estimate
+        v sqrt(k m) of the same approach (measured 78.9 N against 140 N: 44 % below) and against
+        the same run without the reflex (114.7 N: the following's normal damping alone;
+        docs/contact_sensing.md). The runs are lockstep: the physics is the same whatever the
+        load."""
+        r_on, on = self.ok('unmodelled')
+        r_off, off = self.ok('unmodelled_no_reflex')
         self.assertEqual((on['scenario_values']['reflex'], off['scenario_values']['reflex']),
                          ('on', 'off'))
         first_on, first_off = on['contact_encounters'][0], off['contact_encounters'][0]
-        # the same approach: the same first touch (to the period), the passive peak without
+        # the same approach: the same first touch (to the period)
         self.assertAlmostEqual(first_on['t_start_s'], first_off['t_start_s'], delta=0.0011)
-        self.assertGreater(first_off['peak_force_N'], 120.0)
-        self.assertLess(first_on['peak_force_N'], 0.65 * first_off['peak_force_N'],
+        passive = passive_peak(r_on.log(), float(on['scenario_values']['obstacle_stiffness']))
+        self.assertGreater(passive, 120.0)
+        self.assertLess(first_on['peak_force_N'], 0.65 * passive, (first_on, passive))
+        self.assertLess(first_on['peak_force_N'], 0.8 * first_off['peak_force_N'],
                         (first_on, first_off))
         self.assertLessEqual(first_on['detection_latency_ms'], 2.0)
 
