@@ -25,8 +25,7 @@
  *   4. at its end the mean of tau^ over the reflex, if its norm is at least contact_on, marks
  *      the cell on its -tau^ side as an obstacle (hnav_learn, as a dwell does in loop_field.c
  *      step 10): an impact is as certain a contact as a dwell, and a reflex backs the link off
- *      before it has stayed learn_us in one cell (without this the observer's runs bumped the
- *      same face 50-60 times: docs/contact_sensing.md).
+ *      before it has stayed learn_us in one cell (docs/contact_sensing.md section 3).
  * The tick's mode is CONTACT throughout. Counted in reflexes.
  */
 #include "loop/loop_modes.h"
