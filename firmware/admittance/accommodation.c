@@ -78,7 +78,7 @@ void acc_normal_damping(const q16_t f[2], const q16_t m[4], const q16_t theta_do
         return;
     }
     /* n = f / |f|: Q16, |n_i| <= 1 */
-    const q16_t n[2] = { (q16_t)(((int64_t)f[0] << 16) / fm), (q16_t)(((int64_t)f[1] << 16) / fm) };
+    const q16_t n[2] = { (q16_t)((int64_t)f[0] * Q16_ONE / fm), (q16_t)((int64_t)f[1] * Q16_ONE / fm) };
     /* m_n = n^T M n, v_n = n . theta_dot (Q16) */
     const q16_t mn = q16_sadd(q16_sadd(q16_smul(q16_smul(n[0], n[0], sat), m[0], sat),
                                        q16_smul(q16_smul(2 * n[0], n[1], sat), m[1], sat), sat),
