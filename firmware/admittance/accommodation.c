@@ -69,12 +69,12 @@ void acc_force_error(const q16_t f[2], q16_t f_d, q16_t e[2])
     }
 }
 
-void acc_normal_damping(const q16_t f[2], const q16_t m[4], const q16_t theta_dot[2], int32_t t_us,
-                        q16_t tau[2], fix_sat_t *sat)
+void acc_normal_damping(const q16_t f[2], q16_t f_full, const q16_t m[4], const q16_t theta_dot[2],
+                        int32_t t_us, q16_t tau[2], fix_sat_t *sat)
 {
     tau[0] = tau[1] = 0;
     const q16_t fm = acc_norm2(f);
-    if (fm == 0 || t_us <= 0) {
+    if (fm == 0 || f_full <= 0 || t_us <= 0) {
         return;
     }
     /* n = f / |f|: Q16, |n_i| <= 1 */
@@ -85,7 +85,10 @@ void acc_normal_damping(const q16_t f[2], const q16_t m[4], const q16_t theta_do
                               q16_smul(q16_smul(n[1], n[1], sat), m[3], sat), sat);
     const q16_t vn = q16_sadd(q16_smul(n[0], theta_dot[0], sat), q16_smul(n[1], theta_dot[1], sat), sat);
     /* the normal torque m_n v_n / T (N m): Q16 * Q16 >> 16, times 1e6 / t_us */
-    const q16_t tn = q16_sat_from_q32_16(-((int64_t)q16_smul(mn, vn, sat) * 1000000) / t_us, sat);
+    q16_t tn = q16_sat_from_q32_16(-((int64_t)q16_smul(mn, vn, sat) * 1000000) / t_us, sat);
+    if (fm < f_full) {
+        tn = (q16_t)((int64_t)tn * fm / f_full);   /* s = |F| / f_full < 1 */
+    }
     tau[0] = q16_smul(tn, n[0], sat);
     tau[1] = q16_smul(tn, n[1], sat);
 }

@@ -69,13 +69,16 @@ const char *acc_check_name(acc_check_t r);
  * is); F = 0 gives e = 0 (no direction: nothing to press along). Rounded toward zero. */
 void acc_force_error(const q16_t f[2], q16_t f_d, q16_t e[2]);
 
-/* Damping along the contact's normal: tau = -(m_n / T) (n . theta_dot) n with n = F/|F| (the
- * contact torque's direction in joint space), m_n = n^T M n (kg m^2, the arm's inertia along n)
- * and T = t_us: the arm's motion into and out of the face decays with time constant T, the
- * motion along it (n . theta_dot = 0) is not resisted. m is M row-major (kg m^2), theta_dot
- * rad/s, tau N m. F = 0 or t_us <= 0 gives 0. Saturating (counted in sat). */
-void acc_normal_damping(const q16_t f[2], const q16_t m[4], const q16_t theta_dot[2], int32_t t_us,
-                        q16_t tau[2], fix_sat_t *sat);
+/* Damping along the contact's normal: tau = -s (m_n / T) (n . theta_dot) n with n = F/|F| (the
+ * contact torque's direction in joint space), m_n = n^T M n (kg m^2, the arm's inertia along n),
+ * T = t_us and s = min(1, |F| / f_full): the arm's motion into and out of the face decays with
+ * time constant T, the motion along it (n . theta_dot = 0) is not resisted. s fades it out with
+ * the force: a small F's direction is the sensor's noise, and a damping switched off at once is
+ * a torque step the momentum observer reads as a contact. m is M row-major (kg m^2), theta_dot
+ * rad/s, f and f_full N m, tau N m. F = 0, f_full <= 0 or t_us <= 0 gives 0. Saturating
+ * (counted in sat). */
+void acc_normal_damping(const q16_t f[2], q16_t f_full, const q16_t m[4], const q16_t theta_dot[2],
+                        int32_t t_us, q16_t tau[2], fix_sat_t *sat);
 
 /* V = V0 + A F (saturating; Q16 products rounded). */
 void acc_law(const acc_matrix_t *a, const q16_t v0[2], const q16_t f[2], q16_t v[2], fix_sat_t *sat);

@@ -77,8 +77,8 @@ void hal_args_usage(FILE *f)
         "  --speed V                streamline speed, rad/s, in (0, 5] (default 0.5)\n"
         "  --field-hz N             HARMONIC_FIELD rate, integer in [1, 50] (default 2)\n"
         "  --contact-sensing S      where the external torques come from: observer (the momentum\n"
-        "                           observer on the measured motor torques) or ideal (ARM_STATE.\n"
-        "                           tau_ext, the sim's exact torques; the default for now:\n"
+        "                           observer on the measured motor torques; the default) or ideal\n"
+        "                           (ARM_STATE.tau_ext, the sim's exact torques, for comparison:\n"
         "                           docs/contact_sensing.md)\n"
         "  --observer-gain K        the observer's K_O, 1/s, integer in [1, 1e6 / period in us]\n"
         "                           (default 500)\n"
@@ -289,8 +289,7 @@ static void defaults(hal_args_t *a)
     a->admittance[2] = 0.05;
     a->speed = 0.5;
     a->field_hz = 2;
-    a->contact_sensing_ideal = 1;   /* until observer and reflex reach the goals of held-out
-                                     * placements too (docs/contact_sensing.md) */
+    a->contact_sensing_ideal = 0;   /* the observer: what a real arm has (docs/contact_sensing.md) */
     a->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
     a->reflex_on = 1;
     a->reflex_gain = 0.0;

@@ -60,7 +60,7 @@ typedef struct {
     double  admittance[3];            /* A11, A12, A22 in rad/(s N m) (default 0.05, 0, 0.05) */
     double  speed;                    /* rad/s (default 0.5) */
     int32_t field_hz;                 /* HARMONIC_FIELD rate, Hz (default 2) */
-    int     contact_sensing_ideal;    /* --contact-sensing ideal (default 1; 0: observer) */
+    int     contact_sensing_ideal;    /* --contact-sensing ideal (1) or observer (0, the default) */
     int32_t observer_gain;            /* 1/s: --observer-gain (default LOOP_OBSERVER_GAIN_DEFAULT) */
     int     reflex_on;                /* --reflex on|off (default 1: on) */
     double  reflex_gain;              /* --reflex-gain K_R (default 0) */

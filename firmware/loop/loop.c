@@ -147,7 +147,7 @@ void loop_config_default(loop_config_t *cfg)
     cfg->accommodation.a[0] = Q16_RATIO(5, 100);   /* rad/(s N m) */
     cfg->accommodation.a[1] = 0;
     cfg->accommodation.a[2] = Q16_RATIO(5, 100);
-    cfg->contact_sensing = LOOP_SENSING_IDEAL;
+    cfg->contact_sensing = LOOP_SENSING_OBSERVER;
     cfg->observer_gain = LOOP_OBSERVER_GAIN_DEFAULT;
     cfg->current_lag_us = LOOP_CURRENT_LAG_US;
     cfg->tau_filter_us = 20000;

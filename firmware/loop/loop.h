@@ -54,7 +54,7 @@ typedef struct {
     q16_t    field_start[ARM_DOF];  /* rad: start configuration (the Neumann source) */
     acc_matrix_t accommodation;     /* A, rad/(s N m): symmetric positive semidefinite */
     int      contact_sensing;       /* where F comes from (docs/contact_sensing.md; default
-                                       IDEAL for now):
+                                       OBSERVER):
                                        LOOP_SENSING_OBSERVER: the momentum observer's residual
                                        on the measured motor torques (arm_observer.h);
                                        LOOP_SENSING_IDEAL: ARM_STATE.tau_ext, the sim's exact

@@ -51,8 +51,9 @@
  *     inside [theta_min, theta_max] (held the same way: velocity and
  *     acceleration 0), so the tracking error has room before the state range.
  *  9. Tracking check and eq. (29) as in the other modes; in contact plus the
- *     damping along the contact's normal, -(m_n / T)(n . theta_dot) n with
- *     n = F/|F| and T = LOOP_FOLLOW_DAMPING_US (acc_normal_damping).
+ *     damping along the contact's normal, -s (m_n / T)(n . theta_dot) n with
+ *     n = F/|F|, T = LOOP_FOLLOW_DAMPING_US and s = min(1, |F| / contact_on)
+ *     (acc_normal_damping: faded out with the force, not switched off).
  * 10. Learning: contact that lasts learn_us while the arm stays in one cell
  *     marks the neighbouring cell on the -F side as an obstacle (hnav_learn),
  *     then the timer restarts. F is the mean of F over those ticks, not the
@@ -385,7 +386,7 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
     if (l->contact && l->mode != LOOP_MODE_NO_PATH && l->mode != LOOP_MODE_AT_GOAL) {
         q16_t m[4], damp[2];
         arm_inertia(&c->arm, l->theta, m, &l->sat);
-        acc_normal_damping(l->f_ext, m, l->theta_dot, LOOP_FOLLOW_DAMPING_US, damp, &l->sat);
+        acc_normal_damping(l->f_ext, c->contact_on, m, l->theta_dot, LOOP_FOLLOW_DAMPING_US, damp, &l->sat);
         tau[0] = q16_sadd(tau[0], damp[0], &l->sat);   /* clamped to tau_max in loop_step */
         tau[1] = q16_sadd(tau[1], damp[1], &l->sat);
     }

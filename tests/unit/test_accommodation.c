@@ -167,8 +167,9 @@ static void test_force_error_matches_binary64(void **state)
 }
 
 /* tau = -(n^T M n / T)(n . theta_dot) n, n = F/|F|, against binary64 within 0.01 N m over
- * force directions and rates (M of a 2R arm at theta3 = 1.5); a rate along the face (n . w =
- * 0) gives no torque; F = 0 or T = 0 gives 0. */
+ * force directions and rates (M of a 2R arm at theta3 = 1.5) with |F| above f_full; a rate along
+ * the face (n . w = 0) gives no torque; below f_full it is |F| / f_full of that; F = 0, f_full = 0
+ * or T = 0 gives 0. */
 static void test_normal_damping_matches_binary64(void **state)
 {
     (void)state;
@@ -182,7 +183,7 @@ static void test_normal_damping_matches_binary64(void **state)
         for (int j = 0; j < 3; j++) {
             const q16_t w[2] = { q(ws[j][0]), q(ws[j][1]) };
             q16_t tau[2];
-            acc_normal_damping(f, m, w, t_us, tau, NULL);
+            acc_normal_damping(f, q(2.0), m, w, t_us, tau, NULL);
             const double mn = md[0] * n0 * n0 + 2 * md[1] * n0 * n1 + md[3] * n1 * n1;
             const double vn = n0 * ws[j][0] + n1 * ws[j][1];
             assert_near(d(tau[0]), -(mn / 0.02) * vn * n0, 0.01);
@@ -191,17 +192,30 @@ static void test_normal_damping_matches_binary64(void **state)
         /* along the face: w orthogonal to n */
         const q16_t w_face[2] = { q(-0.3 * n1), q(0.3 * n0) };
         q16_t tau[2];
-        acc_normal_damping(f, m, w_face, t_us, tau, NULL);
+        acc_normal_damping(f, q(2.0), m, w_face, t_us, tau, NULL);
+        assert_near(d(tau[0]), 0.0, 0.01);
+        assert_near(d(tau[1]), 0.0, 0.01);
+        /* below f_full it fades with |F|: |F| = 12 N m against f_full = 48 is a quarter */
+        const q16_t w1[2] = { q(0.3), q(-0.2) };
+        q16_t full[2], quarter[2];
+        acc_normal_damping(f, q(2.0), m, w1, t_us, full, NULL);
+        acc_normal_damping(f, q(48.0), m, w1, t_us, quarter, NULL);
+        assert_near(d(quarter[0]), 0.25 * d(full[0]), 0.005);
+        assert_near(d(quarter[1]), 0.25 * d(full[1]), 0.005);
+        acc_normal_damping(f, 0, m, w1, t_us, tau, NULL);
+        assert_int_equal(tau[0], 0);
+        assert_int_equal(tau[1], 0);
+        acc_normal_damping(f, q(2.0), m, w_face, t_us, tau, NULL);
         assert_near(d(tau[0]), 0.0, 0.01);
         assert_near(d(tau[1]), 0.0, 0.01);
     }
     const q16_t zero[2] = { 0, 0 }, f[2] = { q(5.0), 0 }, w[2] = { q(0.2), q(0.1) };
     q16_t tau[2] = { 1, 1 };
-    acc_normal_damping(zero, m, w, t_us, tau, NULL);
+    acc_normal_damping(zero, q(2.0), m, w, t_us, tau, NULL);
     assert_int_equal(tau[0], 0);
     assert_int_equal(tau[1], 0);
     tau[0] = tau[1] = 1;
-    acc_normal_damping(f, m, w, 0, tau, NULL);
+    acc_normal_damping(f, q(2.0), m, w, 0, tau, NULL);
     assert_int_equal(tau[0], 0);
     assert_int_equal(tau[1], 0);
 }

@@ -244,11 +244,10 @@ SCHEMA = [
     Key('speed', 'float', 0.5, 'joint-space speed along the streamline and the equipotential '
         '(slowing within 0.3 rad of the goal)', 'firmware --speed', unit='rad/s', lo=0.0,
         hi=5.0, lo_open=True),
-    Key('contact_sensing', 'choice', 'ideal', 'field mode: where the firmware\'s external '
+    Key('contact_sensing', 'choice', 'observer', 'field mode: where the firmware\'s external '
         'joint torques come from: observer = its momentum observer on the measured motor torques, '
         'angles and rates (what a real arm has; docs/contact_sensing.md); ideal = ARM_STATE.tau_ext, '
-        'the sim\'s exact torques (no real sensor gives them; the default until observer and '
-        'reflex reach the goals of held-out placements: docs/contact_sensing.md)',
+        'the sim\'s exact torques (no real sensor gives them; kept for comparison)',
         'firmware --contact-sensing', choices=['observer', 'ideal']),
     Key('observer_gain', 'int', 500, 'field mode: the momentum observer\'s gain K_O (its residual '
         'is the external torque through a first-order lag of 1/K_O; K_O / control_hz <= 1)',
