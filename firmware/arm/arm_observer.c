@@ -87,7 +87,7 @@ const q16_t *arm_observer_step(arm_observer_t *o, const arm_model_t *mdl, const 
     int64_t p[ARM_DOF];
     p[0] = (m11 >> 8) * w1 / 256 + (m12 >> 8) * w3 / 256;   /* (Q24 x Q16) / 2^8: < 2^58 */
     p[1] = (m12 >> 8) * w1 / 256 + (m22 >> 8) * w3 / 256;
-    if (o->have && (dt_us <= 0 || (int64_t)o->gain * dt_us > US_PER_S)) {
+    if (o->have && (dt_us <= 0 || dt_us > US_PER_S / o->gain)) {   /* K_O dt > 1, without the product (any dt) */
         o->restarts++;
         arm_observer_restart(o);
     }
