@@ -384,8 +384,8 @@ void field_tick(loop_t *l, q16_t tau[ARM_DOF])
     arm_torque_eq29_m(&l->arm_model, &c->gains, &l->ref, l->theta, l->theta_dot, tau, &l->torque_clamps,
                     &l->sat);
     if (l->contact && l->mode != LOOP_MODE_NO_PATH && l->mode != LOOP_MODE_AT_GOAL) {
-        q16_t m[4], damp[2];
-        arm_inertia(&c->arm, l->theta, m, &l->sat);
+        q16_t m[4], cor[ARM_DOF], damp[2];   /* M from the model's precomputed terms (C unused) */
+        arm_inertia_coriolis(&l->arm_model, l->theta, l->theta_dot, m, cor, &l->sat);
         acc_normal_damping(l->f_ext, c->contact_on, m, l->theta_dot, LOOP_FOLLOW_DAMPING_US, damp, &l->sat);
         tau[0] = q16_sadd(tau[0], damp[0], &l->sat);   /* clamped to tau_max in loop_step */
         tau[1] = q16_sadd(tau[1], damp[1], &l->sat);

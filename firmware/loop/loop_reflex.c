@@ -59,8 +59,8 @@ int reflex_tick(loop_t *l, q16_t tau[ARM_DOF])
         return 0;
     }
     /* step 2: theta_ddot_s = -theta_dot / T_R (rad/s^2), tau = M^ theta_ddot_s + K_R tau^ */
-    q16_t m[4];
-    arm_inertia(&c->arm, l->theta, m, &l->sat);
+    q16_t m[4], cor[ARM_DOF];   /* M from the model's precomputed terms (C unused) */
+    arm_inertia_coriolis(&l->arm_model, l->theta, l->theta_dot, m, cor, &l->sat);
     q16_t acc[ARM_DOF];
     for (int i = 0; i < ARM_DOF; i++) {
         acc[i] = q16_sat_from_q32_16(-((int64_t)l->theta_dot[i] * 1000000) / c->reflex_stop_us, &l->sat);
